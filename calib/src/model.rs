@@ -1,0 +1,414 @@
+//! The MDH + beta robot model: joints, tool, optional base, and the parameter vector.
+
+use core::fmt;
+
+use nalgebra::SVector;
+
+use crate::params::{ParamId, ParamKind};
+use crate::Error;
+
+/// How a joint moves: the joint value `q_i` adds to `theta_i` (revolute) or to `d_i` (prismatic).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JointKind {
+    /// `q_i` (rad) adds to the angle `theta_i` about the joint's z axis.
+    Revolute,
+    /// `q_i` (mm) adds to the offset `d_i` along the joint's z axis.
+    Prismatic,
+}
+
+/// Where Hayati's `Ry(beta_i)` enters the link transform of joint `i`.
+///
+/// Both are needed (see the crate docs): [`Paper`](Self::Paper) reproduces the paper's
+/// results, [`Hayati`](Self::Hayati) is the one to use for real calibration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum BetaPlacement {
+    /// The paper's eq. (1): `Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i) Ry(beta_i)`.
+    ///
+    /// `beta_i` then tilts the *next* axis `i+1` relative to axis `i`. On the ZU18 (beta on
+    /// joints 3 and 4) `beta_4` is redundant with `theta_5` and nothing models the 2-3
+    /// non-parallelism: 22 identifiable directions.
+    #[default]
+    Paper,
+    /// Hayati's placement: `Rx(alpha_{i-1}) Tx(a_{i-1}) Ry(beta_i) Rz(theta_i) Tz(d_i)`.
+    ///
+    /// `beta_i` tilts axis `i` relative to the (nominally parallel) axis `i-1`, which is what
+    /// the parameter is for: 23 identifiable directions on the ZU18.
+    Hayati,
+}
+
+/// One row of the MDH table: the link from frame `i-1` to joint `i`.
+///
+/// Lengths in mm, angles in rad. For a revolute joint the limits are in rad, for a prismatic
+/// joint in mm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MdhJoint {
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Link length `a_{i-1}` (mm).
+    pub a: f64,
+    /// Link offset `d_i` (mm).
+    pub d: f64,
+    /// Link twist `alpha_{i-1}` (rad).
+    pub alpha: f64,
+    /// Joint angle offset `theta_i` (rad), added to `q_i` for a revolute joint.
+    pub theta: f64,
+    /// Hayati's `beta_i` (rad) if this joint has one (nominally 0 on parallel axes).
+    pub beta: Option<f64>,
+    /// Joint limits `[lower, upper]` on `q_i` (rad or mm).
+    pub limits: [f64; 2],
+}
+
+impl MdhJoint {
+    /// A revolute joint from a Table-2-like row: lengths in mm, angles and limits in degrees.
+    pub fn revolute_deg(
+        a: f64,
+        d: f64,
+        alpha_deg: f64,
+        theta_deg: f64,
+        beta_deg: Option<f64>,
+        limits_deg: [f64; 2],
+    ) -> Self {
+        MdhJoint {
+            kind: JointKind::Revolute,
+            a,
+            d,
+            alpha: alpha_deg.to_radians(),
+            theta: theta_deg.to_radians(),
+            beta: beta_deg.map(f64::to_radians),
+            limits: [limits_deg[0].to_radians(), limits_deg[1].to_radians()],
+        }
+    }
+
+    /// A prismatic joint: lengths and limits in mm, angles in degrees.
+    pub fn prismatic_deg(
+        a: f64,
+        d: f64,
+        alpha_deg: f64,
+        theta_deg: f64,
+        beta_deg: Option<f64>,
+        limits_mm: [f64; 2],
+    ) -> Self {
+        MdhJoint {
+            kind: JointKind::Prismatic,
+            a,
+            d,
+            alpha: alpha_deg.to_radians(),
+            theta: theta_deg.to_radians(),
+            beta: beta_deg.map(f64::to_radians),
+            limits: limits_mm,
+        }
+    }
+
+    /// Number of parameters this joint contributes (4, or 5 with beta).
+    pub const fn param_count(&self) -> usize {
+        if self.beta.is_some() {
+            5
+        } else {
+            4
+        }
+    }
+}
+
+/// A rigid transform given as a translation (mm) and URDF-style roll-pitch-yaw angles (rad):
+/// `T = Trans(x, y, z) Rz(rz) Ry(ry) Rx(rx)`.
+///
+/// Used for the tool (flange to tool point) and the base (measurement frame to robot base).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Pose6 {
+    /// Translation `[x, y, z]` (mm).
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw `[rx, ry, rz]` (rad).
+    pub rpy: [f64; 3],
+}
+
+impl Pose6 {
+    /// A pure translation (mm).
+    pub const fn translation(x: f64, y: f64, z: f64) -> Self {
+        Pose6 {
+            xyz: [x, y, z],
+            rpy: [0.0; 3],
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.xyz.iter().chain(&self.rpy).all(|v| v.is_finite())
+    }
+
+    fn get(&self, k: usize) -> f64 {
+        if k < 3 {
+            self.xyz[k]
+        } else {
+            self.rpy[k - 3]
+        }
+    }
+
+    fn set(&mut self, k: usize, v: f64) {
+        if k < 3 {
+            self.xyz[k] = v;
+        } else {
+            self.rpy[k - 3] = v;
+        }
+    }
+}
+
+/// A serial robot: `N` MDH joints, a tool, an optional base transform and the beta placement.
+///
+/// Forward kinematics (see [`MdhChain`](crate::MdhChain)) is
+/// `T = T_base * T_1(q_1) * ... * T_N(q_N) * T_tool` with, per joint,
+/// `T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) [Ry(beta_i)] Rz(theta_i + q_i) Tz(d_i) [Ry(beta_i)]`,
+/// the bracketed factor present where the joint has a beta, at the place chosen by
+/// [`BetaPlacement`]. A prismatic joint adds `q_i` to `d_i` instead of `theta_i`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MdhModel<const N: usize> {
+    /// MDH rows, joint 1 first.
+    pub joints: [MdhJoint; N],
+    /// Flange to tool point.
+    pub tool: Pose6,
+    /// Measurement frame to robot base, or `None` (identity, not a parameter).
+    pub base: Option<Pose6>,
+    /// Where beta enters the link transform.
+    pub beta_placement: BetaPlacement,
+}
+
+impl<const N: usize> MdhModel<N> {
+    /// A model with the given rows and tool, no base transform and the paper's beta placement.
+    pub const fn new(joints: [MdhJoint; N], tool: Pose6) -> Self {
+        MdhModel {
+            joints,
+            tool,
+            base: None,
+            beta_placement: BetaPlacement::Paper,
+        }
+    }
+
+    /// The same model with another beta placement.
+    pub const fn with_beta_placement(mut self, placement: BetaPlacement) -> Self {
+        self.beta_placement = placement;
+        self
+    }
+
+    /// The same model with a base transform (its 6 entries become parameters).
+    pub const fn with_base(mut self, base: Pose6) -> Self {
+        self.base = Some(base);
+        self
+    }
+
+    /// Length of the parameter vector: `4 N + (number of beta) + 6 + (6 with a base)`.
+    pub fn param_count(&self) -> usize {
+        self.joints.iter().map(MdhJoint::param_count).sum::<usize>()
+            + 6
+            + if self.base.is_some() { 6 } else { 0 }
+    }
+
+    /// Checks that every value is finite and every limit interval is ordered.
+    pub fn validate(&self) -> Result<(), Error> {
+        for (i, j) in self.joints.iter().enumerate() {
+            let joint = i + 1;
+            let vals = [j.a, j.d, j.alpha, j.theta, j.beta.unwrap_or(0.0)];
+            if !vals.iter().all(|v| v.is_finite()) {
+                return Err(Error::NonFiniteJoint { joint });
+            }
+            let [lower, upper] = j.limits;
+            // NaN fails `<=`; infinite limits are allowed (an unlimited continuous joint).
+            if !(lower <= upper) {
+                return Err(Error::InvalidLimits {
+                    joint,
+                    lower,
+                    upper,
+                });
+            }
+        }
+        if !self.tool.is_finite() {
+            return Err(Error::NonFiniteTransform { base: false });
+        }
+        if self.base.is_some_and(|b| !b.is_finite()) {
+            return Err(Error::NonFiniteTransform { base: true });
+        }
+        Ok(())
+    }
+
+    /// Checks that `P` is this model's parameter count.
+    pub fn check_count<const P: usize>(&self) -> Result<(), Error> {
+        let expected = self.param_count();
+        if expected == P {
+            Ok(())
+        } else {
+            Err(Error::ParamCountMismatch { expected, got: P })
+        }
+    }
+
+    /// The name of every entry of the parameter vector, in layout order (see [`crate::params`]).
+    pub fn layout<const P: usize>(&self) -> Result<[ParamId; P], Error> {
+        self.check_count::<P>()?;
+        let mut out = [ParamId::global(ParamKind::ToolX); P];
+        let mut k = 0;
+        for (i, j) in self.joints.iter().enumerate() {
+            let n = (i + 1) as u8;
+            for kind in [
+                ParamKind::A,
+                ParamKind::D,
+                ParamKind::Alpha,
+                ParamKind::Theta,
+            ] {
+                out[k] = ParamId::joint(kind, n);
+                k += 1;
+            }
+            if j.beta.is_some() {
+                out[k] = ParamId::joint(ParamKind::Beta, n);
+                k += 1;
+            }
+        }
+        for kind in ParamKind::TOOL {
+            out[k] = ParamId::global(kind);
+            k += 1;
+        }
+        if self.base.is_some() {
+            for kind in ParamKind::BASE {
+                out[k] = ParamId::global(kind);
+                k += 1;
+            }
+        }
+        Ok(out)
+    }
+
+    /// The parameter vector of this model (absolute values, mm and rad).
+    pub fn to_params<const P: usize>(&self) -> Result<SVector<f64, P>, Error> {
+        self.check_count::<P>()?;
+        let mut x = SVector::<f64, P>::zeros();
+        let mut k = 0;
+        for j in &self.joints {
+            for v in [j.a, j.d, j.alpha, j.theta] {
+                x[k] = v;
+                k += 1;
+            }
+            if let Some(b) = j.beta {
+                x[k] = b;
+                k += 1;
+            }
+        }
+        for t in 0..6 {
+            x[k] = self.tool.get(t);
+            k += 1;
+        }
+        if let Some(base) = &self.base {
+            for t in 0..6 {
+                x[k] = base.get(t);
+                k += 1;
+            }
+        }
+        Ok(x)
+    }
+
+    /// Overwrites this model's values with the parameter vector `x` (same layout).
+    ///
+    /// Joint kinds, limits, which joints have beta, whether there is a base, and the beta
+    /// placement are structure and stay. Nothing is changed if `x` is rejected.
+    pub fn set_params<const P: usize>(&mut self, x: &SVector<f64, P>) -> Result<(), Error> {
+        self.check_count::<P>()?;
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteParam { index });
+        }
+        let mut k = 0;
+        for j in &mut self.joints {
+            j.a = x[k];
+            j.d = x[k + 1];
+            j.alpha = x[k + 2];
+            j.theta = x[k + 3];
+            k += 4;
+            if j.beta.is_some() {
+                j.beta = Some(x[k]);
+                k += 1;
+            }
+        }
+        for t in 0..6 {
+            self.tool.set(t, x[k]);
+            k += 1;
+        }
+        if let Some(base) = &mut self.base {
+            for t in 0..6 {
+                base.set(t, x[k]);
+                k += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// A copy of this model carrying the parameter vector `x`.
+    pub fn with_params<const P: usize>(&self, x: &SVector<f64, P>) -> Result<Self, Error> {
+        let mut m = *self;
+        m.set_params(x)?;
+        Ok(m)
+    }
+
+    /// A `Display`able table of the model in edge units (mm, deg).
+    pub fn table(&self) -> MdhTable<'_, N> {
+        MdhTable { model: self }
+    }
+}
+
+/// The MDH table of a model, printed like the paper's Table 2 (mm and degrees).
+///
+/// Made by [`MdhModel::table`].
+pub struct MdhTable<'a, const N: usize> {
+    model: &'a MdhModel<N>,
+}
+
+impl<const N: usize> fmt::Display for MdhTable<'_, N> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let m = self.model;
+        writeln!(
+            f,
+            "joint  type   a_(i-1) [mm]      d_i [mm]  alpha_(i-1) [deg]  theta_i [deg]   beta_i [deg]   range"
+        )?;
+        for (i, j) in m.joints.iter().enumerate() {
+            let (kind, unit, scale) = match j.kind {
+                JointKind::Revolute => ("R", "deg", 180.0 / core::f64::consts::PI),
+                JointKind::Prismatic => ("P", "mm", 1.0),
+            };
+            write!(
+                f,
+                "{:>5}  {:<4} {:>14.6} {:>13.6} {:>18.6} {:>14.6} ",
+                i + 1,
+                kind,
+                j.a,
+                j.d,
+                j.alpha.to_degrees(),
+                j.theta.to_degrees()
+            )?;
+            match j.beta {
+                Some(b) => write!(f, "{:>14.6}", b.to_degrees())?,
+                None => write!(f, "{:>14}", "-")?,
+            }
+            writeln!(
+                f,
+                "   {:.6}..{:.6} {unit}",
+                j.limits[0] * scale,
+                j.limits[1] * scale
+            )?;
+        }
+        let t = &m.tool;
+        writeln!(
+            f,
+            "tool   x_t = {:.6} mm, y_t = {:.6} mm, z_t = {:.6} mm, rx_t = {:.6} deg, ry_t = {:.6} deg, rz_t = {:.6} deg",
+            t.xyz[0], t.xyz[1], t.xyz[2],
+            t.rpy[0].to_degrees(), t.rpy[1].to_degrees(), t.rpy[2].to_degrees()
+        )?;
+        match &m.base {
+            Some(b) => writeln!(
+                f,
+                "base   x = {:.6} mm, y = {:.6} mm, z = {:.6} mm, rx = {:.6} deg, ry = {:.6} deg, rz = {:.6} deg",
+                b.xyz[0], b.xyz[1], b.xyz[2],
+                b.rpy[0].to_degrees(), b.rpy[1].to_degrees(), b.rpy[2].to_degrees()
+            )?,
+            None => writeln!(f, "base   none (identity)")?,
+        }
+        write!(
+            f,
+            "beta placement: {}",
+            match m.beta_placement {
+                BetaPlacement::Paper => "paper eq. (1), Ry(beta_i) after Tz(d_i)",
+                BetaPlacement::Hayati => "Hayati, Ry(beta_i) between Tx(a_(i-1)) and Rz(theta_i)",
+            }
+        )
+    }
+}

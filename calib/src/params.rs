@@ -1,0 +1,322 @@
+//! Names, units and order of the entries of a parameter vector.
+//!
+//! # Layout
+//!
+//! A model with `N` joints has one parameter vector of length
+//! `P = 4 N + (number of beta) + 6 + (6 if the base transform is on)`, in this order:
+//!
+//! | block | entries (in order) | units |
+//! |---|---|---|
+//! | joint `i = 1..=N` | `a{i-1}`, `d{i}`, `alpha{i-1}`, `theta{i}`, then `beta{i}` if joint `i` has one | mm, mm, rad, rad, rad |
+//! | tool | `x_t`, `y_t`, `z_t`, `rx_t`, `ry_t`, `rz_t` | mm, mm, mm, rad, rad, rad |
+//! | base (optional) | `base_x`, `base_y`, `base_z`, `base_rx`, `base_ry`, `base_rz` | mm, mm, mm, rad, rad, rad |
+//!
+//! The entries are absolute values (not deviations): the nominal vector holds the nominal MDH
+//! table, an identified vector the calibrated one. `theta{i}` is the joint's constant offset
+//! added to the joint value `q_i`. Internally lengths are millimetres and angles radians;
+//! degrees appear only at the edges (tables, files, reports), through [`ParamId::to_display_unit`].
+
+use core::fmt;
+
+/// What a parameter is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ParamKind {
+    /// Link length `a_{i-1}` (mm), along the x axis of frame `i-1`.
+    A,
+    /// Link offset `d_i` (mm), along the z axis of joint `i`.
+    D,
+    /// Link twist `alpha_{i-1}` (rad), about the x axis of frame `i-1`.
+    Alpha,
+    /// Joint angle offset `theta_i` (rad), about the z axis of joint `i`.
+    Theta,
+    /// Hayati's tilt `beta_i` (rad), about a y axis (see [`BetaPlacement`](crate::BetaPlacement)).
+    Beta,
+    /// Tool translation along the flange x axis (mm).
+    ToolX,
+    /// Tool translation along the flange y axis (mm).
+    ToolY,
+    /// Tool translation along the flange z axis (mm).
+    ToolZ,
+    /// Tool roll about x (rad), URDF `rpy` convention.
+    ToolRx,
+    /// Tool pitch about y (rad), URDF `rpy` convention.
+    ToolRy,
+    /// Tool yaw about z (rad), URDF `rpy` convention.
+    ToolRz,
+    /// Base translation along the measurement frame's x axis (mm).
+    BaseX,
+    /// Base translation along the measurement frame's y axis (mm).
+    BaseY,
+    /// Base translation along the measurement frame's z axis (mm).
+    BaseZ,
+    /// Base roll about x (rad), URDF `rpy` convention.
+    BaseRx,
+    /// Base pitch about y (rad), URDF `rpy` convention.
+    BaseRy,
+    /// Base yaw about z (rad), URDF `rpy` convention.
+    BaseRz,
+}
+
+impl ParamKind {
+    /// `true` for angles (stored in rad), `false` for lengths (stored in mm).
+    pub const fn is_angle(self) -> bool {
+        matches!(
+            self,
+            ParamKind::Alpha
+                | ParamKind::Theta
+                | ParamKind::Beta
+                | ParamKind::ToolRx
+                | ParamKind::ToolRy
+                | ParamKind::ToolRz
+                | ParamKind::BaseRx
+                | ParamKind::BaseRy
+                | ParamKind::BaseRz
+        )
+    }
+
+    /// `true` for the four MDH entries and beta, which belong to a joint.
+    pub const fn is_joint(self) -> bool {
+        matches!(
+            self,
+            ParamKind::A | ParamKind::D | ParamKind::Alpha | ParamKind::Theta | ParamKind::Beta
+        )
+    }
+
+    /// `true` for the six tool entries.
+    pub const fn is_tool(self) -> bool {
+        matches!(
+            self,
+            ParamKind::ToolX
+                | ParamKind::ToolY
+                | ParamKind::ToolZ
+                | ParamKind::ToolRx
+                | ParamKind::ToolRy
+                | ParamKind::ToolRz
+        )
+    }
+
+    /// `true` for the six base entries.
+    pub const fn is_base(self) -> bool {
+        !self.is_joint() && !self.is_tool()
+    }
+
+    /// The tool kinds in layout order.
+    pub const TOOL: [ParamKind; 6] = [
+        ParamKind::ToolX,
+        ParamKind::ToolY,
+        ParamKind::ToolZ,
+        ParamKind::ToolRx,
+        ParamKind::ToolRy,
+        ParamKind::ToolRz,
+    ];
+
+    /// The base kinds in layout order.
+    pub const BASE: [ParamKind; 6] = [
+        ParamKind::BaseX,
+        ParamKind::BaseY,
+        ParamKind::BaseZ,
+        ParamKind::BaseRx,
+        ParamKind::BaseRy,
+        ParamKind::BaseRz,
+    ];
+}
+
+/// One entry of the layout: a kind and, for joint entries, the joint number.
+///
+/// `joint` is the 1-based number `i` of the joint the entry belongs to (`a_{i-1}` and
+/// `alpha_{i-1}` belong to joint `i`, as in the MDH row `i`); it is 0 for tool and base entries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ParamId {
+    /// What the entry is.
+    pub kind: ParamKind,
+    /// 1-based joint number for joint entries, 0 for tool and base entries.
+    pub joint: u8,
+}
+
+impl ParamId {
+    /// A joint entry of joint `joint` (1-based).
+    pub const fn joint(kind: ParamKind, joint: u8) -> Self {
+        ParamId { kind, joint }
+    }
+
+    /// A tool or base entry.
+    pub const fn global(kind: ParamKind) -> Self {
+        ParamId { kind, joint: 0 }
+    }
+
+    /// Unit of the stored value: `"mm"` or `"rad"`.
+    pub const fn unit(self) -> &'static str {
+        if self.kind.is_angle() {
+            "rad"
+        } else {
+            "mm"
+        }
+    }
+
+    /// Unit used at the edges (tables, files): `"mm"` or `"deg"`.
+    pub const fn display_unit(self) -> &'static str {
+        if self.kind.is_angle() {
+            "deg"
+        } else {
+            "mm"
+        }
+    }
+
+    /// Converts a stored value (mm or rad) to the display unit (mm or deg).
+    pub fn to_display_unit(self, value: f64) -> f64 {
+        if self.kind.is_angle() {
+            value.to_degrees()
+        } else {
+            value
+        }
+    }
+
+    /// Converts a value in the display unit (mm or deg) to the stored unit (mm or rad).
+    pub fn from_display_unit(self, value: f64) -> f64 {
+        if self.kind.is_angle() {
+            value.to_radians()
+        } else {
+            value
+        }
+    }
+
+    /// Parses a name as printed by `Display` (`"a0"`, `"theta6"`, `"beta3"`, `"z_t"`,
+    /// `"base_rx"`). Returns `None` for anything else.
+    pub fn parse(name: &str) -> Option<Self> {
+        let global = [
+            ("x_t", ParamKind::ToolX),
+            ("y_t", ParamKind::ToolY),
+            ("z_t", ParamKind::ToolZ),
+            ("rx_t", ParamKind::ToolRx),
+            ("ry_t", ParamKind::ToolRy),
+            ("rz_t", ParamKind::ToolRz),
+            ("base_x", ParamKind::BaseX),
+            ("base_y", ParamKind::BaseY),
+            ("base_z", ParamKind::BaseZ),
+            ("base_rx", ParamKind::BaseRx),
+            ("base_ry", ParamKind::BaseRy),
+            ("base_rz", ParamKind::BaseRz),
+        ];
+        if let Some(&(_, kind)) = global.iter().find(|(n, _)| *n == name) {
+            return Some(ParamId::global(kind));
+        }
+        let split = name.find(|c: char| c.is_ascii_digit())?;
+        let (prefix, digits) = name.split_at(split);
+        if digits.len() > 3 || !digits.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+        let n: u16 = digits.parse().ok()?;
+        let (kind, joint) = match prefix {
+            "a" => (ParamKind::A, n + 1),
+            "alpha" => (ParamKind::Alpha, n + 1),
+            "d" => (ParamKind::D, n),
+            "theta" => (ParamKind::Theta, n),
+            "beta" => (ParamKind::Beta, n),
+            _ => return None,
+        };
+        if joint == 0 || joint > u16::from(u8::MAX) {
+            return None;
+        }
+        Some(ParamId::joint(kind, joint as u8))
+    }
+}
+
+impl fmt::Display for ParamId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let i = self.joint;
+        let prev = i.saturating_sub(1);
+        // `pad` so that width and alignment flags work in tables.
+        let mut buf = NameBuf::default();
+        {
+            use core::fmt::Write as _;
+            let w = &mut buf;
+            match self.kind {
+                ParamKind::A => write!(w, "a{prev}"),
+                ParamKind::D => write!(w, "d{i}"),
+                ParamKind::Alpha => write!(w, "alpha{prev}"),
+                ParamKind::Theta => write!(w, "theta{i}"),
+                ParamKind::Beta => write!(w, "beta{i}"),
+                ParamKind::ToolX => w.write_str("x_t"),
+                ParamKind::ToolY => w.write_str("y_t"),
+                ParamKind::ToolZ => w.write_str("z_t"),
+                ParamKind::ToolRx => w.write_str("rx_t"),
+                ParamKind::ToolRy => w.write_str("ry_t"),
+                ParamKind::ToolRz => w.write_str("rz_t"),
+                ParamKind::BaseX => w.write_str("base_x"),
+                ParamKind::BaseY => w.write_str("base_y"),
+                ParamKind::BaseZ => w.write_str("base_z"),
+                ParamKind::BaseRx => w.write_str("base_rx"),
+                ParamKind::BaseRy => w.write_str("base_ry"),
+                ParamKind::BaseRz => w.write_str("base_rz"),
+            }?;
+        }
+        f.pad(buf.as_str())
+    }
+}
+
+/// A name on the stack (the longest name, `alpha254`, has 8 bytes).
+#[derive(Default)]
+struct NameBuf {
+    bytes: [u8; 16],
+    len: usize,
+}
+
+impl NameBuf {
+    fn as_str(&self) -> &str {
+        // Only `write_str` fills the buffer, with whole `&str`s.
+        core::str::from_utf8(&self.bytes[..self.len]).unwrap_or("?")
+    }
+}
+
+impl fmt::Write for NameBuf {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        let end = self.len + s.len();
+        if end > self.bytes.len() {
+            return Err(fmt::Error);
+        }
+        self.bytes[self.len..end].copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
+}
+
+#[cfg(all(test, feature = "alloc"))]
+mod tests {
+    extern crate alloc;
+    use super::*;
+    use alloc::format;
+
+    #[test]
+    fn names_round_trip() {
+        let ids = [
+            ParamId::joint(ParamKind::A, 1),
+            ParamId::joint(ParamKind::D, 1),
+            ParamId::joint(ParamKind::Alpha, 5),
+            ParamId::joint(ParamKind::Theta, 6),
+            ParamId::joint(ParamKind::Beta, 3),
+            ParamId::global(ParamKind::ToolZ),
+            ParamId::global(ParamKind::BaseRy),
+        ];
+        let names = ["a0", "d1", "alpha4", "theta6", "beta3", "z_t", "base_ry"];
+        for (id, name) in ids.iter().zip(names) {
+            assert_eq!(format!("{id}"), name);
+            assert_eq!(ParamId::parse(name), Some(*id));
+        }
+        assert_eq!(format!("[{:>7}]", ids[0]), "[     a0]");
+        for bad in ["", "a", "q1", "d0", "theta", "alpha1x", "x_t2", "d9999"] {
+            assert_eq!(ParamId::parse(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn units() {
+        let alpha = ParamId::joint(ParamKind::Alpha, 2);
+        assert_eq!(alpha.unit(), "rad");
+        assert_eq!(alpha.display_unit(), "deg");
+        assert!((alpha.to_display_unit(core::f64::consts::FRAC_PI_2) - 90.0).abs() < 1e-12);
+        assert!((alpha.from_display_unit(90.0) - core::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        let d = ParamId::joint(ParamKind::D, 2);
+        assert_eq!(d.unit(), "mm");
+        assert_eq!(d.to_display_unit(3.5), 3.5);
+    }
+}

@@ -1,0 +1,1 @@
+//! Workspace-level integration tests of calib; the tests live in `tests/`.

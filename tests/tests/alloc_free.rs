@@ -1,0 +1,72 @@
+//! The hot paths allocate nothing: a counting global allocator watches this thread.
+
+use crate::common::*;
+use calib::rng::Rng;
+use calib::{Kinematics, MdhChain};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+#[allow(unsafe_code)]
+// SAFETY: forwards to the system allocator; only counts calls made on this thread.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made on this thread while running `f`.
+pub(crate) fn allocations_in<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = ALLOCATIONS.with(Cell::get);
+    let r = f();
+    (ALLOCATIONS.with(Cell::get) - before, r)
+}
+
+#[test]
+fn counter_sees_allocations() {
+    let (n, v) = allocations_in(|| vec![1u8; 64]);
+    assert!(n >= 1 && v.len() == 64);
+}
+
+#[test]
+fn kinematics_and_jacobians_allocate_nothing() {
+    let mut chain = MdhChain::<6, 38>::new(zu18().with_base(some_base())).unwrap();
+    let x = perturbed(&chain, 5, 1.0);
+    let mut rng = Rng::seed_from_u64(5);
+    let limits = chain.joint_limits();
+    let qs: Vec<_> = (0..100).map(|_| random_q(&mut rng, &limits)).collect();
+    let (n, acc) = allocations_in(|| {
+        chain.set_params(&x).unwrap();
+        let mut acc = 0.0;
+        for q in &qs {
+            acc += chain.position(q).x;
+            acc += chain.pose(q).translation.x;
+            acc += chain.pose_quat(q).translation.x;
+            acc += chain.frames(q).1.translation.x;
+            acc += chain.position_jacobian(q).1[(0, 3)];
+            acc += chain.pose_jacobian(q).1[(4, 3)];
+        }
+        acc
+    });
+    assert!(acc.is_finite());
+    assert_eq!(n, 0, "hot paths allocated {n} times");
+}

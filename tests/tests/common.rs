@@ -1,0 +1,102 @@
+//! Shared test models and helpers.
+
+use calib::rng::Rng;
+use calib::{BetaPlacement, JointVector, Kinematics, MdhJoint, MdhModel, ParamVector, Pose6};
+use nalgebra::{Matrix4, Rotation3, Vector3};
+
+/// The ZU18 of the paper's Table 2 with tool z = 15 mm (32 parameters).
+pub(crate) fn zu18() -> MdhModel<6> {
+    robots::jaka_zu18_paper()
+}
+
+/// A 4-joint arm with a prismatic joint, beta on a parallel pair and a tool off the last axis.
+/// Parameters: 4 * 4 + 1 (beta) + 6 = 23 (29 with a base).
+pub(crate) fn with_prismatic() -> MdhModel<4> {
+    MdhModel::new(
+        [
+            MdhJoint::revolute_deg(0.0, 300.0, 0.0, 0.0, None, [-170.0, 170.0]),
+            MdhJoint::prismatic_deg(50.0, 100.0, 90.0, 0.0, None, [0.0, 400.0]),
+            MdhJoint::revolute_deg(200.0, 0.0, -90.0, 10.0, None, [-120.0, 120.0]),
+            MdhJoint::revolute_deg(250.0, 20.0, 0.0, 0.0, Some(0.0), [-150.0, 150.0]),
+        ],
+        Pose6 {
+            xyz: [30.0, -10.0, 60.0],
+            rpy: [0.1, -0.2, 0.3],
+        },
+    )
+}
+
+/// A base transform far from identity (mm, rad).
+pub(crate) fn some_base() -> Pose6 {
+    Pose6 {
+        xyz: [1500.0, -700.0, 250.0],
+        rpy: [0.3, -0.5, 2.0],
+    }
+}
+
+/// Seeded perturbation of every parameter: lengths +-0.5 mm, angles +-0.1 deg... times `scale`,
+/// beta set visibly non-zero.
+pub(crate) fn perturbed<const N: usize, const P: usize>(
+    chain: &impl Kinematics<N, P>,
+    seed: u64,
+    scale: f64,
+) -> ParamVector<P> {
+    let mut rng = Rng::seed_from_u64(seed);
+    let mut x = chain.params();
+    for (k, id) in chain.layout().iter().enumerate() {
+        let size = if id.kind.is_angle() {
+            0.1f64.to_radians()
+        } else {
+            0.5
+        };
+        x[k] += scale * rng.uniform(-size, size);
+        if id.kind == calib::ParamKind::Beta {
+            x[k] += 0.02;
+        }
+    }
+    x
+}
+
+/// Seeded configuration inside the joint limits.
+pub(crate) fn random_q<const N: usize>(rng: &mut Rng, limits: &[[f64; 2]; N]) -> JointVector<N> {
+    JointVector::<N>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]))
+}
+
+fn rx(a: f64) -> Matrix4<f64> {
+    Rotation3::from_axis_angle(&Vector3::x_axis(), a).to_homogeneous()
+}
+fn ry(a: f64) -> Matrix4<f64> {
+    Rotation3::from_axis_angle(&Vector3::y_axis(), a).to_homogeneous()
+}
+fn rz(a: f64) -> Matrix4<f64> {
+    Rotation3::from_axis_angle(&Vector3::z_axis(), a).to_homogeneous()
+}
+fn tr(x: f64, y: f64, z: f64) -> Matrix4<f64> {
+    Matrix4::new_translation(&Vector3::new(x, y, z))
+}
+fn pose6(p: &Pose6) -> Matrix4<f64> {
+    tr(p.xyz[0], p.xyz[1], p.xyz[2])
+        * Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]).to_homogeneous()
+}
+
+/// Independent reference: the plain product of 4x4 homogeneous matrices, with `std` trig.
+pub(crate) fn reference_pose<const N: usize>(m: &MdhModel<N>, q: &JointVector<N>) -> Matrix4<f64> {
+    let mut t = m.base.as_ref().map(pose6).unwrap_or_else(Matrix4::identity);
+    for (i, j) in m.joints.iter().enumerate() {
+        let (theta, d) = match j.kind {
+            calib::JointKind::Revolute => (j.theta + q[i], j.d),
+            calib::JointKind::Prismatic => (j.theta, j.d + q[i]),
+        };
+        let beta = j.beta.map(ry).unwrap_or_else(Matrix4::identity);
+        let link = match m.beta_placement {
+            BetaPlacement::Paper => {
+                rx(j.alpha) * tr(j.a, 0.0, 0.0) * rz(theta) * tr(0.0, 0.0, d) * beta
+            }
+            BetaPlacement::Hayati => {
+                rx(j.alpha) * tr(j.a, 0.0, 0.0) * beta * rz(theta) * tr(0.0, 0.0, d)
+            }
+        };
+        t *= link;
+    }
+    t * pose6(&m.tool)
+}
