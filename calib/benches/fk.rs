@@ -4,10 +4,11 @@
 //! with the machine they were measured on.
 
 use calib::Kinematics;
+use core::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
-use std::hint::black_box;
 
-#[path = "zu18.rs"]
+#[path = "support/zu18.rs"]
+#[allow(dead_code)]
 mod zu18;
 
 fn fk(c: &mut Criterion) {

@@ -6,7 +6,7 @@ use nalgebra::{
 
 use crate::model::{BetaPlacement, JointKind, MdhModel, Pose6};
 use crate::params::ParamId;
-use crate::trig::sin_cos;
+use crate::trig::{sin_cos, sin_cos_array};
 use crate::Error;
 
 /// Joint values `q` (rad for revolute joints, mm for prismatic ones), joint 1 first.
@@ -112,7 +112,8 @@ impl Frame {
     /// A point given in this frame, expressed in the parent frame.
     #[inline(always)]
     fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        self.o + self.x * v.x + self.y * v.y + self.z * v.z
+        // Two independent halves: a shorter dependency chain than a left-to-right sum.
+        (self.o + self.x * v.x) + (self.y * v.y + self.z * v.z)
     }
 
     /// `self * other`.
@@ -217,6 +218,12 @@ pub struct MdhChain<const N: usize, const P: usize> {
     tool_axes: [Vector3<f64>; 3],
     base: Frame,
     base_axes: [Vector3<f64>; 3],
+    /// Constant transforms between the joint motions, for [`Kinematics::position`]: segment
+    /// `j` is `base * A_0` for `j = 0` and `B_{j-1} * A_j` after that, where each link is
+    /// `A_j * motion_j(q_j) * B_j` (see `MdhChain::refresh`).
+    segments: [Frame; N],
+    /// The tool point in the frame right after the last joint motion: `B_{N-1} * tool`.
+    tip: Vector3<f64>,
     hayati: bool,
     has_base: bool,
     tool_start: usize,
@@ -251,6 +258,8 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
             tool_axes: [Vector3::zeros(); 3],
             base: Frame::IDENTITY,
             base_axes: [Vector3::zeros(); 3],
+            segments: [Frame::IDENTITY; N],
+            tip: Vector3::zeros(),
             hayati: model.beta_placement == BetaPlacement::Hayati,
             has_base: model.base.is_some(),
             tool_start: 0,
@@ -260,6 +269,13 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
     }
 
     /// Rebuilds the cached link data from `self.model`.
+    ///
+    /// Each link is split as `T_j = A_j * motion_j(q_j) * B_j` with constant `A_j`, `B_j`:
+    /// revolute: `A = Rx(alpha) Tx(a) [Ry(beta) Hayati]`, `motion = Rz(theta + q)`,
+    /// `B = Tz(d) [Ry(beta) paper]`; prismatic: `A = Rx(alpha) Tx(a) [Ry(beta) Hayati] Rz(theta)
+    /// Tz(d)`, `motion = Tz(q)`, `B = [Ry(beta) paper]`. Neighbouring constants are multiplied
+    /// once here, so that the position kernel applies one rotation and one rigid transform per
+    /// joint.
     fn refresh(&mut self) {
         let mut start = 0;
         for (link, j) in self.links.iter_mut().zip(&self.model.joints) {
@@ -288,6 +304,29 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
             Some(b) => Frame::from_pose6(b),
             None => (Frame::IDENTITY, [Vector3::zeros(); 3]),
         };
+        let mut before = self.base; // B_{j-1}, or the base for j = 0
+        for j in 0..N {
+            let l = self.links[j];
+            let mut a = Frame::IDENTITY;
+            a.rot_x(l.ca, l.sa);
+            a.o += a.x * l.a;
+            if l.has_beta && self.hayati {
+                a.rot_y(l.cb, l.sb);
+            }
+            let mut b = Frame::IDENTITY;
+            if l.prismatic {
+                a.rot_z(l.ct, l.st);
+                a.o += a.z * l.d;
+            } else {
+                b.o.z = l.d;
+            }
+            if l.has_beta && !self.hayati {
+                b.rot_y(l.cb, l.sb);
+            }
+            self.segments[j] = before.compose(&a);
+            before = b;
+        }
+        self.tip = before.apply(&self.tool.o);
     }
 
     /// The model at the current parameter vector.
@@ -295,18 +334,15 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
         &self.model
     }
 
-    /// cos and sin of the joint angle of every link at `q`.
+    /// sin and cos of the joint angle of every link at `q` (`theta_j + q_j`, or the constant
+    /// `theta_j` of a prismatic joint).
     #[inline(always)]
-    fn joint_trig(&self, q: &JointVector<N>) -> [(f64, f64); N] {
-        core::array::from_fn(|i| {
-            let l = &self.links[i];
-            if l.prismatic {
-                (l.ct, l.st)
-            } else {
-                let (s, c) = sin_cos(l.theta + q[i]);
-                (c, s)
-            }
-        })
+    fn joint_trig(&self, q: &JointVector<N>) -> ([f64; N], [f64; N]) {
+        let mut angles = [0.0; N];
+        for (j, l) in self.links.iter().enumerate() {
+            angles[j] = if l.prismatic { l.theta } else { l.theta + q[j] };
+        }
+        sin_cos_array(&angles)
     }
 
     /// Link offset of link `i` at `q`.
@@ -328,7 +364,7 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
         q: &JointVector<N>,
         mut visit: impl FnMut(usize, &LinkAxes, &Frame),
     ) -> Frame {
-        let trig = self.joint_trig(q);
+        let (sin, cos) = self.joint_trig(q);
         let mut f = self.base;
         for (i, l) in self.links.iter().enumerate() {
             let mut ax = LinkAxes::ZERO;
@@ -341,8 +377,7 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
                 ax.o_beta = f.o;
                 f.rot_y(l.cb, l.sb);
             }
-            let (ct, st) = trig[i];
-            f.rot_z(ct, st);
+            f.rot_z(cos[i], sin[i]);
             ax.z = f.z;
             ax.o_z = f.o;
             f.o += f.z * self.offset(i, q);
@@ -471,27 +506,22 @@ impl<const N: usize, const P: usize> Kinematics<N, P> for MdhChain<N, P> {
         core::array::from_fn(|i| self.model.joints[i].limits)
     }
 
-    /// Runs from the tool point back to the base applying each link to a vector: no rotation
-    /// matrix products, one `sin_cos` per revolute joint.
+    /// Runs from the tool point back to the base applying each joint motion and each constant
+    /// segment to a vector: no rotation matrix products, one `sin_cos` per revolute joint.
     #[inline]
     fn position(&self, q: &JointVector<N>) -> Vector3<f64> {
-        let trig = self.joint_trig(q);
-        let mut v = self.tool.o;
-        for i in (0..N).rev() {
-            let l = &self.links[i];
-            if l.has_beta && !self.hayati {
-                v = Vector3::new(l.cb * v.x + l.sb * v.z, v.y, l.cb * v.z - l.sb * v.x);
+        let (sin, cos) = self.joint_trig(q);
+        let mut v = self.tip;
+        for j in (0..N).rev() {
+            if self.links[j].prismatic {
+                v.z += q[j];
+            } else {
+                let (c, s) = (cos[j], sin[j]);
+                v = Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z);
             }
-            v.z += self.offset(i, q);
-            let (ct, st) = trig[i];
-            v = Vector3::new(ct * v.x - st * v.y, st * v.x + ct * v.y, v.z);
-            if l.has_beta && self.hayati {
-                v = Vector3::new(l.cb * v.x + l.sb * v.z, v.y, l.cb * v.z - l.sb * v.x);
-            }
-            v.x += l.a;
-            v = Vector3::new(v.x, l.ca * v.y - l.sa * v.z, l.sa * v.y + l.ca * v.z);
+            v = self.segments[j].apply(&v);
         }
-        self.base.apply(&v)
+        v
     }
 
     fn pose(&self, q: &JointVector<N>) -> IsometryMatrix3<f64> {

@@ -209,8 +209,8 @@ impl<const N: usize> MdhModel<N> {
                 return Err(Error::NonFiniteJoint { joint });
             }
             let [lower, upper] = j.limits;
-            // NaN fails `<=`; infinite limits are allowed (an unlimited continuous joint).
-            if !(lower <= upper) {
+            // Infinite limits are allowed (an unlimited continuous joint); NaN is not.
+            if lower.is_nan() || upper.is_nan() || lower > upper {
                 return Err(Error::InvalidLimits {
                     joint,
                     lower,

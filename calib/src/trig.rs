@@ -10,6 +10,9 @@
 //! of the exact value, so the test bounds their difference by 2 ulp); larger, infinite and NaN
 //! arguments are passed to `libm` unchanged.
 
+// The constants are fdlibm's published values, kept digit for digit.
+#![allow(clippy::excessive_precision)]
+
 /// `2 / pi`.
 const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
 /// `pi / 2` split in three parts (Cody-Waite); the first two have 33 significant bits, so
@@ -35,32 +38,86 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// Sine and cosine of `x` (radians), `(sin x, cos x)`.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // `!(a < b)` also sends NaN to the slow path.
-    if !(x.abs() < 1.0e5) {
+    if x.is_nan() || x.abs() >= REDUCTION_LIMIT {
         return (libm::sin(x), libm::cos(x));
     }
-    let k = round_half_even(x * FRAC_2_PI);
+    kernel(x)
+}
+
+/// Sines and cosines of all entries of `x` (radians): `(sin, cos)` arrays.
+///
+/// The same results as [`sin_cos`] entry by entry; written without branches so that the
+/// compiler can evaluate several entries at once in vector registers.
+#[inline]
+pub fn sin_cos_array<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut sin = [0.0; N];
+    let mut cos = [0.0; N];
+    if x.iter().all(|v| v.abs() < REDUCTION_LIMIT) {
+        // Stage by stage over the whole array: each loop is a plain element-wise operation
+        // that the compiler turns into vector instructions.
+        const MAGIC: f64 = 6_755_399_441_055_744.0;
+        let mut r = [0.0; N];
+        let mut quadrant = [0u64; N];
+        for i in 0..N {
+            let shifted = x[i] * FRAC_2_PI + MAGIC;
+            quadrant[i] = shifted.to_bits();
+            let k = shifted - MAGIC;
+            r[i] = ((x[i] - k * P1) - k * P2) - k * P3;
+        }
+        for i in 0..N {
+            let (s, c) = polynomials(r[i]);
+            (sin[i], cos[i]) = select_quadrant(s, c, quadrant[i]);
+        }
+    } else {
+        for i in 0..N {
+            (sin[i], cos[i]) = sin_cos(x[i]);
+        }
+    }
+    (sin, cos)
+}
+
+/// Arguments below this magnitude take the fast reduction.
+const REDUCTION_LIMIT: f64 = 1.0e5;
+
+/// Branch-free reduction and polynomials for `|x| < REDUCTION_LIMIT`.
+#[inline(always)]
+fn kernel(x: f64) -> (f64, f64) {
+    // Round x * 2/pi to the nearest integer k with the 1.5 * 2^52 trick: the sum's low
+    // mantissa bits hold k in two's complement, so the quadrant needs no float-to-int cast.
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let shifted = x * FRAC_2_PI + MAGIC;
+    let k = shifted - MAGIC;
     let r = ((x - k * P1) - k * P2) - k * P3;
+    let (s, c) = polynomials(r);
+    select_quadrant(s, c, shifted.to_bits())
+}
+
+/// sin and cos of the reduced argument `|r| <= pi/4`.
+#[inline(always)]
+fn polynomials(r: f64) -> (f64, f64) {
     let z = r * r;
     let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c =
         w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
-    // |k| < 2^17 here, so the cast is exact.
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    (s, c)
 }
 
-/// Round to nearest integer without `std` (`|x| < 2^51` here).
+/// Odd quadrants swap sine and cosine; quadrants 2, 3 negate the sine, 1, 2 the cosine.
+/// Done on the bits so that it stays exact and branch-free.
 #[inline(always)]
-fn round_half_even(x: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    (x + MAGIC) - MAGIC
+fn select_quadrant(s: f64, c: f64, quadrant: u64) -> (f64, f64) {
+    let swap = 0u64.wrapping_sub(quadrant & 1);
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let sin = (sb & !swap) | (cb & swap);
+    let cos = (cb & !swap) | (sb & swap);
+    let sin_sign = (quadrant & 2) << 62;
+    let cos_sign = (quadrant.wrapping_add(1) & 2) << 62;
+    (
+        f64::from_bits(sin ^ sin_sign),
+        f64::from_bits(cos ^ cos_sign),
+    )
 }
 
 #[cfg(test)]
@@ -109,5 +166,31 @@ mod tests {
         assert_eq!((s, c), (libm::sin(1.0e9), libm::cos(1.0e9)));
         let (s, c) = sin_cos(core::f64::consts::FRAC_PI_2);
         assert!((s - 1.0).abs() <= f64::EPSILON && c.abs() < 1e-16);
+        // Exact signs in every quadrant, including negative arguments.
+        for (x, sin_pos, cos_pos) in [
+            (0.3, true, true),
+            (2.0, true, false),
+            (3.5, false, false),
+            (5.5, false, true),
+        ] {
+            for sign in [1.0, -1.0] {
+                let (s, c) = sin_cos(sign * x);
+                assert_eq!(s > 0.0, if sign > 0.0 { sin_pos } else { !sin_pos }, "{x}");
+                assert_eq!(c > 0.0, cos_pos, "{x}");
+            }
+        }
+    }
+
+    #[test]
+    fn array_form_equals_scalar() {
+        let x = [0.1, -7.0, 2.5e4, 3.0, -0.0, 1.0e6];
+        let (s, c) = sin_cos_array(&x);
+        for i in 0..x.len() {
+            assert_eq!((s[i], c[i]), sin_cos(x[i]));
+        }
+        let y = [1.0, f64::NAN];
+        let (s, _) = sin_cos_array(&y);
+        assert_eq!(s[0], sin_cos(1.0).0);
+        assert!(s[1].is_nan());
     }
 }

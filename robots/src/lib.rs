@@ -13,7 +13,7 @@ pub const JAKA_ZU18_PAPER_P: usize = 32;
 /// The JAKA ZU18 exactly as Table 2 of the adaptive-ridge calibration paper, with the paper's
 /// tool (`z_t = 15` mm) and its beta placement ([`BetaPlacement::Paper`]).
 ///
-/// | joint | a_(i-1) [mm] | d_i [mm] | alpha_(i-1) [deg] | theta_i [deg] | beta_i [deg] | range [deg] |
+/// | joint | a_(i-1) (mm) | d_i (mm) | alpha_(i-1) (deg) | theta_i (deg) | beta_i (deg) | range (deg) |
 /// |---|---|---|---|---|---|---|
 /// | 1 | 0 | 142.65 | 0 | 0 | - | -360..360 |
 /// | 2 | 0 | -181.65 | 90 | 0 | - | -85..265 |

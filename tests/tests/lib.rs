@@ -1,5 +1,8 @@
 //! Workspace-level integration tests of calib: one binary, one module per subject.
 
+// A std test binary: the no_std import lints of the workspace are for the library crates.
+#![allow(clippy::std_instead_of_core, clippy::alloc_instead_of_core)]
+
 mod alloc_free;
 mod common;
 mod jacobian;

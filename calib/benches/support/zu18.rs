@@ -3,7 +3,7 @@
 use calib::rng::Rng;
 use calib::{JointVector, Kinematics, MdhChain, MdhJoint, MdhModel, Pose6};
 
-pub fn chain() -> MdhChain<6, 32> {
+pub(crate) fn chain() -> MdhChain<6, 32> {
     let r = |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
     let model = MdhModel::new(
         [
@@ -32,7 +32,7 @@ pub fn chain() -> MdhChain<6, 32> {
     chain
 }
 
-pub fn configurations(n: usize) -> Vec<JointVector<6>> {
+pub(crate) fn configurations(n: usize) -> Vec<JointVector<6>> {
     let mut rng = Rng::seed_from_u64(7);
     let limits = chain().joint_limits();
     (0..n)
