@@ -50,6 +50,110 @@ pub trait Kinematics<const N: usize, const P: usize> {
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>);
 }
 
+/// The shape of a chain that does not change with its parameter values: which joints are
+/// prismatic, which have a beta, where beta goes, and whether there is a base transform.
+///
+/// The kernels of [`MdhChain`] branch on these answers. [`RuntimeStructure`] reads them from a
+/// model at run time; the `robot!` macro implements this trait with constant answers, so that
+/// after inlining the compiler removes every branch and emits straight-line code for that
+/// robot from the same kernels.
+pub trait Structure<const N: usize>: Copy + core::fmt::Debug {
+    /// Joint `j` (0-based) is prismatic.
+    fn prismatic(&self, j: usize) -> bool;
+    /// Joint `j` (0-based) has a beta parameter.
+    fn has_beta(&self, j: usize) -> bool;
+    /// Beta is in Hayati's placement ([`BetaPlacement::Hayati`]).
+    fn hayati(&self) -> bool;
+    /// The model has a base transform (6 parameters).
+    fn has_base(&self) -> bool;
+
+    /// `true` if `model` has this shape.
+    fn matches(&self, model: &MdhModel<N>) -> bool {
+        let r = RuntimeStructure::of(model);
+        (0..N).all(|j| r.prismatic(j) == self.prismatic(j) && r.has_beta(j) == self.has_beta(j))
+            && r.hayati() == self.hayati()
+            && r.has_base() == self.has_base()
+    }
+}
+
+/// The [`Structure`] of a model read at run time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RuntimeStructure<const N: usize> {
+    prismatic: [bool; N],
+    beta: [bool; N],
+    hayati: bool,
+    base: bool,
+}
+
+impl<const N: usize> RuntimeStructure<N> {
+    /// The shape of `model`.
+    pub fn of(model: &MdhModel<N>) -> Self {
+        RuntimeStructure {
+            prismatic: core::array::from_fn(|j| model.joints[j].kind == JointKind::Prismatic),
+            beta: core::array::from_fn(|j| model.joints[j].beta.is_some()),
+            hayati: model.beta_placement == BetaPlacement::Hayati,
+            base: model.base.is_some(),
+        }
+    }
+}
+
+impl<const N: usize> Structure<N> for RuntimeStructure<N> {
+    #[inline(always)]
+    fn prismatic(&self, j: usize) -> bool {
+        self.prismatic[j]
+    }
+    #[inline(always)]
+    fn has_beta(&self, j: usize) -> bool {
+        self.beta[j]
+    }
+    #[inline(always)]
+    fn hayati(&self) -> bool {
+        self.hayati
+    }
+    #[inline(always)]
+    fn has_base(&self) -> bool {
+        self.base
+    }
+}
+
+/// A [`Structure`] fixed at compile time by const parameters, for generated robot types.
+///
+/// Bit `j` of `PRISMATIC` says joint `j` (0-based) is prismatic, bit `j` of `BETA` that it has a
+/// beta. The answers are constants, so kernels built on this structure have no branches left.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ConstStructure<
+    const PRISMATIC: u32,
+    const BETA: u32,
+    const HAYATI: bool,
+    const BASE: bool,
+>;
+
+impl<
+        const N: usize,
+        const PRISMATIC: u32,
+        const BETA: u32,
+        const HAYATI: bool,
+        const BASE: bool,
+    > Structure<N> for ConstStructure<PRISMATIC, BETA, HAYATI, BASE>
+{
+    #[inline(always)]
+    fn prismatic(&self, j: usize) -> bool {
+        j < 32 && (PRISMATIC >> j) & 1 == 1
+    }
+    #[inline(always)]
+    fn has_beta(&self, j: usize) -> bool {
+        j < 32 && (BETA >> j) & 1 == 1
+    }
+    #[inline(always)]
+    fn hayati(&self) -> bool {
+        HAYATI
+    }
+    #[inline(always)]
+    fn has_base(&self) -> bool {
+        BASE
+    }
+}
+
 /// A rigid transform as rotation columns and origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Frame {
@@ -149,8 +253,6 @@ struct Link {
     /// cos/sin of beta (1, 0 when the joint has none).
     cb: f64,
     sb: f64,
-    prismatic: bool,
-    has_beta: bool,
     /// Index of this joint's `a` in the parameter vector.
     start: usize,
 }
@@ -209,7 +311,7 @@ impl LinkAxes {
 /// # Ok::<(), calib::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug)]
-pub struct MdhChain<const N: usize, const P: usize> {
+pub struct MdhChain<const N: usize, const P: usize, S: Structure<N> = RuntimeStructure<N>> {
     model: MdhModel<N>,
     layout: [ParamId; P],
     links: [Link; N],
@@ -224,8 +326,7 @@ pub struct MdhChain<const N: usize, const P: usize> {
     segments: [Frame; N],
     /// The tool point in the frame right after the last joint motion: `B_{N-1} * tool`.
     tip: Vector3<f64>,
-    hayati: bool,
-    has_base: bool,
+    structure: S,
     tool_start: usize,
 }
 
@@ -235,8 +336,32 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
     /// Fails with [`Error::ParamCountMismatch`] when `P` is not `model.param_count()`, and
     /// with the errors of [`MdhModel::validate`] on NaN, infinite values or bad limits.
     pub fn new(model: MdhModel<N>) -> Result<Self, Error> {
+        Self::with_structure(model, RuntimeStructure::of(&model))
+    }
+}
+
+impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
+    /// Prepares the kinematics of `model` with a structure known in advance (how the `robot!`
+    /// macro builds its specialised kernels).
+    ///
+    /// Fails like [`MdhChain::new`], and with [`Error::StructureMismatch`] when `model` does
+    /// not have the shape `structure` describes.
+    pub fn with_structure(model: MdhModel<N>, structure: S) -> Result<Self, Error> {
         model.validate()?;
-        let layout = model.layout::<P>()?;
+        if !structure.matches(&model) {
+            return Err(Error::StructureMismatch);
+        }
+        model.check_count::<P>()?;
+        Ok(Self::new_unchecked(model, structure))
+    }
+
+    /// [`with_structure`](Self::with_structure) without the checks, for models checked
+    /// before (the `robot!` macro checks its model at compile time).
+    ///
+    /// The caller guarantees that `P` is `model.param_count()`, that every value is finite and
+    /// that `structure` matches `model`. If not, results are meaningless, but nothing panics.
+    pub fn new_unchecked(model: MdhModel<N>, structure: S) -> Self {
+        let layout = model.layout_unchecked::<P>();
         let mut chain = MdhChain {
             model,
             layout,
@@ -250,8 +375,6 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
                 st: 0.0,
                 cb: 1.0,
                 sb: 0.0,
-                prismatic: false,
-                has_beta: false,
                 start: 0,
             }; N],
             tool: Frame::IDENTITY,
@@ -260,12 +383,11 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
             base_axes: [Vector3::zeros(); 3],
             segments: [Frame::IDENTITY; N],
             tip: Vector3::zeros(),
-            hayati: model.beta_placement == BetaPlacement::Hayati,
-            has_base: model.base.is_some(),
+            structure,
             tool_start: 0,
         };
         chain.refresh();
-        Ok(chain)
+        chain
     }
 
     /// Rebuilds the cached link data from `self.model`.
@@ -292,8 +414,6 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
                 st,
                 cb,
                 sb,
-                prismatic: j.kind == JointKind::Prismatic,
-                has_beta: j.beta.is_some(),
                 start,
             };
             start += j.param_count();
@@ -304,23 +424,24 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
             Some(b) => Frame::from_pose6(b),
             None => (Frame::IDENTITY, [Vector3::zeros(); 3]),
         };
+        let st = self.structure;
         let mut before = self.base; // B_{j-1}, or the base for j = 0
         for j in 0..N {
             let l = self.links[j];
             let mut a = Frame::IDENTITY;
             a.rot_x(l.ca, l.sa);
             a.o += a.x * l.a;
-            if l.has_beta && self.hayati {
+            if st.has_beta(j) && st.hayati() {
                 a.rot_y(l.cb, l.sb);
             }
             let mut b = Frame::IDENTITY;
-            if l.prismatic {
+            if st.prismatic(j) {
                 a.rot_z(l.ct, l.st);
                 a.o += a.z * l.d;
             } else {
                 b.o.z = l.d;
             }
-            if l.has_beta && !self.hayati {
+            if st.has_beta(j) && !st.hayati() {
                 b.rot_y(l.cb, l.sb);
             }
             self.segments[j] = before.compose(&a);
@@ -340,7 +461,11 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
     fn joint_trig(&self, q: &JointVector<N>) -> ([f64; N], [f64; N]) {
         let mut angles = [0.0; N];
         for (j, l) in self.links.iter().enumerate() {
-            angles[j] = if l.prismatic { l.theta } else { l.theta + q[j] };
+            angles[j] = if self.structure.prismatic(j) {
+                l.theta
+            } else {
+                l.theta + q[j]
+            };
         }
         sin_cos_array(&angles)
     }
@@ -349,7 +474,7 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
     #[inline(always)]
     fn offset(&self, i: usize, q: &JointVector<N>) -> f64 {
         let l = &self.links[i];
-        if l.prismatic {
+        if self.structure.prismatic(i) {
             l.d + q[i]
         } else {
             l.d
@@ -372,7 +497,7 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
             ax.o_prev = f.o;
             f.rot_x(l.ca, l.sa);
             f.o += f.x * l.a;
-            if l.has_beta && self.hayati {
+            if self.structure.has_beta(i) && self.structure.hayati() {
                 ax.y_beta = f.y;
                 ax.o_beta = f.o;
                 f.rot_y(l.cb, l.sb);
@@ -381,7 +506,7 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
             ax.z = f.z;
             ax.o_z = f.o;
             f.o += f.z * self.offset(i, q);
-            if l.has_beta && !self.hayati {
+            if self.structure.has_beta(i) && !self.structure.hayati() {
                 ax.y_beta = f.y;
                 ax.o_beta = f.o;
                 f.rot_y(l.cb, l.sb);
@@ -428,7 +553,7 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
         for (c, (lin, ang)) in cols.iter().enumerate() {
             set_column(jac, k + c, lin, ang);
         }
-        if l.has_beta {
+        if self.structure.has_beta(i) {
             set_column(jac, k + 4, &ax.y_beta.cross(&(p - ax.o_beta)), &ax.y_beta);
         }
     }
@@ -451,7 +576,7 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
             let w = flange.x * w.x + flange.y * w.y + flange.z * w.z;
             set_column(jac, k + 3 + c, &zero, &w);
         }
-        if self.has_base {
+        if self.structure.has_base() {
             let k = k + 6;
             for (c, e) in [Vector3::x(), Vector3::y(), Vector3::z()]
                 .iter()
@@ -484,16 +609,13 @@ fn set_column<const R: usize, const P: usize>(
     }
 }
 
-impl<const N: usize, const P: usize> Kinematics<N, P> for MdhChain<N, P> {
+impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhChain<N, P, S> {
     fn layout(&self) -> &[ParamId; P] {
         &self.layout
     }
 
     fn params(&self) -> ParamVector<P> {
-        // The count was checked at construction.
-        self.model
-            .to_params::<P>()
-            .unwrap_or_else(|_| ParamVector::zeros())
+        self.model.params_unchecked::<P>()
     }
 
     fn set_params(&mut self, x: &ParamVector<P>) -> Result<(), Error> {
@@ -513,7 +635,7 @@ impl<const N: usize, const P: usize> Kinematics<N, P> for MdhChain<N, P> {
         let (sin, cos) = self.joint_trig(q);
         let mut v = self.tip;
         for j in (0..N).rev() {
-            if self.links[j].prismatic {
+            if self.structure.prismatic(j) {
                 v.z += q[j];
             } else {
                 let (c, s) = (cos[j], sin[j]);

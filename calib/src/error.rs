@@ -40,6 +40,10 @@ pub enum Error {
         /// `true` for the base transform, `false` for the tool.
         base: bool,
     },
+    /// The model given to [`MdhChain::with_structure`](crate::MdhChain::with_structure) does
+    /// not have the structure (joint kinds, which joints have beta, beta placement, base) the
+    /// specialised kernel was built for. Use the model the robot type was generated from.
+    StructureMismatch,
     /// Entry `index` of a parameter vector is NaN or infinite.
     NonFiniteParam {
         /// 0-based index into the parameter vector.
@@ -65,6 +69,10 @@ impl fmt::Display for Error {
                 f,
                 "{} transform has a NaN or infinite entry",
                 if base { "base" } else { "tool" }
+            ),
+            Error::StructureMismatch => write!(
+                f,
+                "the model's structure (joint kinds, beta joints, beta placement, base) differs from the one the kernel was built for"
             ),
             Error::NonFiniteParam { index } => {
                 write!(f, "parameter vector entry {index} is NaN or infinite")

@@ -237,66 +237,57 @@ impl<const N: usize> MdhModel<N> {
         }
     }
 
+    /// Every entry of the parameter vector with its value (mm, rad), in layout order (see
+    /// [`crate::params`]). Works for any `N` without allocating.
+    pub fn entries(&self) -> impl Iterator<Item = (ParamId, f64)> + '_ {
+        let joints = self.joints.iter().enumerate().flat_map(|(i, j)| {
+            let n = (i + 1) as u8;
+            [
+                (ParamId::joint(ParamKind::A, n), j.a),
+                (ParamId::joint(ParamKind::D, n), j.d),
+                (ParamId::joint(ParamKind::Alpha, n), j.alpha),
+                (ParamId::joint(ParamKind::Theta, n), j.theta),
+            ]
+            .into_iter()
+            .chain(j.beta.map(|b| (ParamId::joint(ParamKind::Beta, n), b)))
+        });
+        let tool = (0..6).map(|t| (ParamId::global(ParamKind::TOOL[t]), self.tool.get(t)));
+        let base = self
+            .base
+            .iter()
+            .flat_map(|b| (0..6).map(|t| (ParamId::global(ParamKind::BASE[t]), b.get(t))));
+        joints.chain(tool).chain(base)
+    }
+
     /// The name of every entry of the parameter vector, in layout order (see [`crate::params`]).
     pub fn layout<const P: usize>(&self) -> Result<[ParamId; P], Error> {
         self.check_count::<P>()?;
+        Ok(self.layout_unchecked())
+    }
+
+    /// [`layout`](Self::layout) without the count check: entries past the model's count are
+    /// filled with `x_t`, missing ones are dropped. Never panics.
+    pub(crate) fn layout_unchecked<const P: usize>(&self) -> [ParamId; P] {
         let mut out = [ParamId::global(ParamKind::ToolX); P];
-        let mut k = 0;
-        for (i, j) in self.joints.iter().enumerate() {
-            let n = (i + 1) as u8;
-            for kind in [
-                ParamKind::A,
-                ParamKind::D,
-                ParamKind::Alpha,
-                ParamKind::Theta,
-            ] {
-                out[k] = ParamId::joint(kind, n);
-                k += 1;
-            }
-            if j.beta.is_some() {
-                out[k] = ParamId::joint(ParamKind::Beta, n);
-                k += 1;
-            }
+        for (slot, (id, _)) in out.iter_mut().zip(self.entries()) {
+            *slot = id;
         }
-        for kind in ParamKind::TOOL {
-            out[k] = ParamId::global(kind);
-            k += 1;
-        }
-        if self.base.is_some() {
-            for kind in ParamKind::BASE {
-                out[k] = ParamId::global(kind);
-                k += 1;
-            }
-        }
-        Ok(out)
+        out
     }
 
     /// The parameter vector of this model (absolute values, mm and rad).
     pub fn to_params<const P: usize>(&self) -> Result<SVector<f64, P>, Error> {
         self.check_count::<P>()?;
+        Ok(self.params_unchecked())
+    }
+
+    /// [`to_params`](Self::to_params) without the count check. Never panics.
+    pub(crate) fn params_unchecked<const P: usize>(&self) -> SVector<f64, P> {
         let mut x = SVector::<f64, P>::zeros();
-        let mut k = 0;
-        for j in &self.joints {
-            for v in [j.a, j.d, j.alpha, j.theta] {
-                x[k] = v;
-                k += 1;
-            }
-            if let Some(b) = j.beta {
-                x[k] = b;
-                k += 1;
-            }
+        for (slot, (_, v)) in x.iter_mut().zip(self.entries()) {
+            *slot = v;
         }
-        for t in 0..6 {
-            x[k] = self.tool.get(t);
-            k += 1;
-        }
-        if let Some(base) = &self.base {
-            for t in 0..6 {
-                x[k] = base.get(t);
-                k += 1;
-            }
-        }
-        Ok(x)
+        x
     }
 
     /// Overwrites this model's values with the parameter vector `x` (same layout).
