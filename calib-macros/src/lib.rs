@@ -1,5 +1,92 @@
-//! Procedural macros of `calib`.
+//! The `robot!` macro of calib: an MDH table written inline, or a URDF file, read at compile time
+//! into a robot type whose sizes are constants and whose kinematics are specialised to it.
 //!
-//! This crate will hold the `robot!` macro, which reads an MDH table written inline or a URDF
-//! file at compile time and generates a monomorphised robot type. It has no items yet: until
-//! the macro lands, robots are built at run time with `calib::MdhModel` (see the `robots` crate).
+//! # Grammar
+//!
+//! ```text
+//! robot! {
+//!     /// Doc comments and attributes go on the generated type.
+//!     pub struct Name;
+//!     units: <mm | m>, <deg | rad>;        // units of every number below (required for a table)
+//!     beta: <paper | hayati>;              // where Ry(beta) goes (default: paper)
+//!     table {                              // one of `table` or `urdf`
+//!         type, a, d, alpha, theta, beta, range;   // header: the columns, in any order
+//!         R,    0, 142.65, 0, 0, _, -360..360;     // one row per joint, `;` ends it
+//!         ...
+//!     }
+//!     tool: x, y, z, rx, ry, rz;           // flange to tool point (default: zeros)
+//!     base: x, y, z, rx, ry, rz;           // optional measurement-frame-to-base transform
+//! }
+//! ```
+//!
+//! Columns: `a` (`a_{i-1}`), `d` (`d_i`), `alpha` (`alpha_{i-1}`), `theta` (`theta_i` offset) and
+//! `range` (`lower..upper`, in the angle unit for revolute joints and the length unit for
+//! prismatic ones) are required; `type` (`R` revolute or `P` prismatic, default `R`) and `beta`
+//! (a number where the joint has Hayati's beta, `_` where it has none) are optional. Cells are
+//! numeric literals. Nominal angles lie in one turn around zero (`[-180, 180]` deg). A beta is
+//! accepted only where the axis is nominally parallel to the previous one
+//! (`alpha_{i-1}` = 0 or 180 deg). At most 12 joints.
+//!
+//! Mistakes are compile errors on the offending cell that name the joint and the column
+//! (`joint 3, column beta: ...`), all reported in one pass.
+//!
+//! # What it generates
+//!
+//! A `Copy` type `Name` with constants `DOF`, `PARAM_COUNT`, `PARAM_NAMES`, `NOMINAL`,
+//! `JOINT_LIMITS`, `JOINT_NAMES` and `MODEL`, constructors `new()` (nominal) and
+//! `with_params(&x)`, and an implementation of `calib::Kinematics<DOF, PARAM_COUNT>`, so every
+//! solver of calib works with it. The kinematics are calib's kernels specialised to this robot's
+//! structure. Its docs list the MDH table and the parameters.
+//!
+//! # Example
+//!
+//! ```
+//! use calib::Kinematics;
+//!
+//! calib_macros::robot! {
+//!     /// The JAKA ZU18 of the paper's Table 2.
+//!     pub struct Zu18;
+//!     units: mm, deg;
+//!     beta: paper;
+//!     table {
+//!         a,   d,       alpha, theta, beta, range;
+//!         0,   142.65,  0,     0,     _,    -360..360;
+//!         0,   -181.65, 90,    0,     _,    -85..265;
+//!         510, 0,       0,     0,     0,    -175..175;
+//!         400, 27.65,   0,     0,     0,    -85..265;
+//!         0,   115,     90,    0,     _,    -360..360;
+//!         0,   103.5,   -90,   0,     _,    -360..360;
+//!     }
+//!     tool: 0, 0, 15, 0, 0, 0;
+//! }
+//!
+//! assert_eq!(Zu18::PARAM_COUNT, 32);
+//! assert_eq!(Zu18::PARAM_NAMES[12], "beta3");
+//! let robot = Zu18::new();
+//! let p = robot.position(&calib::nalgebra::SVector::<f64, 6>::zeros());
+//! assert!((p - calib::nalgebra::Vector3::new(910.0, 35.5, 27.65)).norm() < 1e-9);
+//! ```
+
+mod check;
+mod expand;
+mod model;
+mod parse;
+
+use proc_macro::TokenStream;
+
+/// Generates a robot type from an MDH table or a URDF file; see the crate docs for the grammar.
+#[proc_macro]
+pub fn robot(input: TokenStream) -> TokenStream {
+    let input = syn::parse_macro_input!(input as model::RobotInput);
+    let manifest_dir = std::env::var("CARGO_MANIFEST_DIR").ok();
+    match check::check(&input, manifest_dir.as_deref()) {
+        Ok(robot) => expand::expand(&input, &robot).into(),
+        Err(e) => {
+            // Still declare the type, so that code using it does not pile up further errors.
+            let name = &input.name;
+            let vis = &input.vis;
+            let err = e.to_compile_error();
+            quote::quote!(#err #vis struct #name;).into()
+        }
+    }
+}

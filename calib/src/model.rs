@@ -151,6 +151,31 @@ impl Pose6 {
     }
 }
 
+/// The entries of the parameter vector of a chain given as a slice of joints (the layout of
+/// [`MdhModel::entries`], for code that knows the number of joints only at run time).
+pub fn layout_entries<'a>(
+    joints: &'a [MdhJoint],
+    tool: &'a Pose6,
+    base: Option<&'a Pose6>,
+) -> impl Iterator<Item = (ParamId, f64)> + 'a {
+    let joints = joints.iter().enumerate().flat_map(|(i, j)| {
+        let n = (i + 1) as u8;
+        [
+            (ParamId::joint(ParamKind::A, n), j.a),
+            (ParamId::joint(ParamKind::D, n), j.d),
+            (ParamId::joint(ParamKind::Alpha, n), j.alpha),
+            (ParamId::joint(ParamKind::Theta, n), j.theta),
+        ]
+        .into_iter()
+        .chain(j.beta.map(|b| (ParamId::joint(ParamKind::Beta, n), b)))
+    });
+    let tool = (0..6).map(|t| (ParamId::global(ParamKind::TOOL[t]), tool.get(t)));
+    let base = base
+        .into_iter()
+        .flat_map(|b| (0..6).map(|t| (ParamId::global(ParamKind::BASE[t]), b.get(t))));
+    joints.chain(tool).chain(base)
+}
+
 /// A serial robot: `N` MDH joints, a tool, an optional base transform and the beta placement.
 ///
 /// Forward kinematics (see [`MdhChain`](crate::MdhChain)) is
@@ -240,23 +265,7 @@ impl<const N: usize> MdhModel<N> {
     /// Every entry of the parameter vector with its value (mm, rad), in layout order (see
     /// [`crate::params`]). Works for any `N` without allocating.
     pub fn entries(&self) -> impl Iterator<Item = (ParamId, f64)> + '_ {
-        let joints = self.joints.iter().enumerate().flat_map(|(i, j)| {
-            let n = (i + 1) as u8;
-            [
-                (ParamId::joint(ParamKind::A, n), j.a),
-                (ParamId::joint(ParamKind::D, n), j.d),
-                (ParamId::joint(ParamKind::Alpha, n), j.alpha),
-                (ParamId::joint(ParamKind::Theta, n), j.theta),
-            ]
-            .into_iter()
-            .chain(j.beta.map(|b| (ParamId::joint(ParamKind::Beta, n), b)))
-        });
-        let tool = (0..6).map(|t| (ParamId::global(ParamKind::TOOL[t]), self.tool.get(t)));
-        let base = self
-            .base
-            .iter()
-            .flat_map(|b| (0..6).map(|t| (ParamId::global(ParamKind::BASE[t]), b.get(t))));
-        joints.chain(tool).chain(base)
+        layout_entries(&self.joints, &self.tool, self.base.as_ref())
     }
 
     /// The name of every entry of the parameter vector, in layout order (see [`crate::params`]).

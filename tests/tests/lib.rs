@@ -7,3 +7,5 @@ mod alloc_free;
 mod common;
 mod jacobian;
 mod kinematics;
+mod macro_robot;
+mod ui;

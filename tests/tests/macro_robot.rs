@@ -1,0 +1,115 @@
+//! The macro-generated robot type against calib's generic runtime path.
+
+use crate::common::*;
+use calib::rng::Rng;
+use calib::{BetaPlacement, Kinematics, MdhChain};
+use robots::JakaZu18Paper;
+
+calib_macros::robot! {
+    /// A 4-joint arm with a prismatic joint and Hayati's beta (the `with_prismatic` model of
+    /// `common.rs`, written as a table).
+    struct PrismaticArm;
+    units: mm, deg;
+    beta: hayati;
+    table {
+        type, a,   d,   alpha, theta, beta, range;
+        R,    0,   300, 0,     0,     _,    -170..170;
+        P,    50,  100, 90,    0,     _,    0..400;
+        R,    200, 0,   -90,   10,    _,    -120..120;
+        R,    250, 20,  0,     0,     0,    -150..150;
+    }
+    tool: 30, -10, 60, 5.729577951308232, -11.459155902616464, 17.188733853924695;
+}
+
+fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / scale
+}
+
+fn agree<const N: usize, const P: usize>(
+    generated: &mut impl Kinematics<N, P>,
+    generic: &mut MdhChain<N, P>,
+    seed: u64,
+) {
+    let mut rng = Rng::seed_from_u64(seed);
+    let mut worst: f64 = 0.0;
+    for round in 0..2 {
+        if round == 1 {
+            let x = perturbed(generic, seed + 1, 1.0);
+            generic.set_params(&x).unwrap();
+            generated.set_params(&x).unwrap();
+        }
+        assert_eq!(generated.params(), generic.params());
+        assert_eq!(generated.layout(), generic.layout());
+        let limits = generic.joint_limits();
+        for _ in 0..1000 {
+            let q = random_q(&mut rng, &limits);
+            let (p1, j1) = generated.position_jacobian(&q);
+            let (p2, j2) = generic.position_jacobian(&q);
+            let scale = p2.norm().max(1.0);
+            for k in 0..3 {
+                worst = worst.max(rel(p1[k], p2[k], scale));
+                worst = worst.max(rel(generated.position(&q)[k], p2[k], scale));
+            }
+            let jscale = j2.abs().max().max(1.0);
+            worst = worst.max((j1 - j2).abs().max() / jscale);
+            let (_, g6) = generated.pose_jacobian(&q);
+            let (_, r6) = generic.pose_jacobian(&q);
+            worst = worst.max((g6 - r6).abs().max() / jscale);
+        }
+    }
+    assert!(
+        worst <= 1e-12,
+        "generated and generic kernels differ by {worst:e} (relative)"
+    );
+}
+
+#[test]
+fn zu18_from_table_matches_generic_path() {
+    let mut generated = JakaZu18Paper::new();
+    let mut generic = MdhChain::<6, 32>::new(zu18()).unwrap();
+    agree(&mut generated, &mut generic, 11);
+}
+
+#[test]
+fn prismatic_hayati_arm_matches_generic_path() {
+    let mut generated = PrismaticArm::new();
+    let model = with_prismatic().with_beta_placement(BetaPlacement::Hayati);
+    let mut generic = MdhChain::<4, 23>::new(model).unwrap();
+    agree(&mut generated, &mut generic, 12);
+}
+
+#[test]
+fn generated_constants() {
+    assert_eq!(JakaZu18Paper::DOF, 6);
+    assert_eq!(JakaZu18Paper::PARAM_COUNT, 32);
+    let names: Vec<String> = zu18()
+        .layout::<32>()
+        .unwrap()
+        .iter()
+        .map(|i| i.to_string())
+        .collect();
+    assert_eq!(JakaZu18Paper::PARAM_NAMES.to_vec(), names);
+    assert_eq!(
+        JakaZu18Paper::NOMINAL.to_vec(),
+        zu18()
+            .to_params::<32>()
+            .unwrap()
+            .iter()
+            .copied()
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(
+        JakaZu18Paper::JOINT_LIMITS[1],
+        [(-85f64).to_radians(), 265f64.to_radians()]
+    );
+    assert_eq!(JakaZu18Paper::JOINT_NAMES[0], "joint1");
+    assert_eq!(
+        PrismaticArm::MODEL.joints[1].kind,
+        calib::JointKind::Prismatic
+    );
+    assert_eq!(PrismaticArm::MODEL.beta_placement, BetaPlacement::Hayati);
+    // Bad parameter vectors are errors.
+    let mut x = calib::ParamVector::<32>::from(JakaZu18Paper::NOMINAL);
+    x[3] = f64::NAN;
+    assert!(JakaZu18Paper::with_params(&x).is_err());
+}
