@@ -1,0 +1,99 @@
+//! The macro-generated ZU18 (`robots::JakaZu18Paper`) against calib's generic runtime kernels
+//! and against the `k` crate on the same robot (`robots/urdf/jaka_zu18_paper.urdf`), at
+//! perturbed ("calibrated") parameters for calib.
+//!
+//! Run with `cargo bench -p robots --bench kinematics`. Medians are reported in the closing notes
+//! of the change that added this bench, with the machine.
+
+#![allow(clippy::std_instead_of_core)]
+
+use calib::rng::Rng;
+use calib::{JointVector, Kinematics, MdhChain};
+use core::hint::black_box;
+use criterion::{criterion_group, criterion_main, Criterion};
+use robots::JakaZu18Paper;
+
+fn perturbed() -> calib::ParamVector<32> {
+    let mut rng = Rng::seed_from_u64(2024);
+    let mut x = calib::ParamVector::<32>::from(JakaZu18Paper::NOMINAL);
+    for (k, name) in JakaZu18Paper::PARAM_NAMES.iter().enumerate() {
+        let angle = calib::ParamId::parse(name).is_some_and(|id| id.kind.is_angle());
+        let size = if angle { 0.1f64.to_radians() } else { 0.5 };
+        x[k] += rng.uniform(-size, size);
+    }
+    x
+}
+
+fn configurations() -> Vec<JointVector<6>> {
+    let mut rng = Rng::seed_from_u64(7);
+    let limits = JakaZu18Paper::JOINT_LIMITS;
+    (0..64)
+        .map(|_| JointVector::<6>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1])))
+        .collect()
+}
+
+fn kinematics(c: &mut Criterion) {
+    let x = perturbed();
+    let generated = JakaZu18Paper::with_params(&x).expect("finite parameters");
+    let mut generic = MdhChain::<6, 32>::new(JakaZu18Paper::MODEL).expect("32 parameters");
+    generic.set_params(&x).expect("finite parameters");
+    let qs = configurations();
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/jaka_zu18_paper.urdf");
+    let chain = k::Chain::<f64>::from_urdf_file(urdf).expect("the project's ZU18 URDF");
+    let serial = k::SerialChain::from_end(chain.find("tool_joint").expect("tool joint"));
+    let kq: Vec<Vec<f64>> = qs.iter().map(|q| q.iter().copied().collect()).collect();
+
+    let mut g = c.benchmark_group("zu18_fk_position");
+    g.bench_function("generated", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            black_box(&generated).position(black_box(&qs[i]))
+        })
+    });
+    g.bench_function("generic", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            black_box(&generic).position(black_box(&qs[i]))
+        })
+    });
+    g.bench_function("k", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            serial.set_joint_positions_unchecked(black_box(&kq[i]));
+            black_box(serial.end_transform().translation.vector)
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("zu18_jacobian");
+    g.bench_function("generated_3x32", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            black_box(&generated).position_jacobian(black_box(&qs[i]))
+        })
+    });
+    g.bench_function("generic_3x32", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            black_box(&generic).position_jacobian(black_box(&qs[i]))
+        })
+    });
+    g.bench_function("k_6x6_geometric", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            serial.set_joint_positions_unchecked(black_box(&kq[i]));
+            serial.update_transforms();
+            black_box(k::jacobian(&serial))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, kinematics);
+criterion_main!(benches);
