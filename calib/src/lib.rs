@@ -66,6 +66,7 @@
 extern crate std;
 
 mod chain;
+pub mod dims;
 mod error;
 mod model;
 pub mod params;
