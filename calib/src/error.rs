@@ -45,6 +45,52 @@ pub enum Error {
         /// 0-based index into the parameter vector.
         index: usize,
     },
+    /// Redundancy analysis: fewer configurations than the `P` parameters need
+    /// (`3 * got < P`, three position rows per configuration).
+    ///
+    /// Give at least `need = ceil(P / 3)` configurations (many more in practice: the default
+    /// samples 200).
+    TooFewConfigurations {
+        /// Configurations given.
+        got: usize,
+        /// The least number that can reach full rank.
+        need: usize,
+    },
+    /// Redundancy analysis: the configurations are not varied enough, fewer than `need`
+    /// distinct ones (for example all equal, or every joint range a single value).
+    ///
+    /// Sample configurations spread over the joint ranges.
+    DegenerateConfigurations {
+        /// Number of distinct configurations found (counting stops at `need`).
+        distinct: usize,
+        /// The least number that can reach full rank.
+        need: usize,
+    },
+    /// Redundancy analysis: joint `joint` (1-based) has an infinite limit, so configurations
+    /// cannot be sampled inside its range.
+    ///
+    /// Give finite limits (for a continuous revolute joint, `[-pi, pi]`), or pass explicit
+    /// configurations to `redundancy::analyze_at`.
+    UnboundedJointLimits {
+        /// 1-based joint number.
+        joint: usize,
+    },
+    /// Redundancy analysis: configuration `index` (0-based) has a NaN or infinite entry.
+    NonFiniteConfiguration {
+        /// 0-based index into the configurations.
+        index: usize,
+    },
+    /// Redundancy analysis: the singular values of the unit-scaled Jacobian decay without a
+    /// clear gap, so the numerical rank is not defined.
+    ///
+    /// Happens with nearly singular geometry or configurations that barely excite some
+    /// parameters. Sample more varied configurations, or lower `min_gap` knowingly.
+    AmbiguousRank {
+        /// Largest ratio between consecutive singular values.
+        largest_gap: f64,
+        /// Smallest singular value relative to the largest.
+        smallest: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -69,6 +115,29 @@ impl fmt::Display for Error {
             Error::NonFiniteParam { index } => {
                 write!(f, "parameter vector entry {index} is NaN or infinite")
             }
+            Error::TooFewConfigurations { got, need } => write!(
+                f,
+                "redundancy analysis: {got} configurations give {} position rows, fewer than the parameters need (at least {need} configurations)",
+                3 * got
+            ),
+            Error::DegenerateConfigurations { distinct, need } => write!(
+                f,
+                "redundancy analysis: only {distinct} distinct configurations, at least {need} needed (are all configurations equal?)"
+            ),
+            Error::UnboundedJointLimits { joint } => write!(
+                f,
+                "redundancy analysis: joint {joint} has an infinite limit; give finite limits to sample configurations"
+            ),
+            Error::NonFiniteConfiguration { index } => {
+                write!(f, "configuration {index} has a NaN or infinite joint value")
+            }
+            Error::AmbiguousRank {
+                largest_gap,
+                smallest,
+            } => write!(
+                f,
+                "redundancy analysis: no clear gap in the singular values (largest ratio {largest_gap:.3e}, smallest/largest {smallest:.3e}); the rank is ambiguous"
+            ),
         }
     }
 }

@@ -69,6 +69,7 @@ mod chain;
 mod error;
 mod model;
 pub mod params;
+pub mod redundancy;
 pub mod rng;
 pub mod trig;
 
@@ -76,3 +77,4 @@ pub use chain::{JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian, Po
 pub use error::Error;
 pub use model::{BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
 pub use params::{ParamId, ParamKind};
+pub use redundancy::{Redundancy, RedundancyOptions};
