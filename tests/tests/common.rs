@@ -100,3 +100,46 @@ pub(crate) fn reference_pose<const N: usize>(m: &MdhModel<N>, q: &JointVector<N>
     }
     t * pose6(&m.tool)
 }
+
+/// Universal Robots UR5e, MDH (Craig) rows from the published DH table (d1 = 162.5,
+/// a2 = -425, a3 = -392.2, d4 = 133.3, d5 = 99.7, d6 = 99.6 mm; alpha1 = 90, alpha4 = 90,
+/// alpha5 = -90 deg), no beta, tool point at the flange. 30 parameters.
+pub(crate) fn ur5e() -> MdhModel<6> {
+    let r = |a, d, alpha, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, None, [lo, hi]);
+    MdhModel::new(
+        [
+            r(0.0, 162.5, 0.0, -360.0, 360.0),
+            r(0.0, 0.0, 90.0, -360.0, 360.0),
+            r(-425.0, 0.0, 0.0, -180.0, 180.0),
+            r(-392.2, 133.3, 0.0, -360.0, 360.0),
+            r(0.0, 99.7, 90.0, -360.0, 360.0),
+            r(0.0, 99.6, -90.0, -360.0, 360.0),
+        ],
+        Pose6::translation(0.0, 0.0, 0.0),
+    )
+}
+
+/// Franka Emika Panda (7 joints), its published MDH (Craig) table in mm and degrees, tool
+/// point at the flange (d = 107 mm along axis 7). 34 parameters.
+pub(crate) fn panda() -> MdhModel<7> {
+    let r = |a, d, alpha, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, None, [lo, hi]);
+    MdhModel::new(
+        [
+            r(0.0, 333.0, 0.0, -166.0, 166.0),
+            r(0.0, 0.0, -90.0, -101.0, 101.0),
+            r(0.0, 316.0, 90.0, -166.0, 166.0),
+            r(82.5, 0.0, 90.0, -176.0, -4.0),
+            r(-82.5, 384.0, -90.0, -166.0, 166.0),
+            r(0.0, 0.0, 90.0, -1.0, 215.0),
+            r(88.0, 0.0, 90.0, -166.0, 166.0),
+        ],
+        Pose6::translation(0.0, 0.0, 107.0),
+    )
+}
+
+/// The ZU18 with a tool off the last axis (mm), so that theta6 moves the tool point.
+pub(crate) fn zu18_offset_tool() -> MdhModel<6> {
+    let mut m = zu18();
+    m.tool = Pose6::translation(40.0, -25.0, 120.0);
+    m
+}

@@ -44,6 +44,15 @@ pub enum Rule {
         /// Number `N` of the last joint.
         last: u8,
     },
+    /// The tool point is off the last (revolute) axis: turning `theta_N` moves it in the
+    /// flange xy plane, `J_theta_N = -y_t J_x_t + x_t J_y_t`. Makes `param` redundant: `y_t`
+    /// (or `x_t` when `x_t = 0`); `theta_N` is kept and takes the angle of the offset.
+    ToolOffAxis {
+        /// Number `N` of the last joint.
+        last: u8,
+        /// `y_t`, or `x_t` when `x_t = 0`.
+        param: ParamId,
+    },
     /// Table 1, row 2: `alpha_{i-1} = 0` or `180 deg` gives `J_d_i = +-J_d_{i-1}`: consecutive
     /// axes are parallel. Makes `d_i` redundant.
     ParallelAxes {
@@ -127,6 +136,7 @@ impl Rule {
         match *self {
             Rule::ToolRotation { param }
             | Rule::PrismaticTranslations { param, .. }
+            | Rule::ToolOffAxis { param, .. }
             | Rule::Base { param } => param,
             Rule::ToolDepth { .. } => ParamId::global(ParamKind::ToolZ),
             Rule::ToolOnLastAxis { last } => j(ParamKind::Theta, last),
@@ -145,6 +155,7 @@ impl Rule {
             Rule::ToolRotation { .. } => "tool rotation",
             Rule::ToolDepth { .. } => "tool depth",
             Rule::ToolOnLastAxis { .. } => "tool on last axis",
+            Rule::ToolOffAxis { .. } => "tool off axis",
             Rule::ParallelAxes { .. } => "parallel axes",
             Rule::BetaOnNextAxis { .. } => "beta on next axis",
             Rule::BetaOnPreviousAxis { .. } => "beta on previous axis",
@@ -173,6 +184,13 @@ impl fmt::Display for Rule {
                 f,
                 "{p} has no effect on the position: the tool point lies on axis {last} (x_t = y_t = 0)"
             ),
+            Rule::ToolOffAxis { last, param } => {
+                let other = if param.kind == ParamKind::ToolY { "x_t" } else { "y_t" };
+                write!(
+                    f,
+                    "{p} is a combination of theta{last} and {other}: the tool point is off axis {last}, so turning theta{last} moves it in the flange xy plane (J_theta{last} = -y_t J_x_t + x_t J_y_t)"
+                )
+            }
             Rule::ParallelAxes {
                 joint,
                 antiparallel,
@@ -318,6 +336,19 @@ pub(crate) fn apply<const N: usize, const P: usize>(
     let on_axis = t.xyz[0].abs() <= tol.length && t.xyz[1].abs() <= tol.length && last_beta_zero;
     if on_axis {
         hit(Rule::ToolOnLastAxis { last }, &mut hits);
+    } else if last_beta_zero && ln.kind == JointKind::Revolute {
+        let kind = if t.xyz[0].abs() > tol.length {
+            ParamKind::ToolY
+        } else {
+            ParamKind::ToolX
+        };
+        hit(
+            Rule::ToolOffAxis {
+                last,
+                param: ParamId::global(kind),
+            },
+            &mut hits,
+        );
     }
     if last_beta_zero {
         hit(Rule::ToolDepth { last }, &mut hits);
@@ -493,9 +524,13 @@ fn prismatic<const N: usize, const P: usize>(
             let z_next = r * rx(j[end + 1].alpha) * Vector3::z();
             push(ParamId::joint(ParamKind::D, n), z_next, &mut m);
         } else {
-            // The run ends the chain: the tool translations (flange axes) and theta_N,
-            // whose effect `z_N x (R t)` is a constant translation too.
+            // The run ends the chain: theta_N, whose effect `z_N x (R t)` is a constant
+            // translation, then the tool translations (flange axes).
             let tool_t = Vector3::from(model.tool.xyz);
+            let w = r * Vector3::z().cross(&tool_t);
+            if w.norm() > tol.length && !paper_beta_last(model) {
+                push(ParamId::joint(ParamKind::Theta, N as u8), w, &mut m);
+            }
             for (k, kind) in [ParamKind::ToolX, ParamKind::ToolY, ParamKind::ToolZ]
                 .into_iter()
                 .enumerate()
@@ -504,24 +539,24 @@ fn prismatic<const N: usize, const P: usize>(
                 e[k] = 1.0;
                 push(ParamId::global(kind), r * e, &mut m);
             }
-            let w = r * Vector3::z().cross(&tool_t);
-            if w.norm() > tol.length && !paper_beta_last(model) {
-                push(ParamId::joint(ParamKind::Theta, N as u8), w, &mut m);
-            }
         }
-        // Greedy span in chain order; members claimed by earlier rules are skipped.
+        // Greedy span in chain order. A member claimed by an earlier rule is not named again,
+        // but its direction stays in the span: its column is a combination of kept ones.
         let mut basis: [Vector3<f64>; 3] = [Vector3::zeros(); 3];
         let mut nb = 0;
         for &(id, v) in members.iter().take(m) {
             let Some(k) = index(id) else { continue };
-            if hits[k].is_some() {
-                continue;
-            }
             let mut w = v;
             for b in basis.iter().take(nb) {
                 w -= b * b.dot(&w);
             }
-            if w.norm() <= 1e-9 * v.norm().max(1.0) {
+            let dependent = w.norm() <= 1e-9 * v.norm().max(1.0);
+            if hits[k].is_some() {
+                if !dependent && nb < 3 {
+                    basis[nb] = w / w.norm();
+                    nb += 1;
+                }
+            } else if dependent {
                 hits[k] = Some(Rule::PrismaticTranslations {
                     joint: (first + 1) as u8,
                     param: id,
