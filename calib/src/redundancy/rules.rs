@@ -120,6 +120,17 @@ pub enum Rule {
         /// The redundant translation.
         param: ParamId,
     },
+    /// Prismatic joint `i` translates along `z_i`, which commutes with rotations about lines
+    /// parallel to `z_i`: `theta_{i-1}` (when axis `i-1` is parallel to axis `i`),
+    /// `theta_i` and `theta_{i+1}` (when axis `i+1` is parallel to axis `i`) then differ only
+    /// by translations fixed in frame `i-1`, which the prismatic translations span. Makes
+    /// `param` redundant: the later of two such rotations.
+    PrismaticParallelRotation {
+        /// The prismatic joint `i`.
+        joint: u8,
+        /// The redundant joint angle offset.
+        param: ParamId,
+    },
     /// With a base transform, everything that happens before joint 1 moves is a rigid motion
     /// of the whole robot, which the six base parameters already span: `a0`, `alpha0`, `d1`,
     /// `theta1` (and a Hayati-placed `beta1`). Makes `param` redundant.
@@ -137,6 +148,7 @@ impl Rule {
             Rule::ToolRotation { param }
             | Rule::PrismaticTranslations { param, .. }
             | Rule::ToolOffAxis { param, .. }
+            | Rule::PrismaticParallelRotation { param, .. }
             | Rule::Base { param } => param,
             Rule::ToolDepth { .. } => ParamId::global(ParamKind::ToolZ),
             Rule::ToolOnLastAxis { last } => j(ParamKind::Theta, last),
@@ -163,6 +175,7 @@ impl Rule {
             Rule::WristOffset { .. } => "wrist offset",
             Rule::WristTwist { .. } => "wrist twist",
             Rule::PrismaticTranslations { .. } => "prismatic translations",
+            Rule::PrismaticParallelRotation { .. } => "prismatic parallel rotation",
             Rule::Base { .. } => "base",
         }
     }
@@ -248,6 +261,11 @@ impl fmt::Display for Rule {
             Rule::PrismaticTranslations { joint, .. } => write!(
                 f,
                 "{p} is a combination of other constant translations: joint {joint} is prismatic, so the translations around it are fixed directions in frame {} and at most three are independent",
+                joint - 1
+            ),
+            Rule::PrismaticParallelRotation { joint, .. } => write!(
+                f,
+                "{p} is a combination of a parallel joint rotation and constant translations: joint {joint} is prismatic, and rotations about lines parallel to its axis differ only by translations fixed in frame {}",
                 joint - 1
             ),
             Rule::Base { .. } => write!(
@@ -564,6 +582,44 @@ fn prismatic<const N: usize, const P: usize>(
             } else if nb < 3 {
                 basis[nb] = w / w.norm();
                 nb += 1;
+            }
+        }
+        // Rotations about lines parallel to a prismatic axis `z_k` commute with its
+        // translation: theta_{k-1}, theta_k, theta_{k+1} (those whose axes are parallel to
+        // `z_k`) differ only by translations fixed in frame `first - 1`, which the group spans.
+        if nb == 3 {
+            // Axis directions (frame `first - 1`) of joints first-1 ..= end+1.
+            let mut axis = [Vector3::<f64>::zeros(); 34];
+            let lo = first.saturating_sub(1);
+            let hi = (end + 1).min(N - 1);
+            let mut r = Matrix3::<f64>::identity();
+            if first >= 1 {
+                axis[0] = Vector3::z();
+            }
+            for k in first..=hi {
+                r *= rx(j[k].alpha) * rz(j[k].theta);
+                if k - lo < axis.len() {
+                    axis[k - lo] = r * Vector3::z();
+                }
+            }
+            for k in first..=end {
+                let u = axis[k - lo];
+                let mut seen = false;
+                for c in k.saturating_sub(1)..=(k + 1).min(N - 1) {
+                    if c < lo || c - lo >= axis.len() || u.cross(&axis[c - lo]).norm() > tol.angle {
+                        continue;
+                    }
+                    let id = ParamId::joint(ParamKind::Theta, (c + 1) as u8);
+                    let Some(ix) = index(id) else { continue };
+                    if !seen {
+                        seen = true;
+                    } else if hits[ix].is_none() {
+                        hits[ix] = Some(Rule::PrismaticParallelRotation {
+                            joint: (k + 1) as u8,
+                            param: id,
+                        });
+                    }
+                }
             }
         }
     }
