@@ -264,6 +264,43 @@ fn rule_conditions_use_tolerances() {
     assert!(d4.reason.to_string().contains("alpha3 = 180 deg"));
 }
 
+#[test]
+fn where_no_rule_applies_the_numbers_decide_and_say_so() {
+    // alpha2 = 1e-9 rad with a rule tolerance of 1e-12 rad: the parallel-axes rule does not
+    // fire, but d3's column is within 1e-9 of d2's, far below the genuine directions (~0.3).
+    let mut m = zu18();
+    m.joints[2].alpha = 1e-9;
+    let tight = RedundancyOptions {
+        angle_tol: 1e-12,
+        ..RedundancyOptions::default()
+    };
+    let r = analyze::<6, 32>(&m, &tight).unwrap();
+    assert_eq!(r.rank, 22);
+    assert!(!r.rules_agree());
+    assert_eq!(r.numerical_only().collect::<Vec<_>>(), [id("d3")]);
+    assert_eq!(r.reason(id("d3")), Some(Reason::Numerical));
+    let text = r.to_string();
+    assert!(
+        text.contains("DISAGREE") && text.contains("no rule covers it"),
+        "{text}"
+    );
+    // A rule tolerance so loose that the rule fires on alpha2 = 1 deg: the numbers keep d3
+    // (its singular value ~1e-4 is a genuine direction) and the report says so.
+    m.joints[2].alpha = 1f64.to_radians();
+    let loose = RedundancyOptions {
+        angle_tol: 0.1,
+        ..RedundancyOptions::default()
+    };
+    let r = analyze::<6, 32>(&m, &loose).unwrap();
+    assert_eq!(r.rank, 23);
+    assert!(r.is_kept(id("d3")));
+    assert_eq!(
+        r.rules_not_confirmed().map(|(p, _)| p).collect::<Vec<_>>(),
+        [id("d3")]
+    );
+    assert!(r.to_string().contains("rule NOT confirmed"));
+}
+
 /// Moving a redundant parameter by `h` and the kept ones by `compensation * h` leaves every
 /// position unchanged to first order, at configurations and step sizes the analysis never saw:
 /// the change is small against the first-order size of the move, and shrinks like `h^2`.

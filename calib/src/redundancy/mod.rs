@@ -306,9 +306,8 @@ pub fn analyze<const N: usize, const P: usize>(
 ///
 /// Errors: those of [`MdhChain::new`]; [`Error::TooFewConfigurations`] when
 /// `3 * configurations.len() < P`; [`Error::DegenerateConfigurations`] when fewer than
-/// `ceil(P / 3)` of them are distinct; [`Error::NonFiniteParam`]-like input is reported as
-/// [`Error::NonFiniteConfiguration`]; [`Error::AmbiguousRank`] when the singular values
-/// show no clear gap.
+/// `ceil(P / 3)` of them are distinct; [`Error::NonFiniteConfiguration`] when one has a NaN
+/// or infinite entry; [`Error::AmbiguousRank`] when the singular values show no clear gap.
 pub fn analyze_at<const N: usize, const P: usize>(
     model: &MdhModel<N>,
     configurations: &[JointVector<N>],
@@ -579,7 +578,7 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
             let rule = self.rules[k].map(|r| r.name()).unwrap_or("-");
             match &self.redundant[k] {
                 None => {
-                    write!(f, "{k:>3}  {id:<9} {:<10} {rule:<24}", "kept")?;
+                    write!(f, "{k:>3}  {id:<9} {:<10} {rule:<27}", "kept")?;
                     if let Some(r) = &self.rules[k] {
                         write!(f, " rule NOT confirmed by the numbers: {r}")?;
                     }
@@ -590,13 +589,13 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
                         Reason::Rule(_) => "redundant",
                         Reason::Numerical => "numerical",
                     };
-                    writeln!(f, "{k:>3}  {id:<9} {source:<10} {rule:<24} {}", r.reason)?;
+                    writeln!(f, "{k:>3}  {id:<9} {source:<10} {rule:<27} {}", r.reason)?;
                     let mut any = false;
                     for (kk, (c, id_k)) in r.compensation.iter().zip(&self.layout).enumerate() {
                         let scaled = c.abs() * self.column_scale[kk] / self.column_scale[k];
                         if *c != 0.0 && scaled > PRINT_COEF {
                             if !any {
-                                write!(f, "{:>50} compensate with:", "")?;
+                                write!(f, "{:>53} compensate with:", "")?;
                                 any = true;
                             }
                             write!(f, " {id_k} {c:+.6} {}", ratio_unit(*id_k, id))?;

@@ -235,7 +235,7 @@ impl fmt::Display for Rule {
             ),
             Rule::WristOffset { last, lever } => write!(
                 f,
-                "{p} duplicates d{} (x {lever:.4} mm): the tool point lies on axis {last} and axes {} and {last} are perpendicular",
+                "{p} duplicates d{} (x {lever:.4} mm/rad): the tool point lies on axis {last} and axes {} and {last} are perpendicular",
                 last - 1,
                 last - 1
             ),
