@@ -118,7 +118,7 @@ impl fmt::Display for Error {
             Error::TooFewConfigurations { got, need } => write!(
                 f,
                 "redundancy analysis: {got} configurations give {} position rows, fewer than the parameters need (at least {need} configurations)",
-                3 * got
+                got.saturating_mul(3)
             ),
             Error::DegenerateConfigurations { distinct, need } => write!(
                 f,

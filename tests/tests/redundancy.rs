@@ -553,3 +553,26 @@ fn tool_rotations_and_kinds() {
         ));
     }
 }
+
+#[test]
+fn hayati_beta_on_a_perpendicular_axis_and_base_gimbal_lock() {
+    // A Hayati beta on joint 5 of the ZU18: alpha4 = 90 deg, a4 = 0, so it turns about axis 4.
+    let mut m = zu18().with_beta_placement(BetaPlacement::Hayati);
+    m.joints[4].beta = Some(0.0);
+    let r = check_agreement::<6, 33>(&m, 23);
+    assert!(matches!(
+        r.reason(id("beta5")),
+        Some(Reason::Rule(Rule::BetaOnPreviousAxis { joint: 5 }))
+    ));
+    // Base pitch 90 deg: base roll and yaw coincide; alpha0 (along the yaw axis here) is
+    // still absorbed, theta1 supplies the missing rotation and is kept.
+    let mut b = some_base();
+    b.rpy[1] = core::f64::consts::FRAC_PI_2;
+    let r = check_agreement::<6, 38>(&zu18().with_base(b), 24);
+    assert!(matches!(
+        r.reason(id("base_rz")),
+        Some(Reason::Rule(Rule::BaseGimbalLock))
+    ));
+    assert!(r.is_kept(id("theta1")) && !r.is_kept(id("alpha0")));
+    check_null_space::<6, 38>(&zu18().with_base(b), 10);
+}

@@ -27,8 +27,10 @@
 //! relatively accurate.
 //!
 //! Exactly redundant directions then give singular values at the rounding level,
-//! about `P eps sigma_1` (`~1e-15`), while the weakest genuine direction of a serial arm
-//! is typically `1e-3 .. 1e-5` (ZU18: see the tests). The rank is cut at the largest ratio
+//! about `P eps sigma_1` (measured `1e-15 .. 7e-15`), while the weakest genuine direction is
+//! far above it: `0.27` on the ZU18 with the paper's placement, `0.43` with Hayati's, `0.04`
+//! on a gantry, `1.5e-4` on a ZU18 whose "parallel" axes are 1 deg apart (all measured in the
+//! tests). The measured gaps are `1e10 .. 3e13`. The rank is cut at the largest ratio
 //! `sigma_k / sigma_(k+1)` between consecutive singular values (values below the floor
 //! `P eps sigma_1` are clamped to it, so no gap is found inside the rounding noise), if that
 //! ratio is at least [`RedundancyOptions::min_gap`] (default `1e6`, far above what sampling
@@ -286,7 +288,7 @@ pub fn analyze<const N: usize, const P: usize>(
     }
     let need = P.div_ceil(3);
     let got = options.configurations;
-    if 3 * got < P {
+    if got.saturating_mul(3) < P {
         return Err(Error::TooFewConfigurations { got, need });
     }
     if limits.iter().all(|[lo, hi]| lo == hi) && need > 1 {
@@ -316,7 +318,7 @@ pub fn analyze_at<const N: usize, const P: usize>(
     let chain = MdhChain::<N, P>::new(*model)?;
     let need = P.div_ceil(3);
     let got = configurations.len();
-    if 3 * got < P {
+    if got.saturating_mul(3) < P {
         return Err(Error::TooFewConfigurations { got, need });
     }
     if let Some(index) = configurations

@@ -131,9 +131,16 @@ pub enum Rule {
         /// The redundant joint angle offset.
         param: ParamId,
     },
+    /// The base pitch is `+-90 deg` (gimbal lock of the roll-pitch-yaw angles): roll and yaw
+    /// turn about the same axis, `J_base_rz = +-J_base_rx`. Makes `base_rz` redundant. The
+    /// base rotations then span only a plane, and a row-1 rotation (`alpha0`, else `theta1`)
+    /// supplies the third direction.
+    BaseGimbalLock,
     /// With a base transform, everything that happens before joint 1 moves is a rigid motion
     /// of the whole robot, which the six base parameters already span: `a0`, `alpha0`, `d1`,
-    /// `theta1` (and a Hayati-placed `beta1`). Makes `param` redundant.
+    /// `theta1` (and a Hayati-placed `beta1`). Makes `param` redundant. In gimbal lock (see
+    /// [`Rule::BaseGimbalLock`]) the first row-1 rotation outside the base rotations' plane
+    /// is kept instead.
     Base {
         /// The redundant row-1 parameter.
         param: ParamId,
@@ -151,9 +158,10 @@ impl Rule {
             | Rule::PrismaticParallelRotation { param, .. }
             | Rule::Base { param } => param,
             Rule::ToolDepth { .. } => ParamId::global(ParamKind::ToolZ),
+            Rule::BaseGimbalLock => ParamId::global(ParamKind::BaseRz),
             Rule::ToolOnLastAxis { last } => j(ParamKind::Theta, last),
             Rule::ParallelAxes { joint, .. } => j(ParamKind::D, joint),
-            Rule::BetaOnNextAxis { joint, .. } => j(ParamKind::Theta, joint + 1),
+            Rule::BetaOnNextAxis { joint, .. } => j(ParamKind::Theta, joint.saturating_add(1)),
             Rule::BetaOnPreviousAxis { joint } => j(ParamKind::Beta, joint),
             Rule::LastBeta { last } => j(ParamKind::Beta, last),
             Rule::WristOffset { last, .. } => j(ParamKind::Alpha, last),
@@ -177,6 +185,7 @@ impl Rule {
             Rule::PrismaticTranslations { .. } => "prismatic translations",
             Rule::PrismaticParallelRotation { .. } => "prismatic parallel rotation",
             Rule::Base { .. } => "base",
+            Rule::BaseGimbalLock => "base gimbal lock",
         }
     }
 }
@@ -208,7 +217,7 @@ impl fmt::Display for Rule {
                 joint,
                 antiparallel,
             } => {
-                let prev = joint - 1;
+                let prev = joint.saturating_sub(1);
                 write!(
                     f,
                     "{p} duplicates d{prev}: axes {prev} and {joint} are parallel (alpha{prev} = {} deg)",
@@ -218,16 +227,16 @@ impl fmt::Display for Rule {
             Rule::BetaOnNextAxis { joint, sign } => write!(
                 f,
                 "{p} duplicates beta{joint}: with the paper's placement beta{joint} turns about axis {} (alpha{joint} = {}90 deg, a{joint} = 0)",
-                joint + 1,
+                joint.saturating_add(1),
                 if sign > 0 { "" } else { "-" }
             ),
             Rule::BetaOnPreviousAxis { joint } => write!(
                 f,
                 "{p} duplicates theta{}: with Hayati's placement beta{joint} turns about axis {} (alpha{} = +-90 deg, a{} = 0)",
-                joint - 1,
-                joint - 1,
-                joint - 1,
-                joint - 1
+                joint.saturating_sub(1),
+                joint.saturating_sub(1),
+                joint.saturating_sub(1),
+                joint.saturating_sub(1)
             ),
             Rule::LastBeta { last } => write!(
                 f,
@@ -236,15 +245,15 @@ impl fmt::Display for Rule {
             Rule::WristOffset { last, lever } => write!(
                 f,
                 "{p} duplicates d{} (x {lever:.4} mm/rad): the tool point lies on axis {last} and axes {} and {last} are perpendicular",
-                last - 1,
-                last - 1
+                last.saturating_sub(1),
+                last.saturating_sub(1)
             ),
             Rule::WristTwist {
                 last,
                 lever,
                 offset,
             } => {
-                let n1 = last - 1;
+                let n1 = last.saturating_sub(1);
                 if offset == 0.0 {
                     write!(
                         f,
@@ -261,12 +270,16 @@ impl fmt::Display for Rule {
             Rule::PrismaticTranslations { joint, .. } => write!(
                 f,
                 "{p} is a combination of other constant translations: joint {joint} is prismatic, so the translations around it are fixed directions in frame {} and at most three are independent",
-                joint - 1
+                joint.saturating_sub(1)
             ),
             Rule::PrismaticParallelRotation { joint, .. } => write!(
                 f,
                 "{p} is a combination of a parallel joint rotation and constant translations: joint {joint} is prismatic, and rotations about lines parallel to its axis differ only by translations fixed in frame {}",
-                joint - 1
+                joint.saturating_sub(1)
+            ),
+            Rule::BaseGimbalLock => write!(
+                f,
+                "{p} duplicates base_rx: the base pitch is +-90 deg, so base roll and yaw turn about the same axis"
             ),
             Rule::Base { .. } => write!(
                 f,
@@ -308,6 +321,11 @@ fn right_angle(a: f64, tol: f64) -> i8 {
 fn rx(a: f64) -> Matrix3<f64> {
     let (s, c) = sin_cos(a);
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+fn ry(a: f64) -> Matrix3<f64> {
+    let (s, c) = sin_cos(a);
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
 fn rz(a: f64) -> Matrix3<f64> {
@@ -375,23 +393,58 @@ pub(crate) fn apply<const N: usize, const P: usize>(
         hit(Rule::LastBeta { last }, &mut hits);
     }
     // Base: row 1 is a rigid motion of the whole robot.
-    if model.base.is_some() {
-        // A Hayati-placed beta1 sits before joint 1 moves; a paper-placed one after.
-        let kinds = [
-            ParamKind::A,
-            ParamKind::D,
-            ParamKind::Alpha,
-            ParamKind::Theta,
-            ParamKind::Beta,
-        ];
-        let count = if paper { 4 } else { 5 };
-        for kind in kinds.into_iter().take(count) {
+    if let Some(base) = &model.base {
+        let hayati_beta1 = !paper && j[0].beta.is_some();
+        // Translations a0, d1: always in the span of the base translations.
+        for kind in [ParamKind::A, ParamKind::D] {
             hit(
                 Rule::Base {
                     param: ParamId::joint(kind, 1),
                 },
                 &mut hits,
             );
+        }
+        // Rotations: the base roll-pitch-yaw axes span space unless the pitch is +-90 deg.
+        let (_, cp) = sin_cos(base.rpy[1]);
+        let locked = cp.abs() <= tol.angle;
+        let rb = rz(base.rpy[2]) * ry(base.rpy[1]) * rx(base.rpy[0]);
+        let mut basis = [Vector3::<f64>::zeros(); 3];
+        // Not locked: the base rotations span space, every row-1 rotation is absorbed.
+        let mut nb = 3;
+        if locked {
+            hit(Rule::BaseGimbalLock, &mut hits);
+            basis[0] = Vector3::z();
+            basis[1] = rz(base.rpy[2]) * Vector3::y();
+            nb = 2;
+        }
+        let ra = rb * rx(j[0].alpha);
+        let mut members = [
+            (ParamKind::Alpha, rb * Vector3::x()),
+            (ParamKind::Beta, ra * Vector3::y()),
+            (ParamKind::Theta, ra * Vector3::z()),
+        ];
+        if !hayati_beta1 {
+            members[1].1 = Vector3::zeros();
+        }
+        for (kind, v) in members {
+            if v == Vector3::zeros() {
+                continue;
+            }
+            let mut w = v;
+            for b in basis.iter().take(nb) {
+                w -= b * b.dot(&w);
+            }
+            if nb >= 3 || w.norm() <= tol.angle {
+                hit(
+                    Rule::Base {
+                        param: ParamId::joint(kind, 1),
+                    },
+                    &mut hits,
+                );
+            } else {
+                basis[nb] = w / w.norm();
+                nb += 1;
+            }
         }
     }
     // Parallel consecutive axes.
