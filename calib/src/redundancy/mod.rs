@@ -572,7 +572,7 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
         )?;
         writeln!(
             f,
-            "{:>3}  {:<9} {:<10} {:<24} reason / dependency",
+            "{:>3}  {:<9} {:<10} {:<27} reason / dependency",
             "#", "param", "status", "rule"
         )?;
         for k in 0..P {
@@ -580,9 +580,10 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
             let rule = self.rules[k].map(|r| r.name()).unwrap_or("-");
             match &self.redundant[k] {
                 None => {
-                    write!(f, "{k:>3}  {id:<9} {:<10} {rule:<27}", "kept")?;
-                    if let Some(r) = &self.rules[k] {
-                        write!(f, " rule NOT confirmed by the numbers: {r}")?;
+                    write!(f, "{k:>3}  {id:<9} {:<10} ", "kept")?;
+                    match &self.rules[k] {
+                        Some(r) => write!(f, "{rule:<27} rule NOT confirmed by the numbers: {r}")?,
+                        None => f.write_str(rule)?,
                     }
                     writeln!(f)?;
                 }
