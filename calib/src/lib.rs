@@ -70,6 +70,7 @@ pub mod dims;
 mod error;
 mod model;
 pub mod params;
+pub mod redundancy;
 pub mod rng;
 pub mod trig;
 
@@ -80,6 +81,7 @@ pub use chain::{
 pub use error::Error;
 pub use model::{layout_entries, BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
 pub use params::{ParamId, ParamKind};
+pub use redundancy::{Redundancy, RedundancyOptions};
 
 /// The linear algebra crate of the public API (vectors, matrices, isometries).
 pub use nalgebra;

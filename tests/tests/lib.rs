@@ -8,4 +8,5 @@ mod common;
 mod jacobian;
 mod kinematics;
 mod macro_robot;
+mod redundancy;
 mod ui;
