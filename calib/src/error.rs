@@ -45,6 +45,91 @@ pub enum Error {
         /// 0-based index into the parameter vector.
         index: usize,
     },
+    /// A solver or simulation option is out of range (`option` names it and its valid range).
+    ///
+    /// Fix the option; the defaults ([`IterOptions::default`](crate::IterOptions::default),
+    /// [`RidgeOptions::default`](crate::RidgeOptions::default)) are valid.
+    InvalidOption {
+        /// Which option, with its valid range.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// Sample `index` (0-based, in the caller's slice) has a NaN or infinite joint value or
+    /// position, or a weight that is not finite and positive. Remove or repair it.
+    InvalidSample {
+        /// 0-based index into the sample slice.
+        index: usize,
+    },
+    /// Fewer samples (poses) than the method needs: `got` poses, `need` at least. Least
+    /// squares needs `3 poses >= estimated parameters`; cross-validation needs at least one
+    /// pose per fold. Measure more poses, estimate fewer parameters or use fewer folds.
+    TooFewSamples {
+        /// Poses given.
+        got: usize,
+        /// Poses needed.
+        need: usize,
+    },
+    /// Least squares on a rank-deficient parameter set: at the nominal model the unit-scaled
+    /// identification Jacobian of the estimated parameters has rank `rank` < `expected` (the
+    /// number of estimated parameters), so some of them are redundant or unobservable.
+    ///
+    /// Remove the redundant parameters (estimate an identifiable set from the redundancy
+    /// analysis) or use the adaptive ridge, which handles redundancy.
+    RankDeficient {
+        /// Numerical rank at the nominal model.
+        rank: usize,
+        /// Number of estimated parameters.
+        expected: usize,
+    },
+    /// The Gauss-Newton loop reached its iteration limit without meeting a stopping rule.
+    /// `step` is the last step's RMS change of the predicted positions (mm), `residual` the
+    /// training RMS position error (mm). Raise `max_iter` or loosen the tolerances.
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Last step, RMS predicted position change (mm).
+        step: f64,
+        /// Training RMS position error (mm).
+        residual: f64,
+    },
+    /// The Gauss-Newton loop diverged at iteration `iteration`: the training RMS position error
+    /// became `residual` mm (or non-finite), above the divergence limit relative to the
+    /// `initial` RMS at the nominal model. No model is returned. Check the data (units, frame,
+    /// joint order) and the parameter set.
+    Diverged {
+        /// Iteration at which the divergence was detected.
+        iteration: usize,
+        /// Training RMS position error then (mm).
+        residual: f64,
+        /// Training RMS position error at the nominal model (mm).
+        initial: f64,
+    },
+    /// The least-squares normal matrix lost positive definiteness at iteration `iteration`,
+    /// although the rank check at the nominal model passed. The estimate has moved far from
+    /// nominal; check the data or use the adaptive ridge.
+    SingularNormalEquations {
+        /// Iteration (0 = at the nominal model).
+        iteration: usize,
+    },
+    /// The symmetric eigen-decomposition of a `size x size` matrix did not converge (NaN or
+    /// infinite input). Check the data for non-finite values.
+    EigenNotConverged {
+        /// Matrix size.
+        size: usize,
+    },
+    /// Entry `position` (0-based) of a list of parameter names is not a parameter name
+    /// (`"a0"`, `"theta6"`, `"z_t"`, ... as printed by [`ParamId`](crate::ParamId)).
+    UnknownParamName {
+        /// 0-based position in the list.
+        position: usize,
+    },
+    /// Entry `position` (0-based) of a list of parameter names is a valid name that the model's
+    /// layout does not have (for example `beta2` on a joint without beta).
+    ParamNotInModel {
+        /// 0-based position in the list.
+        position: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -69,6 +154,53 @@ impl fmt::Display for Error {
             Error::NonFiniteParam { index } => {
                 write!(f, "parameter vector entry {index} is NaN or infinite")
             }
+            Error::InvalidOption { option, value } => {
+                write!(f, "invalid option {option}: {value}")
+            }
+            Error::InvalidSample { index } => write!(
+                f,
+                "sample {index}: NaN or infinite joint value or position, or a weight that is not finite and positive"
+            ),
+            Error::TooFewSamples { got, need } => {
+                write!(f, "too few samples: {got} poses given, at least {need} needed")
+            }
+            Error::RankDeficient { rank, expected } => write!(
+                f,
+                "least squares: the {expected} estimated parameters have rank {rank} at the nominal model \
+                 ({} redundant or unobservable); remove them using the redundancy analysis, or use the adaptive ridge",
+                expected - rank.min(expected)
+            ),
+            Error::NotConverged {
+                iterations,
+                step,
+                residual,
+            } => write!(
+                f,
+                "identification did not converge in {iterations} iterations (last step {step:e} mm RMS, training RMS {residual:e} mm)"
+            ),
+            Error::Diverged {
+                iteration,
+                residual,
+                initial,
+            } => write!(
+                f,
+                "identification diverged at iteration {iteration}: training RMS {residual:e} mm (nominal model: {initial:e} mm)"
+            ),
+            Error::SingularNormalEquations { iteration } => write!(
+                f,
+                "least squares: the normal matrix became singular at iteration {iteration}"
+            ),
+            Error::EigenNotConverged { size } => write!(
+                f,
+                "eigen-decomposition of a {size}x{size} matrix did not converge (non-finite input?)"
+            ),
+            Error::UnknownParamName { position } => {
+                write!(f, "parameter name {position} of the list is not a parameter name")
+            }
+            Error::ParamNotInModel { position } => write!(
+                f,
+                "parameter name {position} of the list is not in the model's parameter layout"
+            ),
         }
     }
 }

@@ -67,12 +67,20 @@ extern crate std;
 
 mod chain;
 mod error;
+pub mod eval;
+pub mod identify;
 mod model;
 pub mod params;
 pub mod rng;
+pub mod sim;
+pub mod solve;
 pub mod trig;
 
 pub use chain::{JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian, PositionJacobian};
 pub use error::Error;
+pub use identify::{
+    adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
+    Sample,
+};
 pub use model::{BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
 pub use params::{ParamId, ParamKind};

@@ -1,0 +1,792 @@
+//! Iterative identification of the geometric parameters from measured tool positions:
+//! least squares on a chosen parameter set, and the adaptive ridge whose `lambda` is chosen by
+//! k-fold cross-validation at every iteration (the paper's eq. 13 and fig. 2).
+//!
+//! # The loop (both methods)
+//!
+//! Gauss-Newton, re-linearised at the current estimate `x`: for every pose, the residual
+//! `e = measured - position(x)` and the identification Jacobian `J(x)` restricted to the
+//! estimated parameters, in unit-scaled columns (`J_s = J D^-1`, `D = diag(s)`, `s_j` the norm of
+//! column `j` over the training poses **at the nominal model**, fixed for the whole run). The
+//! normal equations `G = J_s^T W J_s`, `b = J_s^T W e` are accumulated pose by pose
+//! ([`NormalEquations`]), so memory does not grow with the number of poses.
+//!
+//! - **Least squares** ([`least_squares`]): the rank of the estimated set is decided **once**, at
+//!   the nominal model: eigenvalues of the unit-scaled Gram matrix above [`RANK_TOL`]` * w_max`.
+//!   A deficient set is an [`Error::RankDeficient`], never a silently returned model. Each
+//!   iteration then solves `G u = b` on the full set.
+//! - **Adaptive ridge** ([`adaptive_ridge`]): each iteration solves
+//!   `min |J_s u - e|^2 + lambda |xi + u|^2`, where `xi = D (x - x_nominal)` is the current
+//!   total deviation from nominal: the penalty is a zero-mean prior on the parameter errors,
+//!   not a damping of the increment (damping the increment lets weakly identifiable directions
+//!   drift from one iteration to the next). `lambda` is chosen on a log grid
+//!   ([`LambdaGrid`]) by k-fold cross-validation over poses ([`cross_validate`]). Directions
+//!   that the data do not determine (tool rotations under position measurements, exact
+//!   redundancies) stay at the nominal model.
+//!
+//! The loop stops when the last step moved the predicted positions by at most
+//! [`IterOptions::step_tol`] mm RMS, or the training RMS changed by at most
+//! [`IterOptions::residual_tol`] (relative). It fails with [`Error::Diverged`] when the training
+//! RMS exceeds [`IterOptions::divergence`] times its nominal value (or is not finite), and with
+//! [`Error::NotConverged`] at the iteration limit.
+//!
+//! # Memory
+//!
+//! No heap allocation. The solver state lives on the stack: [`MAX_FOLDS`] per-fold
+//! accumulators plus about four more `P x P` arrays (total, training copy, eigen-decomposition
+//! and its work copy) and the report. In bytes, about `8 (MAX_FOLDS + 5) P^2 + 4 kB`; for the
+//! ZU18 (`P = 32`) that is about 125 kB (tests run the P = 32 ridge on a 256 KiB thread), well
+//! inside the 2 MiB of a test thread or the 8 MiB of a main thread. Least squares uses the same
+//! state.
+
+// `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+use core::fmt;
+
+use nalgebra::Vector3;
+
+use crate::solve::{
+    cross_validate, CvCurve, FoldAssignment, LambdaGrid, NormalEquations, RidgeSolve, SymEigen,
+    MAX_FOLDS, NULL_TOL,
+};
+use crate::{Error, JointVector, Kinematics, ParamId, ParamVector};
+
+/// Capacity of the per-iteration history (and the largest accepted [`IterOptions::max_iter`]).
+pub const MAX_ITER: usize = 64;
+
+/// Relative eigenvalue threshold of the least-squares rank check: at the nominal model, an
+/// eigenvalue `w` of the unit-column-scaled Gram matrix of the estimated parameters counts
+/// towards the rank when `w > 1e-10 * w_max` (singular values of the scaled Jacobian above
+/// `1e-5` of the largest).
+///
+/// On the ZU18 of the paper the exact redundancies sit at rounding level (`< 1e-14 w_max`) and
+/// the smallest identifiable eigenvalue of the paper's 22-parameter set near `1e-4 w_max`.
+pub const RANK_TOL: f64 = 1e-10;
+
+/// A column whose norm over the training poses at the nominal model is at most this fraction of
+/// the largest column norm is treated as exactly zero there (rank loss for least squares).
+const ZERO_COLUMN_TOL: f64 = 1e-12;
+
+/// One measurement: joint values, measured tool position, weight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const N: usize> {
+    /// Joint values (rad, or mm for prismatic joints).
+    pub q: JointVector<N>,
+    /// Measured tool position (mm) in the measurement frame.
+    pub position: Vector3<f64>,
+    /// Weight of the pose's three rows (finite, > 0; 1 for equally trusted poses; the inverse
+    /// of the measurement variance for a proper weighted fit).
+    pub weight: f64,
+}
+
+impl<const N: usize> Sample<N> {
+    /// A sample with weight 1.
+    pub fn new(q: JointVector<N>, position: Vector3<f64>) -> Self {
+        Sample {
+            q,
+            position,
+            weight: 1.0,
+        }
+    }
+
+    /// The same sample with another weight.
+    pub fn with_weight(mut self, weight: f64) -> Self {
+        self.weight = weight;
+        self
+    }
+
+    fn is_valid(&self) -> bool {
+        self.q.iter().all(|v| v.is_finite())
+            && self.position.iter().all(|v| v.is_finite())
+            && self.weight.is_finite()
+            && self.weight > 0.0
+    }
+}
+
+/// Which parameters to estimate; the others stay at their nominal values.
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamSet<const P: usize> {
+    /// Every parameter of the layout.
+    All,
+    /// `true` = estimated, in layout order.
+    Mask([bool; P]),
+}
+
+impl<const P: usize> ParamSet<P> {
+    /// The mask: `true` for each estimated parameter.
+    pub fn mask(&self) -> [bool; P] {
+        match self {
+            ParamSet::All => [true; P],
+            ParamSet::Mask(m) => *m,
+        }
+    }
+
+    /// Number of estimated parameters.
+    pub fn count(&self) -> usize {
+        self.mask().iter().filter(|&&b| b).count()
+    }
+
+    /// Every parameter except the named ones (names as printed by [`ParamId`]).
+    ///
+    /// ```
+    /// use calib::{MdhChain, Kinematics, ParamSet};
+    /// # let model = calib::MdhModel::new(
+    /// #     [calib::MdhJoint::revolute_deg(0.0, 100.0, 0.0, 0.0, None, [-90.0, 90.0])],
+    /// #     calib::Pose6::translation(0.0, 0.0, 15.0));
+    /// let chain = MdhChain::<1, 10>::new(model)?;
+    /// let set = ParamSet::excluding(chain.layout(), &["rx_t", "ry_t", "rz_t"])?;
+    /// assert_eq!(set.count(), 7);
+    /// assert!(ParamSet::excluding(chain.layout(), &["beta1"]).is_err());
+    /// # Ok::<(), calib::Error>(())
+    /// ```
+    ///
+    /// Fails with [`Error::UnknownParamName`] or [`Error::ParamNotInModel`] naming the
+    /// position of the bad entry in `names`.
+    pub fn excluding(layout: &[ParamId; P], names: &[&str]) -> Result<Self, Error> {
+        let mut mask = [true; P];
+        for (position, name) in names.iter().enumerate() {
+            mask[find(layout, name, position)?] = false;
+        }
+        Ok(ParamSet::Mask(mask))
+    }
+
+    /// Only the named parameters.
+    pub fn only(layout: &[ParamId; P], names: &[&str]) -> Result<Self, Error> {
+        let mut mask = [false; P];
+        for (position, name) in names.iter().enumerate() {
+            mask[find(layout, name, position)?] = true;
+        }
+        Ok(ParamSet::Mask(mask))
+    }
+}
+
+fn find<const P: usize>(
+    layout: &[ParamId; P],
+    name: &str,
+    position: usize,
+) -> Result<usize, Error> {
+    let id = ParamId::parse(name).ok_or(Error::UnknownParamName { position })?;
+    layout
+        .iter()
+        .position(|l| *l == id)
+        .ok_or(Error::ParamNotInModel { position })
+}
+
+/// Stopping rules of the Gauss-Newton loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterOptions {
+    /// Iteration limit (`1 ..= MAX_ITER`). Default 30.
+    pub max_iter: usize,
+    /// Stop when the last step changed the predicted training positions by at most this RMS
+    /// (mm). Default `1e-10` mm.
+    pub step_tol: f64,
+    /// Stop when the training RMS changed by at most this fraction of itself. Default `1e-10`.
+    pub residual_tol: f64,
+    /// Fail with [`Error::Diverged`] when the training RMS exceeds this multiple of its value at
+    /// the nominal model. Default 100.
+    pub divergence: f64,
+}
+
+impl Default for IterOptions {
+    fn default() -> Self {
+        IterOptions {
+            max_iter: 30,
+            step_tol: 1e-10,
+            residual_tol: 1e-10,
+            divergence: 100.0,
+        }
+    }
+}
+
+impl IterOptions {
+    fn validate(&self) -> Result<(), Error> {
+        if !(1..=MAX_ITER).contains(&self.max_iter) {
+            return Err(Error::InvalidOption {
+                option: "max_iter (1 ..= 64)",
+                value: self.max_iter as f64,
+            });
+        }
+        for (v, option) in [
+            (self.step_tol, "step_tol (>= 0)"),
+            (self.residual_tol, "residual_tol (>= 0)"),
+        ] {
+            if !(v >= 0.0) {
+                return Err(Error::InvalidOption { option, value: v });
+            }
+        }
+        if !(self.divergence > 1.0) {
+            return Err(Error::InvalidOption {
+                option: "divergence (> 1)",
+                value: self.divergence,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Cross-validation settings of the adaptive ridge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RidgeOptions {
+    /// Number of folds (`2 ..= MAX_FOLDS`). Default 5.
+    pub folds: usize,
+    /// The `lambda` grid. Default [`LambdaGrid::default`]: `1e-16 ..= 1e2`, two per decade.
+    pub lambdas: LambdaGrid,
+    /// Seed of the assignment of poses to folds. Default 0.
+    pub seed: u64,
+}
+
+impl Default for RidgeOptions {
+    fn default() -> Self {
+        RidgeOptions {
+            folds: 5,
+            lambdas: LambdaGrid::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// Which solver produced an [`Identification`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Gauss-Newton least squares on a full-rank parameter set.
+    LeastSquares,
+    /// Gauss-Newton with the cross-validated ridge towards the nominal model.
+    AdaptiveRidge,
+}
+
+/// One Gauss-Newton iteration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterRecord {
+    /// Training RMS position error (mm) at the estimate this iteration started from.
+    pub rms: f64,
+    /// RMS change of the predicted training positions made by the step (mm).
+    pub step: f64,
+    /// The `lambda` chosen by cross-validation (0 for least squares).
+    pub lambda: f64,
+    /// Held-out RMS position error (mm) at that `lambda` (0 for least squares).
+    pub cv_rms: f64,
+}
+
+impl IterRecord {
+    const ZERO: IterRecord = IterRecord {
+        rms: 0.0,
+        step: 0.0,
+        lambda: 0.0,
+        cv_rms: 0.0,
+    };
+}
+
+/// One identified parameter, in stored units (mm, rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdentifiedParam {
+    /// Name.
+    pub id: ParamId,
+    /// Nominal value.
+    pub nominal: f64,
+    /// Identified value.
+    pub value: f64,
+    /// `value - nominal`.
+    pub deviation: f64,
+    /// Standard error of `value` (see [`Identification::std_errors`]); 0 when not estimated.
+    pub std_error: f64,
+    /// Whether the parameter was estimated (otherwise it stayed at its nominal value).
+    pub estimated: bool,
+}
+
+/// The result of an identification: parameters, their standard errors and the diagnostics.
+#[derive(Clone, Copy, Debug)]
+pub struct Identification<const P: usize> {
+    /// The solver.
+    pub method: Method,
+    /// Parameter names, in layout order.
+    pub layout: [ParamId; P],
+    /// Nominal parameter vector (mm, rad).
+    pub nominal: ParamVector<P>,
+    /// Identified parameter vector (mm, rad).
+    pub params: ParamVector<P>,
+    /// Standard errors of the identified values (mm, rad), from the residual variance
+    /// `sigma^2` and the normal matrix at the final estimate: least squares,
+    /// `sigma sqrt(diag(G^-1))`; ridge, `sigma sqrt(diag((G + lambda I)^-1 G (G + lambda I)^-1))`,
+    /// the spread of the ridge estimate under measurement noise **around its biased mean**: it
+    /// does not include the regularisation bias, and it is 0 along directions that the data do
+    /// not determine (they are set by the prior). 0 for parameters not estimated.
+    pub std_errors: ParamVector<P>,
+    /// `true` for each estimated parameter.
+    pub estimated: [bool; P],
+    /// Gauss-Newton iterations done (steps applied).
+    pub iterations: usize,
+    /// Training RMS position error at the nominal model (mm).
+    pub initial_rms: f64,
+    /// Training RMS position error at the identified model (mm).
+    pub rms: f64,
+    /// Residual standard deviation per axis (mm) of a pose of average weight:
+    /// `sqrt(sum w |e|^2 / (3 poses - dof) / mean w)` (NaN without residual degrees of freedom).
+    pub sigma: f64,
+    /// Degrees of freedom used by the fit: the estimated count for least squares,
+    /// `tr(G (G + lambda I)^-1)` for the ridge.
+    pub dof: f64,
+    /// The final `lambda` (0 for least squares).
+    pub lambda: f64,
+    /// Numerical rank: least squares, the checked rank at the nominal model (= estimated
+    /// count); ridge, the informative directions of the final normal matrix.
+    pub rank: usize,
+    /// Number of training poses.
+    pub poses: usize,
+    /// Cross-validation curve of the last iteration (empty for least squares).
+    pub cv: CvCurve,
+    history: [IterRecord; MAX_ITER],
+}
+
+impl<const P: usize> Identification<P> {
+    /// One record per iteration.
+    pub fn history(&self) -> &[IterRecord] {
+        &self.history[..self.iterations.min(MAX_ITER)]
+    }
+
+    /// `params - nominal` (mm, rad).
+    pub fn deviation(&self) -> ParamVector<P> {
+        self.params - self.nominal
+    }
+
+    /// Parameter `k` of the layout with its nominal value, estimate and standard error.
+    pub fn parameter(&self, k: usize) -> Option<IdentifiedParam> {
+        (k < P).then(|| IdentifiedParam {
+            id: self.layout[k],
+            nominal: self.nominal[k],
+            value: self.params[k],
+            deviation: self.params[k] - self.nominal[k],
+            std_error: self.std_errors[k],
+            estimated: self.estimated[k],
+        })
+    }
+
+    /// All parameters in layout order.
+    pub fn parameters(&self) -> impl Iterator<Item = IdentifiedParam> + '_ {
+        (0..P).filter_map(|k| self.parameter(k))
+    }
+
+    /// A copy of `robot` moved to the identified parameters.
+    pub fn calibrated<K: Kinematics<N, P> + Clone, const N: usize>(
+        &self,
+        robot: &K,
+    ) -> Result<K, Error> {
+        let mut out = robot.clone();
+        out.set_params(&self.params)?;
+        Ok(out)
+    }
+}
+
+impl<const P: usize> fmt::Display for Identification<P> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let name = match self.method {
+            Method::LeastSquares => "least squares",
+            Method::AdaptiveRidge => "adaptive ridge",
+        };
+        let estimated = self.estimated.iter().filter(|&&b| b).count();
+        writeln!(
+            f,
+            "{name}: {estimated} of {P} parameters estimated, {} poses, {} iterations, rank {}",
+            self.poses, self.iterations, self.rank
+        )?;
+        writeln!(
+            f,
+            "training RMS {:.3e} mm -> {:.3e} mm, sigma {:.3e} mm, dof {:.2}",
+            self.initial_rms, self.rms, self.sigma, self.dof
+        )?;
+        writeln!(
+            f,
+            " iter    RMS [mm]    step [mm]      lambda   CV RMS [mm]"
+        )?;
+        for (i, r) in self.history().iter().enumerate() {
+            writeln!(
+                f,
+                "{:>5} {:>11.3e} {:>12.3e} {:>11.1e} {:>13.3e}",
+                i, r.rms, r.step, r.lambda, r.cv_rms
+            )?;
+        }
+        writeln!(
+            f,
+            "{:>9} {:>4} {:>14} {:>14} {:>13} {:>12}",
+            "param", "unit", "nominal", "identified", "deviation", "std error"
+        )?;
+        for p in self.parameters() {
+            let u = |v: f64| p.id.to_display_unit(v);
+            if p.estimated {
+                writeln!(
+                    f,
+                    "{:>9} {:>4} {:>14.6} {:>14.6} {:>13.6} {:>12.2e}",
+                    p.id,
+                    p.id.display_unit(),
+                    u(p.nominal),
+                    u(p.value),
+                    u(p.deviation),
+                    u(p.std_error)
+                )?;
+            } else {
+                writeln!(
+                    f,
+                    "{:>9} {:>4} {:>14.6} {:>14} {:>13} {:>12}",
+                    p.id,
+                    p.id.display_unit(),
+                    u(p.nominal),
+                    "fixed",
+                    "-",
+                    "-"
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Least-squares identification (Gauss-Newton) of the parameters in `set`.
+///
+/// The rank of `set` is checked once at the nominal model ([`RANK_TOL`]); a rank-deficient set
+/// fails with [`Error::RankDeficient`] (estimate an identifiable set from the redundancy
+/// analysis, or use [`adaptive_ridge`]). Needs at least `ceil(count / 3)` poses. See the
+/// [module docs](self) for the loop and the memory used.
+pub fn least_squares<K, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    set: &ParamSet<P>,
+    opts: &IterOptions,
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    run(robot, samples, set, opts, None)
+}
+
+/// Adaptive-ridge identification (Gauss-Newton, `lambda` chosen by k-fold cross-validation at
+/// every iteration) of the parameters in `set`, usually [`ParamSet::All`].
+///
+/// Works on rank-deficient sets: directions that the data do not determine stay at the nominal
+/// model. Needs at least `ridge.folds` poses. See the [module docs](self).
+///
+/// ```
+/// use calib::sim::{preset_errors, ErrorSizes, Simulator};
+/// use calib::{adaptive_ridge, IterOptions, Kinematics, MdhChain, ParamSet, RidgeOptions, Sample};
+/// # let r = |a, d, alpha, beta, lo, hi| calib::MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
+/// # let model = calib::MdhModel::new(
+/// #     [r(0.0, 142.65, 0.0, None, -360.0, 360.0), r(0.0, -181.65, 90.0, None, -85.0, 265.0),
+/// #      r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0), r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
+/// #      r(0.0, 115.0, 90.0, None, -360.0, 360.0), r(0.0, 103.5, -90.0, None, -360.0, 360.0)],
+/// #     calib::Pose6::translation(0.0, 0.0, 15.0));
+/// let nominal = MdhChain::<6, 32>::new(model)?; // the ZU18 of the paper's Table 2
+/// let truth_x = preset_errors(&nominal, &ErrorSizes::default(), 1);
+/// let mut sim = Simulator::new(nominal.clone(), &truth_x, 2, 0.0)?;
+/// let mut train = [Sample::new(calib::JointVector::zeros(), nalgebra::Vector3::zeros()); 40];
+/// sim.fill(&mut train);
+/// let id = adaptive_ridge(&nominal, &train, &ParamSet::All, &IterOptions::default(),
+///                         &RidgeOptions::default())?;
+/// assert!(id.rms < 1e-6); // mm, noise-free training data
+/// assert!(id.initial_rms > 0.5);
+/// # Ok::<(), calib::Error>(())
+/// ```
+pub fn adaptive_ridge<K, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    set: &ParamSet<P>,
+    opts: &IterOptions,
+    ridge: &RidgeOptions,
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    run(robot, samples, set, opts, Some(ridge))
+}
+
+/// Accumulates the scaled, compacted normal equations of every pose into its fold.
+#[allow(clippy::too_many_arguments)]
+fn accumulate<K, const N: usize, const P: usize>(
+    chain: &K,
+    samples: &[Sample<N>],
+    idx: &[usize; P],
+    m: usize,
+    scale: &[f64; P],
+    folds: Option<&FoldAssignment>,
+    acc: &mut [NormalEquations<P>],
+) where
+    K: Kinematics<N, P>,
+{
+    for a in acc.iter_mut() {
+        *a = NormalEquations::zeros(m);
+    }
+    let mut jc = [[0.0; P]; 3];
+    for (i, s) in samples.iter().enumerate() {
+        let (p, jac) = chain.position_jacobian(&s.q);
+        let e = s.position - p;
+        for (k, (&c, &sc)) in idx[..m].iter().zip(&scale[..m]).enumerate() {
+            let inv = 1.0 / sc;
+            jc[0][k] = jac[(0, c)] * inv;
+            jc[1][k] = jac[(1, c)] * inv;
+            jc[2][k] = jac[(2, c)] * inv;
+        }
+        let f = folds.map_or(0, |fa| fa.fold_of(i));
+        acc[f].add_pose(&jc, &[e.x, e.y, e.z], s.weight);
+    }
+    for a in acc.iter_mut() {
+        a.symmetrize();
+    }
+}
+
+fn run<K, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    set: &ParamSet<P>,
+    opts: &IterOptions,
+    ridge: Option<&RidgeOptions>,
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    opts.validate()?;
+    if let Some(index) = samples.iter().position(|s| !s.is_valid()) {
+        return Err(Error::InvalidSample { index });
+    }
+    let folds = match ridge {
+        Some(r) => {
+            r.lambdas.validate()?;
+            Some(FoldAssignment::new(samples.len(), r.folds, r.seed)?)
+        }
+        None => None,
+    };
+    let n_folds = folds.map_or(1, |f| f.folds());
+    let mask = set.mask();
+    let wanted = mask.iter().filter(|&&b| b).count();
+    let need = wanted.div_ceil(3).max(1);
+    if folds.is_none() && samples.len() < need {
+        return Err(Error::TooFewSamples {
+            got: samples.len(),
+            need,
+        });
+    }
+    if samples.is_empty() {
+        return Err(Error::TooFewSamples { got: 0, need: 1 });
+    }
+
+    let nominal = robot.params();
+    let layout = *robot.layout();
+    let mut chain = robot.clone();
+
+    // Compact index of the estimated parameters; column scales at the nominal model.
+    let mut idx = [0usize; P];
+    let mut m = 0;
+    for (k, _) in mask.iter().enumerate().filter(|(_, &b)| b) {
+        idx[m] = k;
+        m += 1;
+    }
+    let mut scale = [1.0; P];
+    let mut acc = [NormalEquations::<P>::zeros(m); MAX_FOLDS];
+    accumulate(&chain, samples, &idx, m, &scale, None, &mut acc[..1]);
+    let mut s_max: f64 = 0.0;
+    for k in 0..m {
+        scale[k] = libm::sqrt(acc[0].gram[k][k].max(0.0));
+        s_max = s_max.max(scale[k]);
+    }
+    // Columns that vanish at the nominal model (tool rotations; theta6 with the tool point on
+    // axis 6): rounding-level entries, treated as exactly zero there. They keep a typical scale
+    // (the RMS scale of the non-zero columns of the same unit) for the later iterations.
+    let mut zero = [false; P];
+    let (mut typ, mut cnt) = ([0.0f64; 2], [0usize; 2]);
+    for k in 0..m {
+        zero[k] = !(scale[k] > ZERO_COLUMN_TOL * s_max);
+        if !zero[k] {
+            let u = usize::from(layout[idx[k]].kind.is_angle());
+            typ[u] += scale[k] * scale[k];
+            cnt[u] += 1;
+        }
+    }
+    for k in 0..m {
+        if zero[k] {
+            let u = usize::from(layout[idx[k]].kind.is_angle());
+            scale[k] = if cnt[u] > 0 {
+                libm::sqrt(typ[u] / cnt[u] as f64)
+            } else {
+                1.0
+            };
+        }
+    }
+    let method = if folds.is_some() {
+        Method::AdaptiveRidge
+    } else {
+        Method::LeastSquares
+    };
+    if method == Method::LeastSquares {
+        // Rank of the estimated set, decided once, here.
+        let mut g = acc[0].gram;
+        for a in 0..m {
+            for b in 0..m {
+                g[a][b] = if zero[a] || zero[b] {
+                    0.0
+                } else {
+                    g[a][b] / (scale[a] * scale[b])
+                };
+            }
+        }
+        let eig = SymEigen::new(&g, m)?;
+        let tol = RANK_TOL * eig.max_value();
+        let rank = eig.values[..m].iter().filter(|&&w| w > tol).count();
+        if rank < m {
+            return Err(Error::RankDeficient { rank, expected: m });
+        }
+    }
+
+    let mut estimated = [false; P];
+    for &k in &idx[..m] {
+        estimated[k] = true;
+    }
+    let mut x = nominal;
+    let mut history = [IterRecord::ZERO; MAX_ITER];
+    let mut initial_rms = 0.0;
+    let mut prev_rms = f64::NAN;
+    let mut last_step = f64::INFINITY;
+    let mut cv = CvCurve::EMPTY;
+    let mut lambda = 0.0;
+    let mut iterations = 0;
+    let mut total;
+    loop {
+        accumulate(
+            &chain,
+            samples,
+            &idx,
+            m,
+            &scale,
+            folds.as_ref(),
+            &mut acc[..n_folds],
+        );
+        total = acc[0];
+        for a in &acc[1..n_folds] {
+            total = total.plus(a);
+        }
+        let rms = libm::sqrt(total.ee / total.weight);
+        if iterations == 0 {
+            initial_rms = rms;
+        }
+        if !rms.is_finite() || rms > opts.divergence * initial_rms.max(1e-9) {
+            return Err(Error::Diverged {
+                iteration: iterations,
+                residual: rms,
+                initial: initial_rms,
+            });
+        }
+        let converged = iterations > 0
+            && (last_step <= opts.step_tol
+                || libm::fabs(prev_rms - rms) <= opts.residual_tol * rms);
+        if converged {
+            break;
+        }
+        if iterations == opts.max_iter {
+            return Err(Error::NotConverged {
+                iterations,
+                step: last_step,
+                residual: rms,
+            });
+        }
+        let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
+        if let Some(r) = ridge {
+            cv = cross_validate(&acc[..n_folds], &total, &prior, &r.lambdas)?;
+            lambda = cv.lambda();
+        }
+        let eig = SymEigen::new(&total.gram, m)?;
+        let null_tol = if method == Method::LeastSquares {
+            if m > 0 && !(eig.values[0] > 0.0) {
+                return Err(Error::SingularNormalEquations {
+                    iteration: iterations,
+                });
+            }
+            0.0
+        } else {
+            NULL_TOL
+        };
+        let rs = RidgeSolve::new(&eig, &total.rhs, &prior, null_tol);
+        let c = rs.coefficients(lambda);
+        let u = eig.combine(&c);
+        let step = libm::sqrt(rs.predicted_change_sq(&c) / total.weight);
+        history[iterations] = IterRecord {
+            rms,
+            step,
+            lambda,
+            cv_rms: cv.best_rms(),
+        };
+        for k in 0..m {
+            x[idx[k]] += u[k] / scale[k];
+        }
+        chain.set_params(&x)?;
+        prev_rms = rms;
+        last_step = step;
+        iterations += 1;
+    }
+
+    // Statistics at the final estimate.
+    let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
+    let eig = SymEigen::new(&total.gram, m)?;
+    let null_tol = if method == Method::LeastSquares {
+        0.0
+    } else {
+        NULL_TOL
+    };
+    let rs = RidgeSolve::new(&eig, &total.rhs, &prior, null_tol);
+    let (dof, rank) = match method {
+        Method::LeastSquares => (m as f64, m),
+        Method::AdaptiveRidge => (
+            rs.effective_dof(lambda),
+            eig.values[..m]
+                .iter()
+                .filter(|&&w| w > NULL_TOL * eig.max_value())
+                .count(),
+        ),
+    };
+    let redundancy = (3 * samples.len()) as f64 - dof;
+    // Variance of unit weight; the weights are relative inverse variances of the poses.
+    let sigma2 = if redundancy > 0.0 {
+        total.ee / redundancy
+    } else {
+        f64::NAN
+    };
+    let mean_w = total.weight / samples.len() as f64;
+    let var = rs.variance_diag(lambda);
+    let mut std_errors = ParamVector::<P>::zeros();
+    for k in 0..m {
+        std_errors[idx[k]] = libm::sqrt(sigma2 * var[k]) / scale[k];
+    }
+    Ok(Identification {
+        method,
+        layout,
+        nominal,
+        params: x,
+        std_errors,
+        estimated,
+        iterations,
+        initial_rms,
+        rms: libm::sqrt(total.ee / total.weight),
+        sigma: libm::sqrt(sigma2 / mean_w),
+        dof,
+        lambda,
+        rank,
+        poses: samples.len(),
+        cv,
+        history,
+    })
+}
+
+/// `xi = D (x - x_nominal)` on the estimated parameters (zero for least squares, which has no
+/// prior).
+fn scaled_deviation<const P: usize>(
+    x: &ParamVector<P>,
+    nominal: &ParamVector<P>,
+    idx: &[usize; P],
+    scale: &[f64; P],
+    m: usize,
+    method: Method,
+) -> [f64; P] {
+    let mut xi = [0.0; P];
+    if method == Method::AdaptiveRidge {
+        for k in 0..m {
+            xi[k] = (x[idx[k]] - nominal[idx[k]]) * scale[k];
+        }
+    }
+    xi
+}

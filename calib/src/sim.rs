@@ -1,0 +1,139 @@
+//! Simulated calibration experiments: preset parameter errors, random configurations inside the
+//! joint limits, and measured positions with optional Gaussian noise. Everything is seeded.
+
+// `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+use nalgebra::Vector3;
+
+use crate::identify::Sample;
+use crate::rng::Rng;
+use crate::{Error, JointVector, Kinematics, ParamVector};
+
+/// Half-widths of the uniform preset errors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorSizes {
+    /// Lengths (mm): errors uniform in `[-length, length]`. Default 0.5 mm.
+    pub length: f64,
+    /// Angles (rad): errors uniform in `[-angle, angle]`. Default 0.1 deg.
+    pub angle: f64,
+}
+
+impl Default for ErrorSizes {
+    /// The paper's experiment: +-0.5 mm on lengths, +-0.1 deg on angles.
+    fn default() -> Self {
+        ErrorSizes {
+            length: 0.5,
+            angle: 0.1f64.to_radians(),
+        }
+    }
+}
+
+impl ErrorSizes {
+    /// The sizes multiplied by `factor`.
+    pub fn scaled(self, factor: f64) -> Self {
+        ErrorSizes {
+            length: self.length * factor,
+            angle: self.angle * factor,
+        }
+    }
+}
+
+/// The "true" parameter vector of a simulated robot: `robot`'s parameters plus an error on
+/// **every** entry, uniform within `sizes` (lengths and angles by [`ParamKind::is_angle`]),
+/// seeded by `seed`.
+///
+/// [`ParamKind::is_angle`]: crate::ParamKind::is_angle
+pub fn preset_errors<K: Kinematics<N, P>, const N: usize, const P: usize>(
+    robot: &K,
+    sizes: &ErrorSizes,
+    seed: u64,
+) -> ParamVector<P> {
+    let mut rng = Rng::seed_from_u64(seed);
+    let mut x = robot.params();
+    for (k, id) in robot.layout().iter().enumerate() {
+        let h = if id.kind.is_angle() {
+            sizes.angle
+        } else {
+            sizes.length
+        };
+        x[k] += rng.uniform(-h, h);
+    }
+    x
+}
+
+/// A configuration uniform inside the joint limits.
+pub fn random_configuration<const N: usize>(
+    rng: &mut Rng,
+    limits: &[[f64; 2]; N],
+) -> JointVector<N> {
+    JointVector::<N>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]))
+}
+
+/// A simulated robot that answers measurements: random configurations within its joint limits
+/// and its tool position, with Gaussian noise of standard deviation `sigma` (mm) on each axis.
+///
+/// Configurations and noise come from two generators derived from one seed, so the same seed
+/// gives the same configurations with or without noise.
+#[derive(Clone, Debug)]
+pub struct Simulator<K, const N: usize, const P: usize> {
+    truth: K,
+    configs: Rng,
+    noise: Rng,
+    sigma: f64,
+}
+
+impl<K: Kinematics<N, P>, const N: usize, const P: usize> Simulator<K, N, P> {
+    /// The robot `robot` moved to the true parameters `truth`, sampling with `seed`, noise
+    /// `sigma` mm per axis (0 for exact measurements).
+    ///
+    /// Fails with [`Error::InvalidOption`] for a negative or non-finite `sigma`, and with
+    /// [`Error::NonFiniteParam`] for a non-finite entry of `truth`.
+    pub fn new(mut robot: K, truth: &ParamVector<P>, seed: u64, sigma: f64) -> Result<Self, Error> {
+        if !(sigma >= 0.0 && sigma.is_finite()) {
+            return Err(Error::InvalidOption {
+                option: "noise sigma (>= 0 mm)",
+                value: sigma,
+            });
+        }
+        robot.set_params(truth)?;
+        Ok(Simulator {
+            truth: robot,
+            configs: Rng::seed_from_u64(seed),
+            noise: Rng::seed_from_u64(seed ^ 0x6e6f_6973_6500_0000),
+            sigma,
+        })
+    }
+
+    /// The simulated (true) robot.
+    pub fn truth(&self) -> &K {
+        &self.truth
+    }
+
+    /// A measurement at configuration `q`.
+    pub fn measure(&mut self, q: &JointVector<N>) -> Sample<N> {
+        let mut p = self.truth.position(q);
+        if self.sigma > 0.0 {
+            let s = self.sigma;
+            p += Vector3::new(
+                s * self.noise.normal(),
+                s * self.noise.normal(),
+                s * self.noise.normal(),
+            );
+        }
+        Sample::new(*q, p)
+    }
+
+    /// A measurement at a new random configuration inside the joint limits.
+    pub fn sample(&mut self) -> Sample<N> {
+        let q = random_configuration(&mut self.configs, &self.truth.joint_limits());
+        self.measure(&q)
+    }
+
+    /// Fills `out` with new random measurements.
+    pub fn fill(&mut self, out: &mut [Sample<N>]) {
+        for s in out {
+            *s = self.sample();
+        }
+    }
+}

@@ -1,0 +1,361 @@
+//! Symmetric eigen-decomposition of the leading `n x n` block of a `P x P` array.
+//!
+//! Householder tridiagonalisation followed by the implicit QL iteration with Wilkinson-like
+//! shifts (the EISPACK `tred2` / `tql2` pair, as published in the public-domain JAMA package).
+//! It is written here, on plain arrays, because the solvers are generic over `P` and work on a
+//! leading block whose size `n <= P` is only known at run time (the estimated parameters);
+//! nalgebra's fixed-size `SymmetricEigen` needs type-level arithmetic on `P` that generic code
+//! cannot state.
+//!
+//! Cost: about `9 n^3` flops; no heap allocation; stack: two `P x P` arrays of `f64` plus
+//! three vectors (`16 P^2 + 24 P` bytes).
+
+use crate::Error;
+
+/// A `P x P` row-major matrix on the stack.
+pub type Square<const P: usize> = [[f64; P]; P];
+
+/// Eigenvalues and eigenvectors of a symmetric matrix `A = sum_i w_i v_i v_i^T`.
+///
+/// Only the leading `n x n` block is used; entries outside it are zero.
+#[derive(Clone, Copy, Debug)]
+pub struct SymEigen<const P: usize> {
+    /// Size of the decomposed block.
+    pub n: usize,
+    /// Eigenvalues `w_0 <= w_1 <= ... <= w_{n-1}` (entries `n..P` are zero).
+    pub values: [f64; P],
+    /// Row `i` is the unit eigenvector `v_i` of `values[i]` (entries `n..P` are zero).
+    pub vectors: Square<P>,
+}
+
+impl<const P: usize> SymEigen<P> {
+    /// Decomposes the leading `n x n` block of the symmetric `a` (only that block is read; the
+    /// upper and lower triangles must agree).
+    ///
+    /// Fails with [`Error::EigenNotConverged`] if the QL iteration needs more than `30 n`
+    /// sweeps in total (not observed on finite input) or meets NaN, and with
+    /// [`Error::InvalidOption`] if `n > P`.
+    pub fn new(a: &Square<P>, n: usize) -> Result<Self, Error> {
+        if n > P {
+            return Err(Error::InvalidOption {
+                option: "eigen-decomposition size",
+                value: n as f64,
+            });
+        }
+        let mut v = [[0.0; P]; P];
+        for (vi, ai) in v.iter_mut().zip(a.iter()).take(n) {
+            vi[..n].copy_from_slice(&ai[..n]);
+        }
+        let mut d = [0.0; P];
+        let mut e = [0.0; P];
+        if n > 0 {
+            tred2(&mut v, &mut d, &mut e, n);
+            // Rows become eigenvectors: transpose so the QL rotations touch contiguous rows.
+            for i in 0..n {
+                for j in 0..i {
+                    let t = v[i][j];
+                    v[i][j] = v[j][i];
+                    v[j][i] = t;
+                }
+            }
+            tql2(&mut v, &mut d, &mut e, n)?;
+        }
+        Ok(SymEigen {
+            n,
+            values: d,
+            vectors: v,
+        })
+    }
+
+    /// The largest eigenvalue (0 for an empty block).
+    pub fn max_value(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            self.values[self.n - 1]
+        }
+    }
+
+    /// `V x`: the coordinates `v_i . x` of `x` in the eigenbasis (first `n` entries).
+    pub fn project(&self, x: &[f64; P]) -> [f64; P] {
+        let mut out = [0.0; P];
+        for (o, vi) in out.iter_mut().zip(self.vectors.iter()).take(self.n) {
+            *o = dot(&vi[..self.n], &x[..self.n]);
+        }
+        out
+    }
+
+    /// `V^T c = sum_i c_i v_i`: back from eigen-coordinates.
+    pub fn combine(&self, c: &[f64; P]) -> [f64; P] {
+        let mut out = [0.0; P];
+        let n = self.n;
+        for (ci, vi) in c.iter().zip(self.vectors.iter()).take(n) {
+            for (o, x) in out[..n].iter_mut().zip(&vi[..n]) {
+                *o += ci * x;
+            }
+        }
+        out
+    }
+}
+
+/// Dot product of two equal-length slices.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Householder reduction to tridiagonal form; `v` holds the accumulated transformation
+/// (columns are the basis), `d` the diagonal, `e` the sub-diagonal in `e[1..n]`.
+fn tred2<const P: usize>(v: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], n: usize) {
+    d[..n].copy_from_slice(&v[n - 1][..n]);
+    for i in (1..n).rev() {
+        let mut scale = 0.0;
+        let mut h = 0.0;
+        for dk in &d[..i] {
+            scale += libm::fabs(*dk);
+        }
+        if scale == 0.0 {
+            e[i] = d[i - 1];
+            for j in 0..i {
+                d[j] = v[i - 1][j];
+                v[i][j] = 0.0;
+                v[j][i] = 0.0;
+            }
+        } else {
+            for dk in &mut d[..i] {
+                *dk /= scale;
+                h += *dk * *dk;
+            }
+            let mut f = d[i - 1];
+            let mut g = libm::sqrt(h);
+            if f > 0.0 {
+                g = -g;
+            }
+            e[i] = scale * g;
+            h -= f * g;
+            d[i - 1] = f - g;
+            for ej in &mut e[..i] {
+                *ej = 0.0;
+            }
+            for j in 0..i {
+                f = d[j];
+                v[j][i] = f;
+                g = e[j] + v[j][j] * f;
+                for k in j + 1..i {
+                    g += v[k][j] * d[k];
+                    e[k] += v[k][j] * f;
+                }
+                e[j] = g;
+            }
+            f = 0.0;
+            for j in 0..i {
+                e[j] /= h;
+                f += e[j] * d[j];
+            }
+            let hh = f / (h + h);
+            for j in 0..i {
+                e[j] -= hh * d[j];
+            }
+            for j in 0..i {
+                f = d[j];
+                g = e[j];
+                for k in j..i {
+                    v[k][j] -= f * e[k] + g * d[k];
+                }
+                d[j] = v[i - 1][j];
+                v[i][j] = 0.0;
+            }
+        }
+        d[i] = h;
+    }
+    for i in 0..n - 1 {
+        v[n - 1][i] = v[i][i];
+        v[i][i] = 1.0;
+        let h = d[i + 1];
+        if h != 0.0 {
+            for k in 0..=i {
+                d[k] = v[k][i + 1] / h;
+            }
+            for j in 0..=i {
+                let mut g = 0.0;
+                for k in 0..=i {
+                    g += v[k][i + 1] * v[k][j];
+                }
+                for k in 0..=i {
+                    v[k][j] -= g * d[k];
+                }
+            }
+        }
+        for row in v.iter_mut().take(i + 1) {
+            row[i + 1] = 0.0;
+        }
+    }
+    for j in 0..n {
+        d[j] = v[n - 1][j];
+        v[n - 1][j] = 0.0;
+    }
+    v[n - 1][n - 1] = 1.0;
+    e[0] = 0.0;
+}
+
+/// Implicit QL on the tridiagonal `(d, e)`; `v` rows are the basis vectors, rotated along.
+/// Sorts the eigenvalues ascending (with their vectors).
+fn tql2<const P: usize>(
+    v: &mut Square<P>,
+    d: &mut [f64; P],
+    e: &mut [f64; P],
+    n: usize,
+) -> Result<(), Error> {
+    for i in 1..n {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    let mut f = 0.0;
+    let mut tst1: f64 = 0.0;
+    let eps = f64::EPSILON;
+    let mut sweeps = 0usize;
+    for l in 0..n {
+        tst1 = tst1.max(libm::fabs(d[l]) + libm::fabs(e[l]));
+        let mut m = l;
+        while m < n - 1 {
+            if libm::fabs(e[m]) <= eps * tst1 {
+                break;
+            }
+            m += 1;
+        }
+        if m > l {
+            loop {
+                sweeps += 1;
+                if sweeps > 30 * n || !tst1.is_finite() {
+                    return Err(Error::EigenNotConverged { size: n });
+                }
+                let mut g = d[l];
+                let mut p = (d[l + 1] - g) / (2.0 * e[l]);
+                let mut r = libm::hypot(p, 1.0);
+                if p < 0.0 {
+                    r = -r;
+                }
+                d[l] = e[l] / (p + r);
+                d[l + 1] = e[l] * (p + r);
+                let dl1 = d[l + 1];
+                let mut h = g - d[l];
+                for di in &mut d[l + 2..n] {
+                    *di -= h;
+                }
+                f += h;
+                p = d[m];
+                let mut c = 1.0;
+                let mut c2 = c;
+                let mut c3 = c;
+                let el1 = e[l + 1];
+                let mut s = 0.0;
+                let mut s2 = 0.0;
+                for i in (l..m).rev() {
+                    c3 = c2;
+                    c2 = c;
+                    s2 = s;
+                    g = c * e[i];
+                    h = c * p;
+                    r = libm::hypot(p, e[i]);
+                    e[i + 1] = s * r;
+                    s = e[i] / r;
+                    c = p / r;
+                    p = c * d[i] - s * g;
+                    d[i + 1] = h + s * (c * g + s * d[i]);
+                    let (lo, hi) = v.split_at_mut(i + 1);
+                    let (vi, vi1) = (&mut lo[i], &mut hi[0]);
+                    for (a, b) in vi[..n].iter_mut().zip(vi1[..n].iter_mut()) {
+                        let h = *b;
+                        *b = s * *a + c * h;
+                        *a = c * *a - s * h;
+                    }
+                }
+                p = -s * s2 * c3 * el1 * e[l] / dl1;
+                e[l] = s * p;
+                d[l] = c * p;
+                if libm::fabs(e[l]) <= eps * tst1 {
+                    break;
+                }
+            }
+        }
+        d[l] += f;
+        e[l] = 0.0;
+    }
+    // Selection sort, ascending (n is small).
+    for i in 0..n.saturating_sub(1) {
+        let mut k = i;
+        for j in i + 1..n {
+            if d[j] < d[k] {
+                k = j;
+            }
+        }
+        if k != i {
+            d.swap(i, k);
+            v.swap(i, k);
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    fn random_sym<const P: usize>(rng: &mut Rng, n: usize, rank: usize) -> Square<P> {
+        // A = B B^T with B n x rank: rank-deficient for rank < n.
+        let mut b = [[0.0; P]; P];
+        for row in b.iter_mut().take(n) {
+            for x in row.iter_mut().take(rank) {
+                *x = rng.uniform(-1.0, 1.0);
+            }
+        }
+        let mut a = [[0.0; P]; P];
+        for i in 0..n {
+            for j in 0..n {
+                a[i][j] = dot(&b[i][..rank], &b[j][..rank]);
+            }
+        }
+        a
+    }
+
+    #[test]
+    fn reconstructs_and_is_orthonormal() {
+        let mut rng = Rng::seed_from_u64(3);
+        for (n, rank) in [(1, 1), (2, 1), (5, 5), (12, 7), (16, 16), (16, 3)] {
+            let a = random_sym::<16>(&mut rng, n, rank);
+            let eig = SymEigen::new(&a, n).unwrap();
+            let scale = eig.max_value();
+            for i in 0..n {
+                for j in 0..n {
+                    let r: f64 = (0..n)
+                        .map(|k| eig.values[k] * eig.vectors[k][i] * eig.vectors[k][j])
+                        .sum();
+                    assert!((r - a[i][j]).abs() < 1e-13 * scale, "n {n} ({i},{j})");
+                    let o = dot(&eig.vectors[i][..n], &eig.vectors[j][..n]);
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!((o - want).abs() < 1e-13, "orthonormality n {n}");
+                }
+            }
+            for k in 1..n {
+                assert!(eig.values[k - 1] <= eig.values[k]);
+            }
+            // Rank deficiency shows as n - rank eigenvalues at rounding level.
+            let small = (0..n).filter(|&k| eig.values[k] < 1e-12 * scale).count();
+            assert_eq!(small, n - rank.min(n), "n {n} rank {rank}");
+        }
+    }
+
+    #[test]
+    fn zero_and_diagonal_blocks() {
+        let a = [[0.0; 4]; 4];
+        let eig = SymEigen::new(&a, 4).unwrap();
+        assert!(eig.values.iter().all(|&w| w == 0.0));
+        let mut a = [[0.0; 4]; 4];
+        a[0][0] = 3.0;
+        a[2][2] = -1.0;
+        let eig = SymEigen::new(&a, 3).unwrap();
+        assert_eq!(&eig.values[..3], &[-1.0, 0.0, 3.0]);
+        assert!(SymEigen::new(&a, 5).is_err());
+    }
+}

@@ -1,0 +1,301 @@
+//! K-fold cross-validation over poses, with normal equations accumulated per fold.
+//!
+//! A pose (its three position rows) belongs to exactly one fold. The assignment is a seeded
+//! pseudo-random permutation of the pose indices computed on the fly ([`FoldAssignment`]), so
+//! no per-pose storage is needed: pose `i` goes to fold `perm(i) mod k`, which makes the folds
+//! balanced (sizes differ by at most one). The caller accumulates one [`NormalEquations`] per
+//! fold; fold `f` is trained on `total - fold_f` and validated on `fold_f`
+//! ([`cross_validate`]). Memory: `k` accumulators of `8 P^2 + 8 P + 32` bytes, whatever the
+//! number of poses.
+
+use super::eigen::SymEigen;
+use super::ridge::{RidgeSolve, NULL_TOL};
+use super::NormalEquations;
+use crate::Error;
+
+/// Largest number of folds the solvers accept (their per-fold storage is sized for it).
+pub const MAX_FOLDS: usize = 10;
+
+/// Largest number of `lambda` values in a [`LambdaGrid`].
+pub const MAX_LAMBDAS: usize = 64;
+
+/// Seeded assignment of `poses` pose indices to `folds` folds through a pseudo-random
+/// permutation (a four-round Feistel network with cycle walking), computed per index in `O(1)`
+/// time and memory.
+#[derive(Clone, Copy, Debug)]
+pub struct FoldAssignment {
+    poses: usize,
+    folds: usize,
+    half_bits: u32,
+    keys: [u64; 4],
+}
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+impl FoldAssignment {
+    /// Assigns `poses` poses to `folds` folds with the permutation seeded by `seed`.
+    ///
+    /// Fails with [`Error::InvalidOption`] unless `2 <= folds <= MAX_FOLDS`, and with
+    /// [`Error::TooFewSamples`] when there are fewer poses than folds.
+    pub fn new(poses: usize, folds: usize, seed: u64) -> Result<Self, Error> {
+        if !(2..=MAX_FOLDS).contains(&folds) {
+            return Err(Error::InvalidOption {
+                option: "folds (2 ..= 10)",
+                value: folds as f64,
+            });
+        }
+        if poses < folds {
+            return Err(Error::TooFewSamples {
+                got: poses,
+                need: folds,
+            });
+        }
+        // Smallest even bit width 2h with 2^(2h) >= poses (h >= 1).
+        let bits = usize::BITS - (poses.saturating_sub(1)).leading_zeros();
+        let half_bits = bits.div_ceil(2).max(1);
+        let mut k = seed;
+        let keys = core::array::from_fn(|_| {
+            k = splitmix(k);
+            k
+        });
+        Ok(FoldAssignment {
+            poses,
+            folds,
+            half_bits,
+            keys,
+        })
+    }
+
+    /// Number of folds.
+    pub fn folds(&self) -> usize {
+        self.folds
+    }
+
+    /// Position of pose `i` in the permutation (a bijection of `0..poses`).
+    pub fn permute(&self, i: usize) -> usize {
+        let mask = (1u64 << self.half_bits) - 1;
+        let mut x = i as u64;
+        loop {
+            let (mut l, mut r) = (x >> self.half_bits, x & mask);
+            for key in &self.keys {
+                let f = splitmix(r ^ key) & mask;
+                (l, r) = (r, l ^ f);
+            }
+            x = (l << self.half_bits) | r;
+            // Cycle walking: the domain 2^(2h) is below 4 * poses, so this ends quickly.
+            if (x as usize) < self.poses {
+                return x as usize;
+            }
+        }
+    }
+
+    /// Fold of pose `i` (`0..folds`).
+    pub fn fold_of(&self, i: usize) -> usize {
+        self.permute(i) % self.folds
+    }
+}
+
+/// A logarithmic grid of `count` regularisation weights from `min` to `max` (both included).
+///
+/// `lambda` multiplies `|x|^2` in unit-column-scaled coordinates: a column of the scaled
+/// training Jacobian at the nominal model has unit norm, so `lambda = 1` weighs the prior like
+/// the whole data of one parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LambdaGrid {
+    /// Smallest `lambda` (> 0).
+    pub min: f64,
+    /// Largest `lambda` (>= `min`).
+    pub max: f64,
+    /// Number of values, `1 ..= MAX_LAMBDAS`.
+    pub count: usize,
+}
+
+impl Default for LambdaGrid {
+    /// `1e-16 ..= 1e2`, two values per decade (37 values). The low end reaches rounding level
+    /// of the unit-scaled Gram matrix, so noise-free data can be fitted to machine precision.
+    fn default() -> Self {
+        LambdaGrid {
+            min: 1e-16,
+            max: 1e2,
+            count: 37,
+        }
+    }
+}
+
+impl LambdaGrid {
+    /// Checks the grid: finite, `0 < min <= max`, `1 <= count <= MAX_LAMBDAS`.
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.count == 0 || self.count > MAX_LAMBDAS {
+            return Err(Error::InvalidOption {
+                option: "lambda grid count (1 ..= 64)",
+                value: self.count as f64,
+            });
+        }
+        if !(self.min > 0.0 && self.min.is_finite()) {
+            return Err(Error::InvalidOption {
+                option: "lambda grid min (> 0)",
+                value: self.min,
+            });
+        }
+        if !(self.max >= self.min && self.max.is_finite()) {
+            return Err(Error::InvalidOption {
+                option: "lambda grid max (>= min)",
+                value: self.max,
+            });
+        }
+        Ok(())
+    }
+
+    /// Value `k` of the grid (`k < count`).
+    pub fn value(&self, k: usize) -> f64 {
+        if self.count <= 1 {
+            return self.min;
+        }
+        let t = k as f64 / (self.count - 1) as f64;
+        libm::exp(libm::log(self.min) * (1.0 - t) + libm::log(self.max) * t)
+    }
+}
+
+/// The cross-validation curve of one iteration: held-out RMS position error (mm) per `lambda`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CvCurve {
+    /// The `lambda` values (first `len` entries).
+    pub lambdas: [f64; MAX_LAMBDAS],
+    /// Held-out RMS position error (mm) predicted by the linearised model, per `lambda`:
+    /// `sqrt(sum over folds of sum_i w_i |e_i - J_i u_f|^2 / sum_i w_i)`.
+    pub rms: [f64; MAX_LAMBDAS],
+    /// Number of grid values.
+    pub len: usize,
+    /// Index of the chosen (smallest-error) `lambda`.
+    pub best: usize,
+}
+
+impl CvCurve {
+    /// An empty curve.
+    pub const EMPTY: CvCurve = CvCurve {
+        lambdas: [0.0; MAX_LAMBDAS],
+        rms: [0.0; MAX_LAMBDAS],
+        len: 0,
+        best: 0,
+    };
+
+    /// The chosen `lambda` (0 for an empty curve).
+    pub fn lambda(&self) -> f64 {
+        if self.len == 0 {
+            0.0
+        } else {
+            self.lambdas[self.best]
+        }
+    }
+
+    /// The smallest held-out RMS (mm; 0 for an empty curve).
+    pub fn best_rms(&self) -> f64 {
+        if self.len == 0 {
+            0.0
+        } else {
+            self.rms[self.best]
+        }
+    }
+
+    /// `(lambda, rms)` pairs.
+    pub fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.lambdas[..self.len]
+            .iter()
+            .copied()
+            .zip(self.rms[..self.len].iter().copied())
+    }
+}
+
+/// K-fold cross-validation of the ridge solve towards `prior` over `grid`.
+///
+/// `folds[f]` holds the symmetrised normal equations of fold `f`, `total` their sum. For each
+/// fold, one eigen-decomposition of `total - folds[f]`, then every `lambda` in `O(n^2)`.
+/// Picks the `lambda` with the smallest held-out error (the largest one among exact ties).
+pub fn cross_validate<const P: usize>(
+    folds: &[NormalEquations<P>],
+    total: &NormalEquations<P>,
+    prior: &[f64; P],
+    grid: &LambdaGrid,
+) -> Result<CvCurve, Error> {
+    grid.validate()?;
+    let mut curve = CvCurve::EMPTY;
+    curve.len = grid.count;
+    for (k, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
+        *l = grid.value(k);
+    }
+    for fold in folds {
+        let train = total.minus(fold);
+        let eig = SymEigen::new(&train.gram, train.n)?;
+        let rs = RidgeSolve::new(&eig, &train.rhs, prior, NULL_TOL);
+        for (ss, &lambda) in curve.rms[..grid.count]
+            .iter_mut()
+            .zip(&curve.lambdas[..grid.count])
+        {
+            let u = rs.solve(lambda);
+            *ss += fold.residual_after(&u).max(0.0);
+        }
+    }
+    let weight = total.weight.max(f64::MIN_POSITIVE);
+    let mut best = 0;
+    for k in 0..grid.count {
+        curve.rms[k] = libm::sqrt(curve.rms[k] / weight);
+        if curve.rms[k] <= curve.rms[best] {
+            best = k;
+        }
+    }
+    curve.best = best;
+    Ok(curve)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folds_are_a_balanced_seeded_permutation() {
+        for poses in [2usize, 5, 12, 40, 41, 1000] {
+            for folds in [2usize, 3, 5, 10] {
+                if poses < folds {
+                    continue;
+                }
+                let fa = FoldAssignment::new(poses, folds, 7).unwrap();
+                let mut seen = [false; 1000];
+                let mut sizes = [0usize; MAX_FOLDS];
+                for i in 0..poses {
+                    let p = fa.permute(i);
+                    assert!(p < poses && !seen[p], "not a permutation");
+                    seen[p] = true;
+                    sizes[fa.fold_of(i)] += 1;
+                }
+                let (lo, hi) = (poses / folds, poses.div_ceil(folds));
+                assert!(sizes[..folds].iter().all(|&s| s == lo || s == hi));
+            }
+        }
+        let a = FoldAssignment::new(40, 5, 1).unwrap();
+        let b = FoldAssignment::new(40, 5, 2).unwrap();
+        assert!(
+            (0..40).any(|i| a.fold_of(i) != b.fold_of(i)),
+            "seed has no effect"
+        );
+        assert!(FoldAssignment::new(40, 1, 0).is_err());
+        assert!(FoldAssignment::new(40, 11, 0).is_err());
+        assert!(FoldAssignment::new(3, 5, 0).is_err());
+    }
+
+    #[test]
+    fn default_grid() {
+        let g = LambdaGrid::default();
+        g.validate().unwrap();
+        assert!((g.value(0) - 1e-16).abs() < 1e-30);
+        assert!((g.value(36) - 1e2).abs() < 1e-10);
+        assert!((g.value(2) / 1e-15 - 1.0).abs() < 1e-12);
+        assert!(LambdaGrid { count: 0, ..g }.validate().is_err());
+        assert!(LambdaGrid { min: 0.0, ..g }.validate().is_err());
+        assert!(LambdaGrid { max: 1e-20, ..g }.validate().is_err());
+    }
+}
