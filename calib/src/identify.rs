@@ -47,10 +47,20 @@ use core::fmt;
 use nalgebra::Vector3;
 
 use crate::solve::{
-    cross_validate, CvCurve, FoldAssignment, LambdaGrid, NormalEquations, RidgeSolve, SymEigen,
-    MAX_FOLDS, NULL_TOL,
+    cross_validate, cross_validate_precise, CvCurve, FoldAssignment, LambdaGrid, NormalEquations,
+    QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
 };
 use crate::{Error, JointVector, Kinematics, ParamId, ParamVector};
+
+/// The low end of the CV curve is re-validated from the triangular factors when the Gram-based
+/// choice is at most `1e-8 tr(G)`: the Gram-based errors there are distorted by the rounding of
+/// directions with eigenvalues near `NULL_TOL w_max` (measured on the ZU18: spurious minima at
+/// `lambda` = 3e-11 .. 3e-10 on noise-free data).
+const PRECISE_BELOW: f64 = 1e-8;
+
+/// Grid stride of the precise re-validation of the low end of the CV curve (every 4th value:
+/// two decades on the default grid).
+const PRECISE_STRIDE: usize = 4;
 
 /// Capacity of the per-iteration history (and the largest accepted [`IterOptions::max_iter`]).
 pub const MAX_ITER: usize = 64;
@@ -231,7 +241,7 @@ impl IterOptions {
 pub struct RidgeOptions {
     /// Number of folds (`2 ..= MAX_FOLDS`). Default 5.
     pub folds: usize,
-    /// The `lambda` grid. Default [`LambdaGrid::default`]: `1e-16 ..= 1e2`, two per decade.
+    /// The `lambda` grid. Default [`LambdaGrid::default`]: `1e-20 ..= 1e2`, two per decade.
     pub lambdas: LambdaGrid,
     /// Seed of the assignment of poses to folds. Default 0.
     pub seed: u64,
@@ -508,11 +518,15 @@ fn accumulate<K, const N: usize, const P: usize>(
     scale: &[f64; P],
     folds: Option<&FoldAssignment>,
     acc: &mut [NormalEquations<P>],
+    qr: &mut [QrAccumulator<P>],
 ) where
     K: Kinematics<N, P>,
 {
     for a in acc.iter_mut() {
         *a = NormalEquations::zeros(m);
+    }
+    for q in qr.iter_mut() {
+        *q = QrAccumulator::zeros(m);
     }
     let mut jc = [[0.0; P]; 3];
     for (i, s) in samples.iter().enumerate() {
@@ -526,6 +540,9 @@ fn accumulate<K, const N: usize, const P: usize>(
         }
         let f = folds.map_or(0, |fa| fa.fold_of(i));
         acc[f].add_pose(&jc, &[e.x, e.y, e.z], s.weight);
+        if let Some(q) = qr.get_mut(f) {
+            q.add_pose(&jc, &[e.x, e.y, e.z], s.weight);
+        }
     }
     for a in acc.iter_mut() {
         a.symmetrize();
@@ -580,7 +597,16 @@ where
     }
     let mut scale = [1.0; P];
     let mut acc = [NormalEquations::<P>::zeros(m); MAX_FOLDS];
-    accumulate(&chain, samples, &idx, m, &scale, None, &mut acc[..1]);
+    accumulate(
+        &chain,
+        samples,
+        &idx,
+        m,
+        &scale,
+        None,
+        &mut acc[..1],
+        &mut [],
+    );
     let mut s_max: f64 = 0.0;
     for k in 0..m {
         scale[k] = libm::sqrt(acc[0].gram[k][k].max(0.0));
@@ -647,6 +673,7 @@ where
     let mut lambda = 0.0;
     let mut iterations = 0;
     let mut total;
+    let mut qr = [QrAccumulator::<P>::zeros(m); MAX_FOLDS];
     loop {
         accumulate(
             &chain,
@@ -656,6 +683,11 @@ where
             &scale,
             folds.as_ref(),
             &mut acc[..n_folds],
+            if method == Method::AdaptiveRidge {
+                &mut qr[..n_folds]
+            } else {
+                &mut []
+            },
         );
         total = acc[0];
         for a in &acc[1..n_folds] {
@@ -688,23 +720,50 @@ where
         let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
         if let Some(r) = ridge {
             cv = cross_validate(&acc[..n_folds], &total, &prior, &r.lambdas)?;
+            // Below the Gram matrix's resolution the curve above is blind to the weakest
+            // directions: re-validate the low end from the triangular factors.
+            let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
+            if cv.lambda() <= PRECISE_BELOW * trace {
+                let mut picks = [0usize; MAX_LAMBDAS];
+                let mut count = 0;
+                let mut k = cv.best as isize;
+                while k >= 0 {
+                    picks[count] = k as usize;
+                    count += 1;
+                    k -= PRECISE_STRIDE as isize;
+                }
+                picks[..count].reverse();
+                cross_validate_precise(
+                    &qr[..n_folds],
+                    &prior,
+                    total.weight,
+                    &mut cv,
+                    &picks[..count],
+                );
+            }
             lambda = cv.lambda();
         }
-        let eig = SymEigen::new(&total.gram, m)?;
-        let null_tol = if method == Method::LeastSquares {
+        let (u, step) = if method == Method::LeastSquares {
+            let eig = SymEigen::new(&total.gram, m)?;
             if m > 0 && !(eig.values[0] > 0.0) {
                 return Err(Error::SingularNormalEquations {
                     iteration: iterations,
                 });
             }
-            0.0
+            let rs = RidgeSolve::new(&eig, &total.rhs, &prior, 0.0);
+            let c = rs.coefficients(0.0);
+            (eig.combine(&c), rs.predicted_change_sq(&c))
         } else {
-            NULL_TOL
+            // The step itself from the triangular factor: it resolves directions that the
+            // Gram matrix has lost to rounding (see `solve::QrAccumulator`).
+            let mut all = qr[0];
+            for q in &qr[1..n_folds] {
+                all.absorb(q);
+            }
+            let u = all.ridge_solve(&prior, lambda);
+            (u, all.predicted_change_sq(&u))
         };
-        let rs = RidgeSolve::new(&eig, &total.rhs, &prior, null_tol);
-        let c = rs.coefficients(lambda);
-        let u = eig.combine(&c);
-        let step = libm::sqrt(rs.predicted_change_sq(&c) / total.weight);
+        let step = libm::sqrt(step / total.weight);
         history[iterations] = IterRecord {
             rms,
             step,

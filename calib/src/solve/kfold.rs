@@ -9,12 +9,17 @@
 //! number of poses.
 
 use super::eigen::SymEigen;
+use super::qr::QrAccumulator;
 use super::ridge::{RidgeSolve, NULL_TOL};
 use super::NormalEquations;
 use crate::Error;
 
 /// Largest number of folds the solvers accept (their per-fold storage is sized for it).
 pub const MAX_FOLDS: usize = 10;
+
+/// Relative tolerance within which two cross-validation errors count as equal (the larger,
+/// safer `lambda` is then chosen). Far below the sampling uncertainty of a CV error.
+pub const CV_TIE: f64 = 1e-6;
 
 /// Largest number of `lambda` values in a [`LambdaGrid`].
 pub const MAX_LAMBDAS: usize = 64;
@@ -116,13 +121,15 @@ pub struct LambdaGrid {
 }
 
 impl Default for LambdaGrid {
-    /// `1e-16 ..= 1e2`, two values per decade (37 values). The low end reaches rounding level
-    /// of the unit-scaled Gram matrix, so noise-free data can be fitted to machine precision.
+    /// `1e-20 ..= 1e2`, two values per decade (45 values). The low end lies below the squared
+    /// singular value of the weakest identifiable direction of the ZU18 experiment (about
+    /// `(4e-8)^2` in unit-scaled columns), so that noise-free data can be fitted to the
+    /// precision of the kinematics; the high end shrinks everything to the nominal model.
     fn default() -> Self {
         LambdaGrid {
-            min: 1e-16,
+            min: 1e-20,
             max: 1e2,
-            count: 37,
+            count: 45,
         }
     }
 }
@@ -215,7 +222,9 @@ impl CvCurve {
 ///
 /// `folds[f]` holds the symmetrised normal equations of fold `f`, `total` their sum. For each
 /// fold, one eigen-decomposition of `total - folds[f]`, then every `lambda` in `O(n^2)`.
-/// Picks the `lambda` with the smallest held-out error (the largest one among exact ties).
+/// Picks the `lambda` with the smallest held-out error (the larger `lambda` among values within
+/// a relative [`CV_TIE`]). Directions whose eigenvalue is below [`NULL_TOL`] of the largest are
+/// invisible here; [`cross_validate_precise`] resolves them when the choice falls that low.
 pub fn cross_validate<const P: usize>(
     folds: &[NormalEquations<P>],
     total: &NormalEquations<P>,
@@ -244,12 +253,61 @@ pub fn cross_validate<const P: usize>(
     let mut best = 0;
     for k in 0..grid.count {
         curve.rms[k] = libm::sqrt(curve.rms[k] / weight);
-        if curve.rms[k] <= curve.rms[best] {
+        if curve.rms[k] < curve.rms[best] {
+            best = k;
+        }
+    }
+    let limit = curve.rms[best] * (1.0 + CV_TIE);
+    curve.best = (best..grid.count)
+        .rev()
+        .find(|&k| curve.rms[k] <= limit)
+        .unwrap_or(best);
+    Ok(curve)
+}
+
+/// The held-out error of the ridge at the grid values `picks` (indices into `curve`), computed
+/// from triangular factors: fold `f` is trained on the factor of all other folds (merged with
+/// Givens rotations) and validated on its own factor. Overwrites `curve.rms` at those indices and
+/// sets `curve.best` to the smallest error among them (the larger `lambda` within [`CV_TIE`]).
+///
+/// This resolves directions that the Gram-based [`cross_validate`] treats as null (eigenvalues
+/// below [`NULL_TOL`] of the largest), at `O(k^2 n^3)` for the merges plus `O(k n^3)` per value.
+/// `picks` must be ascending and non-empty.
+pub fn cross_validate_precise<const P: usize>(
+    folds: &[QrAccumulator<P>],
+    prior: &[f64; P],
+    weight: f64,
+    curve: &mut CvCurve,
+    picks: &[usize],
+) {
+    let mut ss = [0.0; MAX_LAMBDAS];
+    for (f, fold) in folds.iter().enumerate() {
+        let mut train: Option<QrAccumulator<P>> = None;
+        for (g, other) in folds.iter().enumerate() {
+            if g != f {
+                match train.as_mut() {
+                    None => train = Some(*other),
+                    Some(t) => t.absorb(other),
+                }
+            }
+        }
+        let Some(train) = train else { return };
+        for (s, &k) in ss.iter_mut().zip(picks) {
+            let u = train.ridge_solve(prior, curve.lambdas[k]);
+            *s += fold.residual_after(&u);
+        }
+    }
+    let weight = weight.max(f64::MIN_POSITIVE);
+    for (s, &k) in ss.iter().zip(picks) {
+        curve.rms[k] = libm::sqrt(s / weight);
+    }
+    let mut best = picks[picks.len() - 1];
+    for &k in picks.iter().rev() {
+        if curve.rms[k] < curve.rms[best] * (1.0 - CV_TIE) {
             best = k;
         }
     }
     curve.best = best;
-    Ok(curve)
 }
 
 #[cfg(test)]
@@ -291,11 +349,11 @@ mod tests {
     fn default_grid() {
         let g = LambdaGrid::default();
         g.validate().unwrap();
-        assert!((g.value(0) - 1e-16).abs() < 1e-30);
-        assert!((g.value(36) - 1e2).abs() < 1e-10);
-        assert!((g.value(2) / 1e-15 - 1.0).abs() < 1e-12);
+        assert!((g.value(0) / 1e-20 - 1.0).abs() < 1e-12);
+        assert!((g.value(44) - 1e2).abs() < 1e-10);
+        assert!((g.value(8) / 1e-16 - 1.0).abs() < 1e-12);
         assert!(LambdaGrid { count: 0, ..g }.validate().is_err());
         assert!(LambdaGrid { min: 0.0, ..g }.validate().is_err());
-        assert!(LambdaGrid { max: 1e-20, ..g }.validate().is_err());
+        assert!(LambdaGrid { max: 1e-21, ..g }.validate().is_err());
     }
 }

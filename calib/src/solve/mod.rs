@@ -10,6 +10,7 @@
 //! | [`NormalEquations`] (`J^T W J`, `J^T W e`, `e^T W e`) | `solve/mod.rs` | `8 P^2 + 8 P + 32` bytes |
 //! | [`SymEigen`] | `solve/eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
 //! | [`RidgeSolve`] (one eigen-decomposition, any `lambda`) | `solve/ridge.rs` | `16 P` bytes + a reference |
+//! | [`QrAccumulator`] (`R` with `R^T R = J^T W J`, Givens rotations; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
 //! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a few words; the caller holds the per-fold [`NormalEquations`] |
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
@@ -17,10 +18,15 @@
 
 mod eigen;
 mod kfold;
+mod qr;
 mod ridge;
 
 pub use eigen::{Square, SymEigen};
-pub use kfold::{cross_validate, CvCurve, FoldAssignment, LambdaGrid, MAX_FOLDS, MAX_LAMBDAS};
+pub use kfold::{
+    cross_validate, cross_validate_precise, CvCurve, FoldAssignment, LambdaGrid, CV_TIE, MAX_FOLDS,
+    MAX_LAMBDAS,
+};
+pub use qr::QrAccumulator;
 pub use ridge::{RidgeSolve, NULL_TOL};
 
 pub(crate) use eigen::dot;
