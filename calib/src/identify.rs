@@ -24,9 +24,15 @@
 //!   that the data do not determine (tool rotations under position measurements, exact
 //!   redundancies) stay at the nominal model.
 //!
+//! Step control: a step that increases the regularised objective `sum w |e|^2 + lambda |xi|^2`
+//! (the linearisation failed along a weak direction) is retried with Levenberg-Marquardt
+//! damping of the increment, increased tenfold until the objective does not grow; the plain
+//! step is always tried first, so the fixed point is the undamped one.
+//!
 //! The loop stops when the last step moved the predicted positions by at most
 //! [`IterOptions::step_tol`] mm RMS, or the training RMS changed by at most
-//! [`IterOptions::residual_tol`] (relative). It fails with [`Error::Diverged`] when the training
+//! [`IterOptions::residual_tol`] (relative), or Gauss-Newton stalled
+//! ([`Identification::stalled`]). It fails with [`Error::Diverged`] when the training
 //! RMS exceeds [`IterOptions::divergence`] times its nominal value (or is not finite), and with
 //! [`Error::NotConverged`] at the iteration limit.
 //!
@@ -47,8 +53,8 @@ use core::fmt;
 use nalgebra::Vector3;
 
 use crate::solve::{
-    cross_validate, cross_validate_precise, CvCurve, FoldAssignment, LambdaGrid, NormalEquations,
-    QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
+    cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid,
+    NormalEquations, QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
 };
 use crate::{Error, JointVector, Kinematics, ParamId, ParamVector};
 
@@ -57,6 +63,13 @@ use crate::{Error, JointVector, Kinematics, ParamId, ParamVector};
 /// directions with eigenvalues near `NULL_TOL w_max` (measured on the ZU18: spurious minima at
 /// `lambda` = 3e-11 .. 3e-10 on noise-free data).
 const PRECISE_BELOW: f64 = 1e-8;
+
+/// A damped step that changes the training RMS by at most this fraction of itself ends the loop
+/// ([`Identification::stalled`]).
+const STALL_TOL: f64 = 1e-4;
+
+/// Number of increases (x10) of the step damping before the loop stops at the current estimate.
+const MAX_DAMPING: usize = 12;
 
 /// Grid stride of the precise re-validation of the low end of the CV curve (every 4th value:
 /// two decades on the default grid).
@@ -245,6 +258,8 @@ pub struct RidgeOptions {
     pub lambdas: LambdaGrid,
     /// Seed of the assignment of poses to folds. Default 0.
     pub seed: u64,
+    /// How `lambda` is picked from the CV curve. Default [`CvRule::Min`].
+    pub rule: CvRule,
 }
 
 impl Default for RidgeOptions {
@@ -253,6 +268,7 @@ impl Default for RidgeOptions {
             folds: 5,
             lambdas: LambdaGrid::default(),
             seed: 0,
+            rule: CvRule::default(),
         }
     }
 }
@@ -277,6 +293,9 @@ pub struct IterRecord {
     pub lambda: f64,
     /// Held-out RMS position error (mm) at that `lambda` (0 for least squares).
     pub cv_rms: f64,
+    /// Levenberg-Marquardt damping `mu` the step needed to decrease the objective (0 for the
+    /// plain Gauss-Newton step; in unit-scaled units like `lambda`).
+    pub damping: f64,
 }
 
 impl IterRecord {
@@ -285,6 +304,7 @@ impl IterRecord {
         step: 0.0,
         lambda: 0.0,
         cv_rms: 0.0,
+        damping: 0.0,
     };
 }
 
@@ -344,6 +364,12 @@ pub struct Identification<const P: usize> {
     pub rank: usize,
     /// Number of training poses.
     pub poses: usize,
+    /// `true` when the loop ended because Gauss-Newton stalled rather than on a tolerance: a
+    /// step needed damping to decrease the objective and changed the training RMS by less than
+    /// `1e-4` of itself, or no damped step decreased it at all. The estimate is then the last
+    /// accepted one (further steps would only creep along a weakly identifiable, curved valley
+    /// of the objective). Seen with the ridge on few poses (12 ZU18 poses, 0.05 mm noise).
+    pub stalled: bool,
     /// Cross-validation curve of the last iteration (empty for least squares).
     pub cv: CvCurve,
     history: [IterRecord; MAX_ITER],
@@ -674,6 +700,8 @@ where
     let mut iterations = 0;
     let mut total;
     let mut qr = [QrAccumulator::<P>::zeros(m); MAX_FOLDS];
+    let mut last_mu = 0.0;
+    let mut stalled = false;
     loop {
         accumulate(
             &chain,
@@ -704,10 +732,13 @@ where
                 initial: initial_rms,
             });
         }
-        let converged = iterations > 0
-            && (last_step <= opts.step_tol
-                || libm::fabs(prev_rms - rms) <= opts.residual_tol * rms);
-        if converged {
+        let change = libm::fabs(prev_rms - rms);
+        let converged =
+            iterations > 0 && (last_step <= opts.step_tol || change <= opts.residual_tol * rms);
+        if iterations > 0 && !converged && last_mu > 0.0 && change <= STALL_TOL * rms {
+            stalled = true;
+        }
+        if converged || stalled {
             break;
         }
         if iterations == opts.max_iter {
@@ -719,7 +750,7 @@ where
         }
         let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
         if let Some(r) = ridge {
-            cv = cross_validate(&acc[..n_folds], &total, &prior, &r.lambdas)?;
+            cv = cross_validate(&acc[..n_folds], &total, &prior, &r.lambdas, r.rule)?;
             // Below the Gram matrix's resolution the curve above is blind to the weakest
             // directions: re-validate the low end from the triangular factors.
             let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
@@ -743,39 +774,102 @@ where
             }
             lambda = cv.lambda();
         }
-        let (u, step) = if method == Method::LeastSquares {
+        // Solvers of this linearisation. Least squares: eigen-decomposition of the Gram
+        // matrix (full rank, checked at nominal). Ridge: the triangular factor, which resolves
+        // directions that the Gram matrix has lost to rounding (see `solve::QrAccumulator`).
+        let eig = if method == Method::LeastSquares {
             let eig = SymEigen::new(&total.gram, m)?;
             if m > 0 && !(eig.values[0] > 0.0) {
                 return Err(Error::SingularNormalEquations {
                     iteration: iterations,
                 });
             }
-            let rs = RidgeSolve::new(&eig, &total.rhs, &prior, 0.0);
-            let c = rs.coefficients(0.0);
-            (eig.combine(&c), rs.predicted_change_sq(&c))
+            Some(eig)
         } else {
-            // The step itself from the triangular factor: it resolves directions that the
-            // Gram matrix has lost to rounding (see `solve::QrAccumulator`).
-            let mut all = qr[0];
+            None
+        };
+        let mut all = qr[0];
+        if method == Method::AdaptiveRidge {
             for q in &qr[1..n_folds] {
                 all.absorb(q);
             }
-            let u = all.ridge_solve(&prior, lambda);
-            (u, all.predicted_change_sq(&u))
+        }
+        let solve = |mu: f64| -> ([f64; P], f64) {
+            match &eig {
+                Some(eig) => {
+                    // Least squares has no prior: `lambda = mu` damps the increment.
+                    let rs = RidgeSolve::new(eig, &total.rhs, &prior, 0.0);
+                    let c = rs.coefficients(mu);
+                    (eig.combine(&c), rs.predicted_change_sq(&c))
+                }
+                None => {
+                    let u = all.ridge_solve_damped(&prior, lambda, mu);
+                    (u, all.predicted_change_sq(&u))
+                }
+            }
         };
-        let step = libm::sqrt(step / total.weight);
+        // Step control: the regularised objective `sum w |e|^2 + lambda |xi|^2` must not grow.
+        // A step that makes it grow (the linearisation failed along a weak direction) is retried
+        // with Levenberg-Marquardt damping `mu |u|^2` of the increment; `mu` is 0 whenever the
+        // plain step is accepted, so the fixed point is the undamped one.
+        let objective =
+            |ee: f64, xi: &[f64; P]| ee + lambda * xi[..m].iter().map(|v| v * v).sum::<f64>();
+        let f_old = objective(total.ee, &prior);
+        let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
+        let mut mu = 0.0;
+        let mut accepted = None;
+        for _ in 0..=MAX_DAMPING {
+            let (u, pred) = solve(mu);
+            let mut x_new = x;
+            let mut xi_new = prior;
+            for k in 0..m {
+                x_new[idx[k]] += u[k] / scale[k];
+                xi_new[k] += u[k];
+            }
+            chain.set_params(&x_new)?;
+            let ee: f64 = samples
+                .iter()
+                .map(|s| s.weight * (s.position - chain.position(&s.q)).norm_squared())
+                .sum();
+            let xi_term = if method == Method::AdaptiveRidge {
+                xi_new
+            } else {
+                [0.0; P]
+            };
+            let f_new = objective(ee, &xi_term);
+            if f_new.is_finite() && f_new <= f_old * (1.0 + 1e-12) {
+                accepted = Some((x_new, pred));
+                break;
+            }
+            mu = if mu == 0.0 {
+                1e-6 * trace / m.max(1) as f64
+            } else {
+                mu * 10.0
+            };
+        }
+        let Some((x_new, pred)) = accepted else {
+            // No step decreases the objective: a minimum within what the linear model can
+            // find. Stop at the current estimate.
+            chain.set_params(&x)?;
+            stalled = true;
+            break;
+        };
+        let step = libm::sqrt(pred / total.weight);
+        #[cfg(feature = "std")]
+        if std::env::var("CALIB_DEBUG").is_ok() {
+            std::eprintln!("DEBUG it {iterations} rms {rms:.6e} lambda {lambda:.1e} step {step:.3e} mu {mu:.1e} cv {:.4e} min {}", cv.best_rms(), cv.min);
+        }
         history[iterations] = IterRecord {
             rms,
             step,
             lambda,
             cv_rms: cv.best_rms(),
+            damping: mu,
         };
-        for k in 0..m {
-            x[idx[k]] += u[k] / scale[k];
-        }
-        chain.set_params(&x)?;
+        x = x_new;
         prev_rms = rms;
         last_step = step;
+        last_mu = mu;
         iterations += 1;
     }
 
@@ -826,6 +920,7 @@ where
         lambda,
         rank,
         poses: samples.len(),
+        stalled,
         cv,
         history,
     })

@@ -2,5 +2,7 @@
 
 mod alloc_free;
 mod common;
+mod identify;
 mod jacobian;
 mod kinematics;
+mod zu18_paper;

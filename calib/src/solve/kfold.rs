@@ -178,8 +178,25 @@ pub struct CvCurve {
     pub rms: [f64; MAX_LAMBDAS],
     /// Number of grid values.
     pub len: usize,
-    /// Index of the chosen (smallest-error) `lambda`.
+    /// Index of the chosen `lambda` (see [`CvRule`]).
     pub best: usize,
+    /// Index of the smallest held-out error.
+    pub min: usize,
+}
+
+/// How the cross-validation curve picks `lambda`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CvRule {
+    /// The smallest held-out error (the larger `lambda` within [`CV_TIE`]).
+    #[default]
+    Min,
+    /// The largest `lambda` whose held-out error is within one standard error (over folds) of
+    /// the smallest (Breiman et al.; `lambda.1se` of glmnet): prefers the more regularised of
+    /// statistically indistinguishable models, which keeps weakly identifiable directions
+    /// from being fitted to noise when data are few. On the paper's experiment (40 poses,
+    /// sigma 0.02 mm, 20 seeds) it is 5 % worse than [`Min`](Self::Min): 0.0160 mm against
+    /// 0.0152 mm mean validation error.
+    OneStandardError,
 }
 
 impl CvCurve {
@@ -189,6 +206,7 @@ impl CvCurve {
         rms: [0.0; MAX_LAMBDAS],
         len: 0,
         best: 0,
+        min: 0,
     };
 
     /// The chosen `lambda` (0 for an empty curve).
@@ -230,6 +248,7 @@ pub fn cross_validate<const P: usize>(
     total: &NormalEquations<P>,
     prior: &[f64; P],
     grid: &LambdaGrid,
+    rule: CvRule,
 ) -> Result<CvCurve, Error> {
     grid.validate()?;
     let mut curve = CvCurve::EMPTY;
@@ -237,31 +256,53 @@ pub fn cross_validate<const P: usize>(
     for (k, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
         *l = grid.value(k);
     }
-    for fold in folds {
+    // Per-fold mean squared held-out error, for the standard error of the CV estimate.
+    let mut fold_mse = [[0.0; MAX_LAMBDAS]; MAX_FOLDS];
+    for (fold, mse) in folds.iter().zip(fold_mse.iter_mut()) {
         let train = total.minus(fold);
         let eig = SymEigen::new(&train.gram, train.n)?;
         let rs = RidgeSolve::new(&eig, &train.rhs, prior, NULL_TOL);
-        for (ss, &lambda) in curve.rms[..grid.count]
+        let fw = fold.weight.max(f64::MIN_POSITIVE);
+        for ((ss, m), &lambda) in curve.rms[..grid.count]
             .iter_mut()
+            .zip(mse.iter_mut())
             .zip(&curve.lambdas[..grid.count])
         {
             let u = rs.solve(lambda);
-            *ss += fold.residual_after(&u).max(0.0);
+            let r = fold.residual_after(&u).max(0.0);
+            *ss += r;
+            *m = r / fw;
         }
     }
     let weight = total.weight.max(f64::MIN_POSITIVE);
     let mut best = 0;
     for k in 0..grid.count {
-        curve.rms[k] = libm::sqrt(curve.rms[k] / weight);
+        curve.rms[k] /= weight; // mean squared error for now
         if curve.rms[k] < curve.rms[best] {
             best = k;
         }
     }
-    let limit = curve.rms[best] * (1.0 + CV_TIE);
+    curve.min = best;
+    let limit = match rule {
+        CvRule::Min => curve.rms[best] * (1.0 + CV_TIE),
+        CvRule::OneStandardError => {
+            let k = folds.len().min(MAX_FOLDS);
+            let mean = fold_mse[..k].iter().map(|m| m[best]).sum::<f64>() / k as f64;
+            let var = fold_mse[..k]
+                .iter()
+                .map(|m| (m[best] - mean) * (m[best] - mean))
+                .sum::<f64>()
+                / (k.max(2) - 1) as f64;
+            curve.rms[best] * (1.0 + CV_TIE) + libm::sqrt(var / k as f64)
+        }
+    };
     curve.best = (best..grid.count)
         .rev()
         .find(|&k| curve.rms[k] <= limit)
         .unwrap_or(best);
+    for v in curve.rms[..grid.count].iter_mut() {
+        *v = libm::sqrt(*v);
+    }
     Ok(curve)
 }
 

@@ -23,8 +23,8 @@ mod ridge;
 
 pub use eigen::{Square, SymEigen};
 pub use kfold::{
-    cross_validate, cross_validate_precise, CvCurve, FoldAssignment, LambdaGrid, CV_TIE, MAX_FOLDS,
-    MAX_LAMBDAS,
+    cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid, CV_TIE,
+    MAX_FOLDS, MAX_LAMBDAS,
 };
 pub use qr::QrAccumulator;
 pub use ridge::{RidgeSolve, NULL_TOL};

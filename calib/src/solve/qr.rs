@@ -139,16 +139,26 @@ impl<const P: usize> QrAccumulator<P> {
     /// back-substituting. Unknowns whose diagonal stays exactly zero (only possible for
     /// `lambda = 0`) are set to 0.
     pub fn ridge_solve(&self, prior: &[f64; P], lambda: f64) -> [f64; P] {
+        self.ridge_solve_damped(prior, lambda, 0.0)
+    }
+
+    /// [`ridge_solve`](Self::ridge_solve) with an extra damping `mu |u|^2` of the increment
+    /// (`mu >= 0`; Levenberg-Marquardt step control).
+    pub fn ridge_solve_damped(&self, prior: &[f64; P], lambda: f64, mu: f64) -> [f64; P] {
         let n = self.n;
         let mut r = self.r;
         let mut z = self.z;
-        let sl = libm::sqrt(lambda.max(0.0));
-        if sl > 0.0 {
-            for i in 0..n {
-                let mut a = [0.0; P];
-                a[i] = sl;
-                let mut b = -sl * prior[i];
-                Self::rotate_in(&mut r, &mut z, n, &mut a, &mut b, i);
+        for (s, with_prior) in [
+            (libm::sqrt(lambda.max(0.0)), true),
+            (libm::sqrt(mu.max(0.0)), false),
+        ] {
+            if s > 0.0 {
+                for i in 0..n {
+                    let mut a = [0.0; P];
+                    a[i] = s;
+                    let mut b = if with_prior { -s * prior[i] } else { 0.0 };
+                    Self::rotate_in(&mut r, &mut z, n, &mut a, &mut b, i);
+                }
             }
         }
         let mut u = [0.0; P];
