@@ -855,10 +855,6 @@ where
             break;
         };
         let step = libm::sqrt(pred / total.weight);
-        #[cfg(feature = "std")]
-        if std::env::var("CALIB_DEBUG").is_ok() {
-            std::eprintln!("DEBUG it {iterations} rms {rms:.6e} lambda {lambda:.1e} step {step:.3e} mu {mu:.1e} cv {:.4e} min {}", cv.best_rms(), cv.min);
-        }
         history[iterations] = IterRecord {
             rms,
             step,

@@ -1,1 +1,323 @@
-//! placeholder
+//! The identification solvers: bad input, allocation, stack, weights, other robots, and the
+//! regression test against a minimum-norm least squares that re-decides the rank each iteration.
+
+use crate::alloc_free::allocations_in;
+use crate::common::with_prismatic;
+use crate::zu18_paper::{experiment, reduced, validate};
+use calib::sim::{preset_errors, ErrorSizes, Simulator};
+use calib::solve::LambdaGrid;
+use calib::{
+    adaptive_ridge, least_squares, Error, IterOptions, JointVector, Kinematics, MdhChain, ParamSet,
+    RidgeOptions, Sample,
+};
+use nalgebra::{SMatrix, SVector, Vector3};
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let x = experiment(3, 40, 0.0, ErrorSizes::default());
+    let it = IterOptions::default();
+    let ro = RidgeOptions::default();
+    let all = ParamSet::All;
+    let mut bad = x.train.clone();
+    bad[3].q[2] = f64::NAN;
+    assert_eq!(
+        adaptive_ridge(&x.nominal, &bad, &all, &it, &ro).unwrap_err(),
+        Error::InvalidSample { index: 3 }
+    );
+    let mut bad = x.train.clone();
+    bad[7].weight = 0.0;
+    assert_eq!(
+        least_squares(&x.nominal, &bad, &reduced(&x.nominal), &it).unwrap_err(),
+        Error::InvalidSample { index: 7 }
+    );
+    let e = adaptive_ridge(&x.nominal, &x.train[..3], &all, &it, &ro).unwrap_err();
+    assert_eq!(e, Error::TooFewSamples { got: 3, need: 5 });
+    let e = least_squares(&x.nominal, &x.train[..5], &reduced(&x.nominal), &it).unwrap_err();
+    assert_eq!(e, Error::TooFewSamples { got: 5, need: 8 });
+    for folds in [0, 1, 11] {
+        let e = adaptive_ridge(
+            &x.nominal,
+            &x.train,
+            &all,
+            &it,
+            &RidgeOptions { folds, ..ro },
+        );
+        assert!(
+            matches!(e, Err(Error::InvalidOption { .. })),
+            "folds {folds}: {e:?}"
+        );
+    }
+    let grid = LambdaGrid {
+        count: 65,
+        ..LambdaGrid::default()
+    };
+    let e = adaptive_ridge(
+        &x.nominal,
+        &x.train,
+        &all,
+        &it,
+        &RidgeOptions {
+            lambdas: grid,
+            ..ro
+        },
+    );
+    assert!(matches!(e, Err(Error::InvalidOption { .. })));
+    let e = least_squares(
+        &x.nominal,
+        &x.train,
+        &all,
+        &IterOptions { max_iter: 0, ..it },
+    );
+    assert!(matches!(e, Err(Error::InvalidOption { .. })));
+    let e = least_squares(
+        &x.nominal,
+        &x.train,
+        &all,
+        &IterOptions {
+            step_tol: f64::NAN,
+            ..it
+        },
+    );
+    assert!(matches!(e, Err(Error::InvalidOption { .. })));
+    let layout = x.nominal.layout();
+    assert_eq!(
+        ParamSet::excluding(layout, &["d3", "q7"]).unwrap_err(),
+        Error::UnknownParamName { position: 1 }
+    );
+    assert_eq!(
+        ParamSet::only(layout, &["beta2"]).unwrap_err(),
+        Error::ParamNotInModel { position: 0 }
+    );
+    // Every message says what went wrong.
+    for e in [
+        Error::InvalidSample { index: 3 },
+        Error::TooFewSamples { got: 3, need: 5 },
+        Error::RankDeficient {
+            rank: 22,
+            expected: 32,
+        },
+        Error::NotConverged {
+            iterations: 30,
+            step: 1e-3,
+            residual: 0.1,
+        },
+        Error::Diverged {
+            iteration: 2,
+            residual: 800.0,
+            initial: 1.5,
+        },
+    ] {
+        assert!(!e.to_string().is_empty());
+    }
+}
+
+#[test]
+fn solvers_allocate_nothing() {
+    let x = experiment(4, 40, 0.02, ErrorSizes::default());
+    let set = reduced(&x.nominal);
+    let (it, ro) = (IterOptions::default(), RidgeOptions::default());
+    let (n, r) = allocations_in(|| least_squares(&x.nominal, &x.train, &set, &it));
+    assert!(r.is_ok());
+    assert_eq!(n, 0, "least squares allocated {n} times");
+    let (n, r) = allocations_in(|| adaptive_ridge(&x.nominal, &x.train, &ParamSet::All, &it, &ro));
+    assert!(r.is_ok());
+    assert_eq!(n, 0, "adaptive ridge allocated {n} times");
+    let (n, r) = allocations_in(|| least_squares(&x.nominal, &x.train, &ParamSet::All, &it));
+    assert!(r.is_err());
+    assert_eq!(n, 0, "the rank check allocated {n} times");
+}
+
+#[test]
+fn ridge_with_32_parameters_runs_on_a_small_stack() {
+    // The whole solver state is on the stack (see `calib::identify`, "Memory"): run the
+    // P = 32, 5-fold ridge on a thread with 512 KiB of stack.
+    let x = experiment(5, 40, 0.02, ErrorSizes::default());
+    let r = std::thread::Builder::new()
+        .stack_size(512 * 1024)
+        .spawn(move || {
+            adaptive_ridge(
+                &x.nominal,
+                &x.train,
+                &ParamSet::All,
+                &IterOptions::default(),
+                &RidgeOptions::default(),
+            )
+            .map(|id| id.rms)
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+    assert!(r.unwrap() < 0.05);
+}
+
+#[test]
+fn report_is_complete() {
+    let x = experiment(6, 40, 0.02, ErrorSizes::default());
+    let id = adaptive_ridge(
+        &x.nominal,
+        &x.train,
+        &ParamSet::All,
+        &IterOptions::default(),
+        &RidgeOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(id.history().len(), id.iterations);
+    assert!(id
+        .history()
+        .iter()
+        .all(|r| r.lambda > 0.0 && r.cv_rms > 0.0));
+    assert_eq!(id.lambda, id.cv.lambda());
+    assert!(id.cv.len == LambdaGrid::default().count);
+    assert!(
+        id.rms < id.initial_rms && id.sigma > 0.01 && id.sigma < 0.03,
+        "sigma {}",
+        id.sigma
+    );
+    // Standard errors: positive on the informative parameters, zero on tool rotations.
+    let p = |name: &str| {
+        let k = x
+            .nominal
+            .layout()
+            .iter()
+            .position(|l| l.to_string() == name)
+            .unwrap();
+        id.parameter(k).unwrap()
+    };
+    assert!(p("a2").std_error > 0.0 && p("a2").std_error < 0.05);
+    assert_eq!(p("rx_t").std_error, 0.0);
+    assert_eq!(p("rx_t").deviation, 0.0);
+    let text = id.to_string();
+    assert!(text.contains("adaptive ridge") && text.contains("alpha1") && text.contains("deg"));
+    println!("{text}");
+}
+
+#[test]
+fn weight_two_equals_a_duplicated_pose() {
+    let x = experiment(7, 30, 0.02, ErrorSizes::default());
+    let set = reduced(&x.nominal);
+    let mut weighted = x.train.clone();
+    weighted[0].weight = 2.0;
+    let mut duplicated = x.train.clone();
+    duplicated.push(x.train[0]);
+    let it = IterOptions::default();
+    let a = least_squares(&x.nominal, &weighted, &set, &it).unwrap();
+    let b = least_squares(&x.nominal, &duplicated, &set, &it).unwrap();
+    assert!((a.params - b.params).amax() < 1e-9);
+}
+
+#[test]
+fn prismatic_robot_noise_free() {
+    // 4 joints, one prismatic, beta on a parallel pair, tool off the last axis: 23 parameters.
+    let nominal = MdhChain::<4, 23>::new(with_prismatic()).unwrap();
+    let truth = preset_errors(&nominal, &ErrorSizes::default(), 11);
+    let empty = Sample::new(JointVector::<4>::zeros(), Vector3::zeros());
+    let (mut train, mut valid) = ([empty; 40], [empty; 20]);
+    Simulator::new(nominal, &truth, 12, 0.0)
+        .unwrap()
+        .fill(&mut train);
+    Simulator::new(nominal, &truth, 13, 0.0)
+        .unwrap()
+        .fill(&mut valid);
+    let id = adaptive_ridge(
+        &nominal,
+        &train,
+        &ParamSet::All,
+        &IterOptions::default(),
+        &RidgeOptions::default(),
+    )
+    .unwrap();
+    let e =
+        calib::eval::Evaluation::new(&nominal, &id.calibrated(&nominal).unwrap(), &valid).unwrap();
+    println!(
+        "prismatic robot, ridge: {:e} mm mean validation error",
+        e.after.mean_abs[3]
+    );
+    assert!(e.before.mean_abs[3] > 0.3);
+    assert!(e.after.mean_abs[3] < 1e-9, "{:e}", e.after.mean_abs[3]);
+}
+
+/// The counter-example of DESIGN.md: Gauss-Newton with a minimum-norm least-squares step whose
+/// rank is re-decided at every iteration (SVD of the stacked Jacobian at the current estimate,
+/// columns scaled to unit norm there, singular values below `rcond * sigma_max` dropped).
+/// Returns the mean validation error after `iters` iterations (infinity once the estimate has
+/// run away).
+fn naive_min_norm_ls(x: &crate::zu18_paper::Experiment, iters: usize, rcond: f64) -> f64 {
+    let mut chain = x.nominal;
+    let mut params = chain.params();
+    for _ in 0..iters {
+        let mut j = SMatrix::<f64, 120, 32>::zeros();
+        let mut e = SVector::<f64, 120>::zeros();
+        for (i, s) in x.train.iter().enumerate() {
+            let (p, jac) = chain.position_jacobian(&s.q);
+            for a in 0..3 {
+                e[3 * i + a] = s.position[a] - p[a];
+                for c in 0..32 {
+                    j[(3 * i + a, c)] = jac[(a, c)];
+                }
+            }
+        }
+        let mut scale = [1.0; 32];
+        for (c, sc) in scale.iter_mut().enumerate() {
+            let n = j.column(c).norm();
+            if n > 0.0 {
+                *sc = n;
+                j.column_mut(c).scale_mut(1.0 / n);
+            }
+        }
+        let svd = j.svd(true, true);
+        let tol = rcond * svd.singular_values.max();
+        let u = svd.solve(&e, tol).unwrap();
+        for c in 0..32 {
+            params[c] += u[c] / scale[c];
+        }
+        if params.iter().any(|v| !v.is_finite()) || chain.set_params(&params).is_err() {
+            return f64::INFINITY;
+        }
+    }
+    validate_chain(x, &chain)
+}
+
+fn validate_chain(x: &crate::zu18_paper::Experiment, chain: &MdhChain<6, 32>) -> f64 {
+    calib::eval::Evaluation::new(&x.nominal, chain, &x.valid)
+        .unwrap()
+        .after
+        .mean_abs[3]
+}
+
+/// Measured here (10 iterations, seeds 1-3 of the paper experiment): with `rcond >= 1e-12` the
+/// naive method stays at LS-like accuracy (0.012-0.021 mm with noise, ~4e-8 mm without); with
+/// `rcond = 1e-14` it runs away even without noise (170-5000 mm); at `rcond = 1e-13` it is
+/// accurate without noise (3.3e-8 mm) and runs away with 0.02 mm noise on seed 2 (1.9e12 mm).
+/// That last case is kept as the regression: re-deciding the rank at each iterate lets rounding-
+/// and noise-level directions into the step. Ours decide at nominal (least squares) or do not
+/// decide at all (ridge) and converge on the same data.
+#[test]
+fn minimum_norm_ls_that_redecides_rank_diverges_with_noise() {
+    const RCOND: f64 = 1e-13;
+    let clean = experiment(2, 40, 0.0, ErrorSizes::default());
+    let naive_clean = naive_min_norm_ls(&clean, 10, RCOND);
+    println!("naive minimum-norm LS, noise-free: {naive_clean:e} mm");
+    assert!(naive_clean < 1e-6, "{naive_clean:e}");
+    let noisy = experiment(2, 40, 0.02, ErrorSizes::default());
+    let naive = naive_min_norm_ls(&noisy, 10, RCOND);
+    let it = IterOptions::default();
+    let ls = least_squares(&noisy.nominal, &noisy.train, &reduced(&noisy.nominal), &it).unwrap();
+    let ridge = adaptive_ridge(
+        &noisy.nominal,
+        &noisy.train,
+        &ParamSet::All,
+        &it,
+        &RidgeOptions::default(),
+    )
+    .unwrap();
+    let (e_ls, e_ridge) = (validate(&noisy, &ls), validate(&noisy, &ridge));
+    println!(
+        "sigma 0.02 mm: naive {naive:e} mm, LS-reduced {:.4} mm, ridge-all {:.4} mm",
+        e_ls.after.mean_abs[3], e_ridge.after.mean_abs[3]
+    );
+    assert!(
+        naive > 100.0,
+        "the naive method did not diverge: {naive} mm"
+    );
+    assert!(e_ls.after.mean_abs[3] < 0.03 && e_ridge.after.mean_abs[3] < 0.03);
+}
