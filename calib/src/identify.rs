@@ -19,10 +19,18 @@
 //!   `min |J_s u - e|^2 + lambda |xi + u|^2`, where `xi = D (x - x_nominal)` is the current
 //!   total deviation from nominal: the penalty is a zero-mean prior on the parameter errors,
 //!   not a damping of the increment (damping the increment lets weakly identifiable directions
-//!   drift from one iteration to the next). `lambda` is chosen on a log grid
-//!   ([`LambdaGrid`]) by k-fold cross-validation over poses ([`cross_validate`]). Directions
-//!   that the data do not determine (tool rotations under position measurements, exact
-//!   redundancies) stay at the nominal model.
+//!   drift from one iteration to the next). `lambda` is chosen on a log grid ([`LambdaGrid`],
+//!   default `1e-20 ..= 1e2`, two per decade) by k-fold cross-validation over poses
+//!   ([`cross_validate`]: one eigen-decomposition of the training Gram matrix per fold, then
+//!   every `lambda` in `O(P^2)`). Directions that the data do not determine (tool rotations
+//!   under position measurements, exact redundancies) stay at the nominal model. Forming
+//!   `J^T J` squares the condition number, and the weakest identifiable direction of the ZU18
+//!   (singular value ~`2e-8` of the largest, a third-order effect of the "redundant"
+//!   parameters) is lost in it; so the step itself is solved on a triangular factor `R`
+//!   accumulated by Givens rotations ([`QrAccumulator`]), and when the Gram-based choice falls
+//!   at or below `1e-8 tr(G)` the low end of the curve is re-validated from per-fold factors
+//!   ([`cross_validate_precise`]). Noise-free data are then fitted to ~`1e-12` mm instead of
+//!   ~`1e-7` mm.
 //!
 //! Step control: a step that increases the regularised objective `sum w |e|^2 + lambda |xi|^2`
 //! (the linearisation failed along a weak direction) is retried with Levenberg-Marquardt
@@ -38,12 +46,17 @@
 //!
 //! # Memory
 //!
-//! No heap allocation. The solver state lives on the stack: [`MAX_FOLDS`] per-fold
-//! accumulators plus about four more `P x P` arrays (total, training copy, eigen-decomposition
-//! and its work copy) and the report. In bytes, about `8 (MAX_FOLDS + 5) P^2 + 4 kB`; for the
-//! ZU18 (`P = 32`) that is about 125 kB (tests run the P = 32 ridge on a 256 KiB thread), well
-//! inside the 2 MiB of a test thread or the 8 MiB of a main thread. Least squares uses the same
-//! state.
+//! No heap allocation (checked with a counting allocator in the workspace tests). Memory is
+//! fixed by `P` and [`MAX_FOLDS`], never by the number of poses. The solver state lives on the
+//! stack: per fold one [`NormalEquations`] and one [`QrAccumulator`] (`MAX_FOLDS` of each,
+//! `8 P^2` bytes apiece), plus about a dozen more `P x P` arrays alive at the deepest point (the
+//! total, a training copy, an eigen-decomposition and its work copy, merged and augmented
+//! triangular factors) and the report (about 5 kB). In bytes, roughly
+//! `8 P^2 (2 MAX_FOLDS + 12) + 8 kB`: for the ZU18 (`P = 32`) about 270 kB. Measured: the
+//! `P = 32`, 5-fold ridge runs on a 320 KiB thread and overflows a 256 KiB one (test profile,
+//! opt-level 3). That fits the 2 MiB of a test thread and the 8 MiB of a main thread; on a
+//! small embedded stack, run it on a dedicated thread or task with at least 512 KiB. Least
+//! squares uses the same state.
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]

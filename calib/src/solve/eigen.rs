@@ -1,7 +1,8 @@
 //! Symmetric eigen-decomposition of the leading `n x n` block of a `P x P` array.
 //!
 //! Householder tridiagonalisation followed by the implicit QL iteration with Wilkinson-like
-//! shifts (the EISPACK `tred2` / `tql2` pair, as published in the public-domain JAMA package).
+//! shifts (the EISPACK `tred2` / `tql2` pair, as published in the public-domain JAMA package,
+//! with the transformation stored transposed so that the inner loops run along rows).
 //! It is written here, on plain arrays, because the solvers are generic over `P` and work on a
 //! leading block whose size `n <= P` is only known at run time (the estimated parameters);
 //! nalgebra's fixed-size `SymmetricEigen` needs type-level arithmetic on `P` that generic code
@@ -49,15 +50,8 @@ impl<const P: usize> SymEigen<P> {
         let mut d = [0.0; P];
         let mut e = [0.0; P];
         if n > 0 {
+            // `v` holds the symmetric input, equal to its transpose.
             tred2(&mut v, &mut d, &mut e, n);
-            // Rows become eigenvectors: transpose so the QL rotations touch contiguous rows.
-            for i in 0..n {
-                for j in 0..i {
-                    let t = v[i][j];
-                    v[i][j] = v[j][i];
-                    v[j][i] = t;
-                }
-            }
             tql2(&mut v, &mut d, &mut e, n)?;
         }
         Ok(SymEigen {
@@ -104,10 +98,14 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Householder reduction to tridiagonal form; `v` holds the accumulated transformation
-/// (columns are the basis), `d` the diagonal, `e` the sub-diagonal in `e[1..n]`.
-fn tred2<const P: usize>(v: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], n: usize) {
-    d[..n].copy_from_slice(&v[n - 1][..n]);
+/// Householder reduction to tridiagonal form (EISPACK `tred2`), written on the transpose
+/// `w = V^T` of JAMA's accumulated transformation so that the inner loops run along contiguous
+/// rows; on return row `j` of `w` is basis vector `j`. `d` is the diagonal, `e[1..n]` the
+/// sub-diagonal.
+fn tred2<const P: usize>(w: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], n: usize) {
+    for j in 0..n {
+        d[j] = w[j][n - 1];
+    }
     for i in (1..n).rev() {
         let mut scale = 0.0;
         let mut h = 0.0;
@@ -117,9 +115,9 @@ fn tred2<const P: usize>(v: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], 
         if scale == 0.0 {
             e[i] = d[i - 1];
             for j in 0..i {
-                d[j] = v[i - 1][j];
-                v[i][j] = 0.0;
-                v[j][i] = 0.0;
+                d[j] = w[j][i - 1];
+                w[j][i] = 0.0;
+                w[i][j] = 0.0;
             }
         } else {
             for dk in &mut d[..i] {
@@ -139,11 +137,13 @@ fn tred2<const P: usize>(v: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], 
             }
             for j in 0..i {
                 f = d[j];
-                v[j][i] = f;
-                g = e[j] + v[j][j] * f;
-                for k in j + 1..i {
-                    g += v[k][j] * d[k];
-                    e[k] += v[k][j] * f;
+                w[i][j] = f;
+                let row = &w[j];
+                g = e[j] + row[j] * f;
+                let (dd, ee) = (&d[j + 1..i], &mut e[j + 1..i]);
+                for ((wk, dk), ek) in row[j + 1..i].iter().zip(dd).zip(ee.iter_mut()) {
+                    g += wk * dk;
+                    *ek += wk * f;
                 }
                 e[j] = g;
             }
@@ -159,43 +159,48 @@ fn tred2<const P: usize>(v: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], 
             for j in 0..i {
                 f = d[j];
                 g = e[j];
-                for k in j..i {
-                    v[k][j] -= f * e[k] + g * d[k];
+                let row = &mut w[j];
+                for ((wk, ek), dk) in row[j..i].iter_mut().zip(&e[j..i]).zip(&d[j..i]) {
+                    *wk -= f * ek + g * dk;
                 }
-                d[j] = v[i - 1][j];
-                v[i][j] = 0.0;
+                d[j] = row[i - 1];
+                row[i] = 0.0;
             }
         }
         d[i] = h;
     }
     for i in 0..n - 1 {
-        v[n - 1][i] = v[i][i];
-        v[i][i] = 1.0;
+        w[i][n - 1] = w[i][i];
+        w[i][i] = 1.0;
         let h = d[i + 1];
         if h != 0.0 {
             for k in 0..=i {
-                d[k] = v[k][i + 1] / h;
+                d[k] = w[i + 1][k] / h;
             }
             for j in 0..=i {
-                let mut g = 0.0;
-                for k in 0..=i {
-                    g += v[k][i + 1] * v[k][j];
-                }
-                for k in 0..=i {
-                    v[k][j] -= g * d[k];
+                let g = dot(&w[i + 1][..=i], &w[j][..=i]);
+                for (wk, dk) in w[j][..=i].iter_mut().zip(&d[..=i]) {
+                    *wk -= g * dk;
                 }
             }
         }
-        for row in v.iter_mut().take(i + 1) {
-            row[i + 1] = 0.0;
+        for x in w[i + 1][..=i].iter_mut() {
+            *x = 0.0;
         }
     }
     for j in 0..n {
-        d[j] = v[n - 1][j];
-        v[n - 1][j] = 0.0;
+        d[j] = w[j][n - 1];
+        w[j][n - 1] = 0.0;
     }
-    v[n - 1][n - 1] = 1.0;
+    w[n - 1][n - 1] = 1.0;
     e[0] = 0.0;
+}
+
+/// `sqrt(x^2 + y^2)` without `hypot`'s overflow protection (the solvers' matrices are
+/// unit-scaled, far from overflow) and at a fraction of its cost.
+#[inline(always)]
+pub(crate) fn norm2(x: f64, y: f64) -> f64 {
+    libm::sqrt(x * x + y * y)
 }
 
 /// Implicit QL on the tridiagonal `(d, e)`; `v` rows are the basis vectors, rotated along.
@@ -231,7 +236,7 @@ fn tql2<const P: usize>(
                 }
                 let mut g = d[l];
                 let mut p = (d[l + 1] - g) / (2.0 * e[l]);
-                let mut r = libm::hypot(p, 1.0);
+                let mut r = norm2(p, 1.0);
                 if p < 0.0 {
                     r = -r;
                 }
@@ -256,7 +261,7 @@ fn tql2<const P: usize>(
                     s2 = s;
                     g = c * e[i];
                     h = c * p;
-                    r = libm::hypot(p, e[i]);
+                    r = norm2(p, e[i]);
                     e[i + 1] = s * r;
                     s = e[i] / r;
                     c = p / r;

@@ -26,7 +26,7 @@ pub struct QrAccumulator<const P: usize> {
 
 #[inline]
 fn givens(x: f64, y: f64) -> (f64, f64, f64) {
-    let r = libm::hypot(x, y);
+    let r = super::eigen::norm2(x, y);
     if r == 0.0 {
         (1.0, 0.0, 0.0)
     } else {
