@@ -436,8 +436,11 @@ impl<const P: usize> fmt::Display for Identification<P> {
         let estimated = self.estimated.iter().filter(|&&b| b).count();
         writeln!(
             f,
-            "{name}: {estimated} of {P} parameters estimated, {} poses, {} iterations, rank {}",
-            self.poses, self.iterations, self.rank
+            "{name}: {estimated} of {P} parameters estimated, {} poses, {} iterations{}, rank {}",
+            self.poses,
+            self.iterations,
+            if self.stalled { " (stalled)" } else { "" },
+            self.rank
         )?;
         writeln!(
             f,
@@ -446,13 +449,13 @@ impl<const P: usize> fmt::Display for Identification<P> {
         )?;
         writeln!(
             f,
-            " iter    RMS [mm]    step [mm]      lambda   CV RMS [mm]"
+            " iter    RMS [mm]    step [mm]      lambda   CV RMS [mm]   damping"
         )?;
         for (i, r) in self.history().iter().enumerate() {
             writeln!(
                 f,
-                "{:>5} {:>11.3e} {:>12.3e} {:>11.1e} {:>13.3e}",
-                i, r.rms, r.step, r.lambda, r.cv_rms
+                "{:>5} {:>11.3e} {:>12.3e} {:>11.1e} {:>13.3e} {:>9.1e}",
+                i, r.rms, r.step, r.lambda, r.cv_rms, r.damping
             )?;
         }
         writeln!(
