@@ -379,7 +379,8 @@ pub struct Identification<const P: usize> {
     pub poses: usize,
     /// `true` when the loop ended because Gauss-Newton stalled rather than on a tolerance: a
     /// step needed damping to decrease the objective and changed the training RMS by less than
-    /// `1e-4` of itself, or no damped step decreased it at all. The estimate is then the last
+    /// `1e-4` of itself, or no damped step decreased it at all although the plain step was not
+    /// at rounding level (above `max(step_tol, 1e-8 rms)`). The estimate is then the last
     /// accepted one (further steps would only creep along a weakly identifiable, curved valley
     /// of the objective). Seen with the ridge on few poses (12 ZU18 poses, 0.05 mm noise).
     pub stalled: bool,
@@ -834,8 +835,12 @@ where
         let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
         let mut mu = 0.0;
         let mut accepted = None;
-        for _ in 0..=MAX_DAMPING {
+        let mut plain_step = 0.0;
+        for attempt in 0..=MAX_DAMPING {
             let (u, pred) = solve(mu);
+            if attempt == 0 {
+                plain_step = libm::sqrt(pred / total.weight);
+            }
             let mut x_new = x;
             let mut xi_new = prior;
             for k in 0..m {
@@ -867,7 +872,9 @@ where
             // No step decreases the objective: a minimum within what the linear model can
             // find. Stop at the current estimate.
             chain.set_params(&x)?;
-            stalled = true;
+            // At rounding level (a tiny plain step that cannot decrease the objective) this is
+            // convergence, otherwise a stall.
+            stalled = !(plain_step <= opts.step_tol.max(1e-8 * rms));
             break;
         };
         let step = libm::sqrt(pred / total.weight);
