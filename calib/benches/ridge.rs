@@ -10,10 +10,12 @@
 //!
 //! | bench | median | target |
 //! |---|---|---|
-//! | ridge, CV 5 folds, 45-value grid, 32 parameters, 40 poses, sigma 0.02 mm | 7.2 ms | 1 ms (not met) |
-//! | ridge, same, noise-free | 5.9 ms | |
-//! | least squares, 22 parameters, 40 poses | 0.35 ms | |
-//! | least squares, 22 parameters, 1500 poses | 7.6 ms | 20 ms |
+//! | ridge, CV 5 folds, 45-value grid, 32 parameters, 40 poses, sigma 0.02 mm | 7.2 - 8.5 ms | 1 ms (not met) |
+//! | ridge, same, noise-free | 5.0 - 5.9 ms | |
+//! | least squares, 22 parameters, 40 poses | 0.35 - 0.36 ms | |
+//! | least squares, 22 parameters, 1500 poses | 7.1 - 7.6 ms | 20 ms |
+//!
+//! (two runs each; the spread is the machine's load.)
 //!
 //! Where the ridge time goes (perf): the per-fold eigen-decompositions (~110 us each for
 //! 32 x 32, ~37 %), the lambda loop of the cross-validation (~29 %), the Givens rotations of the
