@@ -68,10 +68,14 @@ extern crate std;
 mod chain;
 pub mod dims;
 mod error;
+pub mod eval;
+pub mod identify;
 mod model;
 pub mod params;
 pub mod redundancy;
 pub mod rng;
+pub mod sim;
+pub mod solve;
 pub mod trig;
 
 pub use chain::{
@@ -79,6 +83,10 @@ pub use chain::{
     RuntimeStructure, Structure,
 };
 pub use error::Error;
+pub use identify::{
+    adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
+    Sample,
+};
 pub use model::{layout_entries, BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
 pub use params::{ParamId, ParamKind};
 pub use redundancy::{Redundancy, RedundancyOptions};

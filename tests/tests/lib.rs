@@ -5,8 +5,10 @@
 
 mod alloc_free;
 mod common;
+mod identify;
 mod jacobian;
 mod kinematics;
 mod macro_robot;
 mod redundancy;
 mod ui;
+mod zu18_paper;
