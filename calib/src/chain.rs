@@ -5,7 +5,7 @@ use nalgebra::{
 };
 
 use crate::model::{BetaPlacement, JointKind, MdhModel, Pose6};
-use crate::params::ParamId;
+use crate::params::{ParamId, ParamKind};
 use crate::trig::{sin_cos, sin_cos_array};
 use crate::Error;
 
@@ -21,6 +21,11 @@ pub type PositionJacobian<const P: usize> = SMatrix<f64, 3, P>;
 /// The 6 x P pose identification Jacobian: rows 0-2 position (mm per unit), rows 3-5 the
 /// small rotation of the tool frame in the measurement frame (rad per unit).
 pub type PoseJacobian<const P: usize> = SMatrix<f64, 6, P>;
+
+/// The 6 x N joint Jacobian `d pose / d q`: rows 0-2 the tool point's velocity (mm per rad, or
+/// mm per mm for a prismatic joint), rows 3-5 the tool frame's small rotation in the measurement
+/// frame (rad per rad; zero for a prismatic joint). Column `i` is joint `i + 1`.
+pub type JointJacobian<const N: usize> = SMatrix<f64, 6, N>;
 
 /// What every robot provides to the solvers: kinematics and the identification Jacobian at
 /// its current parameter vector.
@@ -48,6 +53,76 @@ pub trait Kinematics<const N: usize, const P: usize> {
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>);
     /// Tool pose and the 6 x P pose identification Jacobian.
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>);
+
+    /// Tool pose and the 6 x N joint Jacobian `d pose / d q` (see [`JointJacobian`]), used by
+    /// [`compensate`](crate::compensate()).
+    ///
+    /// A joint value adds to `theta_i` (revolute) or to `d_i` (prismatic), so column `i` is the
+    /// `theta_i` or `d_i` column of [`pose_jacobian`](Self::pose_jacobian). The default
+    /// implementation takes those columns; as the trait does not say which joints are
+    /// prismatic, it tells them apart by turning each joint by 1e-3 (a revolute joint rotates
+    /// the tool frame by exactly that angle, a prismatic one not at all), at the cost of `N`
+    /// extra [`pose`](Self::pose) evaluations. A joint whose parameter is missing from the
+    /// layout gets a central difference (step 1e-5 rad or mm). Override it with a direct
+    /// kernel for speed, as [`MdhChain`] does.
+    fn joint_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, JointJacobian<N>) {
+        let (pose, jp) = self.pose_jacobian(q);
+        let mut jac = JointJacobian::<N>::zeros();
+        for (i, (_, column)) in joint_param_columns(self, q).iter().enumerate() {
+            match column {
+                Some(c) => jac.set_column(i, &jp.column(*c)),
+                None => {
+                    const H: f64 = 1e-5;
+                    let (mut qp, mut qm) = (*q, *q);
+                    qp[i] += H;
+                    qm[i] -= H;
+                    let (tp, tm) = (self.pose(&qp), self.pose(&qm));
+                    let lin = (tp.translation.vector - tm.translation.vector) / (2.0 * H);
+                    // Small rotation from tm to tp, in the measurement frame (vee of the
+                    // antisymmetric part; exact to third order in the step).
+                    let r = tp.rotation.matrix() * tm.rotation.matrix().transpose();
+                    let ang = Vector3::new(
+                        r[(2, 1)] - r[(1, 2)],
+                        r[(0, 2)] - r[(2, 0)],
+                        r[(1, 0)] - r[(0, 1)],
+                    ) / (4.0 * H);
+                    set_column(&mut jac, i, &lin, &ang);
+                }
+            }
+        }
+        (pose, jac)
+    }
+}
+
+/// For each joint, the parameter its value adds to (`theta_i` for a revolute joint, `d_i` for
+/// a prismatic one) and its index in `k.layout()` (`None` when the layout has no such entry).
+///
+/// Revolute and prismatic joints are told apart at `q` by the rotation that a 1e-3 joint step
+/// gives the tool frame: exactly 1e-3 rad about the joint axis for a revolute joint, none for a
+/// prismatic one, whatever the configuration.
+pub(crate) fn joint_param_columns<K, const N: usize, const P: usize>(
+    k: &K,
+    q: &JointVector<N>,
+) -> [(ParamKind, Option<usize>); N]
+where
+    K: Kinematics<N, P> + ?Sized,
+{
+    const STEP: f64 = 1e-3;
+    let r0 = k.pose(q).rotation;
+    core::array::from_fn(|i| {
+        let mut qi = *q;
+        qi[i] += STEP;
+        let r = k.pose(&qi).rotation * r0.inverse();
+        // cos of the rotation angle; 1 - cos(1e-3) = 5e-7 is far above rounding.
+        let cos = 0.5 * (r.matrix().trace() - 1.0);
+        let kind = if cos < libm::cos(0.5 * STEP) {
+            ParamKind::Theta
+        } else {
+            ParamKind::D
+        };
+        let id = ParamId::joint(kind, (i + 1) as u8);
+        (kind, k.layout().iter().position(|p| *p == id))
+    })
 }
 
 /// A rigid transform as rotation columns and origin.
@@ -171,6 +246,19 @@ struct LinkAxes {
 }
 
 impl LinkAxes {
+    /// Position and rotation parts of the `theta_i` column (also `d position / d q_i` of a
+    /// revolute joint) for the tool point `p`.
+    #[inline(always)]
+    fn theta_column(&self, p: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        (self.z.cross(&(p - self.o_z)), self.z)
+    }
+
+    /// The `d_i` column (also `d position / d q_i` of a prismatic joint).
+    #[inline(always)]
+    fn d_column(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.z, Vector3::zeros())
+    }
+
     const ZERO: LinkAxes = LinkAxes {
         x_prev: Vector3::new(0.0, 0.0, 0.0),
         o_prev: Vector3::new(0.0, 0.0, 0.0),
@@ -421,9 +509,9 @@ impl<const N: usize, const P: usize> MdhChain<N, P> {
         let k = l.start;
         let cols = [
             (ax.x_prev, Vector3::zeros()),
-            (ax.z, Vector3::zeros()),
+            ax.d_column(),
             (ax.x_prev.cross(&(p - ax.o_prev)), ax.x_prev),
-            (ax.z.cross(&(p - ax.o_z)), ax.z),
+            ax.theta_column(p),
         ];
         for (c, (lin, ang)) in cols.iter().enumerate() {
             set_column(jac, k + c, lin, ang);
@@ -551,6 +639,24 @@ impl<const N: usize, const P: usize> Kinematics<N, P> for MdhChain<N, P> {
             self.joint_columns(&mut jac, i, ax, &tool.o);
         }
         self.tool_base_columns(&mut jac, &flange, &tool.o);
+        (tool.to_isometry(), jac)
+    }
+
+    /// The same forward pass as [`pose_jacobian`](Kinematics::pose_jacobian), keeping only the
+    /// `theta_i` (revolute) or `d_i` (prismatic) column of each joint.
+    fn joint_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, JointJacobian<N>) {
+        let mut axes = [LinkAxes::ZERO; N];
+        let flange = self.forward(q, |i, ax, _| axes[i] = *ax);
+        let tool = flange.compose(&self.tool);
+        let mut jac = JointJacobian::<N>::zeros();
+        for (i, ax) in axes.iter().enumerate() {
+            let (lin, ang) = if self.links[i].prismatic {
+                ax.d_column()
+            } else {
+                ax.theta_column(&tool.o)
+            };
+            set_column(&mut jac, i, &lin, &ang);
+        }
         (tool.to_isometry(), jac)
     }
 }

@@ -45,6 +45,71 @@ pub enum Error {
         /// 0-based index into the parameter vector.
         index: usize,
     },
+    /// Entry `joint` (1-based) of a joint vector handed to a solver (for example the start
+    /// configuration of [`compensate`](crate::compensate())) is NaN or infinite.
+    ///
+    /// Check the joint values read from the trajectory or the controller.
+    NonFiniteJointValue {
+        /// 1-based joint number.
+        joint: usize,
+    },
+    /// A compensation target (tool position or pose) has a NaN or infinite entry.
+    NonFiniteTarget,
+    /// The start configuration handed to a compensation puts joint `joint` (1-based) outside
+    /// its limits.
+    ///
+    /// Compensation starts from the nominal command `q_nom`, which must itself be feasible:
+    /// fix the trajectory or the limits of the model.
+    StartOutsideLimits {
+        /// 1-based joint number.
+        joint: usize,
+        /// The joint value given (rad or mm).
+        value: f64,
+        /// Lower limit (rad or mm).
+        lower: f64,
+        /// Upper limit (rad or mm).
+        upper: f64,
+    },
+    /// The calibrated robot reaches the target only with joint `joint` (1-based) outside its
+    /// limits: the compensated command would have `value` there.
+    ///
+    /// The target is (close to) a joint limit of the real robot; move the trajectory away from
+    /// the limit. For a position target the other joints were tried first: the joint was held
+    /// at its limit and the target was still out of reach.
+    TargetOutsideLimits {
+        /// 1-based joint number.
+        joint: usize,
+        /// The joint value the target needs (rad or mm), outside the limits.
+        value: f64,
+        /// Lower limit (rad or mm).
+        lower: f64,
+        /// Upper limit (rad or mm).
+        upper: f64,
+    },
+    /// An iterative solver stopped after `iterations` steps with its residual above the
+    /// tolerance.
+    ///
+    /// Raised by [`Compensation::converged_or_err`](crate::Compensation::converged_or_err).
+    /// Near a singularity this is expected (the damped step gives a bounded, approximate
+    /// answer); elsewhere raise the iteration limit or loosen a tolerance that is below
+    /// rounding.
+    NotConverged {
+        /// Steps taken.
+        iterations: usize,
+        /// Position residual left (mm).
+        residual_mm: f64,
+        /// Orientation residual left (rad; 0 for position targets).
+        residual_rad: f64,
+    },
+    /// A solver option is out of range (NaN, negative, or zero where it must be positive).
+    ///
+    /// `option` names the field of the options struct; see its documentation for the range.
+    InvalidOption {
+        /// Name of the option field.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -68,6 +133,41 @@ impl fmt::Display for Error {
             ),
             Error::NonFiniteParam { index } => {
                 write!(f, "parameter vector entry {index} is NaN or infinite")
+            }
+            Error::NonFiniteJointValue { joint } => {
+                write!(f, "joint {joint}: the joint value is NaN or infinite")
+            }
+            Error::NonFiniteTarget => {
+                write!(f, "the compensation target has a NaN or infinite entry")
+            }
+            Error::StartOutsideLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => write!(
+                f,
+                "joint {joint}: the start configuration has {value}, outside the limits [{lower}, {upper}]"
+            ),
+            Error::TargetOutsideLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => write!(
+                f,
+                "joint {joint}: the target needs {value}, outside the limits [{lower}, {upper}]"
+            ),
+            Error::NotConverged {
+                iterations,
+                residual_mm,
+                residual_rad,
+            } => write!(
+                f,
+                "not converged after {iterations} iterations: residual {residual_mm:e} mm, {residual_rad:e} rad"
+            ),
+            Error::InvalidOption { option, value } => {
+                write!(f, "option `{option}` = {value} is out of range")
             }
         }
     }

@@ -66,13 +66,20 @@
 extern crate std;
 
 mod chain;
+pub mod compensate;
 mod error;
 mod model;
 pub mod params;
 pub mod rng;
 pub mod trig;
 
-pub use chain::{JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian, PositionJacobian};
+pub use chain::{
+    JointJacobian, JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian, PositionJacobian,
+};
+pub use compensate::{
+    compensate, CompensateOptions, Compensation, Compensator, Conditioning, FirstOrder,
+    FirstOrderCompensation, Target, TargetKind,
+};
 pub use error::Error;
 pub use model::{BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
 pub use params::{ParamId, ParamKind};

@@ -70,3 +70,40 @@ fn kinematics_and_jacobians_allocate_nothing() {
     assert!(acc.is_finite());
     assert_eq!(n, 0, "hot paths allocated {n} times");
 }
+
+#[test]
+fn compensation_allocates_nothing() {
+    use calib::{compensate, CompensateOptions, Compensator, FirstOrder, Target, TargetKind};
+    let nominal = MdhChain::<6, 32>::new(zu18()).unwrap();
+    let mut calibrated = nominal;
+    calibrated.set_params(&perturbed(&nominal, 6, 1.0)).unwrap();
+    let x = calibrated.params();
+    let mut rng = Rng::seed_from_u64(6);
+    let limits = nominal.joint_limits();
+    let qs: Vec<_> = (0..100).map(|_| random_q(&mut rng, &limits)).collect();
+    let opts = CompensateOptions::default();
+    let (n, acc) = allocations_in(|| {
+        let mut acc = 0.0;
+        for kind in [TargetKind::Position, TargetKind::Pose] {
+            let comp = Compensator::new(&nominal, &calibrated, kind, opts).unwrap();
+            let fo = FirstOrder::new(&nominal, &x, kind, opts).unwrap();
+            for q in &qs {
+                // Limit errors near the joint limits are fine here: no allocation either way.
+                if let Ok(c) = comp.compensate(q) {
+                    acc += c.q[0] + c.residual_mm;
+                }
+                if let Ok(c) = fo.compensate(q) {
+                    acc += c.q[0];
+                }
+                let t = Target::reached_by(&nominal, q, kind);
+                if let Ok(c) = compensate(&calibrated, &t, q, &opts) {
+                    acc += c.q[1];
+                }
+                acc += calibrated.joint_jacobian(q).1[(0, 0)];
+            }
+        }
+        acc
+    });
+    assert!(acc.is_finite());
+    assert_eq!(n, 0, "compensation allocated {n} times");
+}

@@ -5,5 +5,6 @@
 
 mod alloc_free;
 mod common;
+mod compensate;
 mod jacobian;
 mod kinematics;

@@ -1,0 +1,91 @@
+//! Compensation on the ZU18 (paper Table 2) with seeded simulated errors (+-0.5 mm, +-0.1 deg on
+//! all 32 parameters): one corrected command per call, the target being the nominal model's tool
+//! position or pose at `q_nom` (its forward kinematics is included in the time).
+//!
+//! Run with `cargo bench -p calib --bench compensate`.
+
+use calib::{
+    CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, MdhJoint,
+    MdhModel, Pose6, TargetKind,
+};
+use core::hint::black_box;
+use criterion::{criterion_group, criterion_main, Criterion};
+
+#[path = "support/zu18.rs"]
+#[allow(dead_code)]
+mod zu18;
+
+/// The nominal ZU18 (the support module's chain is the perturbed, "real" one).
+fn nominal() -> MdhChain<6, 32> {
+    let r = |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
+    let model = MdhModel::new(
+        [
+            r(0.0, 142.65, 0.0, None, -360.0, 360.0),
+            r(0.0, -181.65, 90.0, None, -85.0, 265.0),
+            r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0),
+            r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
+            r(0.0, 115.0, 90.0, None, -360.0, 360.0),
+            r(0.0, 103.5, -90.0, None, -360.0, 360.0),
+        ],
+        Pose6::translation(0.0, 0.0, 15.0),
+    );
+    MdhChain::<6, 32>::new(model).expect("32 parameters")
+}
+
+fn compensate(c: &mut Criterion) {
+    let calibrated = zu18::chain();
+    let nominal = nominal();
+    let opts = CompensateOptions::default();
+    // Typical commands: configurations where the pose compensation converges undamped
+    // (near-singular ones take up to `max_iter` damped steps and are timed separately).
+    let pose = Compensator::new(&nominal, &calibrated, TargetKind::Pose, opts).expect("valid");
+    let all = zu18::configurations(256);
+    let regular: Vec<JointVector<6>> = all
+        .iter()
+        .filter(|q| pose.compensate(q).is_ok_and(|c| c.converged && !c.damped()))
+        .copied()
+        .take(64)
+        .collect();
+    assert_eq!(regular.len(), 64);
+    let qs = &regular;
+    let mut g = c.benchmark_group("zu18_compensate");
+    for (name, kind) in [
+        ("position", TargetKind::Position),
+        ("pose", TargetKind::Pose),
+    ] {
+        let comp = Compensator::new(&nominal, &calibrated, kind, opts).expect("valid options");
+        g.bench_function(format!("newton_{name}"), |b| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) & 63;
+                black_box(&comp).compensate(black_box(&qs[i]))
+            })
+        });
+        let fo = FirstOrder::new(&nominal, &calibrated.params(), kind, opts).expect("finite");
+        g.bench_function(format!("first_order_{name}"), |b| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) & 63;
+                black_box(&fo).compensate(black_box(&qs[i]))
+            })
+        });
+    }
+    g.bench_function("newton_pose_any_64_random", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            black_box(&pose).compensate(black_box(&all[i]))
+        })
+    });
+    g.bench_function("joint_jacobian_6x6", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            black_box(&calibrated).joint_jacobian(black_box(&qs[i]))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, compensate);
+criterion_main!(benches);
