@@ -644,9 +644,14 @@ impl<const N: usize, const P: usize> Kinematics<N, P> for MdhChain<N, P> {
 
     /// The same forward pass as [`pose_jacobian`](Kinematics::pose_jacobian), keeping only the
     /// `theta_i` (revolute) or `d_i` (prismatic) column of each joint.
+    #[inline]
     fn joint_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, JointJacobian<N>) {
+        // Only the joint axes are needed: keep z and its point, not all of `LinkAxes`.
         let mut axes = [LinkAxes::ZERO; N];
-        let flange = self.forward(q, |i, ax, _| axes[i] = *ax);
+        let flange = self.forward(q, |i, ax, _| {
+            axes[i].z = ax.z;
+            axes[i].o_z = ax.o_z;
+        });
         let tool = flange.compose(&self.tool);
         let mut jac = JointJacobian::<N>::zeros();
         for (i, ax) in axes.iter().enumerate() {

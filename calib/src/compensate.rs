@@ -36,8 +36,16 @@
 //! Nakamura-Hanafusa and Chiaverini): steps stay bounded through a singularity, convergence
 //! becomes linear, and the result reports it ([`Compensation::conditioning`],
 //! [`Compensation::max_damping`]). `sigma` is estimated by inverse iteration on the Cholesky
-//! factor of `J J^T` (warm-started from the previous step; relative accuracy about 1e-3); the
+//! factor of `J J^T` (warm-started from the previous step; within 2 % of the SVD value over the
+//! near-singular and regular ZU18 configurations of the workspace test
+//! `reported_sigma_min_matches_svd`, which is what the damping decision needs); the
 //! manipulability `sqrt(det(J J^T))` comes from the same factor.
+//!
+//! **Steps.** A step with a fresh Jacobian (Newton) is followed by one that reuses its
+//! factorisation at the new point (a chord step), and so on: Traub's two-step scheme, cubic
+//! convergence per Jacobian, for the cost of one forward kinematics every other step. On the
+//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops to about
+//! 5e-3 mm, 3e-5 mm and 1e-12 mm: three or four steps, two Jacobians.
 //!
 //! **Joint limits.** The start `q_nom` must be inside the limits
 //! ([`Error::StartOutsideLimits`]). A step that would take a joint past a limit stops it there
@@ -64,24 +72,40 @@
 //! the residual is `F(x_cal, q_cal) - F(x_nom, q_nom) = R2` with
 //! `|R2| <= 1/2 H (|dx| + |dq|)^2`, `H` the largest second derivative of `F` in `(x, q)` over
 //! the segment, and `|dq| <= |J_err dx| / sigma`: it is second order in the parameter error and
-//! in the joint correction, and it grows as `1 / sigma^2` near a singularity. On the ZU18
-//! (errors of +-0.5 mm and +-0.1 deg on all 32 parameters, 1000 configurations) the test
-//! `first_order_error_is_second_order` in the workspace tests measures the worst position
-//! residual at about 1.6e-3 mm, times 100 per tenfold error size: good to about 1e-5 mm at
-//! a tenth of those errors, and no longer good enough (above 0.01 mm, a laser tracker's
-//! accuracy) beyond about 2.5 times them. Use [`compensate()`] when that matters.
+//! in the joint correction, and it grows as `1 / sigma^2` near a singularity.
+//!
+//! Measured on the ZU18 by the workspace test `first_order_error_is_second_order` (errors
+//! uniform within +-0.5 mm and +-0.1 deg on all 32 parameters, times a scale; 1000
+//! configurations whose smallest singular value is at least 40 mm/rad; position error of the
+//! calibrated robot at the first-order command, mm):
+//!
+//! | error scale | position target: median / 99 % / max | pose target: median / 99 % / max |
+//! |---|---|---|
+//! | 0.01 | 3.2e-7 / 3.4e-6 / 1.1e-5 | 4.2e-7 / 8.5e-6 / 2.0e-5 |
+//! | 0.1 | 3.2e-5 / 3.4e-4 / 1.1e-3 | 4.2e-5 / 8.5e-4 / 2.0e-3 |
+//! | 1 | 3.2e-3 / 3.4e-2 / 0.11 | 4.2e-3 / 8.5e-2 / 0.20 |
+//! | 3 | 2.9e-2 / 0.30 / 1.0 | 3.8e-2 / 0.76 / 1.8 |
+//!
+//! A hundredfold per tenfold error size, as the bound says. Against 0.01 mm (about a laser
+//! tracker's accuracy) it stops being good enough at about a third of the issue's error sizes
+//! in the worst configurations and at about twice them in the median one; [`compensate()`] is
+//! at 1e-10 mm throughout.
 //!
 //! # Cost and stack footprint
 //!
-//! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. Per Newton
-//! step: one [`Kinematics::joint_jacobian`] (a forward pass for [`MdhChain`](crate::MdhChain)),
-//! one `M x M` (or `N x N`) Gram matrix, one or two Cholesky factorisations and a few
-//! triangular solves for `sigma`. The large locals are the joint Jacobian (`6 N` f64: 288 bytes
-//! for `N = 6`), the Gram matrix and its factor (`M^2` f64 each, 288 bytes for a pose target),
-//! and, in [`FirstOrder`], the identification Jacobian (`6 P` f64, 1536 bytes for `P = 32`).
-//! With the kernels' own frames the whole call stays within a few KiB; the workspace test
-//! `compensation_runs_on_a_small_stack` runs every entry point on the ZU18 on a thread with a
-//! 64 KiB stack.
+//! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. A Newton step
+//! costs one [`Kinematics::joint_jacobian`] (one forward pass for
+//! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, one or two Cholesky
+//! factorisations and a few triangular solves for `sigma`; a chord step one forward kinematics
+//! and two triangular solves. On the ZU18, callgrind counts about 13 000 instructions for a
+//! pose compensation through [`Compensator`] (including the nominal forward kinematics of the
+//! target) and 7 800 for a position one; see `benches/compensate.rs` for times.
+//!
+//! The large locals are the joint Jacobian (`6 N` f64: 288 bytes for `N = 6`), the Gram matrix
+//! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
+//! identification Jacobian (`6 P` f64, 1536 bytes for `P = 32`): a few KiB in all with the
+//! kernels' frames. The workspace test `compensation_runs_on_a_small_stack` runs every entry
+//! point on the ZU18 on a thread with a 32 KiB stack.
 //!
 //! # Example
 //!
@@ -132,7 +156,7 @@
 //! # Ok::<(), calib::Error>(())
 //! ```
 
-use nalgebra::{Cholesky, Const, IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
 use crate::params::ParamKind;
@@ -141,7 +165,7 @@ use crate::Error;
 /// Tolerances, iteration limit and damping of [`compensate()`] and [`FirstOrder`].
 ///
 /// The defaults suit arms of about a metre (the ZU18): they reach rounding level away from
-/// singularities in two to four steps, and start damping when a unit joint motion (1 rad) moves
+/// singularities in three to five steps, and start damping when a unit joint motion (1 rad) moves
 /// the tool by less than 10 mm in some direction (then a millimetre of error would ask for
 /// more than 6 degrees of joint motion).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -151,7 +175,7 @@ pub struct CompensateOptions {
     /// Orientation tolerance (rad) on the rotation angle between target and reached
     /// orientation, pose targets only. Default 1e-13; must be > 0.
     pub tol_rad: f64,
-    /// Most Newton steps taken. Default 10.
+    /// Most steps taken (Newton and chord steps alternate, see the module docs). Default 10.
     pub max_iter: usize,
     /// Largest damping `lambda` (mm per rad), reached at an exact singularity. Default 20; 0
     /// turns damping off (a singular step then ends the iteration); must be >= 0.
@@ -264,9 +288,9 @@ impl Target {
 pub struct Conditioning {
     /// Smallest singular value of the task Jacobian `J` (3 x N for a position target, 6 x N
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
-    /// columns of joints held at a limit removed), in mm per rad (mm per mm for a prismatic
-    /// joint). 0 when `J J^T` is numerically singular. Estimated by inverse iteration, to
-    /// about 1e-3 relative.
+    /// prismatic columns scaled by the same length; columns of joints held at a limit
+    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by inverse
+    /// iteration, to a few per cent.
     pub sigma_min: f64,
     /// Yoshikawa's manipulability `sqrt(det(J J^T))` (`sqrt(det(J^T J))` with fewer joints
     /// than equations); 0 when numerically singular.
@@ -280,7 +304,7 @@ pub struct Conditioning {
 pub struct Compensation<const N: usize> {
     /// The compensated joint values (rad or mm): the best iterate found.
     pub q: JointVector<N>,
-    /// Newton steps taken (0 when the start already met the tolerances).
+    /// Steps taken, Newton and chord (0 when the start already met the tolerances).
     pub iterations: usize,
     /// Position residual `|target - p(q)|` (mm) at `q`, on the calibrated model.
     pub residual_mm: f64,
@@ -347,6 +371,19 @@ where
     K: Kinematics<N, P> + ?Sized,
 {
     options.validate()?;
+    solve(calibrated, target, q_start, options)
+}
+
+/// [`compensate()`] with the options already checked.
+fn solve<K, const N: usize, const P: usize>(
+    calibrated: &K,
+    target: &Target,
+    q_start: &JointVector<N>,
+    options: &CompensateOptions,
+) -> Result<Compensation<N>, Error>
+where
+    K: Kinematics<N, P> + ?Sized,
+{
     if !target.is_finite() {
         return Err(Error::NonFiniteTarget);
     }
@@ -354,24 +391,46 @@ where
     check_start(q_start, &limits)?;
     let scale = options.rotation_scale_mm;
     match target {
-        Target::Position(t) => newton::<N, 3>(q_start, &limits, options, |q| {
-            let (pose, jj) = calibrated.joint_jacobian(q);
-            let e = t - pose.translation.vector;
-            let (j, col) = scale_columns(jj.fixed_rows::<3>(0).into_owned(), &jj, scale);
-            (e, j, col, e.norm(), 0.0)
-        }),
-        Target::Pose(t) => newton::<N, 6>(q_start, &limits, options, |q| {
-            let (pose, mut jj) = calibrated.joint_jacobian(q);
-            let ep = t.translation.vector - pose.translation.vector;
-            let er = rotation_vector(&(t.rotation.matrix() * pose.rotation.matrix().transpose()));
-            let mut e = SVector::<f64, 6>::zeros();
-            e.fixed_rows_mut::<3>(0).copy_from(&ep);
-            e.fixed_rows_mut::<3>(3).copy_from(&(er * scale));
-            let kinds = jj;
-            jj.fixed_rows_mut::<3>(3).scale_mut(scale);
-            let (j, col) = scale_columns(jj, &kinds, scale);
-            (e, j, col, ep.norm(), er.norm())
-        }),
+        Target::Position(t) => newton::<N, 3>(
+            q_start,
+            &limits,
+            options,
+            |q| {
+                let e = t - calibrated.position(q);
+                (e, e.norm(), 0.0)
+            },
+            |q| {
+                let (pose, jj) = calibrated.joint_jacobian(q);
+                let e = t - pose.translation.vector;
+                let col = prismatic_scale(&jj, scale);
+                let j = scale_columns(jj.fixed_rows::<3>(0).into_owned(), &col);
+                (e, j, col, e.norm(), 0.0)
+            },
+        ),
+        Target::Pose(t) => {
+            let pose_residual = |pose: &IsometryMatrix3<f64>| {
+                let ep = t.translation.vector - pose.translation.vector;
+                let er =
+                    rotation_vector(&(t.rotation.matrix() * pose.rotation.matrix().transpose()));
+                let mut e = SVector::<f64, 6>::zeros();
+                e.fixed_rows_mut::<3>(0).copy_from(&ep);
+                e.fixed_rows_mut::<3>(3).copy_from(&(er * scale));
+                (e, ep.norm(), er.norm())
+            };
+            newton::<N, 6>(
+                q_start,
+                &limits,
+                options,
+                |q| pose_residual(&calibrated.pose(q)),
+                |q| {
+                    let (pose, mut jj) = calibrated.joint_jacobian(q);
+                    let (e, pos, rot) = pose_residual(&pose);
+                    let col = prismatic_scale(&jj, scale);
+                    jj.fixed_rows_mut::<3>(3).scale_mut(scale);
+                    (e, scale_columns(jj, &col), col, pos, rot)
+                },
+            )
+        }
     }
 }
 
@@ -431,7 +490,8 @@ impl<'a, Kn: ?Sized, Kc: ?Sized> Compensator<'a, Kn, Kc> {
         if let Some(i) = q_nom.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteJointValue { joint: i + 1 });
         }
-        compensate(self.calibrated, &self.target(q_nom), q_nom, &self.options)
+        // The options were checked by `new`.
+        solve(self.calibrated, &self.target(q_nom), q_nom, &self.options)
     }
 }
 
@@ -504,7 +564,8 @@ where
                         .into_owned(),
                 };
                 self.scale_prismatic(&mut j);
-                dls_step(&j, &e, &self.options, &mut Warm::new())
+                factor(&j, &self.options, &mut Warm::new())
+                    .map(|f| (f.solve(&j, &e), f.conditioning))
             }
             TargetKind::Pose => {
                 let scale = self.options.rotation_scale_mm;
@@ -517,7 +578,8 @@ where
                 };
                 j.fixed_rows_mut::<3>(3).scale_mut(scale);
                 self.scale_prismatic(&mut j);
-                dls_step(&j, &e, &self.options, &mut Warm::new())
+                factor(&j, &self.options, &mut Warm::new())
+                    .map(|f| (f.solve(&j, &e), f.conditioning))
             }
         };
         // A singular Jacobian with damping off: no correction can be computed.
@@ -567,29 +629,34 @@ where
     }
 }
 
-/// Multiplies the columns of prismatic joints of the task Jacobian `j` by `scale` (mm), so
-/// that a prismatic joint's motion is measured in units of `scale` mm, as rotations are; returns
-/// the scaled Jacobian and the factor of each column (1 or `scale`): the joint step is the
-/// solved step times that factor. A prismatic column is recognised in the joint Jacobian `jj`
-/// by its zero rotation part (a revolute column's is the unit joint axis).
-fn scale_columns<const M: usize, const N: usize>(
-    mut j: SMatrix<f64, M, N>,
-    jj: &SMatrix<f64, 6, N>,
-    scale: f64,
-) -> (SMatrix<f64, M, N>, [f64; N]) {
-    let col = core::array::from_fn(|i| {
+/// The factor of each joint's column of the task Jacobian: `scale` (mm) for a prismatic joint,
+/// so that its motion is measured in units of `scale` mm as rotations are, 1 for a revolute
+/// one; the joint step is the solved step times that factor. A prismatic column is recognised
+/// in the joint Jacobian `jj` by its zero rotation part (a revolute column's is the unit joint
+/// axis).
+#[inline(always)]
+fn prismatic_scale<const N: usize>(jj: &SMatrix<f64, 6, N>, scale: f64) -> [f64; N] {
+    core::array::from_fn(|i| {
         if jj.fixed_view::<3, 1>(3, i).norm_squared() < 0.25 {
             scale
         } else {
             1.0
         }
-    });
+    })
+}
+
+/// `j` with its columns multiplied by `col` (see [`prismatic_scale`]).
+#[inline(always)]
+fn scale_columns<const M: usize, const N: usize>(
+    mut j: SMatrix<f64, M, N>,
+    col: &[f64; N],
+) -> SMatrix<f64, M, N> {
     for (i, c) in col.iter().enumerate() {
         if *c != 1.0 {
             j.column_mut(i).scale_mut(*c);
         }
     }
-    (j, col)
+    j
 }
 
 /// `q` is finite and inside the limits.
@@ -611,14 +678,19 @@ fn check_start<const N: usize>(q: &JointVector<N>, limits: &[[f64; 2]; N]) -> Re
     Ok(())
 }
 
-/// The Newton / damped least-squares loop on a task of `M` equations. `eval(q)` returns the
-/// (scaled) residual, the (scaled) task Jacobian, its column factors (see `scale_columns`), and
-/// the position (mm) and rotation (rad) residual norms.
+/// The Newton / damped least-squares loop on a task of `M` equations.
+///
+/// `residual(q)` returns the (scaled) residual and the position (mm) and rotation (rad)
+/// residual norms; `linearise(q)` the same plus the (scaled) task Jacobian and its column
+/// factors (see [`prismatic_scale`]). Steps alternate between a fresh Jacobian (a Newton step)
+/// and the same factorisation again at the new point (a chord step): Traub's two-step scheme,
+/// cubic convergence per Jacobian, at the cost of a forward kinematics for every other step.
 fn newton<const N: usize, const M: usize>(
     q_start: &JointVector<N>,
     limits: &[[f64; 2]; N],
     options: &CompensateOptions,
-    eval: impl Fn(&JointVector<N>) -> (SVector<f64, M>, SMatrix<f64, M, N>, [f64; N], f64, f64),
+    residual: impl Fn(&JointVector<N>) -> (SVector<f64, M>, f64, f64),
+    linearise: impl Fn(&JointVector<N>) -> (SVector<f64, M>, SMatrix<f64, M, N>, [f64; N], f64, f64),
 ) -> Result<Compensation<N>, Error> {
     let mut q = *q_start;
     let mut free = [true; N];
@@ -629,9 +701,31 @@ fn newton<const N: usize, const M: usize>(
     let mut max_damping: f64 = 0.0;
     let mut iterations = 0;
     let mut best = (f64::INFINITY, q, f64::INFINITY, f64::INFINITY);
-    let mut last_j = SMatrix::<f64, M, N>::zeros();
+    // The linearisation in use: Jacobian (held joints zeroed), column factors, factor.
+    let mut lin: Option<(SMatrix<f64, M, N>, [f64; N], Factor<M, N>)> = None;
+    let mut fresh_next = true;
     loop {
-        let (e, mut j, col, pos, rot) = eval(&q);
+        let (e, pos, rot, fresh) = if fresh_next || lin.is_none() {
+            let (e, mut j, col, pos, rot) = linearise(&q);
+            for (i, f) in free.iter().enumerate() {
+                if !f {
+                    j.column_mut(i).fill(0.0);
+                }
+            }
+            let converged = pos <= options.tol_mm && rot <= options.tol_rad;
+            if converged || iterations >= options.max_iter || !e.norm().is_finite() {
+                if conditioning.is_none() {
+                    // No step taken: report the conditioning here.
+                    conditioning = factor(&j, options, &mut warm).map(|f| f.conditioning);
+                }
+            } else {
+                lin = factor(&j, options, &mut warm).map(|f| (j, col, f));
+            }
+            (e, pos, rot, true)
+        } else {
+            let (e, pos, rot) = residual(&q);
+            (e, pos, rot, false)
+        };
         let r = e.norm();
         if !r.is_finite() {
             break;
@@ -639,31 +733,31 @@ fn newton<const N: usize, const M: usize>(
         if r < best.0 {
             best = (r, q, pos, rot);
         }
-        for (i, f) in free.iter().enumerate() {
-            if !f {
-                j.column_mut(i).fill(0.0);
-            }
-        }
-        last_j = j;
         if (pos <= options.tol_mm && rot <= options.tol_rad) || iterations >= options.max_iter {
             break;
         }
-        let free_count = free.iter().filter(|f| **f).count();
-        if free_count < M && N >= M {
+        if N >= M && free.iter().filter(|f| **f).count() < M {
             // Fewer free joints than equations: the target needs the joints held at limits.
             break;
         }
-        let Some((dq, c)) = dls_step(&j, &e, options, &mut warm) else {
+        let Some((j, col, f)) = &lin else {
+            // Singular with damping off: no step can be computed.
             break;
         };
-        conditioning = Some(c);
-        max_damping = max_damping.max(c.damping);
-        let mut next = q + dq.component_mul(&JointVector::<N>::from(col));
+        if fresh {
+            conditioning = Some(f.conditioning);
+            max_damping = max_damping.max(f.conditioning.damping);
+        }
+        let dq = f.solve(j, &e);
+        let mut next = q + dq.component_mul(&JointVector::<N>::from(*col));
+        fresh_next = !fresh;
         for (i, l) in limits.iter().enumerate() {
             if free[i] && (next[i] < l[0] || next[i] > l[1]) {
                 stopped.get_or_insert((i, next[i]));
                 next[i] = next[i].clamp(l[0], l[1]);
                 free[i] = false;
+                // The held joint's column must leave the factorisation.
+                fresh_next = true;
             }
         }
         q = next;
@@ -679,17 +773,12 @@ fn newton<const N: usize, const M: usize>(
             upper: limits[i][1],
         });
     }
-    let conditioning = match conditioning {
-        Some(c) => c,
-        None => {
-            let (sigma_min, manipulability) = conditioning_of(&last_j, &mut warm);
-            Conditioning {
-                sigma_min,
-                manipulability,
-                damping: 0.0,
-            }
-        }
-    };
+    // None only when the Gram matrix was singular with damping off, or nothing was finite.
+    let conditioning = conditioning.unwrap_or(Conditioning {
+        sigma_min: 0.0,
+        manipulability: 0.0,
+        damping: 0.0,
+    });
     Ok(Compensation {
         q,
         iterations,
@@ -706,6 +795,8 @@ fn newton<const N: usize, const M: usize>(
 struct Warm<const M: usize, const N: usize> {
     row: SVector<f64, M>,
     col: SVector<f64, N>,
+    /// Whether the vectors are still the arbitrary start (more iterations needed).
+    cold: bool,
 }
 
 impl<const M: usize, const N: usize> Warm<M, N> {
@@ -716,39 +807,129 @@ impl<const M: usize, const N: usize> Warm<M, N> {
         Warm {
             row: SVector::from_fn(|i, _| start(i)),
             col: SVector::from_fn(|i, _| start(i)),
+            cold: true,
         }
     }
 }
 
-/// `sigma_min` and manipulability of `j` (see [`Conditioning`]), without a step.
-fn conditioning_of<const M: usize, const N: usize>(
-    j: &SMatrix<f64, M, N>,
-    warm: &mut Warm<M, N>,
-) -> (f64, f64) {
-    let (s, m, _) = if N >= M {
-        condition(j * j.transpose(), &mut warm.row)
-    } else {
-        let (s, m, _) = condition(j.transpose() * j, &mut warm.col);
-        (s, m, None)
-    };
-    (s, m)
+/// `J J^T` (`M x M`).
+#[inline(always)]
+fn gram_rows<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<f64, M, M> {
+    let mut g = SMatrix::<f64, M, M>::zeros();
+    for a in 0..M {
+        for b in 0..=a {
+            let mut s = 0.0;
+            for k in 0..N {
+                s += j[(a, k)] * j[(b, k)];
+            }
+            g[(a, b)] = s;
+            g[(b, a)] = s;
+        }
+    }
+    g
 }
 
-/// `sigma_min` (square root of the smallest eigenvalue, by inverse iteration), manipulability
-/// and the Cholesky factor of the Gram matrix `g`; zeros and `None` when `g` is not numerically
-/// positive definite.
+/// `J^T J` (`N x N`).
+#[inline(always)]
+fn gram_cols<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<f64, N, N> {
+    let mut g = SMatrix::<f64, N, N>::zeros();
+    for a in 0..N {
+        for b in 0..=a {
+            let s = j.column(a).dot(&j.column(b));
+            g[(a, b)] = s;
+            g[(b, a)] = s;
+        }
+    }
+    g
+}
+
+/// The lower Cholesky factor `L` (`g = L L^T`) of a small symmetric matrix `g` plus
+/// `shift * I`; `None` unless positive definite.
+///
+/// A fixed-size, fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it
+/// is several times cheaper than `nalgebra::Cholesky` (measured with callgrind), and this runs
+/// up to `max_iter` times per control cycle.
+#[inline(always)]
+fn cholesky<const D: usize>(g: &SMatrix<f64, D, D>, shift: f64) -> Option<SMatrix<f64, D, D>> {
+    let mut l = SMatrix::<f64, D, D>::zeros();
+    for c in 0..D {
+        let mut d = g[(c, c)] + shift;
+        for k in 0..c {
+            d -= l[(c, k)] * l[(c, k)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let lcc = libm::sqrt(d);
+        l[(c, c)] = lcc;
+        let inv = 1.0 / lcc;
+        for r in c + 1..D {
+            let mut v = g[(r, c)];
+            for k in 0..c {
+                v -= l[(r, k)] * l[(c, k)];
+            }
+            l[(r, c)] = v * inv;
+        }
+    }
+    Some(l)
+}
+
+/// Solves `L L^T x = b` with the factor of [`cholesky`].
+#[inline(always)]
+fn cholesky_solve<const D: usize>(l: &SMatrix<f64, D, D>, b: &SVector<f64, D>) -> SVector<f64, D> {
+    let mut y = *b;
+    for r in 0..D {
+        let mut v = y[r];
+        for k in 0..r {
+            v -= l[(r, k)] * y[k];
+        }
+        y[r] = v / l[(r, r)];
+    }
+    for r in (0..D).rev() {
+        let mut v = y[r];
+        for k in r + 1..D {
+            v -= l[(k, r)] * y[k];
+        }
+        y[r] = v / l[(r, r)];
+    }
+    y
+}
+
+/// `sigma_min` (square root of the smallest eigenvalue, by inverse iteration) and
+/// manipulability (`sqrt(det g)`) of the Gram matrix `g` with factor `l`.
+///
+/// Cold, the iteration starts from `L^-T e_D` (the direction the last, smallest-by-construction
+/// pivot stands for, a LINPACK-style start that is already close to the weakest direction near a
+/// singularity); warm, from the previous step's vector `v`. It stops when the Rayleigh quotient
+/// changes by less than 1e-4 relative (at most 24 iterations cold, 2 warm).
 fn condition<const D: usize>(
-    g: SMatrix<f64, D, D>,
+    l: &SMatrix<f64, D, D>,
     v: &mut SVector<f64, D>,
-) -> (f64, f64, Option<Cholesky<f64, Const<D>>>) {
-    let Some(ch) = Cholesky::new(g) else {
-        return (0.0, 0.0, None);
-    };
-    let manipulability = libm::sqrt(ch.determinant().max(0.0));
+    cold: bool,
+) -> (f64, f64) {
+    let mut manipulability = 1.0;
+    for c in 0..D {
+        manipulability *= l[(c, c)];
+    }
+    if cold {
+        // Back substitution L^T x = e_D.
+        let mut x = SVector::<f64, D>::zeros();
+        x[D - 1] = 1.0;
+        for r in (0..D).rev() {
+            let mut t = x[r];
+            for k in r + 1..D {
+                t -= l[(k, r)] * x[k];
+            }
+            x[r] = t / l[(r, r)];
+        }
+        if x.iter().all(|t| t.is_finite()) {
+            *v = x;
+        }
+    }
     let mut x = v.normalize();
     let mut lambda = f64::INFINITY;
-    for _ in 0..12 {
-        let y = ch.solve(&x);
+    for _ in 0..if cold { 24 } else { 2 } {
+        let y = cholesky_solve(l, &x);
         let ny2 = y.norm_squared();
         if !(ny2 > 0.0 && ny2.is_finite()) {
             break;
@@ -763,7 +944,7 @@ fn condition<const D: usize>(
         }
     }
     *v = x;
-    (libm::sqrt(lambda.max(0.0)), manipulability, Some(ch))
+    (libm::sqrt(lambda.max(0.0)), manipulability)
 }
 
 /// The damping for a smallest singular value `sigma` (see the module docs).
@@ -777,50 +958,77 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
     }
 }
 
-/// Factor of the Gram matrix `g`, damped by `lambda` when it is non-zero.
-fn damped_factor<const D: usize>(
-    g: SMatrix<f64, D, D>,
-    undamped: Option<Cholesky<f64, Const<D>>>,
-    lambda: f64,
-) -> Option<Cholesky<f64, Const<D>>> {
-    if lambda > 0.0 {
-        Cholesky::new(g + SMatrix::<f64, D, D>::identity() * (lambda * lambda))
-    } else {
-        undamped
+/// The Cholesky factor of the damped Gram matrix of a task Jacobian `J`, and the conditioning
+/// of `J`.
+struct Factor<const M: usize, const N: usize> {
+    l: Gram<M, N>,
+    conditioning: Conditioning,
+}
+
+/// Factor of `J J^T + lambda^2 I` (at least as many joints as equations) or of
+/// `J^T J + lambda^2 I`.
+enum Gram<const M: usize, const N: usize> {
+    Row(SMatrix<f64, M, M>),
+    Col(SMatrix<f64, N, N>),
+}
+
+impl<const M: usize, const N: usize> Factor<M, N> {
+    /// The damped least-squares step for `J dq = e`: minimum norm
+    /// `J^T (J J^T + lambda^2 I)^-1 e`, or `(J^T J + lambda^2 I)^-1 J^T e`.
+    #[inline(always)]
+    fn solve(&self, j: &SMatrix<f64, M, N>, e: &SVector<f64, M>) -> JointVector<N> {
+        match &self.l {
+            Gram::Row(l) => j.transpose() * cholesky_solve(l, e),
+            Gram::Col(l) => cholesky_solve(l, &(j.transpose() * e)),
+        }
     }
 }
 
-/// One damped least-squares step `dq` for `J dq = e` and the conditioning it saw; `None` when
-/// the Gram matrix is singular and damping is off.
-fn dls_step<const M: usize, const N: usize>(
+/// Factors the Gram matrix of `j`, estimating `sigma_min` and choosing the damping; `None`
+/// when it is singular and damping is off.
+fn factor<const M: usize, const N: usize>(
     j: &SMatrix<f64, M, N>,
-    e: &SVector<f64, M>,
     options: &CompensateOptions,
     warm: &mut Warm<M, N>,
-) -> Option<(JointVector<N>, Conditioning)> {
-    let (sigma_min, manipulability, lambda, dq) = if N >= M {
-        // Minimum norm: dq = J^T (J J^T + lambda^2 I)^-1 e.
-        let g = j * j.transpose();
-        let (sigma, m, ch) = condition(g, &mut warm.row);
+) -> Option<Factor<M, N>> {
+    let cold = core::mem::replace(&mut warm.cold, false);
+    let (sigma_min, manipulability, lambda, l) = if N >= M {
+        let g = gram_rows(j);
+        let l = cholesky(&g, 0.0);
+        let (sigma, m) = match &l {
+            Some(l) => condition(l, &mut warm.row, cold),
+            None => (0.0, 0.0),
+        };
         let lambda = damping_for(sigma, options);
-        let ch = damped_factor(g, ch, lambda)?;
-        (sigma, m, lambda, j.transpose() * ch.solve(e))
+        let l = if lambda > 0.0 {
+            cholesky(&g, lambda * lambda)
+        } else {
+            l
+        };
+        (sigma, m, lambda, l.map(Gram::Row))
     } else {
-        // Least squares: dq = (J^T J + lambda^2 I)^-1 J^T e.
-        let g = j.transpose() * j;
-        let (sigma, m, ch) = condition(g, &mut warm.col);
+        let g = gram_cols(j);
+        let l = cholesky(&g, 0.0);
+        let (sigma, m) = match &l {
+            Some(l) => condition(l, &mut warm.col, cold),
+            None => (0.0, 0.0),
+        };
         let lambda = damping_for(sigma, options);
-        let ch = damped_factor(g, ch, lambda)?;
-        (sigma, m, lambda, ch.solve(&(j.transpose() * e)))
+        let l = if lambda > 0.0 {
+            cholesky(&g, lambda * lambda)
+        } else {
+            l
+        };
+        (sigma, m, lambda, l.map(Gram::Col))
     };
-    Some((
-        dq,
-        Conditioning {
+    Some(Factor {
+        l: l?,
+        conditioning: Conditioning {
             sigma_min,
             manipulability,
             damping: lambda,
         },
-    ))
+    })
 }
 
 /// The rotation vector (axis times angle, rad) of the rotation matrix `r`, accurate for every

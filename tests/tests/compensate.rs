@@ -622,7 +622,7 @@ fn first_order_error_is_second_order() {
 #[test]
 fn compensation_runs_on_a_small_stack() {
     let handle = std::thread::Builder::new()
-        .stack_size(64 * 1024)
+        .stack_size(32 * 1024)
         .spawn(|| {
             let (nominal, calibrated) = zu18_pair(71, 1.0);
             let opts = CompensateOptions::default();
@@ -641,4 +641,41 @@ fn compensation_runs_on_a_small_stack() {
         })
         .unwrap();
     assert!(handle.join().unwrap().is_finite());
+}
+
+#[test]
+fn reported_sigma_min_matches_svd() {
+    // The inverse-iteration estimate against nalgebra's SVD, at regular and near-singular
+    // configurations (q5 small: the wrist).
+    let (nominal, calibrated) = zu18_pair(81, 1.0);
+    let opts = CompensateOptions::default();
+    let mut rng = Rng::seed_from_u64(82);
+    let limits = nominal.joint_limits();
+    let mut worst = 0.0f64;
+    for k in 0..300 {
+        let mut q = random_q(&mut rng, &limits);
+        if k % 3 == 0 {
+            q[4] = rng.uniform(-0.02, 0.02);
+        }
+        for kind in [TargetKind::Position, TargetKind::Pose] {
+            // One step from q: the conditioning reported is that of the calibrated Jacobian at q.
+            let one = CompensateOptions {
+                max_iter: 1,
+                ..opts
+            };
+            let Ok(c) = compensate(
+                &calibrated,
+                &Target::reached_by(&nominal, &q, kind),
+                &q,
+                &one,
+            ) else {
+                continue;
+            };
+            let exact = sigma_min_svd(&calibrated.joint_jacobian(&q).1, kind);
+            worst = worst.max((c.conditioning.sigma_min - exact).abs() / exact.max(1e-3));
+        }
+    }
+    println!("sigma_min estimate vs SVD: worst relative error {worst:.1e}");
+    // An estimate for the damping decision: a few per cent is what it needs.
+    assert!(worst < 3e-2, "{worst:e}");
 }
