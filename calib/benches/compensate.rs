@@ -3,6 +3,23 @@
 //! position or pose at `q_nom` (its forward kinematics is included in the time).
 //!
 //! Run with `cargo bench -p calib --bench compensate`.
+//!
+//! Medians measured on the development machine (2-core "Intel Xeon Processor" VM, shared: load
+//! average about 7 during the run, so these are several times slower than on an idle core;
+//! `-- --warm-up-time 1 --measurement-time 3`):
+//!
+//! | bench | median | callgrind instructions per call |
+//! |---|---|---|
+//! | `newton_position` | 2.3 us | 7 800 |
+//! | `newton_pose` | 4.6 us | 13 300 |
+//! | `newton_pose_any_64_random` (near-singular ones included) | 6.1 us | |
+//! | `first_order_position` | 1.3 us | 3 800 |
+//! | `first_order_pose` | 2.1 us | 6 100 |
+//! | `joint_jacobian_6x6` | 0.28 us | 1 450 |
+//!
+//! The target is 1 us per compensation; it was not shown here (see the report of the
+//! change). A pose compensation is one nominal forward kinematics (the target), two joint
+//! Jacobians, two calibrated forward kinematics and two 6 x 6 factorisations.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, MdhJoint,
