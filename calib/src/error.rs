@@ -71,7 +71,8 @@ pub enum Error {
         upper: f64,
     },
     /// The calibrated robot reaches the target only with joint `joint` (1-based) outside its
-    /// limits: the compensated command would have `value` there.
+    /// limits: the step that crossed the limit asked for `value` there (a linearised estimate
+    /// of what the target needs, exact to second order in the step).
     ///
     /// The target is (close to) a joint limit of the real robot; move the trajectory away from
     /// the limit. For a position target the other joints were tried first: the joint was held
@@ -79,7 +80,7 @@ pub enum Error {
     TargetOutsideLimits {
         /// 1-based joint number.
         joint: usize,
-        /// The joint value the target needs (rad or mm), outside the limits.
+        /// The joint value the crossing step asked for (rad or mm), outside the limits.
         value: f64,
         /// Lower limit (rad or mm).
         lower: f64,
