@@ -5,6 +5,7 @@
 
 mod alloc_free;
 mod common;
+mod compensate;
 mod identify;
 mod jacobian;
 mod kinematics;
