@@ -8,8 +8,8 @@ use proc_macro2::Span;
 use crate::model::{Cell, Item, Number, RobotInput, Table};
 use crate::parse::KEYS;
 
-/// The largest number of joints the macro accepts.
-pub(crate) const MAX_DOF: usize = 12;
+/// The largest number of joints the macro accepts (calib has compiled analyses up to it).
+pub(crate) const MAX_DOF: usize = calib::dims::MAX_DISPATCH_DOF;
 
 /// Tolerance (deg) for "alpha is 0 or 180": beta needs a nominally parallel pair of axes.
 const PARALLEL_TOL_DEG: f64 = 1e-9;

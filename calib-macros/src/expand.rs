@@ -6,8 +6,9 @@
 
 use calib::{layout_entries, BetaPlacement, JointKind, ParamId};
 use proc_macro2::TokenStream;
-use quote::{format_ident, quote};
+use quote::quote;
 
+use crate::analysis::Analysis;
 use crate::check::Robot;
 use crate::model::RobotInput;
 
@@ -35,7 +36,7 @@ fn pose6(p: &calib::Pose6) -> TokenStream {
 }
 
 /// The whole expansion for a checked robot.
-pub(crate) fn expand(input: &RobotInput, robot: &Robot) -> TokenStream {
+pub(crate) fn expand(input: &RobotInput, robot: &Robot, analysis: &Analysis) -> TokenStream {
     let name = &input.name;
     let vis = &input.vis;
     let attrs = &input.attrs;
@@ -112,8 +113,19 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot) -> TokenStream {
             const _: &[u8] = include_bytes!(#f);
         )
     });
-    let docs = docs(robot, &entries);
-    let _ = format_ident!("unused");
+    let mut docs = docs(robot, &entries);
+    docs.extend(analysis_docs(analysis));
+    let rank = analysis.rank;
+    let kept = &analysis.kept;
+    let kept_indices: Vec<usize> = kept
+        .iter()
+        .enumerate()
+        .filter(|(_, k)| **k)
+        .map(|(i, _)| i)
+        .collect();
+    let redundant_count = analysis.redundant.len();
+    let redundant = analysis.redundant.iter().map(|(n, r)| quote!((#n, #r)));
+    let condition = lit_f64(analysis.condition_number);
 
     quote! {
         #(#attrs)*
@@ -145,6 +157,36 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot) -> TokenStream {
                 base: #base,
                 beta_placement: #placement,
             };
+
+            /// Numerical rank of the position identification Jacobian at the nominal model
+            /// (the redundancy analysis, run when the macro expanded).
+            pub const RANK: usize = #rank;
+            /// The identifiable set in layout order (`true` = kept, `RANK` entries).
+            pub const IDENTIFIABLE: [bool; #p] = [#(#kept),*];
+            /// Layout indices of the identifiable parameters, ascending.
+            pub const IDENTIFIABLE_INDICES: [usize; #rank] = [#(#kept_indices),*];
+            /// Each redundant parameter with the reason (a named rule of the paper's Table 1,
+            /// or the numerical check).
+            pub const REDUNDANT: [(&'static str, &'static str); #redundant_count] = [#(#redundant),*];
+            /// Condition number of the identifiable set's unit-scaled Jacobian.
+            pub const CONDITION_NUMBER: f64 = #condition;
+
+            /// Tool position and the `3 x RANK` identification Jacobian of the identifiable set
+            /// (the columns of [`IDENTIFIABLE_INDICES`](Self::IDENTIFIABLE_INDICES)).
+            #[inline]
+            pub fn identifiable_jacobian(
+                &self,
+                q: &::calib::JointVector<#n>,
+            ) -> (
+                ::calib::__private::nalgebra::Vector3<f64>,
+                ::calib::__private::nalgebra::SMatrix<f64, 3, #rank>,
+            ) {
+                let (p, j) = ::calib::Kinematics::position_jacobian(self, q);
+                let reduced = ::calib::__private::nalgebra::SMatrix::<f64, 3, #rank>::from_fn(|r, c| {
+                    j[(r, Self::IDENTIFIABLE_INDICES[c])]
+                });
+                (p, reduced)
+            }
 
             /// The robot at its nominal parameters.
             pub fn new() -> Self {
@@ -214,6 +256,13 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot) -> TokenStream {
                 q: &::calib::JointVector<#n>,
             ) -> (::calib::__private::nalgebra::IsometryMatrix3<f64>, ::calib::PoseJacobian<#p>) {
                 ::calib::Kinematics::pose_jacobian(&self.chain, q)
+            }
+            #[inline]
+            fn joint_jacobian(
+                &self,
+                q: &::calib::JointVector<#n>,
+            ) -> (::calib::__private::nalgebra::IsometryMatrix3<f64>, ::calib::JointJacobian<#n>) {
+                ::calib::Kinematics::joint_jacobian(&self.chain, q)
             }
         }
 
@@ -298,6 +347,34 @@ fn docs(robot: &Robot, entries: &[(ParamId, f64)]) -> Vec<String> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
+    d
+}
+
+/// Doc lines for the redundancy analysis.
+fn analysis_docs(a: &Analysis) -> Vec<String> {
+    let mut d = vec![
+        String::new(),
+        "# Redundancy analysis".into(),
+        String::new(),
+        format!(
+            "Run at compile time on the nominal model: rank {} of {} parameters; condition number of the identifiable set {:.3e}.",
+            a.rank,
+            a.kept.len(),
+            a.condition_number
+        ),
+        String::new(),
+        "| redundant parameter | reason |".into(),
+        "|---|---|".into(),
+    ];
+    for (name, reason) in &a.redundant {
+        d.push(format!("| `{name}` | {} |", reason.replace('|', "/")));
+    }
+    d.push(String::new());
+    d.push("The full report:".into());
+    d.push(String::new());
+    d.push("```text".into());
+    d.extend(a.report.lines().map(str::to_string));
+    d.push("```".into());
     d
 }
 

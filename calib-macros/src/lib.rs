@@ -25,7 +25,7 @@
 //! (a number where the joint has Hayati's beta, `_` where it has none) are optional. Cells are
 //! numeric literals. Nominal angles lie in one turn around zero (`[-180, 180]` deg). A beta is
 //! accepted only where the axis is nominally parallel to the previous one
-//! (`alpha_{i-1}` = 0 or 180 deg). At most 12 joints.
+//! (`alpha_{i-1}` = 0 or 180 deg). At most 7 joints.
 //!
 //! Mistakes are compile errors on the offending cell that name the joint and the column
 //! (`joint 3, column beta: ...`), all reported in one pass.
@@ -36,7 +36,14 @@
 //! `JOINT_LIMITS`, `JOINT_NAMES` and `MODEL`, constructors `new()` (nominal) and
 //! `with_params(&x)`, and an implementation of `calib::Kinematics<DOF, PARAM_COUNT>`, so every
 //! solver of calib works with it. The kinematics are calib's kernels specialised to this robot's
-//! structure. Its docs list the MDH table and the parameters.
+//! structure.
+//!
+//! The redundancy analysis of `calib::redundancy` runs at expansion time on the nominal model
+//! (default options: 200 seeded configurations inside the joint limits) and is emitted as
+//! constants: `RANK`, `IDENTIFIABLE` (mask in layout order), `IDENTIFIABLE_INDICES`,
+//! `REDUNDANT` (name and reason of each redundant parameter) and `CONDITION_NUMBER`, plus
+//! `identifiable_jacobian(&q)`, the `3 x RANK` identification Jacobian of the identifiable set.
+//! The type's docs list the MDH table, the parameters and the analysis.
 //!
 //! # Example
 //!
@@ -67,6 +74,7 @@
 //! assert!((p - calib::nalgebra::Vector3::new(910.0, 35.5, 27.65)).norm() < 1e-9);
 //! ```
 
+mod analysis;
 mod check;
 mod expand;
 mod model;
@@ -79,8 +87,18 @@ use proc_macro::TokenStream;
 pub fn robot(input: TokenStream) -> TokenStream {
     let input = syn::parse_macro_input!(input as model::RobotInput);
     let manifest_dir = std::env::var("CARGO_MANIFEST_DIR").ok();
-    match check::check(&input, manifest_dir.as_deref()) {
-        Ok(robot) => expand::expand(&input, &robot).into(),
+    let checked = check::check(&input, manifest_dir.as_deref()).and_then(|robot| {
+        let params = calib::layout_entries(&robot.joints, &robot.tool, robot.base.as_ref()).count();
+        let analysis = analysis::run(&robot, params).map_err(|msg| {
+            syn::Error::new(
+                input.name.span(),
+                format!("redundancy analysis failed: {msg}"),
+            )
+        })?;
+        Ok((robot, analysis))
+    });
+    match checked {
+        Ok((robot, analysis)) => expand::expand(&input, &robot, &analysis).into(),
         Err(e) => {
             // Still declare the type, so that code using it does not pile up further errors.
             let name = &input.name;

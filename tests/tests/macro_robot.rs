@@ -113,3 +113,47 @@ fn generated_constants() {
     x[3] = f64::NAN;
     assert!(JakaZu18Paper::with_params(&x).is_err());
 }
+
+#[test]
+fn compile_time_redundancy_equals_runtime_analysis() {
+    use calib::redundancy::{analyze, RedundancyOptions};
+    let runtime = analyze::<6, 32>(&zu18(), &RedundancyOptions::default()).unwrap();
+    assert_eq!(JakaZu18Paper::RANK, runtime.rank);
+    assert_eq!(JakaZu18Paper::RANK, 22);
+    assert_eq!(JakaZu18Paper::IDENTIFIABLE, runtime.kept);
+    let names: Vec<(String, String)> = runtime
+        .redundant_params()
+        .map(|(id, r)| (id.to_string(), r.reason.to_string()))
+        .collect();
+    let consts: Vec<(String, String)> = JakaZu18Paper::REDUNDANT
+        .iter()
+        .map(|(n, r)| (n.to_string(), r.to_string()))
+        .collect();
+    assert_eq!(consts, names);
+    assert_eq!(JakaZu18Paper::CONDITION_NUMBER, runtime.condition_number);
+    let mut paper: Vec<&str> = vec![
+        "rx_t", "ry_t", "rz_t", "z_t", "d3", "d4", "alpha5", "a5", "theta5", "theta6",
+    ];
+    let mut got: Vec<&str> = JakaZu18Paper::REDUNDANT.iter().map(|(n, _)| *n).collect();
+    paper.sort_unstable();
+    got.sort_unstable();
+    assert_eq!(got, paper);
+
+    // The reduced Jacobian is the identifiable columns of the full one.
+    let robot = JakaZu18Paper::new();
+    let q = calib::JointVector::<6>::from([0.3, 1.1, -0.5, 0.9, 0.7, -1.3]);
+    let (p, full) = robot.position_jacobian(&q);
+    let (p2, reduced) = robot.identifiable_jacobian(&q);
+    assert_eq!(p, p2);
+    for (c, &k) in JakaZu18Paper::IDENTIFIABLE_INDICES.iter().enumerate() {
+        assert_eq!(reduced.column(c), full.column(k));
+    }
+
+    let hayati = analyze::<4, 23>(
+        &with_prismatic().with_beta_placement(BetaPlacement::Hayati),
+        &RedundancyOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(PrismaticArm::RANK, hayati.rank);
+    assert_eq!(PrismaticArm::IDENTIFIABLE, hayati.kept);
+}
