@@ -71,6 +71,8 @@ mod model;
 pub mod params;
 pub mod rng;
 pub mod trig;
+#[cfg(feature = "urdf")]
+pub mod urdf;
 
 pub use chain::{JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian, PositionJacobian};
 pub use error::Error;

@@ -4,3 +4,4 @@ mod alloc_free;
 mod common;
 mod jacobian;
 mod kinematics;
+mod urdf;
