@@ -126,7 +126,9 @@ pub struct UrdfOptions {
     /// Link the chain ends at (the tool frame); `None`: the single leaf with the most non-fixed
     /// joints below the base.
     pub tip_link: Option<String>,
-    /// Where beta enters the link transforms of the converted model.
+    /// Where beta enters the link transforms of the converted model. Default:
+    /// [`BetaPlacement::Hayati`], the placement for real calibration (use
+    /// [`BetaPlacement::Paper`] to reproduce the paper).
     pub beta_placement: BetaPlacement,
     /// Angle (rad) below which two consecutive axes count as nominally parallel and the second
     /// joint gets a beta. Default `1e-3` (0.057 deg): well above rounding in files (`1.5708`

@@ -152,17 +152,28 @@ fn max_errors<const N: usize, const P: usize>(
     (pos, rot)
 }
 
-/// Calls `max_errors::<N, P>` for the chain's (N, P), from a list of literal pairs.
+/// Calls `max_errors::<N, P>` for the chain's (N, P), from a list of literal pairs (`None`
+/// when the pair is not in the list).
 macro_rules! dispatch {
     ($chain:expr, $fk:expr, $seed:expr, $count:expr; $( ($n:literal, $p:literal) )* ) => {
         match ($chain.dof(), $chain.param_count()) {
-            $( ($n, $p) => max_errors::<$n, $p>($chain, $fk, $seed, $count), )*
-            other => panic!("no dispatch arm for (N, P) = {other:?}"),
+            $( ($n, $p) => Some(max_errors::<$n, $p>($chain, $fk, $seed, $count)), )*
+            _ => None,
         }
     };
 }
 
 fn errors(chain: &UrdfChain, fk: &UrdfFk, seed: u64, count: usize) -> (f64, f64) {
+    try_errors(chain, fk, seed, count).unwrap_or_else(|| {
+        panic!(
+            "no dispatch arm for (N, P) = ({}, {})",
+            chain.dof(),
+            chain.param_count()
+        )
+    })
+}
+
+fn try_errors(chain: &UrdfChain, fk: &UrdfFk, seed: u64, count: usize) -> Option<(f64, f64)> {
     dispatch!(chain, fk, seed, count;
         (1, 10) (1, 11) (1, 16) (1, 17)
         (2, 14) (2, 15) (2, 16) (2, 20) (2, 21) (2, 22)
@@ -631,7 +642,17 @@ fn err_of(text: &str, opts: &UrdfOptions) -> calib::urdf::UrdfError {
 #[test]
 fn bad_input_gives_clear_errors() {
     let opts = UrdfOptions::default();
-    assert_eq!(UrdfChain::from_urdf_str(SMALL, &opts).unwrap().dof(), 2);
+    let small = UrdfChain::from_urdf_str(SMALL, &opts).unwrap();
+    assert_eq!(small.dof(), 2);
+    // Quirks that change nothing: CRLF, a byte-order mark, no XML declaration, double spaces.
+    let quirky = format!(
+        "\u{feff}{}",
+        SMALL
+            .replace("<?xml version=\"1.0\"?>\n", "")
+            .replace("0.3 0 0", "0.3  0   0")
+            .replace('\n', "\r\n")
+    );
+    assert_eq!(UrdfChain::from_urdf_str(&quirky, &opts).unwrap(), small);
 
     let e = UrdfChain::from_file("no/such/file.urdf", &opts).unwrap_err();
     assert!(matches!(e.kind(), UrdfErrorKind::Io { .. }));
@@ -867,4 +888,96 @@ fn mutated_urdf_never_panics() {
         "mutated URDFs: {ok} converted, {errs} rejected with an error ({caught} of them panics inside the URDF parser, caught), no panic reached the caller"
     );
     assert!(ok > 0 && errs > 0);
+}
+
+/// Seeded mutations of the numbers in `<origin>` and `<axis>` (the XML stays valid, so the
+/// conversion itself is exercised): every result is an error or a chain, and every chain built
+/// from finite values reproduces the mutated URDF's own forward kinematics.
+#[test]
+fn mutated_geometry_stays_exact() {
+    let mut seeds: Vec<String> = vec![SMALL.to_owned()];
+    let mut rng = Rng::seed_from_u64(5);
+    for n in [3, 6, 7] {
+        seeds.push(random_urdf(&mut rng, n));
+    }
+    if let Some(dir) = shared_urdf() {
+        for f in ["jaka_zu18.urdf", "jaka_zu20.urdf", "kinova_gen3_7dof.urdf"] {
+            seeds.push(std::fs::read_to_string(dir.join(f)).unwrap());
+        }
+    }
+    let (mut exact, mut rejected, mut nasty_ok) = (0usize, 0usize, 0usize);
+    let mut worst = 0.0f64;
+    for round in 0..600 {
+        let mut text = seeds[round % seeds.len()].clone();
+        let mut nasty = false;
+        for _ in 0..1 + rng.below(3) {
+            // The value ranges of all xyz="..." and rpy="..." attributes.
+            let spans: Vec<(usize, usize)> = ["xyz=\"", "rpy=\""]
+                .iter()
+                .flat_map(|key| {
+                    text.match_indices(key)
+                        .map(move |(i, _)| i + key.len())
+                        .collect::<Vec<_>>()
+                })
+                .filter_map(|start| text[start..].find('"').map(|len| (start, start + len)))
+                .collect();
+            if spans.is_empty() {
+                break;
+            }
+            let (start, end) = spans[rng.below(spans.len() as u64) as usize];
+            let mut parts: Vec<String> = text[start..end]
+                .split_whitespace()
+                .map(str::to_owned)
+                .collect();
+            if parts.is_empty() {
+                continue;
+            }
+            let k = rng.below(parts.len() as u64) as usize;
+            parts[k] = match rng.below(12) {
+                0 => {
+                    nasty = true;
+                    ["nan", "inf", "-inf", "1e300", "-1e-300", "1e-320"][rng.below(6) as usize]
+                        .to_owned()
+                }
+                1 | 2 => "0".to_owned(),
+                3 => "1.5707963267948966".to_owned(),
+                _ => format!("{:e}", rng.uniform(-2.0, 2.0)),
+            };
+            text.replace_range(start..end, &parts.join(" "));
+        }
+        let robot = match urdf_rs::read_from_string(&text) {
+            Ok(r) => r,
+            Err(_) => {
+                // urdf-rs itself refuses (e.g. a NaN it checks); ours must refuse too.
+                assert!(UrdfChain::from_urdf_str(&text, &UrdfOptions::default()).is_err());
+                rejected += 1;
+                continue;
+            }
+        };
+        match UrdfChain::from_urdf_str(&text, &UrdfOptions::default()) {
+            Err(e) => {
+                rejected += 1;
+                assert!(!e.to_string().is_empty());
+            }
+            Ok(chain) if nasty => {
+                nasty_ok += 1;
+                let _ = chain.to_model::<6>();
+            }
+            Ok(chain) => {
+                let fk = UrdfFk::new(&robot, &chain.base_link, &chain.tip_link);
+                if let Some((pos, rot)) = try_errors(&chain, &fk, round as u64, 50) {
+                    assert!(
+                        pos <= 1e-9 && rot <= 1e-12,
+                        "round {round}: {pos:e} mm, {rot:e}\n{text}"
+                    );
+                    worst = worst.max(pos);
+                    exact += 1;
+                }
+            }
+        }
+    }
+    println!(
+        "mutated geometry: {exact} chains exact (max |dp| = {worst:.2e} mm), {rejected} rejected, {nasty_ok} with extreme values converted without panic"
+    );
+    assert!(exact > 100);
 }
