@@ -58,7 +58,7 @@
 //!   model has `z_i` along axis `i`; `x_i` runs along the common normal to axis `i + 1` (along
 //!   `z_i x z_(i+1)` for intersecting axes), its sign chosen so that `theta_i` stays within +-90 deg
 //!   (so a URDF already written in MDH form, like the JAKA files, gives `theta = 0`). `a_i` may be
-//!   negative (as in UR's published tables). The last frame keeps `x_N` along `x_(N-1)`
+//!   negative. The last frame keeps `x_N` along `x_(N-1)`
 //!   (`theta_N = 0`) and its origin at the foot of the tip link origin on axis `N`, so the flange
 //!   distance is `d_N`; the rest of the tip pose is the tool transform.
 //! - **Parallel axes.** Consecutive axes within [`UrdfOptions::parallel_tolerance`] of parallel
@@ -80,18 +80,30 @@
 //!   interval (the JAKA Zu 12 does) and is otherwise unlimited (`[-inf, inf]`, which
 //!   [`MdhModel::validate`] accepts).
 //!
+//! # Accuracy
+//!
+//! On the 13 vendor files of the test suite (JAKA Zu 3 to 30, UR5e, UR10, Panda, iiwa 14, Jaco2,
+//! Gen3) the converted model's tool point, computed by [`MdhChain`], matches the URDF joint
+//! chain to below 1e-12 mm and 1e-15 rad at 1000 random configurations each, in both beta
+//! placements. Axes that are close to parallel but outside the tolerance are converted with
+//! their common normal, whose feet can be far away (a 0.015 rad tilt gave `d` values of 22 m
+//! in a test): still exact to 3e-10 mm there, but a poor model to calibrate; raise
+//! [`UrdfOptions::parallel_tolerance`] to give such pairs a beta instead.
+//!
 //! # Input quirks
 //!
 //! urdf-rs reads every file of the project's vendor set as it is (`world` links, empty material
 //! names, CRLF, double spaces in `xyz`, Drake `<frame>` elements and namespaced attributes, no
 //! `<?xml ?>` line). The only pre-processing is the removal of a leading UTF-8 byte-order mark.
 //! urdf-rs accepts `nan` and `inf` in numbers; they are rejected here with the joint's name.
-//! urdf-rs normalises nothing: a non-unit axis is normalised here (noted).
+//! urdf-rs normalises nothing: a non-unit axis is normalised here (noted). A panic inside
+//! urdf-rs or its XML crates (none was seen in the mutation tests) is caught and returned as a
+//! [`UrdfErrorKind::Parse`] error (with `panic = "abort"` it would still abort).
 
 use core::fmt;
 use std::borrow::ToOwned;
 use std::boxed::Box;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::format;
 use std::string::{String, ToString};
 use std::vec::Vec;
@@ -690,27 +702,32 @@ impl<'a> Tree<'a> {
             parent,
             children,
         };
-        // A cycle: walking up from some link never reaches a root.
-        for l in &tree.links {
-            tree.path_to_root(l)?;
-        }
+        tree.check_acyclic()?;
         Ok(tree)
     }
 
-    /// Joint indices from `link` up to its root (nearest first).
-    fn path_to_root(&self, link: &str) -> Result<Vec<usize>, UrdfErrorKind> {
-        let mut path = Vec::new();
-        let mut cur = link;
-        while let Some(&k) = self.parent.get(cur) {
-            if path.len() > self.robot.joints.len() {
-                return Err(structure(format!(
-                    "the joints above link `{link}` form a cycle"
-                )));
+    /// Every link reaches a root going up (no cycle); linear in the number of links.
+    fn check_acyclic(&self) -> Result<(), UrdfErrorKind> {
+        // Links known to reach a root, and links on the current walk.
+        let mut done: BTreeSet<&str> = BTreeSet::new();
+        let mut walk: BTreeSet<&str> = BTreeSet::new();
+        for &start in &self.links {
+            walk.clear();
+            let mut cur = start;
+            while !done.contains(cur) {
+                if !walk.insert(cur) {
+                    return Err(structure(format!(
+                        "the joints above link `{cur}` form a cycle"
+                    )));
+                }
+                match self.parent.get(cur) {
+                    Some(&k) => cur = self.robot.joints[k].parent.link.as_str(),
+                    None => break,
+                }
             }
-            path.push(k);
-            cur = self.robot.joints[k].parent.link.as_str();
+            done.extend(walk.iter().copied());
         }
-        Ok(path)
+        Ok(())
     }
 
     fn check_link(&self, role: &'static str, name: &str) -> Result<(), UrdfErrorKind> {
@@ -823,7 +840,8 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
 
     let mut notes = Vec::new();
     // Branches off the chain.
-    let on_chain = |k: usize| path.contains(&k);
+    let chain_joints: BTreeSet<usize> = path.iter().copied().collect();
+    let on_chain = |k: usize| chain_joints.contains(&k);
     let mut chain_links = std::vec![base];
     chain_links.extend(path.iter().map(|&k| robot.joints[k].child.link.as_str()));
     for link in &chain_links {
