@@ -41,7 +41,7 @@
 //! ```
 //!
 //! From a file: [`UrdfChain::from_file`]; on trees (a hand with fingers, several tool frames)
-//! name the tip, e.g. `UrdfOptions { tip_link: Some("tool0".into()), ..Default::default() }`.
+//! name the tip: `UrdfOptions::default().with_tip_link("tool0")`.
 //!
 //! # What is converted, and how
 //!
@@ -144,8 +144,29 @@ pub struct UrdfOptions {
     pub beta_placement: BetaPlacement,
     /// Angle (rad) below which two consecutive axes count as nominally parallel and the second
     /// joint gets a beta. Default `1e-3` (0.057 deg): well above rounding in files (`1.5708`
-    /// for `pi / 2` is 3.7e-6), well below any real design angle.
+    /// for `pi / 2` is 3.7e-6), well below any real design angle. A NaN or infinite value
+    /// means the default, a negative one 0 (only exactly parallel axes).
     pub parallel_tolerance: f64,
+}
+
+impl UrdfOptions {
+    /// These options with the chain starting at link `name`.
+    pub fn with_base_link(mut self, name: &str) -> Self {
+        self.base_link = Some(name.to_owned());
+        self
+    }
+
+    /// These options with the chain ending at link `name`.
+    pub fn with_tip_link(mut self, name: &str) -> Self {
+        self.tip_link = Some(name.to_owned());
+        self
+    }
+
+    /// These options with another beta placement.
+    pub fn with_beta_placement(mut self, placement: BetaPlacement) -> Self {
+        self.beta_placement = placement;
+        self
+    }
 }
 
 impl Default for UrdfOptions {

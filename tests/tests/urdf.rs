@@ -664,20 +664,8 @@ fn bad_input_gives_clear_errors() {
     assert!(matches!(e.kind(), UrdfErrorKind::Parse { .. }), "{e}");
 
     for (role, opts) in [
-        (
-            "base",
-            UrdfOptions {
-                base_link: Some("nope".into()),
-                ..UrdfOptions::default()
-            },
-        ),
-        (
-            "tip",
-            UrdfOptions {
-                tip_link: Some("nope".into()),
-                ..UrdfOptions::default()
-            },
-        ),
+        ("base", UrdfOptions::default().with_base_link("nope")),
+        ("tip", UrdfOptions::default().with_tip_link("nope")),
     ] {
         let e = err_of(SMALL, &opts);
         let msg = e.to_string();
