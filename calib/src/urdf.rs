@@ -58,14 +58,15 @@
 //!   model has `z_i` along axis `i`; `x_i` runs along the common normal to axis `i + 1` (along
 //!   `z_i x z_(i+1)` for intersecting axes), its sign chosen so that `theta_i` stays within +-90 deg
 //!   (so a URDF already written in MDH form, like the JAKA files, gives `theta = 0`). `a_i` may be
-//!   negative. The last frame keeps `x_N` along `x_(N-1)`
-//!   (`theta_N = 0`) and its origin at the foot of the tip link origin on axis `N`, so the flange
-//!   distance is `d_N`; the rest of the tip pose is the tool transform.
+//!   negative. The last frame keeps `x_N` along `x_(N-1)` (`theta_N = 0`) and its origin at the
+//!   URDF origin of joint `N`; the tip link's offset and orientation from there are the tool
+//!   transform.
 //! - **Parallel axes.** Consecutive axes within [`UrdfOptions::parallel_tolerance`] of parallel
 //!   (or anti-parallel, or coincident) have no unique common normal: the origin of frame `i`
-//!   is put where `x_(i-1)` meets axis `i` (so `d_i = 0`), `x_i` points at axis `i + 1` within the
-//!   plane normal to axis `i`, and joint `i + 1` gets a beta parameter, in both placements (for the
-//!   ZU18 that is beta3 and beta4, as in the paper's Table 2). With
+//!   is the URDF origin of joint `i` (so the file's own split of the offsets along parallel axes
+//!   is kept: a URDF written from an MDH table gives that table back), `x_i` points at axis
+//!   `i + 1` within the plane normal to axis `i`, and joint `i + 1` gets a beta parameter, in
+//!   both placements (for the ZU18 that is beta3 and beta4, as in the paper's Table 2). With
 //!   [`BetaPlacement::Hayati`] a residual tilt of the pair (the rounding of `pi` in a file) is
 //!   carried exactly by the nominal `beta_(i+1)`; with [`BetaPlacement::Paper`], whose beta acts
 //!   on the next axis, a residual tilt up to [`PAPER_TILT_MAX`] rad is dropped (noted, with its
@@ -1032,13 +1033,11 @@ fn to_mdh(
         1e-3
     };
 
-    // Frame 0 and the entry point of axis 1 (where x_0 meets it).
+    // Frame 0: the base link itself when axis 1 is normal to its x axis and meets it.
     let (z1, p1) = (axes[0].z, axes[0].p);
     let meets = z1.x.abs() <= BASE_DIR_EPS && (p1.z * z1.y - p1.y * z1.z).abs() <= BASE_DIST_EPS;
-    let (frame0, mut entry, base) = if meets {
-        let zyz = z1.y * z1.y + z1.z * z1.z;
-        let t = -(p1.y * z1.y + p1.z * z1.z) / zyz;
-        (Rigid::identity(), p1 + z1 * t, None)
+    let (frame0, base) = if meets {
+        (Rigid::identity(), None)
     } else {
         let o = p1 - z1 * p1.dot(&z1);
         let x = perp_unit(&Vector3::x(), &z1)
@@ -1049,7 +1048,7 @@ fn to_mdh(
             "base: the base link x axis does not meet axis 1 (`{}`) at a right angle, so MDH row 1 cannot express it; frame 0 is put on axis 1 and the base transform (6 parameters) holds the rest",
             axes[0].name
         ));
-        (f, o, Some(f.to_pose6()))
+        (f, Some(f.to_pose6()))
     };
 
     let mut frames: Vec<Rigid> = Vec::with_capacity(n + 1);
@@ -1064,9 +1063,10 @@ fn to_mdh(
             let dot = zi.dot(&zn);
             let tilt = libm::atan2(cross.norm(), dot.abs());
             if tilt <= tol {
-                // Nominally parallel: o_i where x_(i-1) meets axis i, x_i towards axis i+1.
+                // Nominally parallel: o_i at the URDF joint origin (the file's own split of the
+                // offsets along the parallel axes is kept), x_i towards axis i+1.
                 beta[i + 1] = true;
-                let o = entry;
+                let o = axes[i].p;
                 let t = (o - pn).dot(&zi) / zn.dot(&zi);
                 let q = pn + zn * t;
                 let w = q - o;
@@ -1096,6 +1096,7 @@ fn to_mdh(
                             libm::atan2(z_model.cross(&zn).norm(), z_model.dot(&zn))
                         ));
                         axes[i + 1].z = z_model;
+                        // The model's axis i+1 passes through q, on the true one.
                         axes[i + 1].p = q;
                     } else {
                         return Err(UrdfErrorKind::PaperTilt {
@@ -1105,7 +1106,6 @@ fn to_mdh(
                         });
                     }
                 }
-                entry = q;
                 (o, x)
             } else {
                 // Common normal between the two lines.
@@ -1121,12 +1121,12 @@ fn to_mdh(
                 if c < -SIGN_EPS || (c.abs() <= SIGN_EPS && (foot - o).dot(&x) < 0.0) {
                     x = -x;
                 }
-                entry = foot;
                 (o, x)
             }
         } else {
-            // Last joint: origin at the foot of the tip origin, x_N along x_(N-1).
-            let o = axes[i].p + zi * (tip.p - axes[i].p).dot(&zi);
+            // Last joint: origin at the URDF joint origin, x_N along x_(N-1); the rest of the tip
+            // pose is the tool.
+            let o = axes[i].p;
             let x = perp_unit(&x_ref, &zi)
                 .or_else(|| perp_unit(&Vector3::x(), &zi))
                 .or_else(|| perp_unit(&Vector3::y(), &zi))

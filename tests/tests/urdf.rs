@@ -130,7 +130,7 @@ fn max_errors<const N: usize, const P: usize>(
     fk: &UrdfFk,
     seed: u64,
     count: usize,
-) -> (f64, f64) {
+) -> Option<(f64, f64)> {
     let kin = chain.to_chain::<N, P>().expect("converted model builds");
     let limits = kin.joint_limits();
     let mut rng = Rng::seed_from_u64(seed);
@@ -149,42 +149,26 @@ fn max_errors<const N: usize, const P: usize>(
         // `Rotation3::angle` not flattened to 0 below 1e-8 rad by `acos`).
         rot = rot.max((pose.rotation.matrix() - r_ref).abs().max());
     }
-    (pos, rot)
-}
-
-/// Calls `max_errors::<N, P>` for the chain's (N, P), from a list of literal pairs (`None`
-/// when the pair is not in the list).
-macro_rules! dispatch {
-    ($chain:expr, $fk:expr, $seed:expr, $count:expr; $( ($n:literal, $p:literal) )* ) => {
-        match ($chain.dof(), $chain.param_count()) {
-            $( ($n, $p) => Some(max_errors::<$n, $p>($chain, $fk, $seed, $count)), )*
-            _ => None,
-        }
-    };
+    Some((pos, rot))
 }
 
 fn errors(chain: &UrdfChain, fk: &UrdfFk, seed: u64, count: usize) -> (f64, f64) {
     try_errors(chain, fk, seed, count).unwrap_or_else(|| {
         panic!(
-            "no dispatch arm for (N, P) = ({}, {})",
+            "no instance for (N, P) = ({}, {})",
             chain.dof(),
             chain.param_count()
         )
     })
 }
 
+/// `max_errors` at the chain's run-time (N, P), through calib's one size dispatch; `None` when
+/// there is no instance for those sizes.
 fn try_errors(chain: &UrdfChain, fk: &UrdfFk, seed: u64, count: usize) -> Option<(f64, f64)> {
-    dispatch!(chain, fk, seed, count;
-        (1, 10) (1, 11) (1, 16) (1, 17)
-        (2, 14) (2, 15) (2, 16) (2, 20) (2, 21) (2, 22)
-        (3, 18) (3, 19) (3, 20) (3, 21) (3, 24) (3, 25) (3, 26) (3, 27)
-        (4, 22) (4, 23) (4, 24) (4, 25) (4, 26) (4, 28) (4, 29) (4, 30) (4, 31) (4, 32)
-        (5, 26) (5, 27) (5, 28) (5, 29) (5, 30) (5, 31)
-        (5, 32) (5, 33) (5, 34) (5, 35) (5, 36) (5, 37)
-        (6, 30) (6, 31) (6, 32) (6, 33) (6, 34) (6, 35) (6, 36)
-        (6, 37) (6, 38) (6, 39) (6, 40) (6, 41) (6, 42) (6, 43)
-        (7, 34) (7, 35) (7, 36) (7, 37) (7, 38) (7, 39) (7, 40) (7, 41)
-        (7, 42) (7, 43) (7, 44) (7, 45) (7, 46) (7, 47) (7, 48) (7, 49)
+    calib::with_dims!(
+        (chain.dof(), chain.param_count()),
+        max_errors(chain, fk, seed, count),
+        None
     )
 }
 
@@ -411,6 +395,44 @@ fn zu18_urdf_matches_paper_table_2() {
     assert!(split < 1e-9, "{split}");
     assert!(dl < 1e-3 && da < 4e-6, "{dl} {da}");
     assert!((urdf_model.joints[1].d - paper.joints[1].d).abs() > 100.0);
+}
+
+/// The project's own URDF of Table 2 (robots/urdf/, written from the table) converts back to
+/// the table itself: same layout, same values (the d2/d4 split of the file is kept), same FK.
+#[test]
+fn paper_table_urdf_round_trips() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../robots/urdf/jaka_zu18_paper.urdf"
+    );
+    let opts = UrdfOptions::default().with_beta_placement(BetaPlacement::Paper);
+    let chain = UrdfChain::from_file(path, &opts).unwrap();
+    assert_eq!(chain.tip_link, "tool");
+    assert_eq!(
+        chain.joint_names,
+        ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6"]
+    );
+    let converted = MdhChain::<6, 32>::new(chain.to_model::<6>().unwrap()).unwrap();
+    let paper = MdhChain::<6, 32>::new(robots::jaka_zu18_paper()).unwrap();
+    assert_eq!(converted.layout(), paper.layout());
+    let dx = (converted.params() - paper.params()).abs().max();
+    let dl = converted
+        .joint_limits()
+        .iter()
+        .zip(paper.joint_limits().iter())
+        .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+        .fold(0.0, f64::max);
+    let mut rng = Rng::seed_from_u64(21);
+    let mut dp = 0.0f64;
+    for _ in 0..1000 {
+        let q = sample_q(&mut rng, &paper.joint_limits());
+        dp = dp.max((converted.position(&q) - paper.position(&q)).norm());
+    }
+    println!("Table 2 URDF round trip: parameters within {dx:.1e}, limits {dl:.1e} rad, positions {dp:.1e} mm");
+    assert!(
+        dx < 1e-12 && dl < 1e-14 && dp < 1e-9,
+        "{dx:e} {dl:e} {dp:e}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
