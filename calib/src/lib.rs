@@ -66,22 +66,37 @@
 extern crate std;
 
 mod chain;
+pub mod compensate;
 pub mod dims;
 mod error;
+pub mod eval;
+pub mod identify;
 mod model;
 pub mod params;
+pub mod redundancy;
 pub mod rng;
+pub mod sim;
+pub mod solve;
 pub mod trig;
 #[cfg(feature = "urdf")]
 pub mod urdf;
 
 pub use chain::{
-    ConstStructure, JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian, PositionJacobian,
-    RuntimeStructure, Structure,
+    ConstStructure, JointJacobian, JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian,
+    PositionJacobian, RuntimeStructure, Structure,
+};
+pub use compensate::{
+    compensate, CompensateOptions, Compensation, Compensator, Conditioning, FirstOrder,
+    FirstOrderCompensation, Target, TargetKind,
 };
 pub use error::Error;
+pub use identify::{
+    adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
+    Sample,
+};
 pub use model::{layout_entries, BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
 pub use params::{ParamId, ParamKind};
+pub use redundancy::{Redundancy, RedundancyOptions};
 
 /// The linear algebra crate of the public API (vectors, matrices, isometries).
 pub use nalgebra;
