@@ -78,6 +78,8 @@ pub mod rng;
 pub mod sim;
 pub mod solve;
 pub mod trig;
+#[cfg(feature = "urdf")]
+pub mod urdf;
 
 pub use chain::{
     ConstStructure, JointJacobian, JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian,

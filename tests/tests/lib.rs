@@ -12,4 +12,5 @@ mod kinematics;
 mod macro_robot;
 mod redundancy;
 mod ui;
+mod urdf;
 mod zu18_paper;
