@@ -41,10 +41,12 @@ fn run_sized<const N: usize, const P: usize>(robot: &Robot) -> Result<Analysis, 
                 JointKind::Revolute => {
                     j.limits = [-core::f64::consts::PI, core::f64::consts::PI];
                 }
-                JointKind::Prismatic => return Err(format!(
+                JointKind::Prismatic => {
+                    return Err(format!(
                     "joint {}: a prismatic joint needs finite limits for the redundancy analysis",
                     i + 1
-                )),
+                ))
+                }
             }
         }
     }

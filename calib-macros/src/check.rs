@@ -108,19 +108,20 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
         _ => None,
     };
 
+    // Where beta goes; when not given: the paper's placement for a table, Hayati's for a URDF.
     let placement = match find("beta") {
         Some(Item::Beta { placement, .. }) => match placement.to_string().as_str() {
-            "paper" => BetaPlacement::Paper,
-            "hayati" => BetaPlacement::Hayati,
+            "paper" => Some(BetaPlacement::Paper),
+            "hayati" => Some(BetaPlacement::Hayati),
             other => {
                 errors.push(
                     placement.span(),
                     format!("unknown beta placement `{other}`: expected `paper` (the paper's eq. 1) or `hayati`"),
                 );
-                BetaPlacement::Paper
+                None
             }
         },
-        _ => BetaPlacement::Paper,
+        _ => None,
     };
 
     let transform = |key: &str, errors: &mut Errors, units: Option<Units>| -> Option<Pose6> {
@@ -184,27 +185,37 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
                 joints,
                 tool: tool.unwrap_or_default(),
                 base,
-                placement,
+                placement: placement.unwrap_or(BetaPlacement::Paper),
                 joint_names: (1..=n).map(|i| format!("joint{i}")).collect(),
                 source: "an inline MDH table".to_string(),
                 files: Vec::new(),
             })
         }
         (None, Some(Item::Str { value, .. })) => {
-            let base_link = match find("base_link") {
-                Some(Item::Str { value, .. }) => Some(value.value()),
-                _ => None,
-            };
-            let tip_link = match find("tip_link") {
-                Some(Item::Str { value, .. }) => Some(value.value()),
+            if units.is_none() && (tool.is_some() || find("tool").is_some()) {
+                errors.push(
+                    input.name.span(),
+                    "missing `units: <mm|m>, <deg|rad>;` (the units of the tool)",
+                );
+            }
+            if let Some(b) = find("base") {
+                errors.push(
+                    b.key().span(),
+                    "a URDF gives its own base; choose the chain with `base_link` instead",
+                );
+            }
+            let link = |key: &str| match find(key) {
+                Some(Item::Str { value, .. }) => Some(value),
                 _ => None,
             };
             crate::parse::urdf::load(
                 value,
                 manifest_dir,
-                base_link.as_deref(),
-                tip_link.as_deref(),
-                placement,
+                crate::parse::urdf::Links {
+                    base: link("base_link"),
+                    tip: link("tip_link"),
+                },
+                placement.unwrap_or(BetaPlacement::Hayati),
                 tool,
                 &mut errors,
             )

@@ -29,6 +29,18 @@ calib_macros::robot! {
     tool: 0, 0, 15, 0, 0, 0;
 }
 
+calib_macros::robot! {
+    /// The same robot as [`JakaZu18Paper`], read from the project's URDF
+    /// `robots/urdf/jaka_zu18_paper.urdf` (written from Table 2) through calib's URDF import at
+    /// compile time: base link `base_link`, tip link `tool` (the paper's tool point, 15 mm above
+    /// the flange), the paper's beta placement.
+    pub struct JakaZu18PaperUrdf;
+    urdf: "urdf/jaka_zu18_paper.urdf";
+    base_link: "base_link";
+    tip_link: "tool";
+    beta: paper;
+}
+
 /// Number of parameters of [`jaka_zu18_paper`] (6 x 4 MDH + beta3 + beta4 + 6 tool).
 pub const JAKA_ZU18_PAPER_P: usize = JakaZu18Paper::PARAM_COUNT;
 

@@ -157,3 +157,30 @@ fn compile_time_redundancy_equals_runtime_analysis() {
     assert_eq!(PrismaticArm::RANK, hayati.rank);
     assert_eq!(PrismaticArm::IDENTIFIABLE, hayati.kept);
 }
+
+#[test]
+fn zu18_from_urdf_matches_generic_path_and_table() {
+    use robots::JakaZu18PaperUrdf;
+    // Same structure and parameter layout as the Table 2 type.
+    assert_eq!(JakaZu18PaperUrdf::PARAM_NAMES, JakaZu18Paper::PARAM_NAMES);
+    assert_eq!(JakaZu18PaperUrdf::RANK, 22);
+    assert_eq!(JakaZu18PaperUrdf::JOINT_NAMES[5], "joint6");
+    for (a, b) in JakaZu18PaperUrdf::NOMINAL
+        .iter()
+        .zip(JakaZu18Paper::NOMINAL)
+    {
+        assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+    let mut generated = JakaZu18PaperUrdf::new();
+    let mut generic = MdhChain::<6, 32>::new(JakaZu18PaperUrdf::MODEL).unwrap();
+    agree(&mut generated, &mut generic, 13);
+    // And the URDF robot reaches the Table 2 robot's positions.
+    let table = JakaZu18Paper::new();
+    let urdf = JakaZu18PaperUrdf::new();
+    let mut rng = Rng::seed_from_u64(14);
+    let limits = table.joint_limits();
+    for _ in 0..1000 {
+        let q = random_q(&mut rng, &limits);
+        assert!((table.position(&q) - urdf.position(&q)).norm() < 1e-9);
+    }
+}
