@@ -159,6 +159,7 @@
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
+use crate::linalg::cholesky::{factor as cholesky, solve as cholesky_solve};
 use crate::params::ParamKind;
 use crate::Error;
 
@@ -841,58 +842,6 @@ fn gram_cols<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<
         }
     }
     g
-}
-
-/// The lower Cholesky factor `L` (`g = L L^T`) of a small symmetric matrix `g` plus
-/// `shift * I`; `None` unless positive definite.
-///
-/// A fixed-size, fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it
-/// is several times cheaper than `nalgebra::Cholesky` (measured with callgrind), and this runs
-/// up to `max_iter` times per control cycle.
-#[inline(always)]
-fn cholesky<const D: usize>(g: &SMatrix<f64, D, D>, shift: f64) -> Option<SMatrix<f64, D, D>> {
-    let mut l = SMatrix::<f64, D, D>::zeros();
-    for c in 0..D {
-        let mut d = g[(c, c)] + shift;
-        for k in 0..c {
-            d -= l[(c, k)] * l[(c, k)];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return None;
-        }
-        let lcc = libm::sqrt(d);
-        l[(c, c)] = lcc;
-        let inv = 1.0 / lcc;
-        for r in c + 1..D {
-            let mut v = g[(r, c)];
-            for k in 0..c {
-                v -= l[(r, k)] * l[(c, k)];
-            }
-            l[(r, c)] = v * inv;
-        }
-    }
-    Some(l)
-}
-
-/// Solves `L L^T x = b` with the factor of [`cholesky`].
-#[inline(always)]
-fn cholesky_solve<const D: usize>(l: &SMatrix<f64, D, D>, b: &SVector<f64, D>) -> SVector<f64, D> {
-    let mut y = *b;
-    for r in 0..D {
-        let mut v = y[r];
-        for k in 0..r {
-            v -= l[(r, k)] * y[k];
-        }
-        y[r] = v / l[(r, r)];
-    }
-    for r in (0..D).rev() {
-        let mut v = y[r];
-        for k in r + 1..D {
-            v -= l[(k, r)] * y[k];
-        }
-        y[r] = v / l[(r, r)];
-    }
-    y
 }
 
 /// `sigma_min` (square root of the smallest eigenvalue, by inverse iteration) and

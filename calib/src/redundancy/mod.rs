@@ -99,8 +99,8 @@
 //! # Ok::<(), calib::Error>(())
 //! ```
 
-mod linalg;
 mod rules;
+mod select;
 
 use core::fmt;
 
@@ -112,7 +112,8 @@ use crate::params::ParamId;
 use crate::rng::Rng;
 use crate::Error;
 
-use linalg::{select, singular_values, Triangular};
+use crate::linalg::jacobi::singular_values;
+use select::{select, Triangular};
 
 /// Settings of the redundancy analysis.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -8,10 +8,10 @@
 //! ([`cross_validate`]). Memory: `k` accumulators of `8 P^2 + 8 P + 32` bytes, whatever the
 //! number of poses.
 
-use super::eigen::SymEigen;
 use super::qr::QrAccumulator;
 use super::ridge::{RidgeSolve, NULL_TOL};
 use super::NormalEquations;
+use crate::linalg::SymEigen;
 use crate::Error;
 
 /// Largest number of folds the solvers accept (their per-fold storage is sized for it).

@@ -8,7 +8,7 @@
 //! | piece | file | stack |
 //! |---|---|---|
 //! | [`NormalEquations`] (`J^T W J`, `J^T W e`, `e^T W e`) | `solve/mod.rs` | `8 P^2 + 8 P + 32` bytes |
-//! | [`SymEigen`] | `solve/eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
+//! | [`SymEigen`] | `linalg/sym_eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
 //! | [`RidgeSolve`] (one eigen-decomposition, any `lambda`) | `solve/ridge.rs` | `16 P` bytes + a reference |
 //! | [`QrAccumulator`] (`R` with `R^T R = J^T W J`, Givens rotations; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
 //! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a few words; the caller holds the per-fold [`NormalEquations`] |
@@ -16,12 +16,11 @@
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
-mod eigen;
 mod kfold;
 mod qr;
 mod ridge;
 
-pub use eigen::{Square, SymEigen};
+pub use crate::linalg::{Square, SymEigen};
 pub use kfold::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid, CV_TIE,
     MAX_FOLDS, MAX_LAMBDAS,
@@ -29,7 +28,7 @@ pub use kfold::{
 pub use qr::QrAccumulator;
 pub use ridge::{RidgeSolve, NULL_TOL};
 
-pub(crate) use eigen::dot;
+pub(crate) use crate::linalg::dot;
 
 /// Normal equations of a weighted linear least-squares problem `min sum_i w_i |J_i u - e_i|^2`,
 /// accumulated one pose (three rows) at a time on the leading `n` unknowns.

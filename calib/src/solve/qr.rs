@@ -1,5 +1,5 @@
-//! A triangular factor of the stacked Jacobian, accumulated row by row with Givens rotations,
-//! and the ridge solve on it.
+//! A triangular factor of the stacked Jacobian, accumulated row by row with Givens rotations
+//! ([`crate::linalg::givens`]), and the ridge solve on it.
 //!
 //! Forming `G = J^T J` squares the condition number: a direction whose singular value is `1e-8`
 //! of the largest (third-order effects of "redundant" parameters on the ZU18) has an eigenvalue
@@ -8,7 +8,7 @@
 //! values are those of `J` to rounding of the largest one. Memory is `8 P^2 + 8 P + 8` bytes,
 //! independent of the number of rows; each row costs about `3 n^2` flops.
 
-use super::eigen::Square;
+use crate::linalg::{dot, givens, Square};
 
 /// `R` (upper triangular, leading `n x n`), `z = Q^T W^(1/2) e` and the squared residual left
 /// over after the rotations.
@@ -22,16 +22,6 @@ pub struct QrAccumulator<const P: usize> {
     pub z: [f64; P],
     /// `|e|^2 - |z|^2`: the residual of the least-squares fit (without regularisation).
     pub rest: f64,
-}
-
-#[inline]
-fn givens(x: f64, y: f64) -> (f64, f64, f64) {
-    let r = super::eigen::norm2(x, y);
-    if r == 0.0 {
-        (1.0, 0.0, 0.0)
-    } else {
-        (x / r, y / r, r)
-    }
 }
 
 impl<const P: usize> QrAccumulator<P> {
@@ -56,22 +46,11 @@ impl<const P: usize> QrAccumulator<P> {
         b: &mut f64,
         from: usize,
     ) {
-        for k in from..n {
-            if a[k] == 0.0 {
-                continue;
-            }
-            let (c, s, rr) = givens(r[k][k], a[k]);
-            r[k][k] = rr;
-            a[k] = 0.0;
-            for (rkj, aj) in r[k][k + 1..n].iter_mut().zip(a[k + 1..n].iter_mut()) {
-                let (x, y) = (*rkj, *aj);
-                *rkj = c * x + s * y;
-                *aj = c * y - s * x;
-            }
+        givens::rotate_in(r, n, a, from, |k, c, s| {
             let (x, y) = (z[k], *b);
             z[k] = c * x + s * y;
             *b = c * y - s * x;
-        }
+        });
     }
 
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
@@ -108,12 +87,7 @@ impl<const P: usize> QrAccumulator<P> {
         let n = self.n;
         let mut s = self.rest;
         for k in 0..n {
-            let v: f64 = self.r[k][k..n]
-                .iter()
-                .zip(&u[k..n])
-                .map(|(a, b)| a * b)
-                .sum();
-            let d = self.z[k] - v;
+            let d = self.z[k] - dot(&self.r[k][k..n], &u[k..n]);
             s += d * d;
         }
         s
@@ -124,11 +98,7 @@ impl<const P: usize> QrAccumulator<P> {
         let n = self.n;
         (0..n)
             .map(|k| {
-                let v: f64 = self.r[k][k..n]
-                    .iter()
-                    .zip(&u[k..n])
-                    .map(|(a, b)| a * b)
-                    .sum();
+                let v = dot(&self.r[k][k..n], &u[k..n]);
                 v * v
             })
             .sum()
@@ -163,11 +133,7 @@ impl<const P: usize> QrAccumulator<P> {
         }
         let mut u = [0.0; P];
         for k in (0..n).rev() {
-            let s: f64 = r[k][k + 1..n]
-                .iter()
-                .zip(&u[k + 1..n])
-                .map(|(a, b)| a * b)
-                .sum();
+            let s = dot(&r[k][k + 1..n], &u[k + 1..n]);
             u[k] = if r[k][k] != 0.0 {
                 (z[k] - s) / r[k][k]
             } else {

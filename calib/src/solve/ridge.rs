@@ -14,7 +14,7 @@
 //! redundancies) carry no information from the data; there `c_i = -v_i.xi` (the estimate stays
 //! at the prior), whatever `lambda`. Once `G` is decomposed every `lambda` costs `O(n^2)`.
 
-use super::eigen::SymEigen;
+use crate::linalg::SymEigen;
 
 /// Relative eigenvalue threshold below which a direction of the (unit-column-scaled) Gram
 /// matrix counts as numerically null in the ridge solve: `w_i <= 1e-12 * w_max`.

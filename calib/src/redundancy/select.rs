@@ -1,14 +1,11 @@
-//! Fixed-size dense kernels of the numerical check: a triangular factor updated row by row,
-//! singular values by one-sided Jacobi, and a column selection by Gram-Schmidt with a
-//! preference order.
-//!
-//! Everything works on `[[f64; P]; P]` arrays on the stack. nalgebra's fixed-size SVD,
-//! `SymmetricEigen` and `ColPivQR` would need `Const<P>: DimMin<..>` / `DimSub<..>` bounds
-//! (typenum) that would leak into every generic caller of the analysis, so these few kernels
-//! are written out here instead.
+//! The numerical check's triangular factor (updated row by row) and its column selection by
+//! Gram-Schmidt with a preference order. The dense kernels (Givens rotations, the Jacobi
+//! singular values, `dot`) are [`crate::linalg`]'s.
 
 // Dense index arithmetic reads better with index loops here.
 #![allow(clippy::needless_range_loop)]
+
+use crate::linalg::{dot, givens};
 
 /// Upper-triangular `R` with `J^T J = R^T R` for all rows `J` pushed so far (row-major).
 ///
@@ -26,22 +23,7 @@ impl<const P: usize> Triangular<P> {
 
     /// Adds one row `w` of the stacked matrix.
     pub(crate) fn push_row(&mut self, mut w: [f64; P]) {
-        for j in 0..P {
-            let wj = w[j];
-            if wj == 0.0 {
-                continue;
-            }
-            let row = &mut self.r[j];
-            let h = libm::hypot(row[j], wj);
-            let (c, s) = (row[j] / h, wj / h);
-            row[j] = h;
-            w[j] = 0.0;
-            for k in j + 1..P {
-                let (a, b) = (row[k], w[k]);
-                row[k] = c * a + s * b;
-                w[k] = c * b - s * a;
-            }
-        }
+        givens::rotate_in(&mut self.r, P, &mut w, 0, |_, _, _| {});
     }
 
     /// Euclidean norm of every column of the stacked matrix (= of `R`).
@@ -68,48 +50,6 @@ impl<const P: usize> Triangular<P> {
         }
         out
     }
-}
-
-fn dot<const P: usize>(a: &[f64; P], b: &[f64; P]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Singular values of the matrix whose columns are `cols`, in descending order.
-///
-/// One-sided Jacobi (Hestenes): rotate pairs of columns until all are orthogonal; the column
-/// norms are then the singular values. Small singular values come out with high relative
-/// accuracy, which is what the rank decision needs.
-pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P]) -> [f64; P] {
-    const MAX_SWEEPS: usize = 60;
-    for _ in 0..MAX_SWEEPS {
-        let mut rotated = false;
-        for p in 0..P {
-            for q in p + 1..P {
-                let alpha = dot(&cols[p], &cols[p]);
-                let beta = dot(&cols[q], &cols[q]);
-                let gamma = dot(&cols[p], &cols[q]);
-                if gamma == 0.0 || gamma.abs() <= 1e-15 * libm::sqrt(alpha * beta) {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + libm::hypot(1.0, zeta));
-                let c = 1.0 / libm::sqrt(1.0 + t * t);
-                let s = c * t;
-                for i in 0..P {
-                    let (ap, aq) = (cols[p][i], cols[q][i]);
-                    cols[p][i] = c * ap - s * aq;
-                    cols[q][i] = s * ap + c * aq;
-                }
-            }
-        }
-        if !rotated {
-            break;
-        }
-    }
-    let mut sv: [f64; P] = core::array::from_fn(|j| libm::sqrt(dot(&cols[j], &cols[j])));
-    sv.sort_unstable_by(|a, b| b.total_cmp(a));
-    sv
 }
 
 /// Result of [`select`]: which columns are kept and how the others depend on them.
@@ -250,6 +190,7 @@ pub(crate) fn select<const P: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::jacobi::singular_values;
     use crate::rng::Rng;
 
     #[test]
@@ -291,21 +232,6 @@ mod tests {
             "{back:?}"
         );
         assert!(back[2].abs() < 1e-12);
-    }
-
-    #[test]
-    fn jacobi_on_diagonal_and_rotated() {
-        // Columns of diag(3, 2, 1) rotated: singular values 3, 2, 1.
-        let (s, c) = (0.6, 0.8);
-        let cols = [
-            [3.0 * c, 3.0 * s, 0.0],
-            [-2.0 * s, 2.0 * c, 0.0],
-            [0.0, 0.0, 1.0],
-        ];
-        let sv = singular_values(cols);
-        for (a, b) in sv.iter().zip([3.0, 2.0, 1.0]) {
-            assert!((a - b).abs() < 1e-14);
-        }
     }
 
     #[test]

@@ -3,18 +3,16 @@
 //! Householder tridiagonalisation followed by the implicit QL iteration with Wilkinson-like
 //! shifts (the EISPACK `tred2` / `tql2` pair, as published in the public-domain JAMA package,
 //! with the transformation stored transposed so that the inner loops run along rows).
-//! It is written here, on plain arrays, because the solvers are generic over `P` and work on a
+//! It is written on plain arrays because the solvers are generic over `P` and work on a
 //! leading block whose size `n <= P` is only known at run time (the estimated parameters);
 //! nalgebra's fixed-size `SymmetricEigen` needs type-level arithmetic on `P` that generic code
-//! cannot state.
+//! cannot state (see the [module docs](super) for its place beside the Jacobi SVD).
 //!
 //! Cost: about `9 n^3` flops; no heap allocation; stack: two `P x P` arrays of `f64` plus
 //! three vectors (`16 P^2 + 24 P` bytes).
 
+use super::{dot, norm2, Square};
 use crate::Error;
-
-/// A `P x P` row-major matrix on the stack.
-pub type Square<const P: usize> = [[f64; P]; P];
 
 /// Eigenvalues and eigenvectors of a symmetric matrix `A = sum_i w_i v_i v_i^T`.
 ///
@@ -90,12 +88,6 @@ impl<const P: usize> SymEigen<P> {
         }
         out
     }
-}
-
-/// Dot product of two equal-length slices.
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Householder reduction to tridiagonal form (EISPACK `tred2`), written on the transpose
@@ -194,13 +186,6 @@ fn tred2<const P: usize>(w: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], 
     }
     w[n - 1][n - 1] = 1.0;
     e[0] = 0.0;
-}
-
-/// `sqrt(x^2 + y^2)` without `hypot`'s overflow protection (the solvers' matrices are
-/// unit-scaled, far from overflow) and at a fraction of its cost.
-#[inline(always)]
-pub(crate) fn norm2(x: f64, y: f64) -> f64 {
-    libm::sqrt(x * x + y * y)
 }
 
 /// Implicit QL on the tridiagonal `(d, e)`; `v` rows are the basis vectors, rotated along.
@@ -303,6 +288,7 @@ fn tql2<const P: usize>(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use crate::rng::Rng;

@@ -1,0 +1,68 @@
+//! Singular values by the one-sided Jacobi method (Hestenes).
+//!
+//! Used by the redundancy analysis on the columns of the triangular factor of the stacked
+//! Jacobian; see the [module docs](super) for why it sits beside the symmetric
+//! eigen-decomposition. Each sweep costs about `6 n^3` flops; a handful of sweeps converge.
+
+// Index loops mirror the formulas (two columns updated together).
+#![allow(clippy::needless_range_loop)]
+
+use super::dot;
+
+/// Singular values of the matrix whose columns are `cols`, in descending order.
+///
+/// One-sided Jacobi (Hestenes): rotate pairs of columns until all are orthogonal; the column
+/// norms are then the singular values. Small singular values come out with high relative
+/// accuracy, which is what the rank decision needs.
+pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P]) -> [f64; P] {
+    const MAX_SWEEPS: usize = 60;
+    for _ in 0..MAX_SWEEPS {
+        let mut rotated = false;
+        for p in 0..P {
+            for q in p + 1..P {
+                let alpha = dot(&cols[p], &cols[p]);
+                let beta = dot(&cols[q], &cols[q]);
+                let gamma = dot(&cols[p], &cols[q]);
+                if gamma == 0.0 || gamma.abs() <= 1e-15 * libm::sqrt(alpha * beta) {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + libm::hypot(1.0, zeta));
+                let c = 1.0 / libm::sqrt(1.0 + t * t);
+                let s = c * t;
+                for i in 0..P {
+                    let (ap, aq) = (cols[p][i], cols[q][i]);
+                    cols[p][i] = c * ap - s * aq;
+                    cols[q][i] = s * ap + c * aq;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    let mut sv: [f64; P] = core::array::from_fn(|j| libm::sqrt(dot(&cols[j], &cols[j])));
+    sv.sort_unstable_by(|a, b| b.total_cmp(a));
+    sv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jacobi_on_diagonal_and_rotated() {
+        // Columns of diag(3, 2, 1) rotated: singular values 3, 2, 1.
+        let (s, c) = (0.6, 0.8);
+        let cols = [
+            [3.0 * c, 3.0 * s, 0.0],
+            [-2.0 * s, 2.0 * c, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let sv = singular_values(cols);
+        for (a, b) in sv.iter().zip([3.0, 2.0, 1.0]) {
+            assert!((a - b).abs() < 1e-14);
+        }
+    }
+}

@@ -1,0 +1,58 @@
+//! The dense kernels shared by the analysis, the solvers and compensation: one implementation
+//! of each, on fixed-size stack values, no heap, no panics.
+//!
+//! | kernel | file | used by |
+//! |---|---|---|
+//! | [`dot`], [`norm2`] | `linalg/mod.rs` | everywhere below |
+//! | Givens rotation of a row into an upper-triangular factor ([`givens::rotate_in`]) | `linalg/givens.rs` | [`crate::solve::QrAccumulator`] (identification), the redundancy analysis's triangular factor |
+//! | symmetric eigen-decomposition, Householder + implicit QL ([`SymEigen`]) | `linalg/sym_eigen.rs` | identification: rank check, the ridge solve for every `lambda`, cross-validation, statistics |
+//! | singular values by one-sided Jacobi ([`jacobi::singular_values`]) | `linalg/jacobi.rs` | the redundancy analysis's rank decision |
+//! | small fixed-size Cholesky factor and solve ([`cholesky::factor`]) | `linalg/cholesky.rs` | compensation (`3 x 3` and `6 x 6` Gram matrices) |
+//!
+//! # Why both a symmetric eigen-decomposition and a Jacobi SVD
+//!
+//! They answer different questions at different costs.
+//!
+//! - The **redundancy analysis** decides a numerical rank from singular values spread over
+//!   14 orders of magnitude (exact redundancies at rounding level, genuine second-order
+//!   effects near `1e-7` of the largest). It runs the one-sided Jacobi method on the columns
+//!   of the triangular factor `R` of the stacked Jacobian: it never forms `J^T J`, and it
+//!   computes small singular values with high *relative* accuracy. It runs once per model and
+//!   needs no singular vectors; its cost (several sweeps of `6 n^3` flops) does not matter.
+//! - The **identification** needs the eigenbasis of the `n x n` Gram matrix `G = J^T W J`
+//!   itself: with `G = V^T diag(w) V`, the ridge solution for every `lambda` of the
+//!   cross-validation grid costs `O(n^2)` instead of a factorisation per `lambda`. That runs
+//!   `k` times per Gauss-Newton iteration, so it uses the cheapest dense method with
+//!   eigenvectors (tridiagonalisation and QL, about `9 n^3` flops). Its eigenvalues are
+//!   accurate to rounding of the *largest* one, which is what the ridge needs; the directions
+//!   it cannot resolve are handled by the triangular factor (see [`crate::identify`]).
+//!
+//! nalgebra's fixed-size decompositions would need type-level arithmetic bounds on `P`
+//! (`Const<P>: DimMin<..>`, `DimSub<..>`) that would leak into every generic caller, and the
+//! solvers work on a leading block whose size is only known at run time; hence these kernels
+//! on plain `[[f64; P]; P]` arrays. Compensation's Cholesky works on nalgebra's `SMatrix`,
+//! whose sizes are known, and is several times cheaper than `nalgebra::Cholesky` at `3 x 3`
+//! and `6 x 6`.
+
+pub(crate) mod cholesky;
+pub(crate) mod givens;
+pub(crate) mod jacobi;
+mod sym_eigen;
+
+pub use sym_eigen::SymEigen;
+
+/// A `P x P` row-major matrix on the stack.
+pub type Square<const P: usize> = [[f64; P]; P];
+
+/// Dot product of two slices (over the shorter length), summed left to right.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `sqrt(x^2 + y^2)` without `hypot`'s overflow and underflow protection, at a fraction of its
+/// cost. The callers' entries are unit-scaled or in mm and rad, far from `1e+-154`.
+#[inline(always)]
+pub(crate) fn norm2(x: f64, y: f64) -> f64 {
+    libm::sqrt(x * x + y * y)
+}
