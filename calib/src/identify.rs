@@ -767,7 +767,14 @@ where
         }
         let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
         if let Some(r) = ridge {
-            cv = cross_validate(&acc[..n_folds], &total, &prior, &r.lambdas, r.rule)?;
+            cv = cross_validate(
+                &acc[..n_folds],
+                &qr[..n_folds],
+                &total,
+                &prior,
+                &r.lambdas,
+                r.rule,
+            )?;
             // Below the Gram matrix's resolution the curve above is blind to the weakest
             // directions: re-validate the low end from the triangular factors.
             let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();

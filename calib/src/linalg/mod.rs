@@ -44,10 +44,28 @@ pub use sym_eigen::SymEigen;
 /// A `P x P` row-major matrix on the stack.
 pub type Square<const P: usize> = [[f64; P]; P];
 
-/// Dot product of two slices (over the shorter length), summed left to right.
+/// Dot product of two slices (over the shorter length).
+///
+/// Four interleaved partial sums (`k mod 4`), added pairwise at the end, then the remainder
+/// left to right: the compiler vectorises the loop, and the additions do not wait on one
+/// another (a single running sum is bound by the latency of one addition per element).
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for ((s, xi), yi) in acc.iter_mut().zip(x).zip(y) {
+            *s += xi * yi;
+        }
+    }
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
 }
 
 /// `sqrt(x^2 + y^2)` without `hypot`'s overflow and underflow protection, at a fraction of its

@@ -47,10 +47,24 @@ impl<const P: usize> SymEigen<P> {
         }
         let mut d = [0.0; P];
         let mut e = [0.0; P];
-        if n > 0 {
+        // Trailing rows (and columns) that are exactly zero (the tool rotations under position
+        // measurements) are eigenvectors `e_k` of eigenvalue 0: decompose only the block before
+        // them. The Householder and QL steps leave such rows untouched anyway, so this only
+        // skips work (`(m / n)^3` of the cost remains).
+        let mut m = n;
+        while m > 0 && a[m - 1][..n].iter().all(|&x| x == 0.0) {
+            m -= 1;
+        }
+        if m > 0 {
             // `v` holds the symmetric input, equal to its transpose.
-            tred2(&mut v, &mut d, &mut e, n);
-            tql2(&mut v, &mut d, &mut e, n)?;
+            tred2(&mut v, &mut d, &mut e, m);
+            tql2(&mut v, &mut d, &mut e, m)?;
+        }
+        if m < n {
+            for (k, vk) in v.iter_mut().enumerate().take(n).skip(m) {
+                vk[k] = 1.0;
+            }
+            sort_ascending(&mut v, &mut d, n);
         }
         Ok(SymEigen {
             n,
@@ -271,7 +285,12 @@ fn tql2<const P: usize>(
         d[l] += f;
         e[l] = 0.0;
     }
-    // Selection sort, ascending (n is small).
+    sort_ascending(v, d, n);
+    Ok(())
+}
+
+/// Selection sort of the first `n` eigenvalues, ascending, with their vectors (n is small).
+fn sort_ascending<const P: usize>(v: &mut Square<P>, d: &mut [f64; P], n: usize) {
     for i in 0..n.saturating_sub(1) {
         let mut k = i;
         for j in i + 1..n {
@@ -284,7 +303,6 @@ fn tql2<const P: usize>(
             v.swap(i, k);
         }
     }
-    Ok(())
 }
 
 #[cfg(test)]

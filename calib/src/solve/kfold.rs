@@ -11,7 +11,7 @@
 use super::qr::QrAccumulator;
 use super::ridge::{RidgeSolve, NULL_TOL};
 use super::NormalEquations;
-use crate::linalg::SymEigen;
+use crate::linalg::{dot, Square, SymEigen};
 use crate::Error;
 
 /// Largest number of folds the solvers accept (their per-fold storage is sized for it).
@@ -238,13 +238,19 @@ impl CvCurve {
 
 /// K-fold cross-validation of the ridge solve towards `prior` over `grid`.
 ///
-/// `folds[f]` holds the symmetrised normal equations of fold `f`, `total` their sum. For each
-/// fold, one eigen-decomposition of `total - folds[f]`, then every `lambda` in `O(n^2)`.
+/// `folds[f]` holds the symmetrised normal equations of fold `f`, `factors[f]` its triangular
+/// factor (the same poses, [`QrAccumulator`]), `total` the sum of the normal equations. For each
+/// fold, one eigen-decomposition of `total - folds[f]` and the held-out factor in that
+/// eigenbasis (`n^3 / 2`), then every `lambda` in `n^2` multiply-adds: the held-out error is
+/// `|z_f - R_f u|^2 + rest_f`, which does not suffer the cancellation of
+/// `u^T G_f u - 2 b_f^T u + e_f^T e_f`. Folds without a factor (`factors` shorter than
+/// `folds`) are skipped.
 /// Picks the `lambda` with the smallest held-out error (the larger `lambda` among values within
 /// a relative [`CV_TIE`]). Directions whose eigenvalue is below [`NULL_TOL`] of the largest are
 /// invisible here; [`cross_validate_precise`] resolves them when the choice falls that low.
 pub fn cross_validate<const P: usize>(
     folds: &[NormalEquations<P>],
+    factors: &[QrAccumulator<P>],
     total: &NormalEquations<P>,
     prior: &[f64; P],
     grid: &LambdaGrid,
@@ -258,18 +264,20 @@ pub fn cross_validate<const P: usize>(
     }
     // Per-fold mean squared held-out error, for the standard error of the CV estimate.
     let mut fold_mse = [[0.0; MAX_LAMBDAS]; MAX_FOLDS];
-    for (fold, mse) in folds.iter().zip(fold_mse.iter_mut()) {
+    for ((fold, factor), mse) in folds.iter().zip(factors).zip(fold_mse.iter_mut()) {
         let train = total.minus(fold);
         let eig = SymEigen::new(&train.gram, train.n)?;
         let rs = RidgeSolve::new(&eig, &train.rhs, prior, NULL_TOL);
+        // The held-out fold's factor in the training eigenbasis: `n^2` per `lambda`.
+        let held = HeldOut::new(&eig, factor);
         let fw = fold.weight.max(f64::MIN_POSITIVE);
         for ((ss, m), &lambda) in curve.rms[..grid.count]
             .iter_mut()
             .zip(mse.iter_mut())
             .zip(&curve.lambdas[..grid.count])
         {
-            let u = rs.solve(lambda);
-            let r = fold.residual_after(&u).max(0.0);
+            let c = rs.coefficients(lambda);
+            let r = held.value(&c).max(0.0);
             *ss += r;
             *m = r / fw;
         }
@@ -304,6 +312,47 @@ pub fn cross_validate<const P: usize>(
         *v = libm::sqrt(*v);
     }
     Ok(curve)
+}
+
+/// A held-out fold's residual `|z - R u|^2 + rest` (from its triangular factor) in the
+/// coordinates `c` of the training eigenbasis (`u = V^T c`): `|z - Y c|^2 + rest` with
+/// `Y = R V^T`. Setting up costs `n^3 / 2` multiply-adds, each evaluation `n^2`, against `2 n^2`
+/// for forming `u` and evaluating the residual in the original coordinates.
+struct HeldOut<const P: usize> {
+    n: usize,
+    y: Square<P>,
+    z: [f64; P],
+    rest: f64,
+}
+
+impl<const P: usize> HeldOut<P> {
+    fn new(eig: &SymEigen<P>, fold: &QrAccumulator<P>) -> Self {
+        let n = eig.n.min(fold.n);
+        let mut y = [[0.0; P]; P];
+        for (i, (yi, ri)) in y.iter_mut().zip(&fold.r).enumerate().take(n) {
+            for (yij, vj) in yi[..n].iter_mut().zip(&eig.vectors) {
+                *yij = dot(&ri[i..n], &vj[i..n]);
+            }
+        }
+        HeldOut {
+            n,
+            y,
+            z: fold.z,
+            rest: fold.rest,
+        }
+    }
+
+    /// The weighted squared residual of the fold after the step with eigen-coordinates `c`.
+    #[inline]
+    fn value(&self, c: &[f64; P]) -> f64 {
+        let n = self.n;
+        let mut s = self.rest;
+        for (yi, zi) in self.y.iter().zip(&self.z[..n]) {
+            let d = zi - dot(&yi[..n], &c[..n]);
+            s += d * d;
+        }
+        s
+    }
 }
 
 /// The held-out error of the ridge at the grid values `picks` (indices into `curve`), computed
