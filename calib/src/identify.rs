@@ -736,7 +736,7 @@ where
         );
         total = acc[0];
         for a in &acc[1..n_folds] {
-            total = total.plus(a);
+            total.add_scaled(a, 1.0);
         }
         let rms = libm::sqrt(total.ee / total.weight);
         if iterations == 0 {

@@ -218,6 +218,8 @@ fn tql2<const P: usize>(
     let mut tst1: f64 = 0.0;
     let eps = f64::EPSILON;
     let mut sweeps = 0usize;
+    // The rotations of one QL sweep, applied to the rows of `v` after it (two at a time).
+    let mut rot = [(1.0, 0.0); P];
     for l in 0..n {
         tst1 = tst1.max(libm::fabs(d[l]) + libm::fabs(e[l]));
         let mut m = l;
@@ -266,14 +268,9 @@ fn tql2<const P: usize>(
                     c = p / r;
                     p = c * d[i] - s * g;
                     d[i + 1] = h + s * (c * g + s * d[i]);
-                    let (lo, hi) = v.split_at_mut(i + 1);
-                    let (vi, vi1) = (&mut lo[i], &mut hi[0]);
-                    for (a, b) in vi[..n].iter_mut().zip(vi1[..n].iter_mut()) {
-                        let h = *b;
-                        *b = s * *a + c * h;
-                        *a = c * *a - s * h;
-                    }
+                    rot[i] = (c, s);
                 }
+                rotate_rows(v, &rot, l, m, n);
                 p = -s * s2 * c3 * el1 * e[l] / dl1;
                 e[l] = s * p;
                 d[l] = c * p;
@@ -287,6 +284,48 @@ fn tql2<const P: usize>(
     }
     sort_ascending(v, d, n);
     Ok(())
+}
+
+/// Applies the rotations `rot[k] = (c, s)`, `k = m - 1` down to `l`, to the row pairs
+/// `(k, k + 1)` of `v` (entries `..n`): `(v_k, v_k+1) <- (c v_k - s v_k+1, s v_k + c v_k+1)`.
+/// Two consecutive rotations share one pass over three rows (fewer loads and stores; the
+/// arithmetic per entry is the same as one rotation at a time).
+fn rotate_rows<const P: usize>(
+    v: &mut Square<P>,
+    rot: &[(f64, f64); P],
+    l: usize,
+    m: usize,
+    n: usize,
+) {
+    let mut i = m;
+    while i >= l + 2 {
+        let ((c1, s1), (c0, s0)) = (rot[i - 1], rot[i - 2]);
+        let (lo, hi) = v.split_at_mut(i);
+        let (lo, mid) = lo.split_at_mut(i - 1);
+        let (r0, r1, r2) = (&mut lo[i - 2], &mut mid[0], &mut hi[0]);
+        for ((a0, a1), a2) in r0[..n]
+            .iter_mut()
+            .zip(r1[..n].iter_mut())
+            .zip(r2[..n].iter_mut())
+        {
+            let h = *a2;
+            *a2 = s1 * *a1 + c1 * h;
+            let t = c1 * *a1 - s1 * h;
+            *a1 = s0 * *a0 + c0 * t;
+            *a0 = c0 * *a0 - s0 * t;
+        }
+        i -= 2;
+    }
+    if i > l {
+        let (c, s) = rot[i - 1];
+        let (lo, hi) = v.split_at_mut(i);
+        let (a, b) = (&mut lo[i - 1], &mut hi[0]);
+        for (a, b) in a[..n].iter_mut().zip(b[..n].iter_mut()) {
+            let h = *b;
+            *b = s * *a + c * h;
+            *a = c * *a - s * h;
+        }
+    }
 }
 
 /// Selection sort of the first `n` eigenvalues, ascending, with their vectors (n is small).

@@ -265,7 +265,8 @@ pub fn cross_validate<const P: usize>(
     // Per-fold mean squared held-out error, for the standard error of the CV estimate.
     let mut fold_mse = [[0.0; MAX_LAMBDAS]; MAX_FOLDS];
     for ((fold, factor), mse) in folds.iter().zip(factors).zip(fold_mse.iter_mut()) {
-        let train = total.minus(fold);
+        let mut train = *total;
+        train.add_scaled(fold, -1.0);
         let eig = SymEigen::new(&train.gram, train.n)?;
         let rs = RidgeSolve::new(&eig, &train.rhs, prior, NULL_TOL);
         // The held-out fold's factor in the training eigenbasis: `n^2` per `lambda`.
@@ -320,8 +321,11 @@ pub fn cross_validate<const P: usize>(
 /// for forming `u` and evaluating the residual in the original coordinates.
 struct HeldOut<const P: usize> {
     n: usize,
+    /// Rows of `Y` (first `rows`): only the rows of `R` that are not exactly zero (with their
+    /// `z`); a fold of `p` poses has at most `3 p` of them, and the others contribute exactly 0.
     y: Square<P>,
     z: [f64; P],
+    rows: usize,
     rest: f64,
 }
 
@@ -329,15 +333,23 @@ impl<const P: usize> HeldOut<P> {
     fn new(eig: &SymEigen<P>, fold: &QrAccumulator<P>) -> Self {
         let n = eig.n.min(fold.n);
         let mut y = [[0.0; P]; P];
-        for (i, (yi, ri)) in y.iter_mut().zip(&fold.r).enumerate().take(n) {
-            for (yij, vj) in yi[..n].iter_mut().zip(&eig.vectors) {
+        let mut z = [0.0; P];
+        let mut rows = 0;
+        for (i, (ri, &zi)) in fold.r.iter().zip(&fold.z).enumerate().take(n) {
+            if zi == 0.0 && ri[i..n].iter().all(|&x| x == 0.0) {
+                continue;
+            }
+            for (yij, vj) in y[rows][..n].iter_mut().zip(&eig.vectors) {
                 *yij = dot(&ri[i..n], &vj[i..n]);
             }
+            z[rows] = zi;
+            rows += 1;
         }
         HeldOut {
             n,
             y,
-            z: fold.z,
+            z,
+            rows,
             rest: fold.rest,
         }
     }
@@ -347,7 +359,7 @@ impl<const P: usize> HeldOut<P> {
     fn value(&self, c: &[f64; P]) -> f64 {
         let n = self.n;
         let mut s = self.rest;
-        for (yi, zi) in self.y.iter().zip(&self.z[..n]) {
+        for (yi, zi) in self.y.iter().zip(&self.z[..self.rows]) {
             let d = zi - dot(&yi[..n], &c[..n]);
             s += d * d;
         }

@@ -107,23 +107,29 @@ impl<const P: usize> NormalEquations<P> {
 
     fn combine(&self, other: &Self, sign: f64) -> Self {
         let mut out = *self;
+        out.add_scaled(other, sign);
+        out
+    }
+
+    /// `self += sign * other` in place (`sign` is `1` or `-1`), without the copies of
+    /// [`plus`](Self::plus) and [`minus`](Self::minus).
+    pub(crate) fn add_scaled(&mut self, other: &Self, sign: f64) {
         let n = self.n;
-        for (o, b) in out.gram.iter_mut().zip(&other.gram).take(n) {
+        for (o, b) in self.gram.iter_mut().zip(&other.gram).take(n) {
             for (x, y) in o[..n].iter_mut().zip(&b[..n]) {
                 *x += sign * y;
             }
         }
-        for (x, y) in out.rhs[..n].iter_mut().zip(&other.rhs[..n]) {
+        for (x, y) in self.rhs[..n].iter_mut().zip(&other.rhs[..n]) {
             *x += sign * y;
         }
-        out.ee += sign * other.ee;
-        out.weight += sign * other.weight;
-        out.poses = if sign > 0.0 {
+        self.ee += sign * other.ee;
+        self.weight += sign * other.weight;
+        self.poses = if sign > 0.0 {
             self.poses + other.poses
         } else {
             self.poses.saturating_sub(other.poses)
         };
-        out
     }
 
     /// `u^T G u - 2 rhs^T u + ee`: the weighted squared residual `sum w |e - J u|^2` of these
