@@ -6,20 +6,30 @@
 //! Run with `cargo bench -p calib --bench ridge -- --warm-up-time 1 --measurement-time 3`.
 //!
 //! Medians on the shared 2-core development machine (noisy: other engineers' jobs were
-//! running; `--warm-up-time 1 --measurement-time 3`):
+//! running; `--warm-up-time 1 --measurement-time 3`; two runs each, before = the code before the
+//! linear-algebra consolidation, built and run alternately with this one):
 //!
-//! | bench | median | target |
-//! |---|---|---|
-//! | ridge, CV 5 folds, 45-value grid, 32 parameters, 40 poses, sigma 0.02 mm | 7.2 - 8.5 ms | 1 ms (not met) |
-//! | ridge, same, noise-free | 5.0 - 5.9 ms | |
-//! | least squares, 22 parameters, 40 poses | 0.35 - 0.36 ms | |
-//! | least squares, 22 parameters, 1500 poses | 7.1 - 7.6 ms | 20 ms |
+//! | bench | before | now | target |
+//! |---|---|---|---|
+//! | ridge, CV 5 folds, 45-value grid, 32 parameters, 40 poses, sigma 0.02 mm | 3.08 - 3.91 ms | 2.54 - 2.55 ms | 1 ms (not met) |
+//! | ridge, same, noise-free | 2.33 - 2.34 ms | 2.02 - 2.08 ms | |
+//! | least squares, 22 parameters, 40 poses | 0.18 ms | 0.17 ms | |
+//! | least squares, 22 parameters, 1500 poses | 2.69 ms | 2.55 ms | 20 ms |
 //!
-//! (two runs each; the spread is the machine's load.)
+//! (Earlier runs under heavier load gave 7.2 - 8.5 ms and 5.0 - 5.9 ms for the two ridge rows
+//! before the change; the spread is the machine's load.)
 //!
-//! Where the ridge time goes (perf): the per-fold eigen-decompositions (~110 us each for
-//! 32 x 32, ~37 %), the lambda loop of the cross-validation (~29 %), the Givens rotations of the
-//! triangular factors (~17 %).
+//! Instructions (callgrind, one identification, same inputs): ridge sigma 0.02 mm 46.3 M -> 37.6 M
+//! (the same 8 Gauss-Newton iterations, lambdas and dampings; parameters within 9e-12); ridge
+//! noise-free 31.8 M -> 27.4 M (the low end of the Gram-based CV curve is rounding noise there,
+//! so the chosen `lambda` path differs: training RMS 2.5e-13 -> 3.5e-13 mm, and the weakly
+//! determined parameter combinations move by up to 4e-6).
+//!
+//! Where the ridge time goes now (callgrind, sigma 0.02 mm): the 40 per-fold eigen-decompositions
+//! (32 x 32, ~390 k instructions each, 41 %, mostly the QL rotations of the eigenvectors, which
+//! run at the SSE2 vector width), the lambda loop and the held-out factors of the
+//! cross-validation (~25 %), the accumulation of the per-fold normal equations and triangular
+//! factors (20 %, of which Givens rotations ~10 %), the step solves and merges (~10 %).
 
 use calib::sim::Simulator;
 use calib::{
