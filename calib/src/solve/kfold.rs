@@ -243,8 +243,8 @@ impl CvCurve {
 /// fold, one eigen-decomposition of `total - folds[f]` and the held-out factor in that
 /// eigenbasis (`n^3 / 2`), then every `lambda` in `n^2` multiply-adds: the held-out error is
 /// `|z_f - R_f u|^2 + rest_f`, which does not suffer the cancellation of
-/// `u^T G_f u - 2 b_f^T u + e_f^T e_f`. Folds without a factor (`factors` shorter than
-/// `folds`) are skipped.
+/// `u^T G_f u - 2 b_f^T u + e_f^T e_f`. Fails with [`Error::InvalidOption`] unless there is
+/// one factor per fold.
 /// Picks the `lambda` with the smallest held-out error (the larger `lambda` among values within
 /// a relative [`CV_TIE`]). Directions whose eigenvalue is below [`NULL_TOL`] of the largest are
 /// invisible here; [`cross_validate_precise`] resolves them when the choice falls that low.
@@ -257,6 +257,12 @@ pub fn cross_validate<const P: usize>(
     rule: CvRule,
 ) -> Result<CvCurve, Error> {
     grid.validate()?;
+    if factors.len() != folds.len() {
+        return Err(Error::InvalidOption {
+            option: "cross-validation factors (one per fold)",
+            value: factors.len() as f64,
+        });
+    }
     let mut curve = CvCurve::EMPTY;
     curve.len = grid.count;
     for (k, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
