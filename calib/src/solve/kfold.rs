@@ -8,10 +8,10 @@
 //! ([`cross_validate`]). Memory: `k` accumulators of `8 P^2 + 8 P + 32` bytes, whatever the
 //! number of poses.
 
-use super::eigen::SymEigen;
 use super::qr::QrAccumulator;
 use super::ridge::{RidgeSolve, NULL_TOL};
 use super::NormalEquations;
+use crate::linalg::{dot, Square, SymEigen};
 use crate::Error;
 
 /// Largest number of folds the solvers accept (their per-fold storage is sized for it).
@@ -238,19 +238,31 @@ impl CvCurve {
 
 /// K-fold cross-validation of the ridge solve towards `prior` over `grid`.
 ///
-/// `folds[f]` holds the symmetrised normal equations of fold `f`, `total` their sum. For each
-/// fold, one eigen-decomposition of `total - folds[f]`, then every `lambda` in `O(n^2)`.
+/// `folds[f]` holds the symmetrised normal equations of fold `f`, `factors[f]` its triangular
+/// factor (the same poses, [`QrAccumulator`]), `total` the sum of the normal equations. For each
+/// fold, one eigen-decomposition of `total - folds[f]` and the held-out factor in that
+/// eigenbasis (`n^3 / 2`), then every `lambda` in `n^2` multiply-adds: the held-out error is
+/// `|z_f - R_f u|^2 + rest_f`, which does not suffer the cancellation of
+/// `u^T G_f u - 2 b_f^T u + e_f^T e_f`. Fails with [`Error::InvalidOption`] unless there is
+/// one factor per fold.
 /// Picks the `lambda` with the smallest held-out error (the larger `lambda` among values within
 /// a relative [`CV_TIE`]). Directions whose eigenvalue is below [`NULL_TOL`] of the largest are
 /// invisible here; [`cross_validate_precise`] resolves them when the choice falls that low.
 pub fn cross_validate<const P: usize>(
     folds: &[NormalEquations<P>],
+    factors: &[QrAccumulator<P>],
     total: &NormalEquations<P>,
     prior: &[f64; P],
     grid: &LambdaGrid,
     rule: CvRule,
 ) -> Result<CvCurve, Error> {
     grid.validate()?;
+    if factors.len() != folds.len() {
+        return Err(Error::InvalidOption {
+            option: "cross-validation factors (one per fold)",
+            value: factors.len() as f64,
+        });
+    }
     let mut curve = CvCurve::EMPTY;
     curve.len = grid.count;
     for (k, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
@@ -258,18 +270,21 @@ pub fn cross_validate<const P: usize>(
     }
     // Per-fold mean squared held-out error, for the standard error of the CV estimate.
     let mut fold_mse = [[0.0; MAX_LAMBDAS]; MAX_FOLDS];
-    for (fold, mse) in folds.iter().zip(fold_mse.iter_mut()) {
-        let train = total.minus(fold);
+    for ((fold, factor), mse) in folds.iter().zip(factors).zip(fold_mse.iter_mut()) {
+        let mut train = *total;
+        train.add_scaled(fold, -1.0);
         let eig = SymEigen::new(&train.gram, train.n)?;
         let rs = RidgeSolve::new(&eig, &train.rhs, prior, NULL_TOL);
+        // The held-out fold's factor in the training eigenbasis: `n^2` per `lambda`.
+        let held = HeldOut::new(&eig, factor);
         let fw = fold.weight.max(f64::MIN_POSITIVE);
         for ((ss, m), &lambda) in curve.rms[..grid.count]
             .iter_mut()
             .zip(mse.iter_mut())
             .zip(&curve.lambdas[..grid.count])
         {
-            let u = rs.solve(lambda);
-            let r = fold.residual_after(&u).max(0.0);
+            let c = rs.coefficients(lambda);
+            let r = held.value(&c).max(0.0);
             *ss += r;
             *m = r / fw;
         }
@@ -304,6 +319,58 @@ pub fn cross_validate<const P: usize>(
         *v = libm::sqrt(*v);
     }
     Ok(curve)
+}
+
+/// A held-out fold's residual `|z - R u|^2 + rest` (from its triangular factor) in the
+/// coordinates `c` of the training eigenbasis (`u = V^T c`): `|z - Y c|^2 + rest` with
+/// `Y = R V^T`. Setting up costs `n^3 / 2` multiply-adds, each evaluation `n^2`, against `2 n^2`
+/// for forming `u` and evaluating the residual in the original coordinates.
+struct HeldOut<const P: usize> {
+    n: usize,
+    /// Rows of `Y` (first `rows`): only the rows of `R` that are not exactly zero (with their
+    /// `z`); a fold of `p` poses has at most `3 p` of them, and the others contribute exactly 0.
+    y: Square<P>,
+    z: [f64; P],
+    rows: usize,
+    rest: f64,
+}
+
+impl<const P: usize> HeldOut<P> {
+    fn new(eig: &SymEigen<P>, fold: &QrAccumulator<P>) -> Self {
+        let n = eig.n.min(fold.n);
+        let mut y = [[0.0; P]; P];
+        let mut z = [0.0; P];
+        let mut rows = 0;
+        for (i, (ri, &zi)) in fold.r.iter().zip(&fold.z).enumerate().take(n) {
+            if zi == 0.0 && ri[i..n].iter().all(|&x| x == 0.0) {
+                continue;
+            }
+            for (yij, vj) in y[rows][..n].iter_mut().zip(&eig.vectors) {
+                *yij = dot(&ri[i..n], &vj[i..n]);
+            }
+            z[rows] = zi;
+            rows += 1;
+        }
+        HeldOut {
+            n,
+            y,
+            z,
+            rows,
+            rest: fold.rest,
+        }
+    }
+
+    /// The weighted squared residual of the fold after the step with eigen-coordinates `c`.
+    #[inline]
+    fn value(&self, c: &[f64; P]) -> f64 {
+        let n = self.n;
+        let mut s = self.rest;
+        for (yi, zi) in self.y.iter().zip(&self.z[..self.rows]) {
+            let d = zi - dot(&yi[..n], &c[..n]);
+            s += d * d;
+        }
+        s
+    }
 }
 
 /// The held-out error of the ridge at the grid values `picks` (indices into `curve`), computed

@@ -8,20 +8,19 @@
 //! | piece | file | stack |
 //! |---|---|---|
 //! | [`NormalEquations`] (`J^T W J`, `J^T W e`, `e^T W e`) | `solve/mod.rs` | `8 P^2 + 8 P + 32` bytes |
-//! | [`SymEigen`] | `solve/eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
+//! | [`SymEigen`] | `linalg/sym_eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
 //! | [`RidgeSolve`] (one eigen-decomposition, any `lambda`) | `solve/ridge.rs` | `16 P` bytes + a reference |
 //! | [`QrAccumulator`] (`R` with `R^T R = J^T W J`, Givens rotations; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
-//! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a few words; the caller holds the per-fold [`NormalEquations`] |
+//! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a training copy, an eigen-decomposition and the held-out factor in its basis (`8 P^2` bytes each); the caller holds the per-fold [`NormalEquations`] and [`QrAccumulator`]s |
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
-mod eigen;
 mod kfold;
 mod qr;
 mod ridge;
 
-pub use eigen::{Square, SymEigen};
+pub use crate::linalg::{Square, SymEigen};
 pub use kfold::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid, CV_TIE,
     MAX_FOLDS, MAX_LAMBDAS,
@@ -29,7 +28,7 @@ pub use kfold::{
 pub use qr::QrAccumulator;
 pub use ridge::{RidgeSolve, NULL_TOL};
 
-pub(crate) use eigen::dot;
+pub(crate) use crate::linalg::dot;
 
 /// Normal equations of a weighted linear least-squares problem `min sum_i w_i |J_i u - e_i|^2`,
 /// accumulated one pose (three rows) at a time on the leading `n` unknowns.
@@ -108,23 +107,29 @@ impl<const P: usize> NormalEquations<P> {
 
     fn combine(&self, other: &Self, sign: f64) -> Self {
         let mut out = *self;
+        out.add_scaled(other, sign);
+        out
+    }
+
+    /// `self += sign * other` in place (`sign` is `1` or `-1`), without the copies of
+    /// [`plus`](Self::plus) and [`minus`](Self::minus).
+    pub(crate) fn add_scaled(&mut self, other: &Self, sign: f64) {
         let n = self.n;
-        for (o, b) in out.gram.iter_mut().zip(&other.gram).take(n) {
+        for (o, b) in self.gram.iter_mut().zip(&other.gram).take(n) {
             for (x, y) in o[..n].iter_mut().zip(&b[..n]) {
                 *x += sign * y;
             }
         }
-        for (x, y) in out.rhs[..n].iter_mut().zip(&other.rhs[..n]) {
+        for (x, y) in self.rhs[..n].iter_mut().zip(&other.rhs[..n]) {
             *x += sign * y;
         }
-        out.ee += sign * other.ee;
-        out.weight += sign * other.weight;
-        out.poses = if sign > 0.0 {
+        self.ee += sign * other.ee;
+        self.weight += sign * other.weight;
+        self.poses = if sign > 0.0 {
             self.poses + other.poses
         } else {
             self.poses.saturating_sub(other.poses)
         };
-        out
     }
 
     /// `u^T G u - 2 rhs^T u + ee`: the weighted squared residual `sum w |e - J u|^2` of these

@@ -3,18 +3,16 @@
 //! Householder tridiagonalisation followed by the implicit QL iteration with Wilkinson-like
 //! shifts (the EISPACK `tred2` / `tql2` pair, as published in the public-domain JAMA package,
 //! with the transformation stored transposed so that the inner loops run along rows).
-//! It is written here, on plain arrays, because the solvers are generic over `P` and work on a
+//! It is written on plain arrays because the solvers are generic over `P` and work on a
 //! leading block whose size `n <= P` is only known at run time (the estimated parameters);
 //! nalgebra's fixed-size `SymmetricEigen` needs type-level arithmetic on `P` that generic code
-//! cannot state.
+//! cannot state (see the [module docs](super) for its place beside the Jacobi SVD).
 //!
 //! Cost: about `9 n^3` flops; no heap allocation; stack: two `P x P` arrays of `f64` plus
 //! three vectors (`16 P^2 + 24 P` bytes).
 
+use super::{dot, norm2, Square};
 use crate::Error;
-
-/// A `P x P` row-major matrix on the stack.
-pub type Square<const P: usize> = [[f64; P]; P];
 
 /// Eigenvalues and eigenvectors of a symmetric matrix `A = sum_i w_i v_i v_i^T`.
 ///
@@ -49,10 +47,24 @@ impl<const P: usize> SymEigen<P> {
         }
         let mut d = [0.0; P];
         let mut e = [0.0; P];
-        if n > 0 {
+        // Trailing rows (and columns) that are exactly zero (the tool rotations under position
+        // measurements) are eigenvectors `e_k` of eigenvalue 0: decompose only the block before
+        // them. The Householder and QL steps leave such rows untouched anyway, so this only
+        // skips work (`(m / n)^3` of the cost remains).
+        let mut m = n;
+        while m > 0 && a[m - 1][..n].iter().all(|&x| x == 0.0) {
+            m -= 1;
+        }
+        if m > 0 {
             // `v` holds the symmetric input, equal to its transpose.
-            tred2(&mut v, &mut d, &mut e, n);
-            tql2(&mut v, &mut d, &mut e, n)?;
+            tred2(&mut v, &mut d, &mut e, m);
+            tql2(&mut v, &mut d, &mut e, m)?;
+        }
+        if m < n {
+            for (k, vk) in v.iter_mut().enumerate().take(n).skip(m) {
+                vk[k] = 1.0;
+            }
+            sort_ascending(&mut v, &mut d, n);
         }
         Ok(SymEigen {
             n,
@@ -90,12 +102,6 @@ impl<const P: usize> SymEigen<P> {
         }
         out
     }
-}
-
-/// Dot product of two equal-length slices.
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Householder reduction to tridiagonal form (EISPACK `tred2`), written on the transpose
@@ -196,13 +202,6 @@ fn tred2<const P: usize>(w: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], 
     e[0] = 0.0;
 }
 
-/// `sqrt(x^2 + y^2)` without `hypot`'s overflow protection (the solvers' matrices are
-/// unit-scaled, far from overflow) and at a fraction of its cost.
-#[inline(always)]
-pub(crate) fn norm2(x: f64, y: f64) -> f64 {
-    libm::sqrt(x * x + y * y)
-}
-
 /// Implicit QL on the tridiagonal `(d, e)`; `v` rows are the basis vectors, rotated along.
 /// Sorts the eigenvalues ascending (with their vectors).
 fn tql2<const P: usize>(
@@ -219,6 +218,8 @@ fn tql2<const P: usize>(
     let mut tst1: f64 = 0.0;
     let eps = f64::EPSILON;
     let mut sweeps = 0usize;
+    // The rotations of one QL sweep, applied to the rows of `v` after it (two at a time).
+    let mut rot = [(1.0, 0.0); P];
     for l in 0..n {
         tst1 = tst1.max(libm::fabs(d[l]) + libm::fabs(e[l]));
         let mut m = l;
@@ -267,14 +268,9 @@ fn tql2<const P: usize>(
                     c = p / r;
                     p = c * d[i] - s * g;
                     d[i + 1] = h + s * (c * g + s * d[i]);
-                    let (lo, hi) = v.split_at_mut(i + 1);
-                    let (vi, vi1) = (&mut lo[i], &mut hi[0]);
-                    for (a, b) in vi[..n].iter_mut().zip(vi1[..n].iter_mut()) {
-                        let h = *b;
-                        *b = s * *a + c * h;
-                        *a = c * *a - s * h;
-                    }
+                    rot[i] = (c, s);
                 }
+                rotate_rows(v, &rot, l, m, n);
                 p = -s * s2 * c3 * el1 * e[l] / dl1;
                 e[l] = s * p;
                 d[l] = c * p;
@@ -286,7 +282,54 @@ fn tql2<const P: usize>(
         d[l] += f;
         e[l] = 0.0;
     }
-    // Selection sort, ascending (n is small).
+    sort_ascending(v, d, n);
+    Ok(())
+}
+
+/// Applies the rotations `rot[k] = (c, s)`, `k = m - 1` down to `l`, to the row pairs
+/// `(k, k + 1)` of `v` (entries `..n`): `(v_k, v_k+1) <- (c v_k - s v_k+1, s v_k + c v_k+1)`.
+/// Two consecutive rotations share one pass over three rows (fewer loads and stores; the
+/// arithmetic per entry is the same as one rotation at a time).
+fn rotate_rows<const P: usize>(
+    v: &mut Square<P>,
+    rot: &[(f64, f64); P],
+    l: usize,
+    m: usize,
+    n: usize,
+) {
+    let mut i = m;
+    while i >= l + 2 {
+        let ((c1, s1), (c0, s0)) = (rot[i - 1], rot[i - 2]);
+        let (lo, hi) = v.split_at_mut(i);
+        let (lo, mid) = lo.split_at_mut(i - 1);
+        let (r0, r1, r2) = (&mut lo[i - 2], &mut mid[0], &mut hi[0]);
+        for ((a0, a1), a2) in r0[..n]
+            .iter_mut()
+            .zip(r1[..n].iter_mut())
+            .zip(r2[..n].iter_mut())
+        {
+            let h = *a2;
+            *a2 = s1 * *a1 + c1 * h;
+            let t = c1 * *a1 - s1 * h;
+            *a1 = s0 * *a0 + c0 * t;
+            *a0 = c0 * *a0 - s0 * t;
+        }
+        i -= 2;
+    }
+    if i > l {
+        let (c, s) = rot[i - 1];
+        let (lo, hi) = v.split_at_mut(i);
+        let (a, b) = (&mut lo[i - 1], &mut hi[0]);
+        for (a, b) in a[..n].iter_mut().zip(b[..n].iter_mut()) {
+            let h = *b;
+            *b = s * *a + c * h;
+            *a = c * *a - s * h;
+        }
+    }
+}
+
+/// Selection sort of the first `n` eigenvalues, ascending, with their vectors (n is small).
+fn sort_ascending<const P: usize>(v: &mut Square<P>, d: &mut [f64; P], n: usize) {
     for i in 0..n.saturating_sub(1) {
         let mut k = i;
         for j in i + 1..n {
@@ -299,10 +342,10 @@ fn tql2<const P: usize>(
             v.swap(i, k);
         }
     }
-    Ok(())
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use crate::rng::Rng;
