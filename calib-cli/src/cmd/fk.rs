@@ -1,0 +1,103 @@
+//! `calib fk`: the tool pose at given joint values.
+
+use calib::{JointKind, JointVector, Kinematics, MdhChain};
+use nalgebra::IsometryMatrix3;
+use serde_json::json;
+
+use crate::error::{CliError, Result};
+use crate::model::RobotModel;
+use crate::output::{print_json, warn};
+use crate::source::{Overrides, RobotSource};
+use crate::dispatch::with_robot;
+
+/// Arguments of `calib fk`.
+#[derive(Clone, Debug, clap::Args)]
+pub(crate) struct Args {
+    #[command(flatten)]
+    pub(crate) source: RobotSource,
+    #[command(flatten)]
+    pub(crate) overrides: Overrides,
+    /// Joint values, joint 1 first (rad, or deg with --deg; prismatic joints in mm).
+    #[arg(long, value_delimiter = ',', required = true, allow_negative_numbers = true)]
+    pub(crate) q: Vec<f64>,
+    /// Revolute joint values are in degrees.
+    #[arg(long)]
+    pub(crate) deg: bool,
+    /// Print one JSON object: `position_mm` [x, y, z], `rotation` (3x3, row-major),
+    /// `rpy_deg` [roll, pitch, yaw], `q` (rad / mm).
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// The tool pose of `model` at `q` (rad / mm).
+fn pose<const N: usize, const P: usize>(
+    model: &RobotModel,
+    q: &[f64],
+) -> Result<IsometryMatrix3<f64>> {
+    let chain = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
+    Ok(chain.pose(&JointVector::<N>::from_column_slice(q)))
+}
+
+/// The tool pose of a run-time model (dispatched to the compiled sizes).
+pub(crate) fn tool_pose(model: &RobotModel, q: &[f64]) -> Result<IsometryMatrix3<f64>> {
+    with_robot!(model, pose(model, q))
+}
+
+/// Runs `calib fk`.
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let mut model = args.source.load()?;
+    args.overrides.apply(&mut model)?;
+    if args.q.len() != model.dof() {
+        return Err(CliError::new(format!(
+            "--q: {} values given, the robot has {} joints",
+            args.q.len(),
+            model.dof()
+        )));
+    }
+    let mut q = args.q.clone();
+    for (i, (v, j)) in q.iter_mut().zip(&model.joints).enumerate() {
+        if !v.is_finite() {
+            return Err(CliError::new(format!("--q: value {} is not finite", i + 1)));
+        }
+        if args.deg && j.kind == JointKind::Revolute {
+            *v = v.to_radians();
+        }
+        if *v < j.limits[0] || *v > j.limits[1] {
+            warn(&format!(
+                "--q: joint {} ({}) value outside its limits",
+                i + 1,
+                model.joint_label(i)
+            ));
+        }
+    }
+    let t = tool_pose(&model, &q)?;
+    let p = t.translation.vector;
+    let r = t.rotation.matrix();
+    let (roll, pitch, yaw) = t.rotation.euler_angles();
+    let rpy = [roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()];
+    if args.json {
+        let rows: Vec<[f64; 3]> = (0..3).map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect();
+        return print_json(&json!({
+            "position_mm": [p.x, p.y, p.z],
+            "rotation": rows,
+            "rpy_deg": rpy,
+            "q": q,
+        }));
+    }
+    println!(
+        "robot: {} ({} joints, {} parameters)",
+        model.robot.as_deref().unwrap_or("(unnamed)"),
+        model.dof(),
+        model.param_count()
+    );
+    println!("position: x = {:.6} mm, y = {:.6} mm, z = {:.6} mm", p.x, p.y, p.z);
+    println!(
+        "rpy (Rz Ry Rx): roll = {:.6} deg, pitch = {:.6} deg, yaw = {:.6} deg",
+        rpy[0], rpy[1], rpy[2]
+    );
+    println!("rotation:");
+    for i in 0..3 {
+        println!("  {:>12.9} {:>12.9} {:>12.9}", r[(i, 0)], r[(i, 1)], r[(i, 2)]);
+    }
+    Ok(())
+}

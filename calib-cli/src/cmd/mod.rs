@@ -1,0 +1,5 @@
+//! One module per subcommand.
+
+pub(crate) mod export;
+pub(crate) mod fk;
+pub(crate) mod robots;

@@ -1,0 +1,451 @@
+//! The measurement CSV reader.
+//!
+//! A header row names the columns; joint and position columns are picked by name. The reader
+//! takes what laser-tracker exports look like in practice:
+//!
+//! - delimiter detected from the header: `;` if it has one, else a tab, else `,`;
+//! - with a `;` or tab delimiter a decimal comma is accepted (`0,365` is 0.365);
+//! - CRLF line ends, a UTF-8 byte-order mark, NUL bytes anywhere (dropped), bytes that are not
+//!   UTF-8 in columns that are not used, blank lines, and double-quoted cells;
+//! - numbers in Rust/C syntax (`-2,78E-05` with a decimal comma); NaN, infinities, empty and
+//!   non-numeric cells in a used column are errors naming file, line and column.
+//!
+//! Checks on the values: a joint value outside the model's limits is a warning (the robot was
+//! there, the limits in the file may be conservative). A row whose joint values *and* measured
+//! position repeat an earlier row exactly is an error (an export or copy mistake: it would count
+//! twice and leak between cross-validation folds); repeated joint values with a different
+//! measurement are a warning (a repeat measurement, kept).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use calib::JointKind;
+
+use crate::error::{CliError, Result};
+use crate::model::RobotModel;
+use crate::output::warn;
+
+/// Unit of revolute joint values in a CSV file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
+pub(crate) enum JointUnit {
+    /// Radians.
+    #[default]
+    Rad,
+    /// Degrees.
+    Deg,
+}
+
+/// Unit of lengths (positions, prismatic joint values) in a CSV file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
+pub(crate) enum LengthUnit {
+    /// Millimetres.
+    #[default]
+    Mm,
+    /// Metres.
+    M,
+}
+
+impl LengthUnit {
+    /// Factor to mm.
+    pub(crate) fn to_mm(self) -> f64 {
+        match self {
+            LengthUnit::Mm => 1.0,
+            LengthUnit::M => 1000.0,
+        }
+    }
+}
+
+/// How to read a measurement file (the `--joints`, `--position`, `--joint-unit`,
+/// `--length-unit` options).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub(crate) struct CsvOptions {
+    /// Joint columns, comma separated, joint 1 first. Default: the model's joint names if the
+    /// header has all of them, else `q1,q2,...`.
+    #[arg(long, value_delimiter = ',', value_name = "COLS")]
+    pub(crate) joints: Option<Vec<String>>,
+    /// Measured position columns `X,Y,Z`. Default: `x,y,z`, else
+    /// `measurement_x,measurement_y,measurement_z`.
+    #[arg(long, value_delimiter = ',', value_name = "COLS")]
+    pub(crate) position: Option<Vec<String>>,
+    /// Unit of revolute joint values in the file.
+    #[arg(long, value_enum, default_value_t = JointUnit::Rad)]
+    pub(crate) joint_unit: JointUnit,
+    /// Unit of positions and prismatic joint values in the file.
+    #[arg(long, value_enum, default_value_t = LengthUnit::Mm)]
+    pub(crate) length_unit: LengthUnit,
+}
+
+/// A CSV file split into header and cells.
+#[derive(Debug, Clone)]
+pub(crate) struct Table {
+    /// The file, for messages.
+    pub(crate) path: String,
+    /// Column names.
+    pub(crate) header: Vec<String>,
+    /// `(1-based line number, cells)` of each data row.
+    pub(crate) rows: Vec<(usize, Vec<String>)>,
+    /// The delimiter found.
+    pub(crate) delimiter: char,
+}
+
+impl Table {
+    /// Reads and splits `path`.
+    pub(crate) fn read(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| CliError::new(format!("{}: cannot read: {e}", path.display())))?;
+        Self::parse(&path.display().to_string(), &bytes)
+    }
+
+    /// Splits the bytes of a CSV file (see the module docs for what is accepted).
+    pub(crate) fn parse(name: &str, bytes: &[u8]) -> Result<Self> {
+        let cleaned: Vec<u8> = bytes.iter().copied().filter(|&b| b != 0).collect();
+        let text = String::from_utf8_lossy(&cleaned);
+        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        let mut lines = text
+            .split('\n')
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
+            .filter(|(_, l)| !l.trim().is_empty());
+        let Some((hline, hdr)) = lines.next() else {
+            return Err(CliError::new(format!("{name}: empty file (no header row)")));
+        };
+        let delimiter = if hdr.contains(';') {
+            ';'
+        } else if hdr.contains('\t') {
+            '\t'
+        } else {
+            ','
+        };
+        let header: Vec<String> = split(hdr, delimiter)
+            .into_iter()
+            .map(|s| s.trim().to_owned())
+            .collect();
+        for (k, h) in header.iter().enumerate() {
+            if let Some(j) = header[..k].iter().position(|o| o == h) {
+                return Err(CliError::new(format!(
+                    "{name}: line {hline}: columns {} and {} have the same name `{h}`",
+                    j + 1,
+                    k + 1
+                )));
+            }
+        }
+        let mut rows = Vec::new();
+        for (line, l) in lines {
+            let cells = split(l, delimiter);
+            if cells.len() != header.len() {
+                return Err(CliError::new(format!(
+                    "{name}: line {line}: {} cells, the header has {} columns",
+                    cells.len(),
+                    header.len()
+                )));
+            }
+            rows.push((line, cells));
+        }
+        Ok(Table {
+            path: name.to_owned(),
+            header,
+            rows,
+            delimiter,
+        })
+    }
+
+    /// Index of column `name`.
+    pub(crate) fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// Indices of the named columns, or an error naming the first one missing.
+    pub(crate) fn columns(&self, names: &[String], option: &str) -> Result<Vec<usize>> {
+        names
+            .iter()
+            .map(|n| {
+                self.column(n).ok_or_else(|| {
+                    CliError::new(format!(
+                        "{}: line 1: no column `{n}` (choose columns with {option}; the header has: {})",
+                        self.path,
+                        self.header.join(", ")
+                    ))
+                })
+            })
+            .collect()
+    }
+
+    /// The number in row `r`, column `c`, with the decimal comma rule of the delimiter.
+    pub(crate) fn number(&self, r: usize, c: usize) -> Result<f64> {
+        let (line, cells) = &self.rows[r];
+        let cell = cells[c].trim();
+        let at = || {
+            format!(
+                "{}: line {line}, column {} (`{}`)",
+                self.path,
+                c + 1,
+                self.header[c]
+            )
+        };
+        if cell.is_empty() {
+            return Err(CliError::new(format!("{}: empty cell", at())));
+        }
+        let owned;
+        let s = if self.delimiter != ',' && cell.contains(',') {
+            if cell.contains('.') {
+                return Err(CliError::new(format!(
+                    "{}: not a number: `{cell}` (both `,` and `.`)",
+                    at()
+                )));
+            }
+            owned = cell.replace(',', ".");
+            owned.as_str()
+        } else {
+            cell
+        };
+        // Rust's parser takes "inf" and "NaN": those are rejected below, with their own message.
+        let v: f64 = s
+            .parse()
+            .map_err(|_| CliError::new(format!("{}: not a number: `{cell}`", at())))?;
+        if v.is_nan() {
+            return Err(CliError::new(format!("{}: NaN is not a measurement", at())));
+        }
+        if !v.is_finite() {
+            return Err(CliError::new(format!("{}: infinite value `{cell}`", at())));
+        }
+        Ok(v)
+    }
+}
+
+/// Splits one line at `delim`, honouring double quotes (`""` inside quotes is one quote).
+fn split(line: &str, delim: char) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            c if c == delim && !quoted => out.push(core::mem::take(&mut cur)),
+            c => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// Joint values and measured positions, in mm and rad.
+#[derive(Debug, Clone)]
+pub(crate) struct Measurements {
+    /// The file, for messages.
+    pub(crate) path: String,
+    /// Joint values per row (rad, or mm for prismatic joints).
+    pub(crate) q: Vec<Vec<f64>>,
+    /// Measured tool position per row (mm), when position columns were read.
+    pub(crate) p: Vec<[f64; 3]>,
+    /// 1-based line number of each row.
+    pub(crate) lines: Vec<usize>,
+    /// The joint columns used.
+    pub(crate) joint_columns: Vec<usize>,
+    /// The table the values came from.
+    pub(crate) table: Table,
+}
+
+impl Measurements {
+    /// Number of rows.
+    pub(crate) fn len(&self) -> usize {
+        self.q.len()
+    }
+}
+
+fn default_joint_columns(model: &RobotModel, table: &Table) -> Vec<String> {
+    let names: Option<Vec<String>> = model.joint_names.iter().cloned().collect();
+    if let Some(names) = names {
+        if names.iter().all(|n| table.column(n).is_some()) {
+            return names;
+        }
+    }
+    (1..=model.dof()).map(|i| format!("q{i}")).collect()
+}
+
+fn default_position_columns(table: &Table) -> Vec<String> {
+    let plain: Vec<String> = ["x", "y", "z"].map(String::from).to_vec();
+    if plain.iter().all(|n| table.column(n).is_some()) {
+        plain
+    } else {
+        ["measurement_x", "measurement_y", "measurement_z"]
+            .map(String::from)
+            .to_vec()
+    }
+}
+
+/// Reads the joint columns (and the position columns when `with_position`) of `path` for
+/// `model`, converting to mm and rad, with the checks of the module docs.
+pub(crate) fn read(
+    path: &Path,
+    model: &RobotModel,
+    opts: &CsvOptions,
+    with_position: bool,
+) -> Result<Measurements> {
+    let table = Table::read(path)?;
+    from_table(table, model, opts, with_position)
+}
+
+/// [`read`] on an already split table.
+pub(crate) fn from_table(
+    table: Table,
+    model: &RobotModel,
+    opts: &CsvOptions,
+    with_position: bool,
+) -> Result<Measurements> {
+    let jnames = opts
+        .joints
+        .clone()
+        .unwrap_or_else(|| default_joint_columns(model, &table));
+    if jnames.len() != model.dof() {
+        return Err(CliError::new(format!(
+            "--joints names {} columns, the model has {} joints",
+            jnames.len(),
+            model.dof()
+        )));
+    }
+    let jcols = table.columns(&jnames, "--joints")?;
+    let pcols = if with_position {
+        let pnames = opts
+            .position
+            .clone()
+            .unwrap_or_else(|| default_position_columns(&table));
+        if pnames.len() != 3 {
+            return Err(CliError::new(format!(
+                "--position needs 3 columns (x, y, z), got {}",
+                pnames.len()
+            )));
+        }
+        table.columns(&pnames, "--position")?
+    } else {
+        Vec::new()
+    };
+    let ang = match opts.joint_unit {
+        JointUnit::Rad => 1.0,
+        JointUnit::Deg => 1f64.to_radians(),
+    };
+    let len = opts.length_unit.to_mm();
+    let mut q = Vec::with_capacity(table.rows.len());
+    let mut p = Vec::with_capacity(table.rows.len());
+    let mut lines = Vec::with_capacity(table.rows.len());
+    let mut outside = (0usize, None::<String>);
+    for r in 0..table.rows.len() {
+        let line = table.rows[r].0;
+        let mut qr = Vec::with_capacity(jcols.len());
+        for (j, &c) in jcols.iter().enumerate() {
+            let joint = &model.joints[j];
+            let scale = if joint.kind == JointKind::Prismatic {
+                len
+            } else {
+                ang
+            };
+            let v = table.number(r, c)? * scale;
+            if (v < joint.limits[0] - 1e-9 || v > joint.limits[1] + 1e-9) && outside.1.is_none()
+            {
+                outside.1 = Some(format!(
+                    "{}: line {line}, column {} (`{}`): joint {} value outside its limits",
+                    table.path,
+                    c + 1,
+                    table.header[c],
+                    j + 1
+                ));
+            }
+            if v < joint.limits[0] - 1e-9 || v > joint.limits[1] + 1e-9 {
+                outside.0 += 1;
+            }
+            qr.push(v);
+        }
+        if with_position {
+            let mut pr = [0.0; 3];
+            for (k, &c) in pcols.iter().enumerate() {
+                pr[k] = table.number(r, c)? * len;
+            }
+            p.push(pr);
+        }
+        q.push(qr);
+        lines.push(line);
+    }
+    if table.rows.is_empty() {
+        return Err(CliError::new(format!("{}: no data rows", table.path)));
+    }
+    if let (n, Some(first)) = outside {
+        warn(&format!(
+            "{first} ({n} value(s) outside the joint limits in this file)"
+        ));
+    }
+    check_duplicates(&table.path, &q, &p, &lines)?;
+    Ok(Measurements {
+        path: table.path.clone(),
+        q,
+        p,
+        lines,
+        joint_columns: jcols,
+        table,
+    })
+}
+
+fn check_duplicates(path: &str, q: &[Vec<f64>], p: &[[f64; 3]], lines: &[usize]) -> Result<()> {
+    let key = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+    let mut seen: HashMap<Vec<u64>, usize> = HashMap::new();
+    let mut repeats = (0usize, None::<String>);
+    for r in 0..q.len() {
+        if let Some(&first) = seen.get(&key(&q[r])) {
+            if p.is_empty() || p[first] == p[r] {
+                return Err(CliError::new(format!(
+                    "{path}: line {}: duplicate of line {} (same joint values{}); remove one",
+                    lines[r],
+                    lines[first],
+                    if p.is_empty() { "" } else { " and position" }
+                )));
+            }
+            repeats.0 += 1;
+            if repeats.1.is_none() {
+                repeats.1 = Some(format!(
+                    "{path}: line {}: same joint values as line {}, another measurement (kept)",
+                    lines[r], lines[first]
+                ));
+            }
+        } else {
+            seen.insert(key(&q[r]), r);
+        }
+    }
+    if let (n, Some(first)) = repeats {
+        warn(&format!("{first} ({n} repeated configuration(s))"));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splits_semicolon_decimal_comma_crlf_nul() {
+        let t = Table::parse(
+            "t.csv",
+            b"\xef\xbb\xbfa;b\0;c\r\n1,5;-2,78E-05;x\r\n\r\n3;\"4,0\";y\r\n",
+        )
+        .unwrap();
+        assert_eq!(t.header, ["a", "b", "c"]);
+        assert_eq!(t.delimiter, ';');
+        assert_eq!(t.rows.len(), 2);
+        assert_eq!(t.number(0, 0).unwrap(), 1.5);
+        assert_eq!(t.number(0, 1).unwrap(), -2.78e-5);
+        assert_eq!(t.number(1, 1).unwrap(), 4.0);
+        assert_eq!(t.rows[1].0, 4);
+        let e = t.number(0, 2).unwrap_err().to_string();
+        assert_eq!(e, "t.csv: line 2, column 3 (`c`): not a number: `x`");
+    }
+
+    #[test]
+    fn rejects_nan_and_ragged_rows() {
+        let t = Table::parse("t.csv", b"a,b\n1,NaN\n").unwrap();
+        assert!(t.number(0, 1).unwrap_err().to_string().contains("NaN"));
+        let e = Table::parse("t.csv", b"a,b\n1,2,3\n").unwrap_err();
+        assert!(e.to_string().contains("line 2"), "{e}");
+    }
+}

@@ -1,0 +1,80 @@
+//! # `calib`: the command line of the calib workspace
+//!
+//! See `calib-cli/README.md` for the commands, the file formats and a worked example.
+//!
+//! ## JSON output
+//!
+//! Every command that prints results accepts `--json`; it then prints exactly one JSON object
+//! on stdout (warnings still go to stderr). Lengths are in mm, angles as the key says.
+//!
+//! | command | keys |
+//! |---|---|
+//! | `robots` | `robots`: list of `{name, dof, parameters, description}` |
+//! | `fk` | `position_mm` `[x, y, z]`; `rotation` 3x3 row-major; `rpy_deg` `[roll, pitch, yaw]` (`Rz Ry Rx`); `q` (rad, mm for prismatic joints) |
+//! | `export` | `written`: list of the paths written |
+//!
+//! ## Exit codes
+//!
+//! `0` success, `1` an error (one line on stderr: `error: FILE: line L, column C (...): what`),
+//! `2` a usage error (from the argument parser).
+
+mod cmd;
+mod data;
+mod dispatch;
+mod error;
+mod model;
+mod output;
+mod registry;
+mod source;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Robot kinematic calibration: MDH + beta models, identification, redundancy, compensation.
+#[derive(Debug, Parser)]
+#[command(name = "calib", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List the predefined robots.
+    Robots(cmd::robots::Args),
+    /// Tool pose at given joint values.
+    Fk(cmd::fk::Args),
+    /// Write a model as an MDH file (TOML/JSON) or as a URDF.
+    Export(cmd::export::Args),
+}
+
+fn run(cli: Cli) -> error::Result<()> {
+    match cli.command {
+        Command::Robots(a) => cmd::robots::run(&a),
+        Command::Fk(a) => cmd::fk::run(&a),
+        Command::Export(a) => cmd::export::run(&a),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_valid() {
+        Cli::command().debug_assert();
+    }
+}

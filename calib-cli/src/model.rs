@@ -1,0 +1,632 @@
+//! The robot as the command line knows it at run time, and the MDH model file (TOML or JSON).
+//!
+//! The library's models have their sizes in the type (`MdhModel<N>`, `MdhChain<N, P>`); here the
+//! joint count is only known once a file is read, so [`RobotModel`] keeps the rows in a `Vec` and
+//! [`RobotModel::fixed`] turns it into the library's `MdhModel<N>` at the dispatch point
+//! (`crate::dispatch`).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use calib::{BetaPlacement, JointKind, MdhJoint, MdhModel, Pose6};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{CliError, Result};
+use crate::output;
+
+/// A robot known at run time: MDH rows, tool, optional base, names, and what identification
+/// wrote about it.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct RobotModel {
+    /// Registry name or free text (`robot` key of the model file).
+    pub(crate) robot: Option<String>,
+    /// MDH rows, joint 1 first (mm, rad).
+    pub(crate) joints: Vec<MdhJoint>,
+    /// Joint names (URDF names when known), one per joint.
+    pub(crate) joint_names: Vec<Option<String>>,
+    /// Child link names (URDF names when known), one per joint.
+    pub(crate) link_names: Vec<Option<String>>,
+    /// Name of the base link (URDF), if known.
+    pub(crate) base_link: Option<String>,
+    /// Name of the tool link (URDF), if known.
+    pub(crate) tool_link: Option<String>,
+    /// Flange to tool point.
+    pub(crate) tool: Pose6,
+    /// Measurement frame to robot base.
+    pub(crate) base: Option<Pose6>,
+    /// Where beta enters the link transform.
+    pub(crate) beta_placement: BetaPlacement,
+    /// Sections written by `calib identify` (kept verbatim on read-back).
+    pub(crate) identification: Option<IdentificationSection>,
+    /// The nominal model the calibration started from (written by `calib identify`).
+    pub(crate) nominal: Option<Box<RobotModel>>,
+}
+
+impl RobotModel {
+    /// A run-time model from a library model.
+    pub(crate) fn from_fixed<const N: usize>(robot: Option<&str>, m: &MdhModel<N>) -> Self {
+        RobotModel {
+            robot: robot.map(str::to_owned),
+            joints: m.joints.to_vec(),
+            joint_names: vec![None; N],
+            link_names: vec![None; N],
+            base_link: None,
+            tool_link: None,
+            tool: m.tool,
+            base: m.base,
+            beta_placement: m.beta_placement,
+            identification: None,
+            nominal: None,
+        }
+    }
+
+    /// Number of joints.
+    pub(crate) fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Length of the parameter vector: `4 N + betas + 6 (+ 6 with a base)`.
+    pub(crate) fn param_count(&self) -> usize {
+        self.joints.iter().map(MdhJoint::param_count).sum::<usize>()
+            + 6
+            + if self.base.is_some() { 6 } else { 0 }
+    }
+
+    /// The library model with `N` joints; fails if this model has another joint count.
+    pub(crate) fn fixed<const N: usize>(&self) -> Result<MdhModel<N>> {
+        let joints: [MdhJoint; N] = self.joints.as_slice().try_into().map_err(|_| {
+            CliError::new(format!(
+                "internal: model has {} joints, dispatch asked for {N}",
+                self.joints.len()
+            ))
+        })?;
+        Ok(MdhModel {
+            joints,
+            tool: self.tool,
+            base: self.base,
+            beta_placement: self.beta_placement,
+        })
+    }
+
+    /// Takes the values (not the names or reports) of a library model of the same structure.
+    pub(crate) fn set_values<const N: usize>(&mut self, m: &MdhModel<N>) {
+        self.joints = m.joints.to_vec();
+        self.tool = m.tool;
+        self.base = m.base;
+        self.beta_placement = m.beta_placement;
+    }
+
+    /// A display name for joint `i` (0-based): its name or `joint{i+1}`.
+    pub(crate) fn joint_label(&self, i: usize) -> String {
+        self.joint_names
+            .get(i)
+            .cloned()
+            .flatten()
+            .unwrap_or_else(|| format!("joint{}", i + 1))
+    }
+
+    /// Whether two models describe the same robot structure (joint count and kinds, which
+    /// joints have beta, base on or off), so that one may stand for the other's calibration.
+    pub(crate) fn same_structure(&self, other: &RobotModel) -> bool {
+        self.joints.len() == other.joints.len()
+            && self
+                .joints
+                .iter()
+                .zip(&other.joints)
+                .all(|(a, b)| a.kind == b.kind && a.beta.is_some() == b.beta.is_some())
+    }
+
+    /// Reads a model file (`.json`: JSON, anything else: TOML) and validates every entry.
+    pub(crate) fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CliError::new(format!("{}: cannot read: {e}", path.display())))?;
+        let file: ModelFile = if is_json(path) {
+            serde_json::from_str(&text).map_err(|e| {
+                CliError::new(format!(
+                    "{}:{}:{}: {}",
+                    path.display(),
+                    e.line(),
+                    e.column(),
+                    strip_position(&e.to_string())
+                ))
+            })?
+        } else {
+            toml::from_str(&text).map_err(|e| {
+                let (line, col) = e
+                    .span()
+                    .map(|s| line_col(&text, s.start))
+                    .unwrap_or((0, 0));
+                CliError::new(format!(
+                    "{}:{line}:{col}: {}",
+                    path.display(),
+                    e.message().trim().replace('\n', " ")
+                ))
+            })?
+        };
+        file.into_model()
+            .map_err(|e| CliError::new(format!("{}: {e}", path.display())))
+    }
+
+    /// Writes this model as TOML, or JSON when `path` ends in `.json`, atomically.
+    pub(crate) fn save(&self, path: &Path) -> Result<()> {
+        let file = ModelFile::from_model(self);
+        let text = if is_json(path) {
+            let mut s = serde_json::to_string_pretty(&file)
+                .map_err(|e| CliError::new(format!("{}: cannot encode: {e}", path.display())))?;
+            s.push('\n');
+            s
+        } else {
+            let body = toml::to_string(&file)
+                .map_err(|e| CliError::new(format!("{}: cannot encode: {e}", path.display())))?;
+            format!("{TOML_HEADER}{body}")
+        };
+        output::write_atomic(path, text.as_bytes())
+    }
+}
+
+const TOML_HEADER: &str = "\
+# calib MDH model. Lengths in mm, angles in deg (see [units]).
+# Per joint i: a = a_(i-1), d = d_i, alpha = alpha_(i-1), theta = theta_i (offset added to q_i),
+# beta = Hayati's beta_i (only on joints that have one), limits on q_i (deg, or mm if prismatic).
+# Link transform: paper: Rx(alpha) Tx(a) Rz(theta + q) Tz(d) Ry(beta);
+#                 hayati: Rx(alpha) Tx(a) Ry(beta) Rz(theta + q) Tz(d).
+# tool: flange to tool point, base: measurement frame to robot base, both Trans(xyz) Rz Ry Rx (rpy).
+";
+
+fn is_json(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+}
+
+/// serde_json appends " at line L column C"; the caller puts the position in front instead.
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(k) => msg[..k].to_owned(),
+        None => msg.to_owned(),
+    }
+}
+
+/// 1-based line and column of byte `offset` in `text`.
+pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text.as_bytes()[..offset];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let col = offset - before.iter().rposition(|&b| b == b'\n').map_or(0, |k| k + 1) + 1;
+    (line, col)
+}
+
+/// The format marker of a model file.
+pub(crate) const FORMAT: &str = "calib-mdh";
+
+/// The model file as written on disk (TOML tables / JSON objects with the same keys).
+#[derive(Serialize, Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ModelFile {
+    /// Always `"calib-mdh"`.
+    format: String,
+    /// Format version, 1.
+    version: u32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    robot: Option<String>,
+    /// `paper` or `hayati`.
+    beta_placement: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    base_link: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    tool_link: Option<String>,
+    units: Units,
+    #[serde(rename = "joint")]
+    joints: Vec<JointRow>,
+    tool: PoseRow,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    base: Option<PoseRow>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    identification: Option<IdentificationSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    nominal: Option<NominalSection>,
+}
+
+#[derive(Serialize, Deserialize, Debug, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct Units {
+    /// `mm` or `m`.
+    length: LengthUnit,
+    /// `deg` or `rad`.
+    angle: AngleUnit,
+}
+
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum LengthUnit {
+    Mm,
+    M,
+}
+
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum AngleUnit {
+    Deg,
+    Rad,
+}
+
+impl Units {
+    const WRITTEN: Units = Units {
+        length: LengthUnit::Mm,
+        angle: AngleUnit::Deg,
+    };
+    /// Factor from the file's length unit to mm.
+    fn len(self) -> f64 {
+        match self.length {
+            LengthUnit::Mm => 1.0,
+            LengthUnit::M => 1000.0,
+        }
+    }
+    /// Factor from the file's angle unit to rad.
+    fn ang(self) -> f64 {
+        match self.angle {
+            AngleUnit::Deg => 1f64.to_radians(),
+            AngleUnit::Rad => 1.0,
+        }
+    }
+}
+
+/// A joint limit: a number, or `"inf"` / `"-inf"` for an unlimited joint (JSON has no infinity).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+enum Limit {
+    Num(f64),
+    Text(String),
+}
+
+impl Limit {
+    fn from_f64(v: f64) -> Self {
+        if v.is_finite() {
+            Limit::Num(v)
+        } else if v > 0.0 {
+            Limit::Text("inf".into())
+        } else {
+            Limit::Text("-inf".into())
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct JointRow {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    link: Option<String>,
+    /// `revolute` or `prismatic`.
+    #[serde(rename = "type")]
+    kind: String,
+    a: f64,
+    d: f64,
+    alpha: f64,
+    theta: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    beta: Option<f64>,
+    limits: [Limit; 2],
+}
+
+#[derive(Serialize, Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct PoseRow {
+    xyz: [f64; 3],
+    rpy: [f64; 3],
+}
+
+#[derive(Serialize, Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct NominalSection {
+    beta_placement: String,
+    #[serde(rename = "joint")]
+    joints: Vec<JointRow>,
+    tool: PoseRow,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    base: Option<PoseRow>,
+}
+
+/// What `calib identify` found, written into the model file beside the calibrated table.
+/// Values are in the file's units (mm, deg).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct IdentificationSection {
+    /// `ls` or `ridge-cv`.
+    pub(crate) method: String,
+    /// Measurement file the model was identified from.
+    pub(crate) data: String,
+    /// Poses used for training.
+    pub(crate) train_poses: usize,
+    /// Gauss-Newton iterations.
+    pub(crate) iterations: usize,
+    /// Training RMS of the Euclidean position error (mm).
+    pub(crate) train_rms_mm: f64,
+    /// Seed of the training subset (when `--train` picked one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) seed: Option<u64>,
+    /// Standard error of each estimated parameter (mm or deg), by name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub(crate) standard_errors: BTreeMap<String, f64>,
+    /// Redundancy analysis of the nominal model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) redundancy: Option<RedundancySection>,
+    /// Cross-validation report (ridge only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) cv: Option<CvSection>,
+}
+
+/// The redundancy report as stored in a model file.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RedundancySection {
+    /// Number of parameters.
+    pub(crate) parameters: usize,
+    /// Numerical rank.
+    pub(crate) rank: usize,
+    /// Identifiable (kept) parameter names.
+    pub(crate) identifiable: Vec<String>,
+    /// Redundant parameter names.
+    pub(crate) redundant: Vec<String>,
+}
+
+/// The cross-validation report as stored in a model file.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct CvSection {
+    /// Folds.
+    pub(crate) folds: usize,
+    /// Lambda chosen at each iteration.
+    pub(crate) lambda_per_iteration: Vec<f64>,
+    /// Lambda grid of the last iteration.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) lambdas: Vec<f64>,
+    /// CV error (mm, RMS over held-out poses) for each lambda of the last iteration.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) cv_rms_mm: Vec<f64>,
+}
+
+fn placement_name(p: BetaPlacement) -> &'static str {
+    match p {
+        BetaPlacement::Paper => "paper",
+        BetaPlacement::Hayati => "hayati",
+    }
+}
+
+/// Parses `paper` / `hayati`.
+pub(crate) fn parse_placement(s: &str) -> Option<BetaPlacement> {
+    match s {
+        "paper" => Some(BetaPlacement::Paper),
+        "hayati" => Some(BetaPlacement::Hayati),
+        _ => None,
+    }
+}
+
+fn pose_row(p: &Pose6) -> PoseRow {
+    PoseRow {
+        xyz: p.xyz,
+        rpy: p.rpy.map(f64::to_degrees),
+    }
+}
+
+fn joint_rows(m: &RobotModel) -> Vec<JointRow> {
+    m.joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let prismatic = j.kind == JointKind::Prismatic;
+            let lim = |v: f64| {
+                Limit::from_f64(if prismatic { v } else { v.to_degrees() })
+            };
+            JointRow {
+                name: m.joint_names.get(i).cloned().flatten(),
+                link: m.link_names.get(i).cloned().flatten(),
+                kind: if prismatic { "prismatic" } else { "revolute" }.into(),
+                a: j.a,
+                d: j.d,
+                alpha: j.alpha.to_degrees(),
+                theta: j.theta.to_degrees(),
+                beta: j.beta.map(f64::to_degrees),
+                limits: [lim(j.limits[0]), lim(j.limits[1])],
+            }
+        })
+        .collect()
+}
+
+impl ModelFile {
+    fn from_model(m: &RobotModel) -> Self {
+        ModelFile {
+            format: FORMAT.into(),
+            version: 1,
+            robot: m.robot.clone(),
+            beta_placement: placement_name(m.beta_placement).into(),
+            base_link: m.base_link.clone(),
+            tool_link: m.tool_link.clone(),
+            units: Units::WRITTEN,
+            joints: joint_rows(m),
+            tool: pose_row(&m.tool),
+            base: m.base.as_ref().map(pose_row),
+            identification: m.identification.clone(),
+            nominal: m.nominal.as_ref().map(|n| NominalSection {
+                beta_placement: placement_name(n.beta_placement).into(),
+                joints: joint_rows(n),
+                tool: pose_row(&n.tool),
+                base: n.base.as_ref().map(pose_row),
+            }),
+        }
+    }
+
+    fn into_model(self) -> std::result::Result<RobotModel, String> {
+        if self.format != FORMAT {
+            return Err(format!(
+                "key `format`: expected \"{FORMAT}\", found \"{}\"",
+                self.format
+            ));
+        }
+        if self.version != 1 {
+            return Err(format!(
+                "key `version`: this calib reads version 1, found {}",
+                self.version
+            ));
+        }
+        let units = self.units;
+        let nominal = match &self.nominal {
+            Some(n) => {
+                let (joints, names, links) = convert_joints(&n.joints, units, "nominal.joint")?;
+                let mut m = RobotModel {
+                    robot: self.robot.clone(),
+                    joints,
+                    joint_names: names,
+                    link_names: links,
+                    base_link: self.base_link.clone(),
+                    tool_link: self.tool_link.clone(),
+                    tool: convert_pose(&n.tool, units, "nominal.tool")?,
+                    base: n
+                        .base
+                        .as_ref()
+                        .map(|b| convert_pose(b, units, "nominal.base"))
+                        .transpose()?,
+                    beta_placement: convert_placement(&n.beta_placement, "nominal.beta_placement")?,
+                    identification: None,
+                    nominal: None,
+                };
+                if m.joints.is_empty() {
+                    return Err("[nominal]: no [[nominal.joint]] rows".into());
+                }
+                m.robot = self.robot.clone();
+                Some(Box::new(m))
+            }
+            None => None,
+        };
+        let (joints, names, links) = convert_joints(&self.joints, units, "joint")?;
+        if joints.is_empty() {
+            return Err("no [[joint]] rows".into());
+        }
+        let model = RobotModel {
+            robot: self.robot,
+            joints,
+            joint_names: names,
+            link_names: links,
+            base_link: self.base_link,
+            tool_link: self.tool_link,
+            tool: convert_pose(&self.tool, units, "tool")?,
+            base: self
+                .base
+                .as_ref()
+                .map(|b| convert_pose(b, units, "base"))
+                .transpose()?,
+            beta_placement: convert_placement(&self.beta_placement, "beta_placement")?,
+            identification: self.identification,
+            nominal,
+        };
+        if let Some(n) = &model.nominal {
+            if !model.same_structure(n) || model.base.is_some() != n.base.is_some() {
+                return Err(
+                    "[nominal] has another structure than the [[joint]] table (joint count, kinds, beta or base)"
+                        .into(),
+                );
+            }
+        }
+        Ok(model)
+    }
+}
+
+fn convert_placement(s: &str, key: &str) -> std::result::Result<BetaPlacement, String> {
+    parse_placement(s).ok_or_else(|| {
+        format!("key `{key}`: expected \"paper\" or \"hayati\", found \"{s}\"")
+    })
+}
+
+fn check_finite(v: f64, at: &str) -> std::result::Result<f64, String> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{at}: must be a finite number, found {v}"))
+    }
+}
+
+type Joints = (Vec<MdhJoint>, Vec<Option<String>>, Vec<Option<String>>);
+
+fn convert_joints(
+    rows: &[JointRow],
+    units: Units,
+    table: &str,
+) -> std::result::Result<Joints, String> {
+    let mut joints = Vec::with_capacity(rows.len());
+    let mut names = Vec::with_capacity(rows.len());
+    let mut links = Vec::with_capacity(rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        let row = i + 1;
+        let at = |key: &str| match &r.name {
+            Some(n) => format!("[[{table}]] row {row} (`{n}`), key `{key}`"),
+            None => format!("[[{table}]] row {row}, key `{key}`"),
+        };
+        let kind = match r.kind.as_str() {
+            "revolute" => JointKind::Revolute,
+            "prismatic" => JointKind::Prismatic,
+            other => {
+                return Err(format!(
+                    "{}: expected \"revolute\" or \"prismatic\", found \"{other}\"",
+                    at("type")
+                ))
+            }
+        };
+        let (l, g) = (units.len(), units.ang());
+        let a = check_finite(r.a, &at("a"))? * l;
+        let d = check_finite(r.d, &at("d"))? * l;
+        let alpha = check_finite(r.alpha, &at("alpha"))? * g;
+        let theta = check_finite(r.theta, &at("theta"))? * g;
+        let beta = r
+            .beta
+            .map(|b| check_finite(b, &at("beta")).map(|b| b * g))
+            .transpose()?;
+        let lim_scale = if kind == JointKind::Prismatic { l } else { g };
+        let mut limits = [0.0; 2];
+        for (k, lim) in r.limits.iter().enumerate() {
+            let v = match lim {
+                Limit::Num(v) if !v.is_nan() => *v,
+                Limit::Text(s) if s == "inf" => f64::INFINITY,
+                Limit::Text(s) if s == "-inf" => f64::NEG_INFINITY,
+                Limit::Num(v) => {
+                    return Err(format!("{}[{k}]: must be a number, found {v}", at("limits")))
+                }
+                Limit::Text(s) => {
+                    return Err(format!(
+                        "{}[{k}]: must be a number, \"inf\" or \"-inf\", found \"{s}\"",
+                        at("limits")
+                    ))
+                }
+            };
+            limits[k] = v * lim_scale;
+        }
+        if limits[0] > limits[1] {
+            return Err(format!(
+                "{}: lower limit {} is above upper limit {}",
+                at("limits"),
+                limits[0] / lim_scale,
+                limits[1] / lim_scale
+            ));
+        }
+        joints.push(MdhJoint {
+            kind,
+            a,
+            d,
+            alpha,
+            theta,
+            beta,
+            limits,
+        });
+        names.push(r.name.clone());
+        links.push(r.link.clone());
+    }
+    Ok((joints, names, links))
+}
+
+fn convert_pose(p: &PoseRow, units: Units, table: &str) -> std::result::Result<Pose6, String> {
+    let mut out = Pose6::default();
+    for k in 0..3 {
+        out.xyz[k] = check_finite(p.xyz[k], &format!("[{table}] key `xyz`[{k}]"))? * units.len();
+        out.rpy[k] = check_finite(p.rpy[k], &format!("[{table}] key `rpy`[{k}]"))? * units.ang();
+    }
+    Ok(out)
+}
