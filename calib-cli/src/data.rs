@@ -242,12 +242,6 @@ pub(crate) struct Measurements {
     pub(crate) q: Vec<Vec<f64>>,
     /// Measured tool position per row (mm), when position columns were read.
     pub(crate) p: Vec<[f64; 3]>,
-    /// 1-based line number of each row.
-    pub(crate) lines: Vec<usize>,
-    /// The joint columns used.
-    pub(crate) joint_columns: Vec<usize>,
-    /// The table the values came from.
-    pub(crate) table: Table,
 }
 
 impl Measurements {
@@ -344,8 +338,7 @@ pub(crate) fn from_table(
                 ang
             };
             let v = table.number(r, c)? * scale;
-            if (v < joint.limits[0] - 1e-9 || v > joint.limits[1] + 1e-9) && outside.1.is_none()
-            {
+            if (v < joint.limits[0] - 1e-9 || v > joint.limits[1] + 1e-9) && outside.1.is_none() {
                 outside.1 = Some(format!(
                     "{}: line {line}, column {} (`{}`): joint {} value outside its limits",
                     table.path,
@@ -382,9 +375,6 @@ pub(crate) fn from_table(
         path: table.path.clone(),
         q,
         p,
-        lines,
-        joint_columns: jcols,
-        table,
     })
 }
 

@@ -4,7 +4,7 @@
 //! `P = 4 N + betas + 6 (+ 6 with a base)` in their types, but the command line reads the robot
 //! from a file. Every command is therefore written once as a generic function
 //! `fn cmd<const N: usize, const P: usize>(model: &RobotModel, ...) -> Result<T>` and called
-//! through [`with_robot!`](crate::with_robot), which matches `(N, P)` of the model against the
+//! through [`with_robot!`](crate::dispatch::with_robot), which matches `(N, P)` of the model against the
 //! supported combinations and calls the right instance.
 //!
 //! Supported: `N` in `1..=7`, `P` in `4 N + 6 ..= 5 N + 12` (every beta count `0..=N`, with or

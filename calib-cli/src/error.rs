@@ -20,7 +20,7 @@ impl fmt::Display for CliError {
     }
 }
 
-impl std::error::Error for CliError {}
+impl core::error::Error for CliError {}
 
 impl From<calib::Error> for CliError {
     fn from(e: calib::Error) -> Self {

@@ -11,6 +11,7 @@
 //! |---|---|
 //! | `robots` | `robots`: list of `{name, dof, parameters, description}` |
 //! | `fk` | `position_mm` `[x, y, z]`; `rotation` 3x3 row-major; `rpy_deg` `[roll, pitch, yaw]` (`Rz Ry Rx`); `q` (rad, mm for prismatic joints) |
+//! | `evaluate` | `n`, `rms_mm`, `mean_mm`, `max_mm` (Euclidean error), `axes.{x,y,z}.{mean_abs_mm,max_abs_mm}`; `before`: same keys for the nominal model, or `null` |
 //! | `export` | `written`: list of the paths written |
 //!
 //! ## Exit codes
@@ -45,6 +46,8 @@ enum Command {
     Robots(cmd::robots::Args),
     /// Tool pose at given joint values.
     Fk(cmd::fk::Args),
+    /// Position errors of a calibrated model on measurements (and of the nominal model).
+    Evaluate(cmd::evaluate::Args),
     /// Write a model as an MDH file (TOML/JSON) or as a URDF.
     Export(cmd::export::Args),
 }
@@ -53,6 +56,7 @@ fn run(cli: Cli) -> error::Result<()> {
     match cli.command {
         Command::Robots(a) => cmd::robots::run(&a),
         Command::Fk(a) => cmd::fk::run(&a),
+        Command::Evaluate(a) => cmd::evaluate::run(&a),
         Command::Export(a) => cmd::export::run(&a),
     }
 }

@@ -12,7 +12,6 @@ use calib::{BetaPlacement, JointKind, MdhJoint, MdhModel, Pose6};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CliError, Result};
-use crate::output;
 
 /// A robot known at run time: MDH rows, tool, optional base, names, and what identification
 /// wrote about it.
@@ -88,14 +87,6 @@ impl RobotModel {
         })
     }
 
-    /// Takes the values (not the names or reports) of a library model of the same structure.
-    pub(crate) fn set_values<const N: usize>(&mut self, m: &MdhModel<N>) {
-        self.joints = m.joints.to_vec();
-        self.tool = m.tool;
-        self.base = m.base;
-        self.beta_placement = m.beta_placement;
-    }
-
     /// A display name for joint `i` (0-based): its name or `joint{i+1}`.
     pub(crate) fn joint_label(&self, i: usize) -> String {
         self.joint_names
@@ -132,10 +123,7 @@ impl RobotModel {
             })?
         } else {
             toml::from_str(&text).map_err(|e| {
-                let (line, col) = e
-                    .span()
-                    .map(|s| line_col(&text, s.start))
-                    .unwrap_or((0, 0));
+                let (line, col) = e.span().map(|s| line_col(&text, s.start)).unwrap_or((0, 0));
                 CliError::new(format!(
                     "{}:{line}:{col}: {}",
                     path.display(),
@@ -147,8 +135,8 @@ impl RobotModel {
             .map_err(|e| CliError::new(format!("{}: {e}", path.display())))
     }
 
-    /// Writes this model as TOML, or JSON when `path` ends in `.json`, atomically.
-    pub(crate) fn save(&self, path: &Path) -> Result<()> {
+    /// The text of this model's file: TOML, or JSON when `path` ends in `.json`.
+    pub(crate) fn encode(&self, path: &Path) -> Result<String> {
         let file = ModelFile::from_model(self);
         let text = if is_json(path) {
             let mut s = serde_json::to_string_pretty(&file)
@@ -160,7 +148,7 @@ impl RobotModel {
                 .map_err(|e| CliError::new(format!("{}: cannot encode: {e}", path.display())))?;
             format!("{TOML_HEADER}{body}")
         };
-        output::write_atomic(path, text.as_bytes())
+        Ok(text)
     }
 }
 
@@ -191,7 +179,12 @@ pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     let before = &text.as_bytes()[..offset];
     let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-    let col = offset - before.iter().rposition(|&b| b == b'\n').map_or(0, |k| k + 1) + 1;
+    let col = offset
+        - before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |k| k + 1)
+        + 1;
     (line, col)
 }
 
@@ -415,9 +408,7 @@ fn joint_rows(m: &RobotModel) -> Vec<JointRow> {
         .enumerate()
         .map(|(i, j)| {
             let prismatic = j.kind == JointKind::Prismatic;
-            let lim = |v: f64| {
-                Limit::from_f64(if prismatic { v } else { v.to_degrees() })
-            };
+            let lim = |v: f64| Limit::from_f64(if prismatic { v } else { v.to_degrees() });
             JointRow {
                 name: m.joint_names.get(i).cloned().flatten(),
                 link: m.link_names.get(i).cloned().flatten(),
@@ -456,7 +447,7 @@ impl ModelFile {
         }
     }
 
-    fn into_model(self) -> std::result::Result<RobotModel, String> {
+    fn into_model(self) -> core::result::Result<RobotModel, String> {
         if self.format != FORMAT {
             return Err(format!(
                 "key `format`: expected \"{FORMAT}\", found \"{}\"",
@@ -531,13 +522,12 @@ impl ModelFile {
     }
 }
 
-fn convert_placement(s: &str, key: &str) -> std::result::Result<BetaPlacement, String> {
-    parse_placement(s).ok_or_else(|| {
-        format!("key `{key}`: expected \"paper\" or \"hayati\", found \"{s}\"")
-    })
+fn convert_placement(s: &str, key: &str) -> core::result::Result<BetaPlacement, String> {
+    parse_placement(s)
+        .ok_or_else(|| format!("key `{key}`: expected \"paper\" or \"hayati\", found \"{s}\""))
 }
 
-fn check_finite(v: f64, at: &str) -> std::result::Result<f64, String> {
+fn check_finite(v: f64, at: &str) -> core::result::Result<f64, String> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -551,7 +541,7 @@ fn convert_joints(
     rows: &[JointRow],
     units: Units,
     table: &str,
-) -> std::result::Result<Joints, String> {
+) -> core::result::Result<Joints, String> {
     let mut joints = Vec::with_capacity(rows.len());
     let mut names = Vec::with_capacity(rows.len());
     let mut links = Vec::with_capacity(rows.len());
@@ -588,7 +578,10 @@ fn convert_joints(
                 Limit::Text(s) if s == "inf" => f64::INFINITY,
                 Limit::Text(s) if s == "-inf" => f64::NEG_INFINITY,
                 Limit::Num(v) => {
-                    return Err(format!("{}[{k}]: must be a number, found {v}", at("limits")))
+                    return Err(format!(
+                        "{}[{k}]: must be a number, found {v}",
+                        at("limits")
+                    ))
                 }
                 Limit::Text(s) => {
                     return Err(format!(
@@ -622,7 +615,7 @@ fn convert_joints(
     Ok((joints, names, links))
 }
 
-fn convert_pose(p: &PoseRow, units: Units, table: &str) -> std::result::Result<Pose6, String> {
+fn convert_pose(p: &PoseRow, units: Units, table: &str) -> core::result::Result<Pose6, String> {
     let mut out = Pose6::default();
     for k in 0..3 {
         out.xyz[k] = check_finite(p.xyz[k], &format!("[{table}] key `xyz`[{k}]"))? * units.len();

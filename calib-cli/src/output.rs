@@ -5,9 +5,27 @@ use std::path::Path;
 
 use crate::error::{CliError, Result};
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so
-/// that `path` is either the complete new content or untouched (never a partial file).
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+/// Writes several files all or nothing, each through a temporary file in its own directory
+/// and a rename, so that no output is ever a partial file: every temporary file is created and
+/// written first, and only when all succeeded are they renamed into place.
+pub(crate) fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    let mut ready = Vec::with_capacity(files.len());
+    for &(path, bytes) in files {
+        ready.push((path, prepare(path, bytes)?));
+    }
+    for (path, tmp) in ready {
+        tmp.persist(path).map_err(|e| {
+            CliError::new(format!(
+                "{}: cannot rename into place: {}",
+                path.display(),
+                e.error
+            ))
+        })?;
+    }
+    Ok(())
+}
+
+fn prepare(path: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -22,8 +40,7 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map_err(|e| fail("create a temporary file beside it", e))?;
     tmp.write_all(bytes).map_err(|e| fail("write", e))?;
     tmp.as_file().sync_all().map_err(|e| fail("write", e))?;
-    tmp.persist(path).map_err(|e| fail("rename into place", e.error))?;
-    Ok(())
+    Ok(tmp)
 }
 
 /// Prints one JSON object on stdout.

@@ -15,7 +15,8 @@ pub(crate) struct RobotEntry {
 /// Every predefined robot. To add one, add a row (the model itself lives in the `robots` crate).
 pub(crate) const ROBOTS: &[RobotEntry] = &[RobotEntry {
     name: "jaka-zu18-paper",
-    description: "JAKA ZU18, Table 2 of the adaptive-ridge paper, tool z = 15 mm, paper beta placement",
+    description:
+        "JAKA ZU18, Table 2 of the adaptive-ridge paper, tool z = 15 mm, paper beta placement",
     build: || RobotModel::from_fixed(Some("jaka-zu18-paper"), &robots::jaka_zu18_paper()),
 }];
 

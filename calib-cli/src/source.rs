@@ -30,7 +30,12 @@ pub(crate) struct Overrides {
     #[arg(long, value_enum, value_name = "PLACEMENT")]
     pub(crate) beta: Option<Placement>,
     /// Tool point translation `X,Y,Z` (mm) instead of the model's (rotation kept).
-    #[arg(long, value_delimiter = ',', value_name = "X,Y,Z", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "X,Y,Z",
+        allow_negative_numbers = true
+    )]
     pub(crate) tool: Option<Vec<f64>>,
 }
 

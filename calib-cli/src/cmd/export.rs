@@ -1,7 +1,7 @@
 //! `calib export`: a model as an MDH file (TOML / JSON) or a URDF.
 
-use std::fmt::Write as _;
-use std::path::PathBuf;
+use core::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 use calib::{BetaPlacement, JointKind, MdhJoint, Pose6};
 use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
@@ -9,7 +9,7 @@ use serde_json::json;
 
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::{print_json, write_atomic};
+use crate::output::{print_json, write_all_atomic};
 use crate::registry;
 
 /// Arguments of `calib export`.
@@ -41,16 +41,16 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         (None, None) => return Err(CliError::new("give --model FILE or --robot NAME")),
     };
     // Everything is produced before anything is written.
-    let urdf = args.urdf.as_ref().map(|_| to_urdf(&model));
-    let mut written = Vec::new();
+    let mut files: Vec<(&Path, String)> = Vec::new();
     if let Some(path) = &args.mdh {
-        model.save(path)?;
-        written.push(path.display().to_string());
+        files.push((path, model.encode(path)?));
     }
-    if let (Some(path), Some(text)) = (&args.urdf, urdf) {
-        write_atomic(path, text.as_bytes())?;
-        written.push(path.display().to_string());
+    if let Some(path) = &args.urdf {
+        files.push((path, to_urdf(&model)));
     }
+    let refs: Vec<(&Path, &[u8])> = files.iter().map(|(p, t)| (*p, t.as_bytes())).collect();
+    write_all_atomic(&refs)?;
+    let written: Vec<String> = files.iter().map(|(p, _)| p.display().to_string()).collect();
     if args.json {
         return print_json(&json!({ "written": written }));
     }
@@ -90,7 +90,10 @@ fn pose6(p: &Pose6) -> IsometryMatrix3<f64> {
 
 /// Splits the link transform of a joint as `pre * motion(q) * post`, motion being `Rz(q)`
 /// (revolute) or `Tz(q)` (prismatic), as the library's chain does.
-fn split_link(j: &MdhJoint, placement: BetaPlacement) -> (IsometryMatrix3<f64>, IsometryMatrix3<f64>) {
+fn split_link(
+    j: &MdhJoint,
+    placement: BetaPlacement,
+) -> (IsometryMatrix3<f64>, IsometryMatrix3<f64>) {
     let beta = j.beta.unwrap_or(0.0);
     let mut pre = rx(j.alpha) * tr(j.a, 0.0, 0.0);
     if placement == BetaPlacement::Hayati {
@@ -119,6 +122,8 @@ fn esc(s: &str) -> String {
 fn origin(t: &IsometryMatrix3<f64>) -> String {
     let p = t.translation.vector / 1000.0;
     let (r, pi, y) = t.rotation.euler_angles();
+    // `+ 0.0` writes -0 as 0.
+    let (p, r, pi, y) = (p.map(|v| v + 0.0), r + 0.0, pi + 0.0, y + 0.0);
     format!(
         "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
         p.x, p.y, p.z, r, pi, y
@@ -173,7 +178,11 @@ pub(crate) fn to_urdf(m: &RobotModel) -> String {
             (JointKind::Revolute, true) => "continuous",
             (JointKind::Revolute, false) => "revolute",
         };
-        let scale = if j.kind == JointKind::Prismatic { 1e-3 } else { 1.0 };
+        let scale = if j.kind == JointKind::Prismatic {
+            1e-3
+        } else {
+            1.0
+        };
         let _ = writeln!(s, "  <link name=\"{}\"/>", esc(&child));
         let _ = writeln!(
             s,

@@ -4,11 +4,11 @@ use calib::{JointKind, JointVector, Kinematics, MdhChain};
 use nalgebra::IsometryMatrix3;
 use serde_json::json;
 
+use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
 use crate::output::{print_json, warn};
 use crate::source::{Overrides, RobotSource};
-use crate::dispatch::with_robot;
 
 /// Arguments of `calib fk`.
 #[derive(Clone, Debug, clap::Args)]
@@ -18,7 +18,12 @@ pub(crate) struct Args {
     #[command(flatten)]
     pub(crate) overrides: Overrides,
     /// Joint values, joint 1 first (rad, or deg with --deg; prismatic joints in mm).
-    #[arg(long, value_delimiter = ',', required = true, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        required = true,
+        allow_negative_numbers = true
+    )]
     pub(crate) q: Vec<f64>,
     /// Revolute joint values are in degrees.
     #[arg(long)]
@@ -90,14 +95,22 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         model.dof(),
         model.param_count()
     );
-    println!("position: x = {:.6} mm, y = {:.6} mm, z = {:.6} mm", p.x, p.y, p.z);
+    println!(
+        "position: x = {:.6} mm, y = {:.6} mm, z = {:.6} mm",
+        p.x, p.y, p.z
+    );
     println!(
         "rpy (Rz Ry Rx): roll = {:.6} deg, pitch = {:.6} deg, yaw = {:.6} deg",
         rpy[0], rpy[1], rpy[2]
     );
     println!("rotation:");
     for i in 0..3 {
-        println!("  {:>12.9} {:>12.9} {:>12.9}", r[(i, 0)], r[(i, 1)], r[(i, 2)]);
+        println!(
+            "  {:>12.9} {:>12.9} {:>12.9}",
+            r[(i, 0)],
+            r[(i, 1)],
+            r[(i, 2)]
+        );
     }
     Ok(())
 }

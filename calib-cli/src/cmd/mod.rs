@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub(crate) mod evaluate;
 pub(crate) mod export;
 pub(crate) mod fk;
 pub(crate) mod robots;

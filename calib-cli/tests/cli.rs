@@ -1,0 +1,476 @@
+//! End-to-end tests of the `calib` binary: every command, good and bad inputs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use calib::{JointVector, Kinematics, MdhChain};
+use serde_json::Value;
+
+const Q: [f64; 6] = [0.1, 0.9, -0.4, 0.3, 1.2, -0.7];
+
+fn calib(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_calib"))
+        .args(args)
+        .output()
+        .expect("run calib")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = calib(args);
+    assert!(
+        out.status.success(),
+        "calib {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8 stdout")
+}
+
+fn json(args: &[&str]) -> Value {
+    serde_json::from_str(&ok(args)).expect("one JSON object on stdout")
+}
+
+/// Runs a command that must fail: exit code 1, one `error: ...` line on stderr, no panic.
+fn fails(args: &[&str]) -> String {
+    let out = calib(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "calib {args:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.starts_with("warning: "))
+        .collect();
+    assert_eq!(lines.len(), 1, "one error line expected: {err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    lines[0].to_owned()
+}
+
+fn p(dir: &Path, name: &str) -> PathBuf {
+    dir.join(name)
+}
+
+fn s(path: &Path) -> &str {
+    path.to_str().expect("utf-8 path")
+}
+
+fn zu18_position(q: &[f64; 6]) -> [f64; 3] {
+    let chain = MdhChain::<6, 32>::new(robots::jaka_zu18_paper()).expect("zu18");
+    let v = chain.position(&JointVector::<6>::from_column_slice(q));
+    [v.x, v.y, v.z]
+}
+
+fn close(a: &Value, b: &[f64], tol: f64) {
+    let a: Vec<f64> = a
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        assert!((x - y).abs() <= tol, "{a:?} vs {b:?}");
+    }
+}
+
+/// Seeded joint configurations of the ZU18 inside its limits.
+fn configs(n: usize, seed: u64) -> Vec<[f64; 6]> {
+    let m = robots::jaka_zu18_paper();
+    let mut rng = calib::rng::Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            core::array::from_fn(|i| rng.uniform(m.joints[i].limits[0], m.joints[i].limits[1]))
+        })
+        .collect()
+}
+
+#[test]
+fn robots_lists_the_registry() {
+    let v = json(&["robots", "--json"]);
+    let list = v["robots"].as_array().expect("list");
+    let zu18 = list
+        .iter()
+        .find(|r| r["name"] == "jaka-zu18-paper")
+        .expect("zu18 listed");
+    assert_eq!(zu18["dof"], 6);
+    assert_eq!(zu18["parameters"], 32);
+    assert!(ok(&["robots"]).contains("jaka-zu18-paper"));
+}
+
+#[test]
+fn fk_matches_the_library() {
+    let q = Q.map(|v| v.to_string()).join(",");
+    let v = json(&["fk", "--robot", "jaka-zu18-paper", "--q", &q, "--json"]);
+    close(&v["position_mm"], &zu18_position(&Q), 1e-9);
+    let rot = v["rotation"].as_array().expect("rows");
+    assert_eq!(rot.len(), 3);
+    // Degrees give the same pose.
+    let qd = Q.map(|v| v.to_degrees().to_string()).join(",");
+    let w = json(&[
+        "fk",
+        "--robot",
+        "jaka-zu18-paper",
+        "--q",
+        &qd,
+        "--deg",
+        "--json",
+    ]);
+    close(&w["position_mm"], &zu18_position(&Q), 1e-9);
+    // A tool override moves the point.
+    let t = json(&[
+        "fk",
+        "--robot",
+        "jaka-zu18-paper",
+        "--q",
+        &q,
+        "--tool",
+        "0,0,0",
+        "--json",
+    ]);
+    let d: f64 = (0..3)
+        .map(|k| {
+            let a = t["position_mm"][k].as_f64().unwrap() - v["position_mm"][k].as_f64().unwrap();
+            a * a
+        })
+        .sum::<f64>()
+        .sqrt();
+    assert!((d - 15.0).abs() < 1e-9, "{d}");
+    assert!(ok(&["fk", "--robot", "jaka-zu18-paper", "--q", &q]).contains("position:"));
+}
+
+#[test]
+fn fk_bad_inputs() {
+    let e = fails(&["fk", "--robot", "nope", "--q", "0"]);
+    assert!(
+        e.contains("unknown robot") && e.contains("jaka-zu18-paper"),
+        "{e}"
+    );
+    let e = fails(&["fk", "--robot", "jaka-zu18-paper", "--q", "0,0,0"]);
+    assert!(e.contains("3 values") && e.contains("6 joints"), "{e}");
+    let e = fails(&["fk", "--mdh", "does/not/exist.toml", "--q", "0"]);
+    assert!(
+        e.contains("does/not/exist.toml") && e.contains("cannot read"),
+        "{e}"
+    );
+    // Usage errors come from the parser with exit code 2.
+    let out = calib(&["fk", "--q", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn export_mdh_round_trips_in_toml_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let q = Q.map(|v| v.to_string()).join(",");
+    for name in ["zu18.toml", "zu18.json"] {
+        let f = p(dir.path(), name);
+        ok(&["export", "--robot", "jaka-zu18-paper", "--mdh", s(&f)]);
+        let v = json(&["fk", "--mdh", s(&f), "--q", &q, "--json"]);
+        close(&v["position_mm"], &zu18_position(&Q), 1e-9);
+        // Re-export of the read model gives the same file.
+        let g = p(dir.path(), &format!("again-{name}"));
+        ok(&["export", "--model", s(&f), "--mdh", s(&g)]);
+        assert_eq!(
+            std::fs::read_to_string(&f).unwrap(),
+            std::fs::read_to_string(&g).unwrap()
+        );
+    }
+    let text = std::fs::read_to_string(p(dir.path(), "zu18.toml")).unwrap();
+    assert!(
+        text.contains("[units]") && text.contains("length = \"mm\""),
+        "{text}"
+    );
+    assert!(text.contains("beta_placement = \"paper\""));
+}
+
+/// Composes the URDF written by `export --urdf` (origins and z axes) and compares the tool
+/// point with the library's forward kinematics.
+#[test]
+fn export_urdf_reproduces_forward_kinematics() {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    let dir = tempfile::tempdir().unwrap();
+    let f = p(dir.path(), "zu18.urdf");
+    ok(&["export", "--robot", "jaka-zu18-paper", "--urdf", s(&f)]);
+    let text = std::fs::read_to_string(&f).unwrap();
+    let attr = |el: &str, name: &str| -> Vec<f64> {
+        let k = el.find(&format!("{name}=\"")).expect("attribute") + name.len() + 2;
+        let end = el[k..].find('"').unwrap() + k;
+        el[k..end]
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    let mut t = Isometry3::<f64>::identity();
+    let mut j = 0;
+    for chunk in text.split("<joint ").skip(1) {
+        let o = &chunk[chunk.find("<origin").unwrap()..];
+        let o = &o[..o.find("/>").unwrap()];
+        let xyz = attr(o, "xyz");
+        let rpy = attr(o, "rpy");
+        t *= Isometry3::from_parts(
+            Translation3::new(xyz[0] * 1000.0, xyz[1] * 1000.0, xyz[2] * 1000.0),
+            UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+        );
+        if chunk.contains("type=\"revolute\"") {
+            t *= UnitQuaternion::from_axis_angle(&Vector3::z_axis(), Q[j]);
+            j += 1;
+        }
+    }
+    assert_eq!(j, 6);
+    let want = zu18_position(&Q);
+    let got = t.translation.vector;
+    for k in 0..3 {
+        assert!((got[k] - want[k]).abs() < 1e-9, "{got:?} vs {want:?}");
+    }
+}
+
+#[test]
+fn export_writes_nothing_when_one_output_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = p(dir.path(), "ok.toml");
+    let bad = p(dir.path(), "missing-dir/out.urdf");
+    let e = fails(&[
+        "export",
+        "--robot",
+        "jaka-zu18-paper",
+        "--mdh",
+        s(&good),
+        "--urdf",
+        s(&bad),
+    ]);
+    assert!(e.contains("out.urdf"), "{e}");
+    assert!(!good.exists(), "no output when another output fails");
+    // No temporary files left behind either.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+fn exported_zu18(dir: &Path) -> (PathBuf, String) {
+    let f = p(dir, "zu18.toml");
+    ok(&["export", "--robot", "jaka-zu18-paper", "--mdh", s(&f)]);
+    let text = std::fs::read_to_string(&f).unwrap();
+    (f, text)
+}
+
+#[test]
+fn model_file_errors_name_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, text) = exported_zu18(dir.path());
+    let cases: [(&str, String, &str); 7] = [
+        (
+            "nan.toml",
+            text.replacen("a = 510.0", "a = nan", 1),
+            "row 3, key `a`",
+        ),
+        (
+            "type.toml",
+            text.replacen("type = \"revolute\"", "type = \"rotary\"", 1),
+            "row 1, key `type`",
+        ),
+        ("unknown.toml", text.replacen("d = 0.0", "dd = 0.0", 1), ":"),
+        (
+            "string.toml",
+            text.replacen("a = 510.0", "a = \"510\"", 1),
+            ":",
+        ),
+        (
+            "limits.toml",
+            text.replacen("limits = [-175.0, 175.0]", "limits = [175.0, -175.0]", 1),
+            "row 3, key `limits`",
+        ),
+        (
+            "placement.toml",
+            text.replacen("beta_placement = \"paper\"", "beta_placement = \"dh\"", 1),
+            "key `beta_placement`",
+        ),
+        (
+            "syntax.toml",
+            text.replacen("\n[units]\n", "\n[units\n", 1),
+            ":",
+        ),
+    ];
+    for (name, body, want) in cases {
+        assert_ne!(body, text, "{name}: the edit applied");
+        let f = p(dir.path(), name);
+        std::fs::write(&f, body).unwrap();
+        let e = fails(&["fk", "--mdh", s(&f), "--q", "0,0,0,0,0,0"]);
+        assert!(e.contains(name) && e.contains(want), "{name}: {e}");
+    }
+    // TOML parse errors carry line and column.
+    let e = fails(&[
+        "fk",
+        "--mdh",
+        s(&p(dir.path(), "unknown.toml")),
+        "--q",
+        "0,0,0,0,0,0",
+    ]);
+    let pos = e.split(':').nth(2).unwrap_or("");
+    assert!(pos.trim().parse::<usize>().is_ok(), "line number in {e}");
+    // JSON errors too.
+    let j = p(dir.path(), "bad.json");
+    std::fs::write(&j, "{\"format\": \"calib-mdh\",\n \"version\": }").unwrap();
+    let e = fails(&["fk", "--mdh", s(&j), "--q", "0"]);
+    assert!(e.contains("bad.json:2:"), "{e}");
+}
+
+/// Writes a ZU18 measurement file in the style of a tracker export: `;`, decimal comma, CRLF,
+/// a NUL byte, an unused text column; positions from the model with `a2` 0.5 mm longer.
+fn tracker_csv(path: &Path, configs: &[[f64; 6]], a2_error: f64) {
+    let mut m = robots::jaka_zu18_paper();
+    m.joints[2].a += a2_error;
+    let chain = MdhChain::<6, 32>::new(m).unwrap();
+    let mut out =
+        String::from("stamp;q1;q2;q3;q4;q5;q6;measurement_x;measurement_y;measurement_z\r\n");
+    for (k, q) in configs.iter().enumerate() {
+        let p = chain.position(&JointVector::<6>::from_column_slice(q));
+        let mut cells = vec![format!("2,02011E+13 #{k}")];
+        cells.extend(q.iter().map(|v| format!("{v:.15}")));
+        cells.extend([p.x, p.y, p.z].iter().map(|v| format!("{v:.12}")));
+        out.push_str(&cells.join(";").replace('.', ","));
+        out.push_str("\r\n");
+    }
+    let mut bytes = out.into_bytes();
+    bytes.insert(30, 0);
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn model_with_a2(dir: &Path, a2: f64) -> PathBuf {
+    let (_, text) = exported_zu18(dir);
+    let f = p(dir, "calibrated.toml");
+    std::fs::write(&f, text.replacen("a = 510.0", &format!("a = {a2:?}"), 1)).unwrap();
+    f
+}
+
+#[test]
+fn evaluate_tracker_style_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = p(dir.path(), "meas.csv");
+    tracker_csv(&data, &configs(25, 7), 0.5);
+    let model = model_with_a2(dir.path(), 510.5);
+    let v = json(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&data),
+        "--robot",
+        "jaka-zu18-paper",
+        "--json",
+    ]);
+    assert_eq!(v["n"], 25);
+    assert!(v["rms_mm"].as_f64().unwrap() < 1e-9, "{v}");
+    let before = &v["before"];
+    assert_eq!(before["n"], 25);
+    let b = before["max_mm"].as_f64().unwrap();
+    assert!(b > 0.05 && b <= 0.5 + 1e-9, "{before}");
+    for key in ["rms_mm", "mean_mm", "max_mm"] {
+        assert!(before[key].as_f64().is_some(), "{key}");
+    }
+    assert!(ok(&["evaluate", "--model", s(&model), "--data", s(&data)]).contains("mean |e|"));
+}
+
+#[test]
+fn evaluate_bad_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = p(dir.path(), "meas.csv");
+    tracker_csv(&data, &configs(5, 3), 0.0);
+    let model = model_with_a2(dir.path(), 510.0);
+    let text = std::fs::read_to_string(&data).unwrap();
+    let lines: Vec<&str> = text.split("\r\n").collect();
+    let write = |name: &str, body: String| {
+        let f = p(dir.path(), name);
+        std::fs::write(&f, body).unwrap();
+        f
+    };
+    let eval = |f: &Path| fails(&["evaluate", "--model", s(&model), "--data", s(f)]);
+
+    let e = eval(&p(dir.path(), "missing.csv"));
+    assert!(
+        e.contains("missing.csv") && e.contains("cannot read"),
+        "{e}"
+    );
+
+    let f = write("nocol.csv", text.replacen("q3", "q3x", 1));
+    let e = eval(&f);
+    assert!(
+        e.contains("nocol.csv") && e.contains("no column `q3`"),
+        "{e}"
+    );
+
+    let mut cells: Vec<String> = lines[3].split(';').map(String::from).collect();
+    cells[4] = "abc".into();
+    let f = write("text.csv", text.replacen(lines[3], &cells.join(";"), 1));
+    let e = eval(&f);
+    assert!(
+        e.contains("text.csv: line 4, column 5 (`q4`): not a number: `abc`"),
+        "{e}"
+    );
+
+    cells[4] = "NaN".into();
+    let f = write("nan.csv", text.replacen(lines[3], &cells.join(";"), 1));
+    let e = eval(&f);
+    assert!(
+        e.contains("nan.csv: line 4, column 5") && e.contains("NaN"),
+        "{e}"
+    );
+
+    let f = write("dup.csv", format!("{text}{}\r\n", lines[2]));
+    let e = eval(&f);
+    assert!(e.contains("dup.csv: line 7: duplicate of line 3"), "{e}");
+
+    let f = write(
+        "ragged.csv",
+        text.replacen(lines[2], &format!("{};1", lines[2]), 1),
+    );
+    let e = eval(&f);
+    assert!(e.contains("ragged.csv: line 3: 11 cells"), "{e}");
+
+    // A model for another robot than the nominal one given.
+    let other = write(
+        "other.toml",
+        std::fs::read_to_string(&model)
+            .unwrap()
+            .replacen("beta = 0.0\n", "", 1),
+    );
+    let e = fails(&[
+        "evaluate",
+        "--model",
+        s(&other),
+        "--data",
+        s(&data),
+        "--robot",
+        "jaka-zu18-paper",
+    ]);
+    assert!(
+        e.contains("other.toml") && e.contains("another robot"),
+        "{e}"
+    );
+}
+
+#[test]
+fn evaluate_warns_on_joints_outside_limits_and_repeats() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut qs = configs(4, 11);
+    qs[1][2] = 3.2; // joint 3 limit is 175 deg = 3.054 rad
+    let data = p(dir.path(), "meas.csv");
+    tracker_csv(&data, &qs, 0.0);
+    let model = model_with_a2(dir.path(), 510.0);
+    let out = calib(&["evaluate", "--model", s(&model), "--data", s(&data)]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: ")
+            && err.contains("line 3, column 4 (`q3`)")
+            && err.contains("outside"),
+        "{err}"
+    );
+    // The same joints measured again, another position: a warning, kept.
+    let text = std::fs::read_to_string(&data).unwrap();
+    let row = text.split("\r\n").nth(1).unwrap().to_owned();
+    let mut cells: Vec<&str> = row.split(';').collect();
+    cells[9] = "1,25";
+    let f = p(dir.path(), "repeat.csv");
+    std::fs::write(&f, format!("{text}{}\r\n", cells.join(";"))).unwrap();
+    let out = calib(&["evaluate", "--model", s(&model), "--data", s(&f), "--json"]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("same joint values as line 2"), "{err}");
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["n"], 5);
+}
