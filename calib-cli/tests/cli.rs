@@ -312,16 +312,30 @@ fn model_file_errors_name_file_and_key() {
 /// Writes a ZU18 measurement file in the style of a tracker export: `;`, decimal comma, CRLF,
 /// a NUL byte, an unused text column; positions from the model with `a2` 0.5 mm longer.
 fn tracker_csv(path: &Path, configs: &[[f64; 6]], a2_error: f64) {
+    tracker_csv_in(path, configs, a2_error, None)
+}
+
+/// [`tracker_csv`] with the positions expressed in another frame (`base`: measurement frame to
+/// robot base).
+fn tracker_csv_in(path: &Path, configs: &[[f64; 6]], a2_error: f64, base: Option<calib::Pose6>) {
     let mut m = robots::jaka_zu18_paper();
     m.joints[2].a += a2_error;
-    let chain = MdhChain::<6, 32>::new(m).unwrap();
+    m.base = base;
+    let fk = |q: &[f64; 6]| -> [f64; 3] {
+        let q = JointVector::<6>::from_column_slice(q);
+        let v = if m.base.is_some() {
+            MdhChain::<6, 38>::new(m).unwrap().position(&q)
+        } else {
+            MdhChain::<6, 32>::new(m).unwrap().position(&q)
+        };
+        [v.x, v.y, v.z]
+    };
     let mut out =
         String::from("stamp;q1;q2;q3;q4;q5;q6;measurement_x;measurement_y;measurement_z\r\n");
     for (k, q) in configs.iter().enumerate() {
-        let p = chain.position(&JointVector::<6>::from_column_slice(q));
         let mut cells = vec![format!("2,02011E+13 #{k}")];
         cells.extend(q.iter().map(|v| format!("{v:.15}")));
-        cells.extend([p.x, p.y, p.z].iter().map(|v| format!("{v:.12}")));
+        cells.extend(fk(q).iter().map(|v| format!("{v:.12}")));
         out.push_str(&cells.join(";").replace('.', ","));
         out.push_str("\r\n");
     }
@@ -363,6 +377,37 @@ fn evaluate_tracker_style_file() {
         assert!(before[key].as_f64().is_some(), "{key}");
     }
     assert!(ok(&["evaluate", "--model", s(&model), "--data", s(&data)]).contains("mean |e|"));
+}
+
+#[test]
+fn evaluate_refit_base_registers_the_measurement_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = p(dir.path(), "tracker.csv");
+    let base = calib::Pose6 {
+        xyz: [2361.0, -1368.0, 119.0],
+        rpy: [0.2, -0.1, 2.5],
+    };
+    tracker_csv_in(&data, &configs(30, 21), 0.5, Some(base));
+    let model = model_with_a2(dir.path(), 510.5);
+    let args = [
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&data),
+        "--robot",
+        "jaka-zu18-paper",
+    ];
+    // Without registration the frame offset is the error.
+    let v = json(&[&args[..], &["--json"]].concat());
+    assert!(v["rms_mm"].as_f64().unwrap() > 100.0, "{v}");
+    let v = json(&[&args[..], &["--json", "--refit-base"]].concat());
+    assert!(v["rms_mm"].as_f64().unwrap() < 1e-6, "{v}");
+    // The nominal model is registered too: its error is that of the 0.5 mm on a2 (spread by the
+    // fit), not the frame offset.
+    assert_eq!(v["before"]["registered"], true);
+    let b = v["before"]["max_mm"].as_f64().unwrap();
+    assert!(b > 0.05 && b < 1.0, "{v}");
 }
 
 #[test]

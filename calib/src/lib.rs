@@ -69,6 +69,7 @@ mod chain;
 mod error;
 mod model;
 pub mod params;
+pub mod rigid;
 pub mod rng;
 pub mod trig;
 

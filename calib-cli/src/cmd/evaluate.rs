@@ -2,7 +2,9 @@
 
 use std::path::PathBuf;
 
+use calib::rigid::fit_rigid;
 use calib::{JointVector, Kinematics, MdhChain};
+use nalgebra::Vector3;
 use serde_json::{json, Value};
 
 use crate::data::{self, CsvOptions, Measurements};
@@ -27,6 +29,10 @@ pub(crate) struct Args {
     /// Nominal MDH file for the 'before' figures, when the model file has no [nominal] section.
     #[arg(long = "mdh", value_name = "FILE")]
     pub(crate) nominal_mdh: Option<PathBuf>,
+    /// Re-register the measurement frame first: replace the model's base by a rigid fit of its
+    /// positions onto these measurements (for data taken from another tracker position).
+    #[arg(long)]
+    pub(crate) refit_base: bool,
     #[command(flatten)]
     pub(crate) csv: CsvOptions,
     /// Print one JSON object (see the crate docs for the keys).
@@ -117,6 +123,27 @@ pub(crate) fn positions(model: &RobotModel, q: &[Vec<f64>]) -> Result<Vec<[f64; 
     with_robot!(model, positions_n(model, q))
 }
 
+/// `model` with its base replaced by the rigid fit (Kabsch) of its base-frame tool positions
+/// onto the measurements.
+pub(crate) fn register(model: &RobotModel, meas: &Measurements) -> Result<RobotModel> {
+    let mut m = model.clone();
+    m.base = None;
+    let a: Vec<Vector3<f64>> = positions(&m, &meas.q)?
+        .iter()
+        .map(|p| Vector3::from(*p))
+        .collect();
+    let b: Vec<Vector3<f64>> = meas.p.iter().map(|p| Vector3::from(*p)).collect();
+    let fit = fit_rigid(&a, &b).ok_or_else(|| {
+        CliError::new(format!(
+            "{}: cannot register the measurement frame: the tool positions of these {} poses are collinear or too few (3 needed)",
+            meas.path,
+            meas.len()
+        ))
+    })?;
+    m.base = Some(fit.pose6());
+    Ok(m)
+}
+
 /// The nominal model for the 'before' figures: the model file's own [nominal] section, or the
 /// one given on the command line (which must have the model's structure).
 fn nominal(args: &Args, model: &RobotModel) -> Result<Option<RobotModel>> {
@@ -144,20 +171,41 @@ fn nominal(args: &Args, model: &RobotModel) -> Result<Option<RobotModel>> {
 
 /// Runs `calib evaluate`.
 pub(crate) fn run(args: &Args) -> Result<()> {
-    let model = RobotModel::load(&args.model)?;
+    let mut model = RobotModel::load(&args.model)?;
     let nominal = nominal(args, &model)?;
     let meas: Measurements = data::read(&args.data, &model, &args.csv, true)?;
+    if args.refit_base {
+        model = register(&model, &meas)?;
+    }
     let after = ErrorStats::of(&positions(&model, &meas.q)?, &meas.p);
-    let before = nominal
-        .as_ref()
-        .map(|n| positions(n, &meas.q).map(|p| ErrorStats::of(&p, &meas.p)))
-        .transpose()?;
+    // Measurements in another frame than the robot's (the model has a base): the nominal model
+    // is registered onto them by a rigid fit, so that 'before' is its accuracy, not the frame
+    // offset.
+    let registered = model.base.is_some();
+    let before = match &nominal {
+        Some(n) => {
+            let n = if registered {
+                register(n, &meas)?
+            } else {
+                n.clone()
+            };
+            Some(ErrorStats::of(&positions(&n, &meas.q)?, &meas.p))
+        }
+        None => None,
+    };
     if args.json {
         let mut v = after.to_json();
-        v["before"] = before.map_or(Value::Null, ErrorStats::to_json);
+        v["before"] = before.map_or(Value::Null, |b| {
+            let mut b = b.to_json();
+            b["registered"] = Value::Bool(registered);
+            b
+        });
         return print_json(&v);
     }
     println!("{} poses from {}", meas.len(), meas.path);
+    if registered && before.is_some() {
+        println!("before: nominal model registered onto the measurements by a rigid fit");
+    }
     print_table(before, after);
     Ok(())
 }
