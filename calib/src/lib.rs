@@ -66,11 +66,17 @@
 extern crate std;
 
 mod chain;
+pub mod dims;
 mod error;
+pub mod eval;
+pub mod identify;
 mod model;
 pub mod params;
+pub mod redundancy;
 pub mod rigid;
 pub mod rng;
+pub mod sim;
+pub mod solve;
 pub mod trig;
 
 pub use chain::{
@@ -78,8 +84,13 @@ pub use chain::{
     RuntimeStructure, Structure,
 };
 pub use error::Error;
+pub use identify::{
+    adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
+    Sample,
+};
 pub use model::{layout_entries, BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
 pub use params::{ParamId, ParamKind};
+pub use redundancy::{Redundancy, RedundancyOptions};
 
 /// The linear algebra crate of the public API (vectors, matrices, isometries).
 pub use nalgebra;

@@ -3,9 +3,10 @@
 use calib::rng::Rng;
 use calib::{JointVector, Kinematics, MdhChain, MdhJoint, MdhModel, Pose6};
 
-pub(crate) fn chain() -> MdhChain<6, 32> {
+/// The nominal ZU18 of Table 2 with the paper's tool (z = 15 mm).
+pub(crate) fn model() -> MdhModel<6> {
     let r = |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
-    let model = MdhModel::new(
+    MdhModel::new(
         [
             r(0.0, 142.65, 0.0, None, -360.0, 360.0),
             r(0.0, -181.65, 90.0, None, -85.0, 265.0),
@@ -15,8 +16,12 @@ pub(crate) fn chain() -> MdhChain<6, 32> {
             r(0.0, 103.5, -90.0, None, -360.0, 360.0),
         ],
         Pose6::translation(0.0, 0.0, 15.0),
-    );
-    let mut chain = MdhChain::<6, 32>::new(model).expect("32 parameters");
+    )
+}
+
+/// The ZU18 at seeded perturbed ("calibrated") parameters.
+pub(crate) fn chain() -> MdhChain<6, 32> {
+    let mut chain = MdhChain::<6, 32>::new(model()).expect("32 parameters");
     // Perturbed ("calibrated") parameters: +-0.5 mm, +-0.1 deg, seeded.
     let mut rng = Rng::seed_from_u64(2024);
     let mut x = chain.params();
