@@ -50,6 +50,12 @@ enum Command {
     Evaluate(cmd::evaluate::Args),
     /// Write a model as an MDH file (TOML/JSON) or as a URDF.
     Export(cmd::export::Args),
+    /// Identify a calibrated model from measurements.
+    Identify(cmd::identify::Args),
+    /// Redundancy analysis: identifiable and redundant parameters, with reasons.
+    Redundancy(cmd::redundancy::Args),
+    /// Synthetic measurements of a robot with preset errors (and its true model).
+    Simulate(cmd::simulate::Args),
 }
 
 fn run(cli: Cli) -> error::Result<()> {
@@ -58,6 +64,9 @@ fn run(cli: Cli) -> error::Result<()> {
         Command::Fk(a) => cmd::fk::run(&a),
         Command::Evaluate(a) => cmd::evaluate::run(&a),
         Command::Export(a) => cmd::export::run(&a),
+        Command::Identify(a) => cmd::identify::run(&a),
+        Command::Redundancy(a) => cmd::redundancy::run(&a),
+        Command::Simulate(a) => cmd::simulate::run(&a),
     }
 }
 

@@ -135,6 +135,11 @@ impl RobotModel {
             .map_err(|e| CliError::new(format!("{}: {e}", path.display())))
     }
 
+    /// Writes this model as TOML, or JSON when `path` ends in `.json`, atomically.
+    pub(crate) fn save(&self, path: &Path) -> Result<()> {
+        crate::output::write_all_atomic(&[(path, self.encode(path)?.as_bytes())])
+    }
+
     /// The text of this model's file: TOML, or JSON when `path` ends in `.json`.
     pub(crate) fn encode(&self, path: &Path) -> Result<String> {
         let file = ModelFile::from_model(self);

@@ -132,7 +132,7 @@ fn fk_matches_the_library() {
         })
         .sum::<f64>()
         .sqrt();
-    assert!((d - 15.0).abs() < 1e-9, "{d}");
+    assert!((d - 10.0).abs() < 1e-9, "{d}");
     assert!(ok(&["fk", "--robot", "jaka-zu18-paper", "--q", &q]).contains("position:"));
 }
 

@@ -66,6 +66,7 @@
 extern crate std;
 
 mod chain;
+pub mod compensate;
 pub mod dims;
 mod error;
 pub mod eval;
@@ -78,10 +79,16 @@ pub mod rng;
 pub mod sim;
 pub mod solve;
 pub mod trig;
+#[cfg(feature = "urdf")]
+pub mod urdf;
 
 pub use chain::{
-    ConstStructure, JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian, PositionJacobian,
-    RuntimeStructure, Structure,
+    ConstStructure, JointJacobian, JointVector, Kinematics, MdhChain, ParamVector, PoseJacobian,
+    PositionJacobian, RuntimeStructure, Structure,
+};
+pub use compensate::{
+    compensate, CompensateOptions, Compensation, Compensator, Conditioning, FirstOrder,
+    FirstOrderCompensation, Target, TargetKind,
 };
 pub use error::Error;
 pub use identify::{

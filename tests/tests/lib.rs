@@ -5,10 +5,12 @@
 
 mod alloc_free;
 mod common;
+mod compensate;
 mod identify;
 mod jacobian;
 mod kinematics;
 mod macro_robot;
 mod redundancy;
 mod ui;
+mod urdf;
 mod zu18_paper;

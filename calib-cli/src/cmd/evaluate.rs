@@ -2,9 +2,11 @@
 
 use std::path::PathBuf;
 
+use calib::eval::{ErrorStats, Evaluation};
 use calib::rigid::fit_rigid;
-use calib::{JointVector, Kinematics, MdhChain};
-use nalgebra::Vector3;
+use calib::Pose6;
+use calib::{JointVector, Kinematics, MdhChain, Sample};
+use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 use serde_json::{json, Value};
 
 use crate::data::{self, CsvOptions, Measurements};
@@ -40,69 +42,39 @@ pub(crate) struct Args {
     pub(crate) json: bool,
 }
 
-/// Error statistics of predicted against measured positions (mm).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct ErrorStats {
-    /// Number of poses.
-    pub(crate) n: usize,
-    /// RMS of the Euclidean error.
-    pub(crate) rms: f64,
-    /// Mean of the Euclidean error.
-    pub(crate) mean: f64,
-    /// Max of the Euclidean error.
-    pub(crate) max: f64,
-    /// Mean absolute error per axis.
-    pub(crate) mean_abs: [f64; 3],
-    /// Max absolute error per axis.
-    pub(crate) max_abs: [f64; 3],
+/// The JSON object of error statistics (mm).
+pub(crate) fn stats_json(s: &ErrorStats) -> Value {
+    let axis = |k: usize| json!({"mean_abs_mm": s.mean_abs[k], "max_abs_mm": s.max[k].abs()});
+    json!({
+        "n": s.poses,
+        "rms_mm": s.rms,
+        "mean_mm": s.mean_abs[3],
+        "max_mm": s.max[3],
+        "axes": {"x": axis(0), "y": axis(1), "z": axis(2)},
+    })
 }
 
-impl ErrorStats {
-    /// Statistics of `predicted - measured`.
-    pub(crate) fn of(predicted: &[[f64; 3]], measured: &[[f64; 3]]) -> Self {
-        let n = predicted.len();
-        let mut s = ErrorStats {
-            n,
-            rms: 0.0,
-            mean: 0.0,
-            max: 0.0,
-            mean_abs: [0.0; 3],
-            max_abs: [0.0; 3],
-        };
-        for (a, b) in predicted.iter().zip(measured) {
-            let e = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-            let norm2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-            s.rms += norm2;
-            s.mean += norm2.sqrt();
-            s.max = s.max.max(norm2.sqrt());
-            for (k, ek) in e.iter().enumerate() {
-                s.mean_abs[k] += ek.abs();
-                s.max_abs[k] = s.max_abs[k].max(ek.abs());
-            }
-        }
-        if n > 0 {
-            let nf = n as f64;
-            s.rms = (s.rms / nf).sqrt();
-            s.mean /= nf;
-            s.mean_abs = s.mean_abs.map(|v| v / nf);
-        }
-        s
-    }
+fn stats_n<const N: usize, const P: usize>(
+    model: &RobotModel,
+    q: &[Vec<f64>],
+    p: &[[f64; 3]],
+) -> Result<ErrorStats> {
+    let chain = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
+    let samples = samples::<N>(q, p);
+    Ok(ErrorStats::of(&chain, &samples)?)
+}
 
-    /// The JSON object of these statistics.
-    pub(crate) fn to_json(self) -> Value {
-        json!({
-            "n": self.n,
-            "rms_mm": self.rms,
-            "mean_mm": self.mean,
-            "max_mm": self.max,
-            "axes": {
-                "x": {"mean_abs_mm": self.mean_abs[0], "max_abs_mm": self.max_abs[0]},
-                "y": {"mean_abs_mm": self.mean_abs[1], "max_abs_mm": self.max_abs[1]},
-                "z": {"mean_abs_mm": self.mean_abs[2], "max_abs_mm": self.max_abs[2]},
-            }
-        })
-    }
+/// Library samples from rows of joint values and positions (all rows have `N` joints).
+pub(crate) fn samples<const N: usize>(q: &[Vec<f64>], p: &[[f64; 3]]) -> Vec<Sample<N>> {
+    q.iter()
+        .zip(p)
+        .map(|(qr, pr)| Sample::new(JointVector::<N>::from_column_slice(qr), Vector3::from(*pr)))
+        .collect()
+}
+
+/// Error statistics (mm) of a run-time model on rows of joint values and measured positions.
+pub(crate) fn stats(model: &RobotModel, q: &[Vec<f64>], p: &[[f64; 3]]) -> Result<ErrorStats> {
+    with_robot!(model, stats_n(model, q, p))
 }
 
 fn positions_n<const N: usize, const P: usize>(
@@ -123,12 +95,11 @@ pub(crate) fn positions(model: &RobotModel, q: &[Vec<f64>]) -> Result<Vec<[f64; 
     with_robot!(model, positions_n(model, q))
 }
 
-/// `model` with its base replaced by the rigid fit (Kabsch) of its base-frame tool positions
-/// onto the measurements.
+/// `model` with the measurement frame registered by a rigid fit (Kabsch) of its tool positions
+/// onto the measurements: the new base is the fit composed with the model's base (identity when
+/// it has none), so a base the model needs (e.g. from a URDF) is kept inside it.
 pub(crate) fn register(model: &RobotModel, meas: &Measurements) -> Result<RobotModel> {
-    let mut m = model.clone();
-    m.base = None;
-    let a: Vec<Vector3<f64>> = positions(&m, &meas.q)?
+    let a: Vec<Vector3<f64>> = positions(model, &meas.q)?
         .iter()
         .map(|p| Vector3::from(*p))
         .collect();
@@ -140,7 +111,23 @@ pub(crate) fn register(model: &RobotModel, meas: &Measurements) -> Result<RobotM
             meas.len()
         ))
     })?;
-    m.base = Some(fit.pose6());
+    let iso = |p: &Pose6| {
+        IsometryMatrix3::from_parts(
+            Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+            Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
+        )
+    };
+    let base = match &model.base {
+        Some(b) => iso(&fit.pose6()) * iso(b),
+        None => iso(&fit.pose6()),
+    };
+    let (r, pi, y) = base.rotation.euler_angles();
+    let t = base.translation.vector;
+    let mut m = model.clone();
+    m.base = Some(Pose6 {
+        xyz: [t.x, t.y, t.z],
+        rpy: [r, pi, y],
+    });
     Ok(m)
 }
 
@@ -177,7 +164,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     if args.refit_base {
         model = register(&model, &meas)?;
     }
-    let after = ErrorStats::of(&positions(&model, &meas.q)?, &meas.p);
+    let after = stats(&model, &meas.q, &meas.p)?;
     // Measurements in another frame than the robot's (the model has a base): the nominal model
     // is registered onto them by a rigid fit, so that 'before' is its accuracy, not the frame
     // offset.
@@ -189,14 +176,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             } else {
                 n.clone()
             };
-            Some(ErrorStats::of(&positions(&n, &meas.q)?, &meas.p))
+            Some(stats(&n, &meas.q, &meas.p)?)
         }
         None => None,
     };
     if args.json {
-        let mut v = after.to_json();
+        let mut v = stats_json(&after);
         v["before"] = before.map_or(Value::Null, |b| {
-            let mut b = b.to_json();
+            let mut b = stats_json(&b);
             b["registered"] = Value::Bool(registered);
             b
         });
@@ -210,27 +197,19 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Prints before / after in the layout of the paper's Table 3 (mm).
+/// Prints before / after in the layout of the paper's Table 3 (mm), plus the RMS.
 pub(crate) fn print_table(before: Option<ErrorStats>, after: ErrorStats) {
-    println!("{:<22} {:>12} {:>12}", "error (mm)", "before", "after");
-    let b = |f: fn(&ErrorStats) -> f64| {
-        before
-            .as_ref()
-            .map_or("-".into(), |s| format!("{:.6}", f(s)))
-    };
-    type Row = (&'static str, fn(&ErrorStats) -> f64);
-    let rows: [Row; 9] = [
-        ("max |x|", |s| s.max_abs[0]),
-        ("max |y|", |s| s.max_abs[1]),
-        ("max |z|", |s| s.max_abs[2]),
-        ("max |e|", |s| s.max),
-        ("mean |x|", |s| s.mean_abs[0]),
-        ("mean |y|", |s| s.mean_abs[1]),
-        ("mean |z|", |s| s.mean_abs[2]),
-        ("mean |e|", |s| s.mean),
-        ("rms |e|", |s| s.rms),
-    ];
-    for (name, f) in rows {
-        println!("{name:<22} {:>12} {:>12.6}", b(f), f(&after));
+    match before {
+        Some(b) => print!("{}", Evaluation { before: b, after }),
+        None => {
+            println!("{:<10} {:>12} {:>12}", "[mm]", "max", "mean |.|");
+            for (k, name) in ["dx", "dy", "dz", "|d|"].iter().enumerate() {
+                println!(
+                    "{name:<10} {:>12.4e} {:>12.4e}",
+                    after.max[k], after.mean_abs[k]
+                );
+            }
+            println!("{:<10} {:>12.4e}", "RMS |d|", after.rms);
+        }
     }
 }

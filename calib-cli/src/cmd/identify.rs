@@ -1,0 +1,299 @@
+//! `calib identify`: calibrated model from measurements (least squares or adaptive ridge).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use calib::redundancy::RedundancyOptions;
+use calib::rng::Rng;
+use calib::{
+    adaptive_ridge, least_squares, Identification, IterOptions, Kinematics, MdhChain, Method,
+    ParamSet, RidgeOptions,
+};
+use serde_json::{json, Value};
+
+use crate::cmd::evaluate::{register, samples, stats, stats_json};
+use crate::cmd::redundancy;
+use crate::data::{self, CsvOptions, Measurements};
+use crate::dispatch::with_robot;
+use crate::error::{CliError, Result};
+use crate::model::{CvSection, IdentificationSection, RobotModel};
+use crate::output::print_json;
+use crate::source::{Overrides, RobotSource};
+
+/// `--method` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum MethodArg {
+    /// Adaptive ridge, lambda chosen by k-fold cross-validation at every iteration.
+    RidgeCv,
+    /// Gauss-Newton least squares on a full-rank set.
+    Ls,
+}
+
+/// `--params` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum ParamsArg {
+    /// Every parameter of the model.
+    All,
+    /// The identifiable set of the redundancy analysis (at the nominal model).
+    Reduced,
+}
+
+/// `--base` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum BaseArg {
+    /// Register the measurement frame (rigid fit of the nominal model), then identify the six
+    /// base parameters with the rest.
+    Identify,
+    /// Measurements are in the robot's base frame (or the model's own base, kept as a parameter
+    /// if it has one).
+    None,
+}
+
+/// Arguments of `calib identify`.
+#[derive(Clone, Debug, clap::Args)]
+pub(crate) struct Args {
+    #[command(flatten)]
+    pub(crate) source: RobotSource,
+    #[command(flatten)]
+    pub(crate) overrides: Overrides,
+    /// Measurements: joint values and measured positions (CSV).
+    #[arg(long, value_name = "FILE.csv")]
+    pub(crate) data: PathBuf,
+    #[command(flatten)]
+    pub(crate) csv: CsvOptions,
+    /// Identification method.
+    #[arg(long, value_enum, default_value_t = MethodArg::RidgeCv)]
+    pub(crate) method: MethodArg,
+    /// Parameters to estimate (default: `all` for ridge-cv, `reduced` for ls).
+    #[arg(long, value_enum)]
+    pub(crate) params: Option<ParamsArg>,
+    /// Cross-validation folds (ridge-cv).
+    #[arg(long, default_value_t = 5)]
+    pub(crate) folds: usize,
+    /// Measurement-frame-to-base transform.
+    #[arg(long, value_enum, default_value_t = BaseArg::None)]
+    pub(crate) base: BaseArg,
+    /// Train on a seeded random subset of N poses; the others are held out and reported.
+    #[arg(long, value_name = "N")]
+    pub(crate) train: Option<usize>,
+    /// Seed of the training subset (and of the CV folds).
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// Write the calibrated model here (TOML, or JSON if it ends in .json).
+    #[arg(long, value_name = "MODEL")]
+    pub(crate) out: PathBuf,
+    /// Print one JSON object (see the crate docs for the keys).
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// What one identification produced, without const sizes.
+struct Outcome {
+    calibrated: RobotModel,
+    text: String,
+    json: Value,
+    section: IdentificationSection,
+}
+
+struct Job<'a> {
+    model: &'a RobotModel,
+    method: MethodArg,
+    reduced: Option<Vec<String>>,
+    folds: usize,
+    seed: u64,
+    q: &'a [Vec<f64>],
+    p: &'a [[f64; 3]],
+}
+
+fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> {
+    let chain = MdhChain::<N, P>::new(job.model.fixed::<N>()?)?;
+    let train = samples::<N>(job.q, job.p);
+    let set = match &job.reduced {
+        None => ParamSet::All,
+        Some(kept) => {
+            let names: Vec<&str> = kept.iter().map(String::as_str).collect();
+            ParamSet::only(chain.layout(), &names)?
+        }
+    };
+    let iter = IterOptions::default();
+    let id: Identification<P> = match job.method {
+        MethodArg::Ls => least_squares(&chain, &train, &set, &iter)?,
+        MethodArg::RidgeCv => {
+            let ridge = RidgeOptions {
+                folds: job.folds,
+                seed: job.seed,
+                ..RidgeOptions::default()
+            };
+            adaptive_ridge(&chain, &train, &set, &iter, &ridge)?
+        }
+    };
+    let cal = id.calibrated(&chain)?;
+    let mut calibrated = job.model.clone();
+    let m = cal.model();
+    calibrated.joints = m.joints.to_vec();
+    calibrated.tool = m.tool;
+    calibrated.base = m.base;
+    let mut std_errors = BTreeMap::new();
+    for p in id.parameters().filter(|p| p.estimated) {
+        std_errors.insert(p.id.to_string(), p.id.to_display_unit(p.std_error));
+    }
+    let cv = (id.method == Method::AdaptiveRidge).then(|| CvSection {
+        folds: job.folds,
+        lambda_per_iteration: id.history().iter().map(|h| h.lambda).collect(),
+        lambdas: id.cv.points().map(|(l, _)| l).collect(),
+        cv_rms_mm: id.cv.points().map(|(_, r)| r).collect(),
+    });
+    let section = IdentificationSection {
+        method: match id.method {
+            Method::LeastSquares => "ls",
+            Method::AdaptiveRidge => "ridge-cv",
+        }
+        .into(),
+        data: String::new(),
+        train_poses: id.poses,
+        iterations: id.iterations,
+        train_rms_mm: id.rms,
+        seed: None,
+        standard_errors: std_errors,
+        redundancy: None,
+        cv,
+    };
+    let json = json!({
+        "method": section.method,
+        "parameters": P,
+        "estimated": id.estimated.iter().filter(|e| **e).count(),
+        "iterations": id.iterations,
+        "initial_rms_mm": id.initial_rms,
+        "train_rms_mm": id.rms,
+        "lambda": id.lambda,
+        "rank": id.rank,
+        "train_poses": id.poses,
+        "stalled": id.stalled,
+    });
+    Ok(Outcome {
+        calibrated,
+        text: id.to_string(),
+        json,
+        section,
+    })
+}
+
+/// Seeded split of `n` row indices into `train` first and the rest.
+fn split(n: usize, train: usize, seed: u64) -> (Vec<usize>, Vec<usize>) {
+    let mut idx: Vec<usize> = (0..n).collect();
+    let mut rng = Rng::seed_from_u64(seed);
+    for i in (1..n).rev() {
+        let j = rng.below(i as u64 + 1) as usize;
+        idx.swap(i, j);
+    }
+    let rest = idx.split_off(train.min(n));
+    (idx, rest)
+}
+
+fn pick(meas: &Measurements, rows: &[usize]) -> (Vec<Vec<f64>>, Vec<[f64; 3]>) {
+    (
+        rows.iter().map(|&r| meas.q[r].clone()).collect(),
+        rows.iter().map(|&r| meas.p[r]).collect(),
+    )
+}
+
+/// Runs `calib identify`.
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let mut nominal = args.source.load()?;
+    args.overrides.apply(&mut nominal)?;
+    let meas = data::read(&args.data, &nominal, &args.csv, true)?;
+    let (train_rows, rest_rows) = match args.train {
+        Some(n) if n > meas.len() => {
+            return Err(CliError::new(format!(
+                "--train {n}: {} has only {} poses",
+                meas.path,
+                meas.len()
+            )))
+        }
+        Some(n) => split(meas.len(), n, args.seed),
+        None => ((0..meas.len()).collect(), Vec::new()),
+    };
+    let (tq, tp) = pick(&meas, &train_rows);
+    let train_meas = Measurements {
+        path: meas.path.clone(),
+        q: tq.clone(),
+        p: tp.clone(),
+    };
+    // The starting model: the nominal one, registered onto the measurements when asked.
+    let start = match args.base {
+        BaseArg::Identify => register(&nominal, &train_meas)?,
+        BaseArg::None => nominal.clone(),
+    };
+    let params = args.params.unwrap_or(match args.method {
+        MethodArg::RidgeCv => ParamsArg::All,
+        MethodArg::Ls => ParamsArg::Reduced,
+    });
+    let red = redundancy::report(&start, &RedundancyOptions::default())?;
+    let reduced = (params == ParamsArg::Reduced).then(|| red.section.identifiable.clone());
+    let job = Job {
+        model: &start,
+        method: args.method,
+        reduced,
+        folds: args.folds,
+        seed: args.seed,
+        q: &tq,
+        p: &tp,
+    };
+    let mut out = with_robot!(&start, identify_n(&job))
+        .map_err(|e| CliError::new(format!("{}: identification failed: {e}", meas.path)))?;
+    out.section.data = meas.path.clone();
+    out.section.seed = args.train.map(|_| args.seed);
+    out.section.redundancy = Some(red.section.clone());
+    let mut calibrated = out.calibrated;
+    calibrated.identification = Some(out.section);
+    let mut nominal_saved = start.clone();
+    nominal_saved.identification = None;
+    nominal_saved.nominal = None;
+    calibrated.nominal = Some(Box::new(nominal_saved));
+    // Held-out poses: after (calibrated) and before (the registered nominal model).
+    let validation = if rest_rows.is_empty() {
+        None
+    } else {
+        let (vq, vp) = pick(&meas, &rest_rows);
+        let after = stats(&calibrated, &vq, &vp)?;
+        let rest_meas = Measurements {
+            path: meas.path.clone(),
+            q: vq.clone(),
+            p: vp.clone(),
+        };
+        let before_model = match args.base {
+            BaseArg::Identify => register(&nominal, &rest_meas)?,
+            BaseArg::None => nominal.clone(),
+        };
+        Some((stats(&before_model, &vq, &vp)?, after))
+    };
+    calibrated.save(&args.out)?;
+    if args.json {
+        let mut v = out.json;
+        v["out"] = json!(args.out.display().to_string());
+        v["validation"] = match validation {
+            Some((b, a)) => {
+                let mut j = stats_json(&a);
+                j["before"] = stats_json(&b);
+                j
+            }
+            None => Value::Null,
+        };
+        return print_json(&v);
+    }
+    println!("{}", out.text);
+    if let Some((b, a)) = validation {
+        println!(
+            "held-out poses: {} (not used for training){}",
+            rest_rows.len(),
+            if args.base == BaseArg::Identify {
+                "; before = nominal model with a rigid fit onto them"
+            } else {
+                ""
+            }
+        );
+        crate::cmd::evaluate::print_table(Some(b), a);
+    }
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
