@@ -114,7 +114,7 @@ fn fk_matches_the_library() {
         "--json",
     ]);
     close(&w["position_mm"], &zu18_position(&Q), 1e-9);
-    // A tool override moves the point.
+    // `--tool` appends a tool point in the model's tool frame: 10 mm further along it.
     let t = json(&[
         "fk",
         "--robot",
@@ -122,7 +122,7 @@ fn fk_matches_the_library() {
         "--q",
         &q,
         "--tool",
-        "0,0,0",
+        "0,0,10",
         "--json",
     ]);
     let d: f64 = (0..3)
@@ -376,7 +376,7 @@ fn evaluate_tracker_style_file() {
     for key in ["rms_mm", "mean_mm", "max_mm"] {
         assert!(before[key].as_f64().is_some(), "{key}");
     }
-    assert!(ok(&["evaluate", "--model", s(&model), "--data", s(&data)]).contains("mean |e|"));
+    assert!(ok(&["evaluate", "--model", s(&model), "--data", s(&data)]).contains("RMS |d|"));
 }
 
 #[test]
@@ -518,4 +518,264 @@ fn evaluate_warns_on_joints_outside_limits_and_repeats() {
     assert!(err.contains("same joint values as line 2"), "{err}");
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["n"], 5);
+}
+
+#[test]
+fn redundancy_of_the_zu18() {
+    let v = json(&["redundancy", "--robot", "jaka-zu18-paper", "--json"]);
+    assert_eq!(v["parameters"], 32);
+    assert_eq!(v["rank"], 22);
+    assert_eq!(v["identifiable"].as_array().unwrap().len(), 22);
+    assert_eq!(v["redundant"].as_array().unwrap().len(), 10);
+    // The corrected beta placement identifies one more direction.
+    let h = json(&[
+        "redundancy",
+        "--robot",
+        "jaka-zu18-paper",
+        "--beta",
+        "hayati",
+        "--json",
+    ]);
+    assert_eq!(h["rank"], 23);
+    assert!(ok(&["redundancy", "--robot", "jaka-zu18-paper"]).contains("rank"));
+}
+
+/// simulate -> identify (ridge and LS) -> evaluate -> export, on the ZU18.
+#[test]
+fn simulate_identify_evaluate_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = p(dir.path(), "train.csv");
+    let valid = p(dir.path(), "valid.csv");
+    let model = p(dir.path(), "cal.toml");
+    let v = json(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18-paper",
+        "--poses",
+        "40",
+        "--seed",
+        "3",
+        "--out",
+        s(&train),
+        "--json",
+    ]);
+    assert_eq!(v["poses"], 40);
+    let truth = p(dir.path(), "train.true.toml");
+    assert!(truth.exists());
+    // Validation poses of the same true robot (same error seed, other configurations are
+    // drawn from seed + 1, so use the true model with zero preset errors).
+    ok(&[
+        "simulate",
+        "--mdh",
+        s(&truth),
+        "--poses",
+        "20",
+        "--seed",
+        "99",
+        "--length-error",
+        "0",
+        "--angle-error",
+        "0",
+        "--out",
+        s(&valid),
+    ]);
+    let id = json(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&train),
+        "--out",
+        s(&model),
+        "--json",
+    ]);
+    assert_eq!(id["method"], "ridge-cv");
+    assert!(id["train_rms_mm"].as_f64().unwrap() < 1e-6, "{id}");
+    let e = json(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&valid),
+        "--json",
+    ]);
+    assert!(e["mean_mm"].as_f64().unwrap() < 1e-6, "{e}");
+    assert!(e["before"]["mean_mm"].as_f64().unwrap() > 0.3, "{e}");
+    // The model file carries the reports and reads back.
+    let text = std::fs::read_to_string(&model).unwrap();
+    for key in [
+        "[identification]",
+        "[identification.redundancy]",
+        "[identification.cv]",
+        "[nominal]",
+    ] {
+        assert!(text.contains(key), "{key}");
+    }
+    let again = p(dir.path(), "again.json");
+    ok(&["export", "--model", s(&model), "--mdh", s(&again)]);
+    let e2 = json(&[
+        "evaluate",
+        "--model",
+        s(&again),
+        "--data",
+        s(&valid),
+        "--json",
+    ]);
+    // Same model up to the rounding of the deg <-> rad conversion.
+    let d = e["rms_mm"].as_f64().unwrap() - e2["rms_mm"].as_f64().unwrap();
+    assert!(d.abs() < 1e-9, "{e} {e2}");
+    // Least squares on all 32 parameters is refused (rank deficient); on the reduced set it
+    // converges to the reduced model's floor.
+    let e = fails(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&train),
+        "--method",
+        "ls",
+        "--params",
+        "all",
+        "--out",
+        s(&p(dir.path(), "ls-all.toml")),
+    ]);
+    assert!(
+        e.contains("train.csv") && e.to_lowercase().contains("rank"),
+        "{e}"
+    );
+    assert!(!p(dir.path(), "ls-all.toml").exists());
+    let ls = json(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&train),
+        "--method",
+        "ls",
+        "--out",
+        s(&p(dir.path(), "ls.toml")),
+        "--json",
+    ]);
+    assert_eq!(ls["estimated"], 22);
+}
+
+#[test]
+fn identify_bad_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = p(dir.path(), "few.csv");
+    ok(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18-paper",
+        "--poses",
+        "4",
+        "--out",
+        s(&data),
+    ]);
+    let out = p(dir.path(), "m.toml");
+    let e = fails(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&data),
+        "--method",
+        "ls",
+        "--out",
+        s(&out),
+    ]);
+    assert!(e.contains("few.csv"), "{e}");
+    assert!(!out.exists(), "no model written on failure");
+    let e = fails(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&data),
+        "--train",
+        "10",
+        "--out",
+        s(&out),
+    ]);
+    assert!(e.contains("--train 10") && e.contains("only 4"), "{e}");
+    // Measurements of another robot (4 joint columns) for a 6-joint model.
+    let other = p(dir.path(), "other.csv");
+    std::fs::write(&other, "q1,q2,q3,q4,x,y,z\n0,0,0,0,1,2,3\n").unwrap();
+    let e = fails(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&other),
+        "--out",
+        s(&out),
+    ]);
+    assert!(
+        e.contains("other.csv") && e.contains("no column `q5`"),
+        "{e}"
+    );
+}
+
+/// The worked example of the README on the real UR10 tracker data (skipped without
+/// `../shared`): base registration, tool position, 300 seeded training poses of Series B,
+/// the remaining 1195 held out.
+#[test]
+fn ur10_series_b_worked_example() {
+    let shared = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared"));
+    let data = shared
+        .join("datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv");
+    let urdf = shared.join("urdf/ur10.urdf");
+    if !data.exists() || !urdf.exists() {
+        println!("skipped: ../shared not found");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let model = p(dir.path(), "ur10.toml");
+    let v = json(&[
+        "identify",
+        "--urdf",
+        s(&urdf),
+        "--base-link",
+        "base_link",
+        "--tip-link",
+        "tool0",
+        "--data",
+        s(&data),
+        "--base",
+        "identify",
+        "--tool",
+        "0,0,109",
+        "--train",
+        "300",
+        "--seed",
+        "1",
+        "--out",
+        s(&model),
+        "--json",
+    ]);
+    let val = &v["validation"];
+    assert_eq!(val["n"], 1195);
+    let after = val["rms_mm"].as_f64().unwrap();
+    let before = val["before"]["rms_mm"].as_f64().unwrap();
+    println!("UR10 Series B held-out RMS: before {before:.3} mm, after {after:.3} mm");
+    assert!(after <= 0.46, "{after}");
+    assert!((before - 2.92).abs() < 0.05, "{before}");
+    // The calibrated model evaluates the same on the whole series, and exports as a URDF.
+    let e = json(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&data),
+        "--json",
+    ]);
+    assert!(e["rms_mm"].as_f64().unwrap() < 0.46, "{e}");
+    assert!(
+        (e["before"]["rms_mm"].as_f64().unwrap() - 2.92).abs() < 0.01,
+        "{e}"
+    );
+    let u = p(dir.path(), "ur10_calibrated.urdf");
+    ok(&["export", "--model", s(&model), "--urdf", s(&u)]);
+    let text = std::fs::read_to_string(&u).unwrap();
+    assert!(text.contains("shoulder_pan_joint") && text.contains("wrist_3_joint"));
 }
