@@ -242,6 +242,8 @@ pub(crate) struct Measurements {
     pub(crate) q: Vec<Vec<f64>>,
     /// Measured tool position per row (mm), when position columns were read.
     pub(crate) p: Vec<[f64; 3]>,
+    /// Index of each joint column in the table (empty for derived sets).
+    pub(crate) joint_columns: Vec<usize>,
 }
 
 impl Measurements {
@@ -375,6 +377,7 @@ pub(crate) fn from_table(
         path: table.path.clone(),
         q,
         p,
+        joint_columns: jcols,
     })
 }
 

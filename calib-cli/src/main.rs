@@ -46,6 +46,8 @@ enum Command {
     Robots(cmd::robots::Args),
     /// Tool pose at given joint values.
     Fk(cmd::fk::Args),
+    /// Corrected joint commands: the calibrated robot reaches what the nominal model promised.
+    Compensate(cmd::compensate::Args),
     /// Position errors of a calibrated model on measurements (and of the nominal model).
     Evaluate(cmd::evaluate::Args),
     /// Write a model as an MDH file (TOML/JSON) or as a URDF.
@@ -62,6 +64,7 @@ fn run(cli: Cli) -> error::Result<()> {
     match cli.command {
         Command::Robots(a) => cmd::robots::run(&a),
         Command::Fk(a) => cmd::fk::run(&a),
+        Command::Compensate(a) => cmd::compensate::run(&a),
         Command::Evaluate(a) => cmd::evaluate::run(&a),
         Command::Export(a) => cmd::export::run(&a),
         Command::Identify(a) => cmd::identify::run(&a),

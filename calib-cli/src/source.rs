@@ -48,7 +48,7 @@ pub(crate) struct Overrides {
         long,
         value_delimiter = ',',
         value_name = "X,Y,Z",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub(crate) tool: Option<Vec<f64>>,
 }

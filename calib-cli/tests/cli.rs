@@ -779,3 +779,79 @@ fn ur10_series_b_worked_example() {
     let text = std::fs::read_to_string(&u).unwrap();
     assert!(text.contains("shoulder_pan_joint") && text.contains("wrist_3_joint"));
 }
+
+/// identify -> compensate: the corrected commands put the calibrated (true) robot on the
+/// nominal targets; the file keeps its other columns, delimiter and decimal comma.
+#[test]
+fn compensate_a_trajectory() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = p(dir.path(), "train.csv");
+    let model = p(dir.path(), "cal.toml");
+    ok(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18-paper",
+        "--poses",
+        "40",
+        "--out",
+        s(&train),
+    ]);
+    ok(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&train),
+        "--out",
+        s(&model),
+    ]);
+    let qs = configs(6, 17);
+    let traj = p(dir.path(), "traj.csv");
+    tracker_csv(&traj, &qs, 0.0);
+    let out = p(dir.path(), "corrected.csv");
+    let v = json(&[
+        "compensate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&traj),
+        "--out",
+        s(&out),
+        "--json",
+    ]);
+    assert_eq!(v["rows"], 6);
+    assert!(v["max_residual_mm"].as_f64().unwrap() < 1e-9, "{v}");
+    // Check with the library: the calibrated model at the corrected joints reaches the nominal
+    // target.
+    let truth = p(dir.path(), "train.true.toml");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 7);
+    assert!(lines[0].starts_with("stamp;q1;"));
+    for (k, line) in lines[1..].iter().enumerate() {
+        let cells: Vec<&str> = line.split(';').collect();
+        assert!(
+            cells[0].starts_with("2,02011E+13"),
+            "other columns kept: {line}"
+        );
+        let q: Vec<String> = cells[1..7].iter().map(|c| c.replace(',', ".")).collect();
+        let fk = json(&["fk", "--mdh", s(&truth), "--q", &q.join(","), "--json"]);
+        // Identified from noise-free data, the calibrated model is the true one to ~1e-9 mm.
+        close(&fk["position_mm"], &zu18_position(&qs[k]), 1e-6);
+    }
+    // No nominal model known: a clear error, no output.
+    let bare = p(dir.path(), "bare.toml");
+    ok(&["export", "--robot", "jaka-zu18-paper", "--mdh", s(&bare)]);
+    let out2 = p(dir.path(), "never.csv");
+    let e = fails(&[
+        "compensate",
+        "--model",
+        s(&bare),
+        "--data",
+        s(&traj),
+        "--out",
+        s(&out2),
+    ]);
+    assert!(e.contains("[nominal]"), "{e}");
+    assert!(!out2.exists());
+}

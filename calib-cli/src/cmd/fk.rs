@@ -22,7 +22,7 @@ pub(crate) struct Args {
         long,
         value_delimiter = ',',
         required = true,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub(crate) q: Vec<f64>,
     /// Revolute joint values are in degrees.

@@ -218,6 +218,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         path: meas.path.clone(),
         q: tq.clone(),
         p: tp.clone(),
+        joint_columns: Vec::new(),
     };
     // The starting model: the nominal one, registered onto the measurements when asked.
     let start = match args.base {
@@ -260,6 +261,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             path: meas.path.clone(),
             q: vq.clone(),
             p: vp.clone(),
+            joint_columns: Vec::new(),
         };
         let before_model = match args.base {
             BaseArg::Identify => register(&nominal, &rest_meas)?,

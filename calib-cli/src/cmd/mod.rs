@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub(crate) mod compensate;
 pub(crate) mod evaluate;
 pub(crate) mod export;
 pub(crate) mod fk;
