@@ -46,6 +46,9 @@ enum Command {
     Robots(cmd::robots::Args),
     /// Tool pose at given joint values.
     Fk(cmd::fk::Args),
+    /// The paper's ZU18 experiment: Table 3 for LS and ridge, all/reduced, with and without noise,
+    /// and SVG figures of the validation errors.
+    Demo(cmd::demo::Args),
     /// Corrected joint commands: the calibrated robot reaches what the nominal model promised.
     Compensate(cmd::compensate::Args),
     /// Position errors of a calibrated model on measurements (and of the nominal model).
@@ -65,6 +68,7 @@ fn run(cli: Cli) -> error::Result<()> {
         Command::Robots(a) => cmd::robots::run(&a),
         Command::Fk(a) => cmd::fk::run(&a),
         Command::Compensate(a) => cmd::compensate::run(&a),
+        Command::Demo(a) => cmd::demo::run(&a),
         Command::Evaluate(a) => cmd::evaluate::run(&a),
         Command::Export(a) => cmd::export::run(&a),
         Command::Identify(a) => cmd::identify::run(&a),

@@ -855,3 +855,39 @@ fn compensate_a_trajectory() {
     assert!(e.contains("[nominal]"), "{e}");
     assert!(!out2.exists());
 }
+
+/// The paper's experiment: Table 3 runs in JSON and the SVG figures.
+#[test]
+fn demo_reproduces_the_paper_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(dir.path(), "figs");
+    let v = json(&["demo", "--out", s(&out), "--json"]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 8);
+    let run = |m: &str, p: &str, n: f64| {
+        runs.iter()
+            .find(|r| r["method"] == m && r["parameters"] == p && r["noise_mm"].as_f64() == Some(n))
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(run("ls", "all", 0.0)["status"], "rank_deficient");
+    let r = run("ridge", "all", 0.0);
+    assert_eq!(r["status"], "ok");
+    assert!(r["after"]["mean_mm"].as_f64().unwrap() <= 1e-10, "{r}");
+    let b = r["before"]["mean_mm"].as_f64().unwrap();
+    assert!(b > 1.0 && b < 2.0, "{r}");
+    let n = run("ridge", "all", 0.02);
+    assert!(n["after"]["mean_mm"].as_f64().unwrap() < 0.03, "{n}");
+    for key in ["mean_mm", "max_mm", "rms_mm"] {
+        assert!(
+            run("ls", "reduced", 0.02)["after"][key].as_f64().is_some(),
+            "{key}"
+        );
+    }
+    let figs = v["figures"].as_array().unwrap();
+    assert_eq!(figs.len(), 6);
+    for f in figs {
+        let text = std::fs::read_to_string(f.as_str().unwrap()).unwrap();
+        assert!(text.starts_with("<svg") && text.contains("validation point"));
+    }
+}

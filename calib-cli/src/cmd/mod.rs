@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub(crate) mod compensate;
+pub(crate) mod demo;
 pub(crate) mod evaluate;
 pub(crate) mod export;
 pub(crate) mod fk;
