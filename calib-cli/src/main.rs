@@ -13,6 +13,11 @@
 //! | `fk` | `position_mm` `[x, y, z]`; `rotation` 3x3 row-major; `rpy_deg` `[roll, pitch, yaw]` (`Rz Ry Rx`); `q` (rad, mm for prismatic joints) |
 //! | `evaluate` | `n`, `rms_mm`, `mean_mm`, `max_mm` (Euclidean error), `axes.{x,y,z}.{mean_abs_mm,max_abs_mm}`; `before`: same keys for the nominal model, or `null` |
 //! | `export` | `written`: list of the paths written |
+//! | `redundancy` | `parameters` (count), `rank`, `identifiable`, `redundant` (names), `reasons`, `condition_number`, `singular_values` |
+//! | `simulate` | `poses`, `noise_mm`, `seed`, `out`, `truth` |
+//! | `identify` | `method`, `parameters`, `estimated`, `iterations`, `initial_rms_mm`, `train_rms_mm`, `lambda`, `rank`, `train_poses`, `stalled`, `out`, `validation` (the `evaluate` keys on held-out poses, or `null`) |
+//! | `compensate` | `rows`, `max_residual_mm`, `max_iterations`, `damped_rows`, `unconverged_rows`, `max_correction`, `out` |
+//! | `demo` | `runs`: `[{method, parameters, noise_mm, status, before: {mean_mm, max_mm, rms_mm}, after: {...} or null}]`, `figures` |
 //!
 //! ## Exit codes
 //!
