@@ -75,6 +75,7 @@ mod linalg;
 mod model;
 pub mod params;
 pub mod redundancy;
+pub mod rigid;
 pub mod rng;
 pub mod sim;
 pub mod solve;

@@ -1,0 +1,130 @@
+//! `calib simulate`: synthetic measurements of a robot with preset errors.
+
+use core::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use calib::sim::{preset_errors, ErrorSizes, Simulator};
+use calib::{JointKind, MdhChain};
+use serde_json::json;
+
+use crate::dispatch::with_robot;
+use crate::error::{CliError, Result};
+use crate::model::RobotModel;
+use crate::output::{print_json, write_all_atomic};
+use crate::source::{Overrides, RobotSource};
+
+/// Arguments of `calib simulate`.
+#[derive(Clone, Debug, clap::Args)]
+pub(crate) struct Args {
+    #[command(flatten)]
+    pub(crate) source: RobotSource,
+    #[command(flatten)]
+    pub(crate) overrides: Overrides,
+    /// Number of random configurations inside the joint limits.
+    #[arg(long, default_value_t = 60)]
+    pub(crate) poses: usize,
+    /// Gaussian measurement noise, standard deviation per axis (mm).
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) noise: f64,
+    /// Seed of the preset errors (configurations and noise use seed + 1).
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Preset errors on lengths: uniform within +-MM.
+    #[arg(long, default_value_t = 0.5, value_name = "MM")]
+    pub(crate) length_error: f64,
+    /// Preset errors on angles: uniform within +-DEG.
+    #[arg(long, default_value_t = 0.1, value_name = "DEG")]
+    pub(crate) angle_error: f64,
+    /// Measurement file to write (columns q1..qN in rad (mm if prismatic), x, y, z in mm).
+    /// The true model is written beside it as `<stem>.true.toml`.
+    #[arg(long, value_name = "FILE.csv")]
+    pub(crate) out: PathBuf,
+    /// Print one JSON object: `poses`, `noise_mm`, `seed`, `out`, `truth`.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+fn simulate_n<const N: usize, const P: usize>(
+    model: &RobotModel,
+    args: &Args,
+) -> Result<(RobotModel, String)> {
+    let nominal = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
+    let sizes = ErrorSizes {
+        length: args.length_error,
+        angle: args.angle_error.to_radians(),
+    };
+    let truth_x = preset_errors(&nominal, &sizes, args.seed);
+    let mut sim = Simulator::new(nominal, &truth_x, args.seed.wrapping_add(1), args.noise)?;
+    let mut csv = String::new();
+    let header: Vec<String> = (1..=N).map(|i| format!("q{i}")).collect();
+    let _ = writeln!(csv, "{},x,y,z", header.join(","));
+    for _ in 0..args.poses {
+        let s = sim.sample();
+        let cells: Vec<String> =
+            s.q.iter()
+                .chain(s.position.iter())
+                .map(|v| format!("{v:?}"))
+                .collect();
+        let _ = writeln!(csv, "{}", cells.join(","));
+    }
+    let mut truth = model.clone();
+    let t = sim.truth().model();
+    truth.joints = t.joints.to_vec();
+    truth.tool = t.tool;
+    truth.base = t.base;
+    Ok((truth, csv))
+}
+
+/// `<stem>.true.toml` beside `out`.
+fn truth_path(out: &Path) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "simulated".into());
+    out.with_file_name(format!("{stem}.true.toml"))
+}
+
+/// Runs `calib simulate`.
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let mut model = args.source.load()?;
+    args.overrides.apply(&mut model)?;
+    for (v, name) in [
+        (args.length_error, "--length-error"),
+        (args.angle_error, "--angle-error"),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(CliError::new(format!("{name}: must be >= 0, got {v}")));
+        }
+    }
+    if args.poses == 0 {
+        return Err(CliError::new("--poses: must be at least 1"));
+    }
+    if model.joints.iter().any(|j| {
+        j.kind == JointKind::Revolute && !(j.limits[0].is_finite() && j.limits[1].is_finite())
+    }) {
+        return Err(CliError::new(
+            "the model has a joint without finite limits: random configurations need them",
+        ));
+    }
+    let (truth, csv) = with_robot!(&model, simulate_n(&model, args))?;
+    let tpath = truth_path(&args.out);
+    let ttext = truth.encode(&tpath)?;
+    write_all_atomic(&[(&args.out, csv.as_bytes()), (&tpath, ttext.as_bytes())])?;
+    if args.json {
+        return print_json(&json!({
+            "poses": args.poses,
+            "noise_mm": args.noise,
+            "seed": args.seed,
+            "out": args.out.display().to_string(),
+            "truth": tpath.display().to_string(),
+        }));
+    }
+    println!(
+        "wrote {} ({} poses, noise {} mm) and the true model {}",
+        args.out.display(),
+        args.poses,
+        args.noise,
+        tpath.display()
+    );
+    Ok(())
+}
