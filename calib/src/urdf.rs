@@ -112,8 +112,8 @@ use std::vec::Vec;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::chain::MdhChain;
+use crate::linalg::{rx, ry, rz};
 use crate::model::{BetaPlacement, JointKind, MdhJoint, MdhModel, Pose6};
-use crate::trig::sin_cos;
 use crate::Error;
 
 /// Largest residual tilt (rad) of a nominally parallel pair that [`BetaPlacement::Paper`] drops.
@@ -596,19 +596,6 @@ impl Rigid {
             rpy: matrix_rpy(&self.r),
         }
     }
-}
-
-fn rx(a: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(a);
-    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
-}
-fn ry(a: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(a);
-    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
-}
-fn rz(a: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(a);
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// `Rz(rpy[2]) Ry(rpy[1]) Rx(rpy[0])`.

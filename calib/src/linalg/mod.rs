@@ -74,3 +74,21 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 pub(crate) fn norm2(x: f64, y: f64) -> f64 {
     libm::sqrt(x * x + y * y)
 }
+
+/// Rotation matrix about x by `a` (rad).
+pub(crate) fn rx(a: f64) -> nalgebra::Matrix3<f64> {
+    let (s, c) = crate::trig::sin_cos(a);
+    nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// Rotation matrix about y by `a` (rad).
+pub(crate) fn ry(a: f64) -> nalgebra::Matrix3<f64> {
+    let (s, c) = crate::trig::sin_cos(a);
+    nalgebra::Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Rotation matrix about z by `a` (rad).
+pub(crate) fn rz(a: f64) -> nalgebra::Matrix3<f64> {
+    let (s, c) = crate::trig::sin_cos(a);
+    nalgebra::Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}

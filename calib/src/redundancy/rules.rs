@@ -15,6 +15,7 @@ use core::fmt;
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::linalg::{rx, ry, rz};
 use crate::model::{BetaPlacement, JointKind, MdhModel};
 use crate::params::{ParamId, ParamKind};
 use crate::trig::sin_cos;
@@ -316,21 +317,6 @@ fn right_angle(a: f64, tol: f64) -> i8 {
     } else {
         0
     }
-}
-
-fn rx(a: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(a);
-    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
-}
-
-fn ry(a: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(a);
-    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
-}
-
-fn rz(a: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(a);
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// The rules that apply to `model`, as `hits[k] = Some(rule)` for the parameter at index `k`
