@@ -39,7 +39,9 @@
 //! step is always tried first, so the fixed point is the undamped one.
 //!
 //! The loop stops when the last step moved the predicted positions by at most
-//! [`IterOptions::step_tol`] mm RMS, or the training RMS changed by at most
+//! `max(`[`IterOptions::step_tol`]`, `[`IterOptions::step_rel`]` * rms)` mm RMS (a change
+//! of the predictions far below the training residual cannot matter statistically), or the
+//! training RMS changed by at most
 //! [`IterOptions::residual_tol`] (relative), or Gauss-Newton stalled
 //! ([`Identification::stalled`]). It fails with [`Error::Diverged`] when the training
 //! RMS exceeds [`IterOptions::divergence`] times its nominal value (or is not finite), and with
@@ -219,6 +221,12 @@ pub struct IterOptions {
     /// Stop when the last step changed the predicted training positions by at most this RMS
     /// (mm). Default `1e-10` mm.
     pub step_tol: f64,
+    /// Stop as well when the last step changed the predicted training positions by at most this
+    /// fraction of the training RMS, when that step was not damped. Default `1e-5`: with noisy data Gauss-Newton converges
+    /// linearly, and steps of `1e-5` of the residual move the predictions by far less than
+    /// their standard error; with exact data the RMS tends to 0 and
+    /// [`step_tol`](Self::step_tol) decides. 0 disables the rule.
+    pub step_rel: f64,
     /// Stop when the training RMS changed by at most this fraction of itself. Default `1e-10`.
     pub residual_tol: f64,
     /// Fail with [`Error::Diverged`] when the training RMS exceeds this multiple of its value at
@@ -231,6 +239,7 @@ impl Default for IterOptions {
         IterOptions {
             max_iter: 30,
             step_tol: 1e-10,
+            step_rel: 1e-5,
             residual_tol: 1e-10,
             divergence: 100.0,
         }
@@ -247,6 +256,7 @@ impl IterOptions {
         }
         for (v, option) in [
             (self.step_tol, "step_tol (>= 0)"),
+            (self.step_rel, "step_rel (>= 0)"),
             (self.residual_tol, "residual_tol (>= 0)"),
         ] {
             if !(v >= 0.0) {
@@ -751,8 +761,16 @@ where
             });
         }
         let change = libm::fabs(prev_rms - rms);
+        // The relative rule only for an undamped step: a heavily damped step is small without
+        // being near the fixed point.
+        let rel = if last_mu == 0.0 {
+            opts.step_rel * rms
+        } else {
+            0.0
+        };
+        let step_limit = opts.step_tol.max(rel);
         let converged =
-            iterations > 0 && (last_step <= opts.step_tol || change <= opts.residual_tol * rms);
+            iterations > 0 && (last_step <= step_limit || change <= opts.residual_tol * rms);
         if iterations > 0 && !converged && last_mu > 0.0 && change <= STALL_TOL * rms {
             stalled = true;
         }

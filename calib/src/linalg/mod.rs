@@ -6,6 +6,7 @@
 //! | [`dot`], [`norm2`] | `linalg/mod.rs` | everywhere below |
 //! | Givens rotation of a row into an upper-triangular factor ([`givens::rotate_in`]) | `linalg/givens.rs` | [`crate::solve::QrAccumulator`] (identification), the redundancy analysis's triangular factor |
 //! | symmetric eigen-decomposition, Householder + implicit QL ([`SymEigen`]) | `linalg/sym_eigen.rs` | identification: rank check, the ridge solve for every `lambda`, cross-validation, statistics |
+//! | Householder tridiagonalisation with kept reflectors and shifted tridiagonal solves ([`Tridiagonal`]) | `linalg/tridiag.rs` | the ridge cross-validation (every `lambda` in `O(n)` per fold) |
 //! | singular values by one-sided Jacobi ([`jacobi::singular_values`]) | `linalg/jacobi.rs` | the redundancy analysis's rank decision |
 //! | small fixed-size Cholesky factor and solve ([`cholesky::factor`]) | `linalg/cholesky.rs` | compensation (`3 x 3` and `6 x 6` Gram matrices) |
 //!
@@ -38,8 +39,10 @@ pub(crate) mod cholesky;
 pub(crate) mod givens;
 pub(crate) mod jacobi;
 mod sym_eigen;
+mod tridiag;
 
 pub use sym_eigen::SymEigen;
+pub use tridiag::Tridiagonal;
 
 /// A `P x P` row-major matrix on the stack.
 pub type Square<const P: usize> = [[f64; P]; P];

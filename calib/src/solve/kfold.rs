@@ -9,9 +9,9 @@
 //! number of poses.
 
 use super::qr::QrAccumulator;
-use super::ridge::{RidgeSolve, NULL_TOL};
+use super::ridge::NULL_TOL;
 use super::NormalEquations;
-use crate::linalg::{dot, Square, SymEigen};
+use crate::linalg::{dot, Square, Tridiagonal};
 use crate::Error;
 
 /// Largest number of folds the solvers accept (their per-fold storage is sized for it).
@@ -240,14 +240,21 @@ impl CvCurve {
 ///
 /// `folds[f]` holds the symmetrised normal equations of fold `f`, `factors[f]` its triangular
 /// factor (the same poses, [`QrAccumulator`]), `total` the sum of the normal equations. For each
-/// fold, one eigen-decomposition of `total - folds[f]` and the held-out factor in that
-/// eigenbasis (`n^3 / 2`), then every `lambda` in `n^2` multiply-adds: the held-out error is
-/// `|z_f - R_f u|^2 + rest_f`, which does not suffer the cancellation of
+/// fold, one Householder tridiagonalisation `Q^T (G - G_f) Q = T` of its training Gram matrix
+/// (`(4/3) n^3` flops, [`Tridiagonal`]), the training right-hand side, the prior and the rows of
+/// the held-out factor moved into the basis of `Q` (`2 n^2` each), then every `lambda` in
+/// `O(n)` for the tridiagonal solve `(T + lambda I) y = Q^T (b - lambda xi)` plus `rows * n` for
+/// the held-out error `|z_f - R_f Q y|^2 + rest_f`, which does not suffer the cancellation of
 /// `u^T G_f u - 2 b_f^T u + e_f^T e_f`. Fails with [`Error::InvalidOption`] unless there is
 /// one factor per fold.
+///
 /// Picks the `lambda` with the smallest held-out error (the larger `lambda` among values within
-/// a relative [`CV_TIE`]). Directions whose eigenvalue is below [`NULL_TOL`] of the largest are
-/// invisible here; [`cross_validate_precise`] resolves them when the choice falls that low.
+/// a relative [`CV_TIE`]), or by `rule`. The Gram matrix does not resolve directions whose
+/// eigenvalue is below [`NULL_TOL`] of the largest: values of `lambda` below
+/// `NULL_TOL * g` (`g` the Gershgorin bound of `T`, between one and three times the largest
+/// eigenvalue) are evaluated at that floor, so the curve is flat there, and along numerically
+/// null directions the solution stays at the prior. [`cross_validate_precise`] resolves the low
+/// end from the triangular factors when the choice falls that low.
 pub fn cross_validate<const P: usize>(
     folds: &[NormalEquations<P>],
     factors: &[QrAccumulator<P>],
@@ -268,23 +275,41 @@ pub fn cross_validate<const P: usize>(
     for (k, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
         *l = grid.value(k);
     }
+    let n = total.n;
     // Per-fold mean squared held-out error, for the standard error of the CV estimate.
     let mut fold_mse = [[0.0; MAX_LAMBDAS]; MAX_FOLDS];
     for ((fold, factor), mse) in folds.iter().zip(factors).zip(fold_mse.iter_mut()) {
         let mut train = *total;
         train.add_scaled(fold, -1.0);
-        let eig = SymEigen::new(&train.gram, train.n)?;
-        let rs = RidgeSolve::new(&eig, &train.rhs, prior, NULL_TOL);
-        // The held-out fold's factor in the training eigenbasis: `n^2` per `lambda`.
-        let held = HeldOut::new(&eig, factor);
+        let tri = Tridiagonal::new(&train.gram, n);
+        let mut beta = train.rhs;
+        tri.to_basis(&mut beta[..n]);
+        let mut zeta = *prior;
+        tri.to_basis(&mut zeta[..n]);
+        let floor = NULL_TOL * tri.spectral_bound();
+        let held = HeldOut::new(&tri, factor);
         let fw = fold.weight.max(f64::MIN_POSITIVE);
+        let mut last = (f64::NAN, 0.0);
         for ((ss, m), &lambda) in curve.rms[..grid.count]
             .iter_mut()
             .zip(mse.iter_mut())
             .zip(&curve.lambdas[..grid.count])
         {
-            let c = rs.coefficients(lambda);
-            let r = held.value(&c).max(0.0);
+            let l = lambda.max(floor);
+            let r = if l == last.0 {
+                last.1
+            } else {
+                let mut rhs = [0.0; P];
+                for ((x, b), z) in rhs[..n].iter_mut().zip(&beta[..n]).zip(&zeta[..n]) {
+                    *x = b - l * z;
+                }
+                let r = match tri.solve_shifted(l, &rhs) {
+                    Some(y) => held.value(&y).max(0.0),
+                    None => f64::INFINITY,
+                };
+                last = (l, r);
+                r
+            };
             *ss += r;
             *m = r / fw;
         }
@@ -322,9 +347,8 @@ pub fn cross_validate<const P: usize>(
 }
 
 /// A held-out fold's residual `|z - R u|^2 + rest` (from its triangular factor) in the
-/// coordinates `c` of the training eigenbasis (`u = V^T c`): `|z - Y c|^2 + rest` with
-/// `Y = R V^T`. Setting up costs `n^3 / 2` multiply-adds, each evaluation `n^2`, against `2 n^2`
-/// for forming `u` and evaluating the residual in the original coordinates.
+/// coordinates `y` of the training basis (`u = Q y`): `|z - Y y|^2 + rest` with `Y = R Q`.
+/// Setting up costs `2 n^2` flops per row of `R`, each evaluation `rows * n` multiply-adds.
 struct HeldOut<const P: usize> {
     n: usize,
     /// Rows of `Y` (first `rows`): only the rows of `R` that are not exactly zero (with their
@@ -336,8 +360,8 @@ struct HeldOut<const P: usize> {
 }
 
 impl<const P: usize> HeldOut<P> {
-    fn new(eig: &SymEigen<P>, fold: &QrAccumulator<P>) -> Self {
-        let n = eig.n.min(fold.n);
+    fn new(tri: &Tridiagonal<P>, fold: &QrAccumulator<P>) -> Self {
+        let n = tri.n.min(fold.n);
         let mut y = [[0.0; P]; P];
         let mut z = [0.0; P];
         let mut rows = 0;
@@ -345,9 +369,9 @@ impl<const P: usize> HeldOut<P> {
             if zi == 0.0 && ri[i..n].iter().all(|&x| x == 0.0) {
                 continue;
             }
-            for (yij, vj) in y[rows][..n].iter_mut().zip(&eig.vectors) {
-                *yij = dot(&ri[i..n], &vj[i..n]);
-            }
+            let yr = &mut y[rows];
+            yr[i..n].copy_from_slice(&ri[i..n]);
+            tri.to_basis(&mut yr[..n]);
             z[rows] = zi;
             rows += 1;
         }
@@ -360,7 +384,7 @@ impl<const P: usize> HeldOut<P> {
         }
     }
 
-    /// The weighted squared residual of the fold after the step with eigen-coordinates `c`.
+    /// The weighted squared residual of the fold after the step with basis coordinates `c`.
     #[inline]
     fn value(&self, c: &[f64; P]) -> f64 {
         let n = self.n;

@@ -20,7 +20,7 @@ mod kfold;
 mod qr;
 mod ridge;
 
-pub use crate::linalg::{Square, SymEigen};
+pub use crate::linalg::{Square, SymEigen, Tridiagonal};
 pub use kfold::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid, CV_TIE,
     MAX_FOLDS, MAX_LAMBDAS,

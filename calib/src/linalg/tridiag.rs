@@ -1,0 +1,259 @@
+//! Householder tridiagonalisation `Q^T A Q = T` of the leading `n x n` block of a symmetric
+//! `P x P` array, with the reflectors kept, and shifted solves `(T + lambda I) y = r`.
+//!
+//! This is the first half of [`SymEigen`](super::SymEigen) without the accumulation of `Q` and
+//! without the QL iteration: `(4/3) n^3` flops instead of about `9 n^3`. It serves problems that
+//! need `(A + lambda I)^-1` for many `lambda` but not the spectrum itself (the ridge
+//! cross-validation): after the reduction every `lambda` costs `O(n)` in the basis of `Q`, and
+//! vectors move into and out of that basis in `2 n^2` flops each
+//! ([`to_basis`](Tridiagonal::to_basis), [`from_basis`](Tridiagonal::from_basis)).
+//!
+//! Stack: `8 P^2 + 24 P + 8` bytes (the reflectors, diagonal, off-diagonal and their scales)
+//! plus one `P x P` work copy while it runs.
+
+use super::{dot, Square};
+
+/// `A = Q T Q^T` with `T` symmetric tridiagonal and `Q = H_0 H_1 ... H_{n-3}` a product of
+/// Householder reflectors `H_k = I - tau_k v_k v_k^T` acting on entries `k+1..n`.
+#[derive(Clone, Copy, Debug)]
+pub struct Tridiagonal<const P: usize> {
+    /// Size of the reduced block.
+    pub n: usize,
+    /// Diagonal of `T` (first `n` entries).
+    pub diag: [f64; P],
+    /// Off-diagonal of `T`: `off[i] = T[i][i+1] = T[i+1][i]` (first `n - 1` entries).
+    pub off: [f64; P],
+    /// Row `k` holds `v_k` in entries `k+1..n` (`v_k[k+1] = 1`).
+    v: Square<P>,
+    tau: [f64; P],
+}
+
+impl<const P: usize> Tridiagonal<P> {
+    /// Reduces the leading `n x n` block of the symmetric `a` (both triangles are read and must
+    /// agree); `n` is clamped to `P`.
+    pub fn new(a: &Square<P>, n: usize) -> Self {
+        let n = n.min(P);
+        let mut w = *a;
+        let mut v = [[0.0; P]; P];
+        let mut tau = [0.0; P];
+        let mut diag = [0.0; P];
+        let mut off = [0.0; P];
+        for k in 0..n.saturating_sub(2) {
+            // x = A[k+1.., k] (row k by symmetry, contiguous).
+            let x0 = w[k][k + 1];
+            let sigma = dot(&w[k][k + 2..n], &w[k][k + 2..n]);
+            diag[k] = w[k][k];
+            if sigma == 0.0 {
+                off[k] = x0;
+                continue;
+            }
+            let mu = libm::sqrt(x0 * x0 + sigma);
+            let v0 = if x0 <= 0.0 {
+                x0 - mu
+            } else {
+                -sigma / (x0 + mu)
+            };
+            let t = 2.0 * v0 * v0 / (sigma + v0 * v0);
+            let vk = &mut v[k];
+            vk[k + 1] = 1.0;
+            let inv = 1.0 / v0;
+            for (vi, xi) in vk[k + 2..n].iter_mut().zip(&w[k][k + 2..n]) {
+                *vi = xi * inv;
+            }
+            tau[k] = t;
+            off[k] = mu;
+            // p = tau A' v, q = p - (tau p.v / 2) v; A' -= v q^T + q v^T on the trailing block.
+            let vk = &v[k];
+            let mut q = [0.0; P];
+            for i in k + 1..n {
+                q[i] = t * dot(&w[i][k + 1..n], &vk[k + 1..n]);
+            }
+            let c = 0.5 * t * dot(&q[k + 1..n], &vk[k + 1..n]);
+            for i in k + 1..n {
+                q[i] -= c * vk[i];
+            }
+            for i in k + 1..n {
+                let (vi, qi) = (vk[i], q[i]);
+                for ((wij, vj), qj) in w[i][k + 1..n]
+                    .iter_mut()
+                    .zip(&vk[k + 1..n])
+                    .zip(&q[k + 1..n])
+                {
+                    *wij -= vi * qj + qi * vj;
+                }
+            }
+        }
+        if n >= 2 {
+            diag[n - 2] = w[n - 2][n - 2];
+            off[n - 2] = w[n - 2][n - 1];
+        }
+        if n >= 1 {
+            diag[n - 1] = w[n - 1][n - 1];
+        }
+        Tridiagonal {
+            n,
+            diag,
+            off,
+            v,
+            tau,
+        }
+    }
+
+    /// `x <- Q^T x` (first `n` entries): coordinates of `x` in the basis of `T`.
+    pub fn to_basis(&self, x: &mut [f64]) {
+        let n = self.n.min(x.len());
+        for k in 0..n.saturating_sub(2) {
+            let t = self.tau[k];
+            if t != 0.0 {
+                let vk = &self.v[k][k + 1..n];
+                let s = t * dot(vk, &x[k + 1..n]);
+                for (xi, vi) in x[k + 1..n].iter_mut().zip(vk) {
+                    *xi -= s * vi;
+                }
+            }
+        }
+    }
+
+    /// `y <- Q y` (first `n` entries): back from the basis of `T`.
+    pub fn from_basis(&self, y: &mut [f64]) {
+        let n = self.n.min(y.len());
+        for k in (0..n.saturating_sub(2)).rev() {
+            let t = self.tau[k];
+            if t != 0.0 {
+                let vk = &self.v[k][k + 1..n];
+                let s = t * dot(vk, &y[k + 1..n]);
+                for (yi, vi) in y[k + 1..n].iter_mut().zip(vk) {
+                    *yi -= s * vi;
+                }
+            }
+        }
+    }
+
+    /// Gershgorin bound `max_i |t_ii| + |t_i,i-1| + |t_i,i+1|` on the spectral radius of `T`
+    /// (and of `A`): at least the largest `|eigenvalue|`, at most three times it.
+    pub fn spectral_bound(&self) -> f64 {
+        let n = self.n;
+        let mut g: f64 = 0.0;
+        for i in 0..n {
+            let lo = if i > 0 {
+                libm::fabs(self.off[i - 1])
+            } else {
+                0.0
+            };
+            let hi = if i + 1 < n {
+                libm::fabs(self.off[i])
+            } else {
+                0.0
+            };
+            g = g.max(libm::fabs(self.diag[i]) + lo + hi);
+        }
+        g
+    }
+
+    /// Solves `(T + lambda I) y = r` (first `n` entries) by the `L D L^T` factorisation of the
+    /// tridiagonal matrix, `8 n` flops. Returns `None` when a pivot is not positive (`T + lambda
+    /// I` is not positive definite to working precision) or not finite.
+    pub fn solve_shifted(&self, lambda: f64, r: &[f64; P]) -> Option<[f64; P]> {
+        let n = self.n;
+        let mut y = [0.0; P];
+        if n == 0 {
+            return Some(y);
+        }
+        // Forward: pivots d_i, multipliers l_i = off_i / d_i, L z = r.
+        let mut inv_d = [0.0; P];
+        let mut l = [0.0; P];
+        let mut d = self.diag[0] + lambda;
+        let mut z = r[0];
+        for i in 0..n {
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let id = 1.0 / d;
+            inv_d[i] = id;
+            y[i] = z;
+            if i + 1 < n {
+                let li = self.off[i] * id;
+                l[i] = li;
+                d = self.diag[i + 1] + lambda - li * self.off[i];
+                z = r[i + 1] - li * z;
+            }
+        }
+        // Back: D L^T y = z.
+        let mut next = y[n - 1] * inv_d[n - 1];
+        y[n - 1] = next;
+        for i in (0..n - 1).rev() {
+            next = y[i] * inv_d[i] - l[i] * next;
+            y[i] = next;
+        }
+        Some(y)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::needless_range_loop)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    #[test]
+    fn reduces_and_solves() {
+        let mut rng = Rng::seed_from_u64(21);
+        for n in [0usize, 1, 2, 3, 7, 12] {
+            // SPD A = B B^T + I.
+            let mut b = [[0.0; 12]; 12];
+            for row in b.iter_mut().take(n) {
+                for x in row.iter_mut().take(n) {
+                    *x = rng.uniform(-1.0, 1.0);
+                }
+            }
+            let mut a = [[0.0; 12]; 12];
+            for i in 0..n {
+                for j in 0..n {
+                    a[i][j] = dot(&b[i][..n], &b[j][..n]) + if i == j { 1.0 } else { 0.0 };
+                }
+            }
+            let t = Tridiagonal::new(&a, n);
+            // Q T Q^T e_j reproduces column j of A.
+            for j in 0..n {
+                let mut e = [0.0; 12];
+                e[j] = 1.0;
+                t.to_basis(&mut e);
+                let mut te = [0.0; 12];
+                for i in 0..n {
+                    te[i] = t.diag[i] * e[i];
+                    if i > 0 {
+                        te[i] += t.off[i - 1] * e[i - 1];
+                    }
+                    if i + 1 < n {
+                        te[i] += t.off[i] * e[i + 1];
+                    }
+                }
+                t.from_basis(&mut te);
+                for i in 0..n {
+                    assert!((te[i] - a[i][j]).abs() < 1e-12, "n {n} ({i},{j})");
+                }
+            }
+            // (A + lambda I) x = r through the basis of T.
+            let mut r = [0.0; 12];
+            for x in r.iter_mut().take(n) {
+                *x = rng.normal();
+            }
+            for lambda in [0.0, 1e-3, 2.0] {
+                let mut rb = r;
+                t.to_basis(&mut rb);
+                let mut x = t.solve_shifted(lambda, &rb).unwrap();
+                t.from_basis(&mut x);
+                for i in 0..n {
+                    let lhs = dot(&a[i][..n], &x[..n]) + lambda * x[i];
+                    assert!((lhs - r[i]).abs() < 1e-10, "n {n} lambda {lambda}");
+                }
+            }
+            assert!(n == 0 || t.spectral_bound() >= 1.0);
+        }
+        // Not positive definite: refused.
+        let mut a = [[0.0; 3]; 3];
+        a[0][0] = -1.0;
+        let t = Tridiagonal::new(&a, 3);
+        assert!(t.solve_shifted(0.5, &[1.0, 0.0, 0.0]).is_none());
+    }
+}
