@@ -154,16 +154,27 @@ impl<const P: usize> Tridiagonal<P> {
     /// tridiagonal matrix, `8 n` flops. Returns `None` when a pivot is not positive (`T + lambda
     /// I` is not positive definite to working precision) or not finite.
     pub fn solve_shifted(&self, lambda: f64, r: &[f64; P]) -> Option<[f64; P]> {
+        self.solve_shifted_difference(lambda, r, &[0.0; P], 0.0)
+    }
+
+    /// Solves `(T + lambda I) y = a - t b` (first `n` entries), as
+    /// [`solve_shifted`](Self::solve_shifted) without forming the right-hand side.
+    pub fn solve_shifted_difference(
+        &self,
+        lambda: f64,
+        a: &[f64; P],
+        b: &[f64; P],
+        t: f64,
+    ) -> Option<[f64; P]> {
         let n = self.n;
         let mut y = [0.0; P];
         if n == 0 {
             return Some(y);
         }
-        // Forward: pivots d_i, multipliers l_i = off_i / d_i, L z = r.
+        // Forward: pivots d_i of L D L^T (multipliers off_i / d_i), L z = a - t b into `y`.
         let mut inv_d = [0.0; P];
-        let mut l = [0.0; P];
         let mut d = self.diag[0] + lambda;
-        let mut z = r[0];
+        let mut z = a[0] - t * b[0];
         for i in 0..n {
             if !(d > 0.0 && d.is_finite()) {
                 return None;
@@ -173,16 +184,15 @@ impl<const P: usize> Tridiagonal<P> {
             y[i] = z;
             if i + 1 < n {
                 let li = self.off[i] * id;
-                l[i] = li;
                 d = self.diag[i + 1] + lambda - li * self.off[i];
-                z = r[i + 1] - li * z;
+                z = a[i + 1] - t * b[i + 1] - li * z;
             }
         }
-        // Back: D L^T y = z.
+        // Back: D L^T y = z, i.e. y_i = (z_i - off_i y_{i+1}) / d_i.
         let mut next = y[n - 1] * inv_d[n - 1];
         y[n - 1] = next;
         for i in (0..n - 1).rev() {
-            next = y[i] * inv_d[i] - l[i] * next;
+            next = (y[i] - self.off[i] * next) * inv_d[i];
             y[i] = next;
         }
         Some(y)

@@ -275,19 +275,45 @@ pub fn cross_validate<const P: usize>(
     for (k, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
         *l = grid.value(k);
     }
-    let n = total.n;
+    // Columns that vanish on every pose (zero diagonal of the total Gram matrix, e.g. tool
+    // rotations under position measurements) are exactly null in every fold: the solution
+    // stays at the prior there and the held-out error does not depend on them. Leave them out.
+    let mut keep = [0usize; P];
+    let mut n = 0;
+    for j in 0..total.n {
+        if total.gram[j][j] != 0.0 {
+            keep[n] = j;
+            n += 1;
+        }
+    }
+    let compact = |x: &[f64; P]| -> [f64; P] {
+        let mut out = [0.0; P];
+        for (o, &j) in out.iter_mut().zip(&keep[..n]) {
+            *o = x[j];
+        }
+        out
+    };
+    let prior_c = compact(prior);
     // Per-fold mean squared held-out error, for the standard error of the CV estimate.
     let mut fold_mse = [[0.0; MAX_LAMBDAS]; MAX_FOLDS];
+    let mut g = [[0.0; P]; P];
     for ((fold, factor), mse) in folds.iter().zip(factors).zip(fold_mse.iter_mut()) {
-        let mut train = *total;
-        train.add_scaled(fold, -1.0);
-        let tri = Tridiagonal::new(&train.gram, n);
-        let mut beta = train.rhs;
+        for (ga, &ja) in g.iter_mut().zip(&keep[..n]) {
+            let (t, f) = (&total.gram[ja], &fold.gram[ja]);
+            for (gab, &jb) in ga.iter_mut().zip(&keep[..n]) {
+                *gab = t[jb] - f[jb];
+            }
+        }
+        let tri = Tridiagonal::new(&g, n);
+        let mut beta = [0.0; P];
+        for (b, &j) in beta.iter_mut().zip(&keep[..n]) {
+            *b = total.rhs[j] - fold.rhs[j];
+        }
         tri.to_basis(&mut beta[..n]);
-        let mut zeta = *prior;
+        let mut zeta = prior_c;
         tri.to_basis(&mut zeta[..n]);
         let floor = NULL_TOL * tri.spectral_bound();
-        let held = HeldOut::new(&tri, factor);
+        let held = HeldOut::new(&tri, factor, &keep[..n]);
         let fw = fold.weight.max(f64::MIN_POSITIVE);
         let mut last = (f64::NAN, 0.0);
         for ((ss, m), &lambda) in curve.rms[..grid.count]
@@ -299,11 +325,7 @@ pub fn cross_validate<const P: usize>(
             let r = if l == last.0 {
                 last.1
             } else {
-                let mut rhs = [0.0; P];
-                for ((x, b), z) in rhs[..n].iter_mut().zip(&beta[..n]).zip(&zeta[..n]) {
-                    *x = b - l * z;
-                }
-                let r = match tri.solve_shifted(l, &rhs) {
+                let r = match tri.solve_shifted_difference(l, &beta, &zeta, l) {
                     Some(y) => held.value(&y).max(0.0),
                     None => f64::INFINITY,
                 };
@@ -360,17 +382,22 @@ struct HeldOut<const P: usize> {
 }
 
 impl<const P: usize> HeldOut<P> {
-    fn new(tri: &Tridiagonal<P>, fold: &QrAccumulator<P>) -> Self {
-        let n = tri.n.min(fold.n);
+    /// `keep` lists the columns of the factor that are in use (ascending; the others are zero
+    /// in every row).
+    fn new(tri: &Tridiagonal<P>, fold: &QrAccumulator<P>, keep: &[usize]) -> Self {
+        let n = tri.n.min(keep.len());
+        let m = fold.n;
         let mut y = [[0.0; P]; P];
         let mut z = [0.0; P];
         let mut rows = 0;
-        for (i, (ri, &zi)) in fold.r.iter().zip(&fold.z).enumerate().take(n) {
-            if zi == 0.0 && ri[i..n].iter().all(|&x| x == 0.0) {
+        for (i, (ri, &zi)) in fold.r.iter().zip(&fold.z).enumerate().take(m) {
+            if zi == 0.0 && ri[i..m].iter().all(|&x| x == 0.0) {
                 continue;
             }
             let yr = &mut y[rows];
-            yr[i..n].copy_from_slice(&ri[i..n]);
+            for (yc, &j) in yr.iter_mut().zip(&keep[..n]) {
+                *yc = if j >= i { ri[j] } else { 0.0 };
+            }
             tri.to_basis(&mut yr[..n]);
             z[rows] = zi;
             rows += 1;
