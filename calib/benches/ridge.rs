@@ -5,31 +5,38 @@
 //!
 //! Run with `cargo bench -p calib --bench ridge -- --warm-up-time 1 --measurement-time 3`.
 //!
-//! Medians on the shared 2-core development machine (noisy: other engineers' jobs were
-//! running; `--warm-up-time 1 --measurement-time 3`; two runs each, before = the code before the
-//! linear-algebra consolidation, built and run alternately with this one):
+//! Medians on the shared 2-core development machine (noisy: other engineers' jobs were running,
+//! load average about 7 on 2 cores; `--warm-up-time 1 --measurement-time 3`; two runs each,
+//! before = the eigen-decomposition cross-validation, built and run alternately with this one):
 //!
 //! | bench | before | now | target |
 //! |---|---|---|---|
-//! | ridge, CV 5 folds, 45-value grid, 32 parameters, 40 poses, sigma 0.02 mm | 3.08 - 3.91 ms | 2.54 - 2.55 ms | 1 ms (not met) |
-//! | ridge, same, noise-free | 2.33 - 2.34 ms | 2.02 - 2.08 ms | |
-//! | least squares, 22 parameters, 40 poses | 0.18 ms | 0.17 ms | |
-//! | least squares, 22 parameters, 1500 poses | 2.69 ms | 2.55 ms | 20 ms |
+//! | ridge, CV 5 folds, 45-value grid, 32 parameters, 40 poses, sigma 0.02 mm | 4.88 - 5.31 ms | 3.20 - 3.25 ms | 1 ms (not met) |
+//! | ridge, same, noise-free | 4.09 - 4.14 ms | 3.99 - 4.04 ms | |
+//! | least squares, 22 parameters, 40 poses | 0.33 ms | 0.33 ms | |
+//! | least squares, 22 parameters, 1500 poses | 5.11 - 5.61 ms | 4.96 ms | 20 ms |
 //!
-//! (Earlier runs under heavier load gave 7.2 - 8.5 ms and 5.0 - 5.9 ms for the two ridge rows
-//! before the change; the spread is the machine's load.)
+//! (The least-squares rows were run later, under heavier load than the ridge rows.)
 //!
-//! Instructions (callgrind, one identification, same inputs): ridge sigma 0.02 mm 46.3 M -> 37.6 M
-//! (the same 8 Gauss-Newton iterations, lambdas and dampings; parameters within 9e-12); ridge
-//! noise-free 31.8 M -> 27.4 M (the low end of the Gram-based CV curve is rounding noise there,
-//! so the chosen `lambda` path differs: training RMS 2.5e-13 -> 3.5e-13 mm, and the weakly
-//! determined parameter combinations move by up to 4e-6).
+//! (On a quieter machine the same "before" code gave 2.54 - 2.94 ms and 2.02 - 2.16 ms for the
+//! two ridge rows; the ratio of the instruction counts below is the load-independent figure.)
 //!
-//! Where the ridge time goes now (callgrind, sigma 0.02 mm): the 40 per-fold eigen-decompositions
-//! (32 x 32, ~390 k instructions each, 41 %, mostly the QL rotations of the eigenvectors, which
-//! run at the SSE2 vector width), the lambda loop and the held-out factors of the
-//! cross-validation (~25 %), the accumulation of the per-fold normal equations and triangular
-//! factors (20 %, of which Givens rotations ~10 %), the step solves and merges (~10 %).
+//! Instructions (callgrind, one identification, same inputs): ridge sigma 0.02 mm 37.6 M ->
+//! 21.0 M (the same lambdas and dampings, parameters within 2e-7 of before: 6 instead of 8
+//! Gauss-Newton iterations, the relative step rule [`IterOptions::step_rel`] ends the loop once
+//! the step is below `1e-5` of the training RMS); ridge noise-free 27.4 M -> 24.3 M (4
+//! iterations as before).
+//!
+//! Where the ridge time goes now (callgrind, sigma 0.02 mm, 21.0 M): the cross-validation 53 %
+//! (per fold a Householder tridiagonalisation, 29 x 29 after the three exactly zero tool-rotation
+//! columns are left out, ~105 k instructions; the prior, right-hand side and ~24 held-out rows
+//! moved into its basis, ~4 k each; 27 distinct shifted tridiagonal solves and held-out
+//! evaluations), the accumulation of the per-fold normal equations and triangular factors 28 %
+//! (Givens rotations ~13 %), the step solves and merges ~13 %. Noise-free, the precise
+//! re-validation of the low end of the grid from merged triangular factors takes 42 % (10 M):
+//! Givens rotations, bound by the latency of a square root and a division per rotation.
+//!
+//! [`IterOptions::step_rel`]: calib::IterOptions::step_rel
 
 use calib::sim::Simulator;
 use calib::{

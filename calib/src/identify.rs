@@ -21,9 +21,9 @@
 //!   not a damping of the increment (damping the increment lets weakly identifiable directions
 //!   drift from one iteration to the next). `lambda` is chosen on a log grid ([`LambdaGrid`],
 //!   default `1e-20 ..= 1e2`, two per decade) by k-fold cross-validation over poses
-//!   ([`cross_validate`]: one eigen-decomposition of the training Gram matrix per fold, then
-//!   every `lambda` in `O(P^2)`, the held-out error coming from the fold's triangular factor
-//!   rotated into that eigenbasis). Directions that the data do not determine (tool rotations
+//!   ([`cross_validate`]: one Householder tridiagonalisation of the training Gram matrix per
+//!   fold, then every `lambda` in `O(P)` for the tridiagonal solve plus `O(P^2)` for the
+//!   held-out error, which comes from the fold's triangular factor rotated into that basis). Directions that the data do not determine (tool rotations
 //!   under position measurements, exact redundancies) stay at the nominal model. Forming
 //!   `J^T J` squares the condition number, and the weakest identifiable direction of the ZU18
 //!   (singular value ~`2e-8` of the largest, a third-order effect of the "redundant"
@@ -53,8 +53,9 @@
 //! fixed by `P` and [`MAX_FOLDS`], never by the number of poses. The solver state lives on the
 //! stack: per fold one [`NormalEquations`] and one [`QrAccumulator`] (`MAX_FOLDS` of each,
 //! `8 P^2` bytes apiece), plus about a dozen more `P x P` arrays alive at the deepest point (the
-//! total, a training copy, an eigen-decomposition and its work copy, the held-out fold's factor
-//! in the eigenbasis, merged and augmented triangular factors) and the report (about 5 kB). In
+//! total, a training copy, the tridiagonal reduction and its work copy, the held-out fold's
+//! factor in its basis, merged and augmented triangular factors, the final eigen-decomposition
+//! for the statistics) and the report (about 5 kB). In
 //! bytes, roughly `8 P^2 (2 MAX_FOLDS + 13) + 8 kB`: for the ZU18 (`P = 32`) about 280 kB.
 //! Measured: the `P = 32`, 5-fold ridge runs on a 320 KiB thread and overflows a 288 KiB one
 //! (opt-level 3). That fits the 2 MiB of a test thread and the 8 MiB of a main thread; on a

@@ -102,7 +102,7 @@ fn noise_free_ridge_over_seeds() {
     }
     let mean = sum / 20.0;
     println!("noise-free ridge, all parameters, 20 seeds: mean {mean:e} mm, worst {worst:e} mm");
-    // Measured: mean 6.1e-12 mm, worst seed 1.0e-10 mm.
+    // Measured: mean 2.0e-12 mm, worst seed 1.4e-11 mm.
     assert!(mean <= 1e-10, "mean over seeds {mean:e} mm");
     assert!(worst <= 1e-9, "worst seed {worst:e} mm");
 }
@@ -191,14 +191,31 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
     );
 }
 
-/// Target of the issue, not met. Measured here (20 seeds): ridge-all 0.1049 mm against
-/// LS-reduced 0.1017 mm mean validation error on the 18 seeds where the ridge converges (3 %
-/// worse); on 2 seeds (14, 17) the ridge ends with `NotConverged` after 30 iterations: with 12
-/// poses (folds train on 9-10 poses for 28 informative parameters) the 5-fold CV curve is flat
-/// and noisy, `lambda` lands near 1e-11 or alternates between grid values, and Gauss-Newton
-/// creeps along a weakly identifiable, curved valley. Run with `--ignored` to see the numbers.
+/// Target of the issue, not met. Measured here (20 seeds, 5-fold CV, default grid): ridge-all
+/// 0.1035 mm against LS-reduced 0.1004 mm mean validation error on the 19 seeds where the ridge
+/// converges (3 % worse); on seed 14 the ridge ends with `NotConverged` after 30 iterations.
+///
+/// What was found (12 poses: each fold trains on 9-10 poses, 27-30 rows, for 28 informative
+/// directions):
+/// - `lambda` does not jump between iterations: on seed 14 it is 1e-6 from the second iteration
+///   on. The plain Gauss-Newton step is rejected at every iteration (the regularised objective
+///   grows: the linearisation fails along a weakly identifiable, curved valley) and the damped
+///   step crawls, about 3 % shorter per iteration. With `max_iter` 64 seed 14 converges after
+///   51 iterations (0.1123 mm against 0.1032 mm) and the 20 seeds give 0.1040 mm against
+///   0.1005 mm. Damping tried from `1e-10 tr(G)/n` instead of `1e-6 tr(G)/n`: every smaller value
+///   is rejected too, same results.
+/// - The choice of `lambda`, not the solver, costs the 3 %. As a diagnostic (it looks at the
+///   validation poses, so it is not a selection rule): a fixed `lambda` of 1e-5, 1e-4 or 1e-3
+///   gives 0.1007, 0.1005 and 0.1008 mm against 0.1005 mm (parity at best, never better); the
+///   5-fold CV picks values from 3e-16 to 1e-2, and the seeds where it picks <= 1e-6 (2, 9, 14,
+///   16, 17) are the slow and the worse ones.
+/// - Selection rules decided from the training data only, all worse: 10 folds 0.1061 mm, the
+///   one-standard-error rule 0.1074 mm (5 folds) and 0.1127 mm (10 folds), 5-fold CV averaged
+///   over 3 or 6 seeded fold assignments 0.1054 and 0.1068 mm.
+///
+/// Run with `--ignored` to see the numbers.
 #[test]
-#[ignore = "target not met: ridge 3 % worse than LS-reduced, 2 of 20 seeds do not converge"]
+#[ignore = "target not met: ridge 3 % worse than LS-reduced, 1 of 20 seeds does not converge"]
 fn few_poses_ridge_generalises_at_least_as_well() {
     // 12 poses (36 rows for 22 or 32 parameters), sigma = 0.05 mm per axis, 20 seeds.
     let (mut ridge_all, mut ls_red, mut both, mut failed) = (0.0, 0.0, 0usize, 0usize);

@@ -5,7 +5,7 @@
 //! |---|---|---|
 //! | [`dot`], [`norm2`] | `linalg/mod.rs` | everywhere below |
 //! | Givens rotation of a row into an upper-triangular factor ([`givens::rotate_in`]) | `linalg/givens.rs` | [`crate::solve::QrAccumulator`] (identification), the redundancy analysis's triangular factor |
-//! | symmetric eigen-decomposition, Householder + implicit QL ([`SymEigen`]) | `linalg/sym_eigen.rs` | identification: rank check, the ridge solve for every `lambda`, cross-validation, statistics |
+//! | symmetric eigen-decomposition, Householder + implicit QL ([`SymEigen`]) | `linalg/sym_eigen.rs` | identification: rank check, the least-squares solve, statistics |
 //! | Householder tridiagonalisation with kept reflectors and shifted tridiagonal solves ([`Tridiagonal`]) | `linalg/tridiag.rs` | the ridge cross-validation (every `lambda` in `O(n)` per fold) |
 //! | singular values by one-sided Jacobi ([`jacobi::singular_values`]) | `linalg/jacobi.rs` | the redundancy analysis's rank decision |
 //! | small fixed-size Cholesky factor and solve ([`cholesky::factor`]) | `linalg/cholesky.rs` | compensation (`3 x 3` and `6 x 6` Gram matrices) |
@@ -21,12 +21,13 @@
 //!   computes small singular values with high *relative* accuracy. It runs once per model and
 //!   needs no singular vectors; its cost (several sweeps of `6 n^3` flops) does not matter.
 //! - The **identification** needs the eigenbasis of the `n x n` Gram matrix `G = J^T W J`
-//!   itself: with `G = V^T diag(w) V`, the ridge solution for every `lambda` of the
-//!   cross-validation grid costs `O(n^2)` instead of a factorisation per `lambda`. That runs
-//!   `k` times per Gauss-Newton iteration, so it uses the cheapest dense method with
-//!   eigenvectors (tridiagonalisation and QL, about `9 n^3` flops). Its eigenvalues are
-//!   accurate to rounding of the *largest* one, which is what the ridge needs; the directions
-//!   it cannot resolve are handled by the triangular factor (see [`crate::identify`]).
+//!   itself for the rank check and the statistics (once per run): the cheapest dense method
+//!   with eigenvectors (tridiagonalisation and QL, about `9 n^3` flops). Its eigenvalues are
+//!   accurate to rounding of the *largest* one; the directions it cannot resolve are handled
+//!   by the triangular factor (see [`crate::identify`]). The cross-validation, which runs `k`
+//!   times per Gauss-Newton iteration, needs `(G_train + lambda I)^-1` for every `lambda` of
+//!   the grid but not the spectrum: it stops after the tridiagonalisation ([`Tridiagonal`],
+//!   `(4/3) n^3` flops), and each `lambda` is then an `O(n)` tridiagonal solve.
 //!
 //! nalgebra's fixed-size decompositions would need type-level arithmetic bounds on `P`
 //! (`Const<P>: DimMin<..>`, `DimSub<..>`) that would leak into every generic caller, and the

@@ -1,5 +1,6 @@
 //! Linear-algebra building blocks of the identification: normal equations accumulated pose by
-//! pose, a symmetric eigen-decomposition, the ridge solve and k-fold cross-validation.
+//! pose, a symmetric eigen-decomposition, a tridiagonal reduction, the ridge solve and k-fold
+//! cross-validation.
 //!
 //! Everything here works on fixed-size arrays on the stack: memory depends on the parameter
 //! count `P` (and on the fold count for cross-validation), never on the number of poses.
@@ -11,7 +12,7 @@
 //! | [`SymEigen`] | `linalg/sym_eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
 //! | [`RidgeSolve`] (one eigen-decomposition, any `lambda`) | `solve/ridge.rs` | `16 P` bytes + a reference |
 //! | [`QrAccumulator`] (`R` with `R^T R = J^T W J`, Givens rotations; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
-//! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a training copy, an eigen-decomposition and the held-out factor in its basis (`8 P^2` bytes each); the caller holds the per-fold [`NormalEquations`] and [`QrAccumulator`]s |
+//! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a training copy, a [`Tridiagonal`] reduction and its work copy, the held-out factor in its basis (`8 P^2` bytes each); the caller holds the per-fold [`NormalEquations`] and [`QrAccumulator`]s |
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
