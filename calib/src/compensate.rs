@@ -159,7 +159,7 @@
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
-use crate::linalg::cholesky::{factor as cholesky, solve as cholesky_solve};
+use crate::linalg::cholesky::factor as cholesky;
 use crate::params::ParamKind;
 use crate::Error;
 
@@ -396,17 +396,18 @@ where
             q_start,
             &limits,
             options,
+            options.tol_mm,
             |q| {
                 let e = t - calibrated.position(q);
                 (e, e.norm(), 0.0)
             },
-            |q| {
-                let (pose, jj) = calibrated.joint_jacobian(q);
+            |q, jj| {
+                let (pose, j) = calibrated.joint_jacobian(q);
+                *jj = j;
                 let e = t - pose.translation.vector;
-                let col = prismatic_scale(&jj, scale);
-                let j = scale_columns(jj.fixed_rows::<3>(0).into_owned(), &col);
-                (e, j, col, e.norm(), 0.0)
+                (e, e.norm(), 0.0)
             },
+            |jj, dq, _| second_order(jj, dq).0 * 0.5,
         ),
         Target::Pose(t) => {
             let pose_residual = |pose: &IsometryMatrix3<f64>| {
@@ -422,17 +423,59 @@ where
                 q_start,
                 &limits,
                 options,
+                options.tol_mm.min(options.tol_rad * scale),
                 |q| pose_residual(&calibrated.pose(q)),
-                |q| {
-                    let (pose, mut jj) = calibrated.joint_jacobian(q);
-                    let (e, pos, rot) = pose_residual(&pose);
-                    let col = prismatic_scale(&jj, scale);
-                    jj.fixed_rows_mut::<3>(3).scale_mut(scale);
-                    (e, scale_columns(jj, &col), col, pos, rot)
+                |q, jj| {
+                    let (pose, j) = calibrated.joint_jacobian(q);
+                    *jj = j;
+                    pose_residual(&pose)
+                },
+                |jj, dq, e| {
+                    // e_r(q + dq) = log(exp(e_r) exp(-phi)) = e_r - phi - e_r x phi / 2 + O(3)
+                    // (Baker-Campbell-Hausdorff), phi = W dq + b / 2 + O(3).
+                    let (a, b) = second_order(jj, dq);
+                    let er = e.fixed_rows::<3>(3) / scale;
+                    let w_dq = jj.fixed_rows::<3>(3) * dq;
+                    let mut c = SVector::<f64, 6>::zeros();
+                    c.fixed_rows_mut::<3>(0).copy_from(&(a * 0.5));
+                    c.fixed_rows_mut::<3>(3)
+                        .copy_from(&((b + er.cross(&w_dq)) * (0.5 * scale)));
+                    c
                 },
             )
         }
     }
+}
+
+/// The second-order terms of a serial chain's forward kinematics along a joint step `dq`, from
+/// its joint Jacobian `jj` at `q` alone: `p(q + dq) = p + V dq + a / 2 + O(dq^3)` and
+/// `R(q + dq) = exp(W dq + b / 2 + O(dq^3)) R` (rows 0-2 of `jj` are `V`, rows 3-5 `W`).
+///
+/// Column `i` is `(v_i, w_i)` = `(z_i x (p - o_i), z_i)` for a revolute joint, `(z_i, 0)` for a
+/// prismatic one, all in the measurement frame. Joint `j` moves everything after it, so
+/// `d v_i / d q_j = w_min(i,j) x v_max(i,j)` and `a = sum_ij dq_i dq_j w_min(i,j) x v_max(i,j)
+/// = sum_i dq_i w_i x (dq_i v_i + 2 sum_(j>i) dq_j v_j)`; the rotation is the product
+/// `exp(dq_1 w_1) ... exp(dq_N w_N)` with the axes at `q`, whose logarithm is `W dq + b / 2`
+/// with `b = sum_(i<j) dq_i dq_j w_i x w_j` to second order (Baker-Campbell-Hausdorff). `O(N)`
+/// cross products through suffix sums. For a [`Kinematics`] that is not such a chain the terms
+/// are only an approximation; [`newton`] uses them as a predictor, so convergence does not
+/// depend on them.
+#[inline(always)]
+fn second_order<const N: usize>(
+    jj: &SMatrix<f64, 6, N>,
+    dq: &JointVector<N>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (mut sv, mut sw) = (Vector3::zeros(), Vector3::zeros());
+    let (mut a, mut b) = (Vector3::zeros(), Vector3::zeros());
+    for i in (0..N).rev() {
+        let v: Vector3<f64> = jj.fixed_view::<3, 1>(0, i) * dq[i];
+        let w: Vector3<f64> = jj.fixed_view::<3, 1>(3, i) * dq[i];
+        a += w.cross(&(v + sv * 2.0));
+        b += w.cross(&sw);
+        sv += v;
+        sw += w;
+    }
+    (a, b)
 }
 
 /// Compensation of a nominal command: the target is the nominal model's tool position or pose at
@@ -565,7 +608,7 @@ where
                         .into_owned(),
                 };
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, &mut Warm::new())
+                factor(&j, &self.options, &mut Warm::new(), true)
                     .map(|f| (f.solve(&j, &e), f.conditioning))
             }
             TargetKind::Pose => {
@@ -579,7 +622,7 @@ where
                 };
                 j.fixed_rows_mut::<3>(3).scale_mut(scale);
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, &mut Warm::new())
+                factor(&j, &self.options, &mut Warm::new(), true)
                     .map(|f| (f.solve(&j, &e), f.conditioning))
             }
         };
@@ -630,36 +673,6 @@ where
     }
 }
 
-/// The factor of each joint's column of the task Jacobian: `scale` (mm) for a prismatic joint,
-/// so that its motion is measured in units of `scale` mm as rotations are, 1 for a revolute
-/// one; the joint step is the solved step times that factor. A prismatic column is recognised
-/// in the joint Jacobian `jj` by its zero rotation part (a revolute column's is the unit joint
-/// axis).
-#[inline(always)]
-fn prismatic_scale<const N: usize>(jj: &SMatrix<f64, 6, N>, scale: f64) -> [f64; N] {
-    core::array::from_fn(|i| {
-        if jj.fixed_view::<3, 1>(3, i).norm_squared() < 0.25 {
-            scale
-        } else {
-            1.0
-        }
-    })
-}
-
-/// `j` with its columns multiplied by `col` (see [`prismatic_scale`]).
-#[inline(always)]
-fn scale_columns<const M: usize, const N: usize>(
-    mut j: SMatrix<f64, M, N>,
-    col: &[f64; N],
-) -> SMatrix<f64, M, N> {
-    for (i, c) in col.iter().enumerate() {
-        if *c != 1.0 {
-            j.column_mut(i).scale_mut(*c);
-        }
-    }
-    j
-}
-
 /// `q` is finite and inside the limits.
 fn check_start<const N: usize>(q: &JointVector<N>, limits: &[[f64; 2]; N]) -> Result<(), Error> {
     for (i, l) in limits.iter().enumerate() {
@@ -679,20 +692,30 @@ fn check_start<const N: usize>(q: &JointVector<N>, limits: &[[f64; 2]; N]) -> Re
     Ok(())
 }
 
-/// The Newton / damped least-squares loop on a task of `M` equations.
+/// The Newton / damped least-squares loop on a task of `M` equations (`M = 3`: position rows
+/// of the joint Jacobian; `M = 6`: all rows, rotation rows times `rotation_scale_mm`).
 ///
 /// `residual(q)` returns the (scaled) residual and the position (mm) and rotation (rad)
-/// residual norms; `linearise(q)` the same plus the (scaled) task Jacobian and its column
-/// factors (see [`prismatic_scale`]). Steps alternate between a fresh Jacobian (a Newton step)
-/// and the same factorisation again at the new point (a chord step): Traub's two-step scheme,
-/// cubic convergence per Jacobian, at the cost of a forward kinematics for every other step.
+/// residual norms; `linearise(q, jj)` the same, writing the joint Jacobian into `jj`;
+/// `correction(jj, dq, e)` half the second-order term of the (scaled) task at `q` along the
+/// joint step `dq` (see [`second_order`]). `tol` is the scaled-residual level below which the
+/// next point is predicted converged.
+///
+/// An undamped step with a fresh Jacobian is a second-order one (`J dq = e - c(dq_Newton)`),
+/// after which the next point gets a fresh Jacobian again unless the predicted residual
+/// `|c|^2 / |e|` is below `tol`, when only a forward kinematics checks it; a step from such a
+/// check (or from a damped Newton step) reuses the factorisation (a chord step).
+#[inline(always)]
 fn newton<const N: usize, const M: usize>(
     q_start: &JointVector<N>,
     limits: &[[f64; 2]; N],
     options: &CompensateOptions,
+    tol: f64,
     residual: impl Fn(&JointVector<N>) -> (SVector<f64, M>, f64, f64),
-    linearise: impl Fn(&JointVector<N>) -> (SVector<f64, M>, SMatrix<f64, M, N>, [f64; N], f64, f64),
+    linearise: impl Fn(&JointVector<N>, &mut SMatrix<f64, 6, N>) -> (SVector<f64, M>, f64, f64),
+    correction: impl Fn(&SMatrix<f64, 6, N>, &JointVector<N>, &SVector<f64, M>) -> SVector<f64, M>,
 ) -> Result<Compensation<N>, Error> {
+    let scale = options.rotation_scale_mm;
     let mut q = *q_start;
     let mut free = [true; N];
     // First joint stopped at a limit: (index, value it wanted).
@@ -702,30 +725,50 @@ fn newton<const N: usize, const M: usize>(
     let mut max_damping: f64 = 0.0;
     let mut iterations = 0;
     let mut best = (f64::INFINITY, q, f64::INFINITY, f64::INFINITY);
-    // The linearisation in use: Jacobian (held joints zeroed), column factors, factor.
-    let mut lin: Option<(SMatrix<f64, M, N>, [f64; N], Factor<M, N>)> = None;
+    // The joint Jacobian of the last fresh linearisation, the task Jacobian made from it
+    // (scaled, held joints zeroed), its column factors, and (when `have_lin`) its factor.
+    let mut jj = SMatrix::<f64, 6, N>::zeros();
+    let mut j = SMatrix::<f64, M, N>::zeros();
+    let mut col = JointVector::<N>::from_element(1.0);
+    let mut lin: Option<Factor<M, N>> = None;
     let mut fresh_next = true;
+    // Whether `conditioning` is that of the factorisation in `lin`.
+    let mut last_step_conditioning = false;
     loop {
-        let (e, pos, rot, fresh) = if fresh_next || lin.is_none() {
-            let (e, mut j, col, pos, rot) = linearise(&q);
-            for (i, f) in free.iter().enumerate() {
-                if !f {
-                    j.column_mut(i).fill(0.0);
+        let fresh = fresh_next || lin.is_none();
+        let (e, pos, rot) = if fresh {
+            let (e, pos, rot) = linearise(&q, &mut jj);
+            // The task Jacobian: prismatic columns times `scale` (so that a prismatic joint's
+            // motion is measured in units of `scale` mm, as rotations are; the joint step is
+            // the solved one times that factor), rotation rows times `scale`, held joints'
+            // columns zero. A prismatic column is recognised by its zero rotation part (a
+            // revolute one's is the unit joint axis).
+            for c in 0..N {
+                let prismatic = jj.fixed_view::<3, 1>(3, c).norm_squared() < 0.25;
+                col[c] = if prismatic { scale } else { 1.0 };
+                let f = if free[c] { col[c] } else { 0.0 };
+                for r in 0..M {
+                    j[(r, c)] = jj[(r, c)] * if r >= 3 { f * scale } else { f };
                 }
             }
             let converged = pos <= options.tol_mm && rot <= options.tol_rad;
             if converged || iterations >= options.max_iter || !e.norm().is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
-                    conditioning = factor(&j, options, &mut warm).map(|f| f.conditioning);
+                    conditioning = factor(&j, options, &mut warm, true).map(|f| f.conditioning);
                 }
             } else {
-                lin = factor(&j, options, &mut warm).map(|f| (j, col, f));
+                let next = factor(&j, options, &mut warm, false);
+                if let (None, true, Some(f)) = (&next, last_step_conditioning, &lin) {
+                    // Singular with damping off: the iteration ends with the last step's.
+                    conditioning = Some(f.exact_conditioning(&mut warm));
+                    last_step_conditioning = false;
+                }
+                lin = next;
             }
-            (e, pos, rot, true)
+            (e, pos, rot)
         } else {
-            let (e, pos, rot) = residual(&q);
-            (e, pos, rot, false)
+            residual(&q)
         };
         let r = e.norm();
         if !r.is_finite() {
@@ -741,17 +784,33 @@ fn newton<const N: usize, const M: usize>(
             // Fewer free joints than equations: the target needs the joints held at limits.
             break;
         }
-        let Some((j, col, f)) = &lin else {
+        let Some(f) = &lin else {
             // Singular with damping off: no step can be computed.
             break;
         };
+        let mut dq = f.solve(&j, &e);
+        fresh_next = true;
         if fresh {
+            // Made exact (if only bounded) once the loop ends: see `exact_conditioning`.
             conditioning = Some(f.conditioning);
+            last_step_conditioning = true;
             max_damping = max_damping.max(f.conditioning.damping);
+            if f.conditioning.damping > 0.0 {
+                // Damped: the next step reuses this factorisation.
+                fresh_next = false;
+            } else {
+                // Held joints have zero columns, hence zero steps.
+                let c = correction(&jj, &dq.component_mul(&col), &e);
+                let cn = c.norm();
+                // A predictor only: skipped when it is not small against the residual.
+                if cn < 0.5 * r {
+                    dq = f.solve(&j, &(e - c));
+                    // Third-order remainder, estimated from the ratio of the terms.
+                    fresh_next = cn * cn > tol * r;
+                }
+            }
         }
-        let dq = f.solve(j, &e);
-        let mut next = q + dq.component_mul(&JointVector::<N>::from(*col));
-        fresh_next = !fresh;
+        let mut next = q + dq.component_mul(&col);
         for (i, l) in limits.iter().enumerate() {
             if free[i] && (next[i] < l[0] || next[i] > l[1]) {
                 stopped.get_or_insert((i, next[i]));
@@ -763,6 +822,9 @@ fn newton<const N: usize, const M: usize>(
         }
         q = next;
         iterations += 1;
+    }
+    if let (true, Some(f)) = (last_step_conditioning, &lin) {
+        conditioning = Some(f.exact_conditioning(&mut warm));
     }
     let (_, q, residual_mm, residual_rad) = best;
     let converged = residual_mm <= options.tol_mm && residual_rad <= options.tol_rad;
@@ -792,22 +854,19 @@ fn newton<const N: usize, const M: usize>(
     })
 }
 
-/// Start vectors of the inverse iterations, kept from one step to the next.
+/// Start vectors of the power iterations, kept from one step to the next.
 struct Warm<const M: usize, const N: usize> {
     row: SVector<f64, M>,
     col: SVector<f64, N>,
-    /// Whether the vectors are still the arbitrary start (more iterations needed).
+    /// Whether the vectors are still unset (the first factorisation starts from a column).
     cold: bool,
 }
 
 impl<const M: usize, const N: usize> Warm<M, N> {
     fn new() -> Self {
-        // Any vector with a component along every eigenvector; irregular entries avoid
-        // orthogonality to eigenvectors of symmetric configurations.
-        let start = |i: usize| 1.0 + 0.37 * i as f64 + 0.11 * (i * i) as f64;
         Warm {
-            row: SVector::from_fn(|i, _| start(i)),
-            col: SVector::from_fn(|i, _| start(i)),
+            row: SVector::zeros(),
+            col: SVector::zeros(),
             cold: true,
         }
     }
@@ -844,56 +903,108 @@ fn gram_cols<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<
     g
 }
 
-/// `sigma_min` (square root of the smallest eigenvalue, by inverse iteration) and
-/// manipulability (`sqrt(det g)`) of the Gram matrix `g` with factor `l`.
-///
-/// Cold, the iteration starts from `L^-T e_D` (the direction the last, smallest-by-construction
-/// pivot stands for, a LINPACK-style start that is already close to the weakest direction near a
-/// singularity); warm, from the previous step's vector `v`. It stops when the Rayleigh quotient
-/// changes by less than 1e-4 relative (at most 24 iterations cold, 2 warm).
-fn condition<const D: usize>(
-    l: &SMatrix<f64, D, D>,
-    v: &mut SVector<f64, D>,
-    cold: bool,
-) -> (f64, f64) {
-    let mut manipulability = 1.0;
+/// The inverse `X = L^-1` of the lower Cholesky factor `l` (lower triangular), by forward
+/// substitution with the reciprocal pivots; `g^-1 = X^T X`.
+#[inline(always)]
+fn lower_inverse<const D: usize>(l: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
+    let rinv: [f64; D] = core::array::from_fn(|r| 1.0 / l[(r, r)]);
+    if !rinv.iter().all(|r| r.is_finite() && *r > 0.0) {
+        return None;
+    }
+    let mut x = SMatrix::<f64, D, D>::zeros();
     for c in 0..D {
-        manipulability *= l[(c, c)];
-    }
-    if cold {
-        // Back substitution L^T x = e_D.
-        let mut x = SVector::<f64, D>::zeros();
-        x[D - 1] = 1.0;
-        for r in (0..D).rev() {
-            let mut t = x[r];
-            for k in r + 1..D {
-                t -= l[(k, r)] * x[k];
+        x[(c, c)] = rinv[c];
+        for r in c + 1..D {
+            let mut t = 0.0;
+            for k in c..r {
+                t += l[(r, k)] * x[(k, c)];
             }
-            x[r] = t / l[(r, r)];
-        }
-        if x.iter().all(|t| t.is_finite()) {
-            *v = x;
+            x[(r, c)] = -t * rinv[r];
         }
     }
-    let mut x = v.normalize();
-    let mut lambda = f64::INFINITY;
-    for _ in 0..if cold { 24 } else { 2 } {
-        let y = cholesky_solve(l, &x);
+    Some(x)
+}
+
+/// `X^T (X v)` for a lower-triangular `X`: `g^-1 v`.
+#[inline(always)]
+fn inverse_apply<const D: usize>(x: &SMatrix<f64, D, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
+    let mut y = [0.0; D];
+    for (r, yr) in y.iter_mut().enumerate() {
+        let mut t = 0.0;
+        for k in 0..=r {
+            t += x[(r, k)] * v[k];
+        }
+        *yr = t;
+    }
+    let mut z = SVector::<f64, D>::zeros();
+    for c in 0..D {
+        let mut t = 0.0;
+        for (r, yr) in y.iter().enumerate().skip(c) {
+            t += x[(r, c)] * yr;
+        }
+        z[c] = t;
+    }
+    z
+}
+
+/// The diagonal of `g^-1 = X^T X` (column sums of squares of the lower-triangular `X`).
+#[inline(always)]
+fn inverse_diagonal<const D: usize>(x: &SMatrix<f64, D, D>) -> [f64; D] {
+    core::array::from_fn(|c| {
+        let mut t = 0.0;
+        for r in c..D {
+            t += x[(r, c)] * x[(r, c)];
+        }
+        t
+    })
+}
+
+/// `sigma_min = sqrt(lambda_min(g))` of the Gram matrix `g` with inverse factor `x = L^-1`.
+///
+/// `lambda_min(g)` is `1 / lambda_max(g^-1)`, found by power iteration on `g^-1 = X^T X` (two
+/// triangular products a step, no division). Cold, it starts from the column of `g^-1` with
+/// the largest diagonal entry, which is already close to the weakest direction near a
+/// singularity; warm, from the previous step's vector `v`. It stops when the Rayleigh quotient
+/// changes by less than 1e-4 relative (at most 24 steps). The Rayleigh quotient never exceeds
+/// `lambda_max(g^-1)`, so the estimate is never below the true `sigma_min`.
+fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>, v: &mut SVector<f64, D>, cold: bool) -> f64 {
+    let usable = v.norm_squared() > 0.0;
+    let mut y = if cold || !usable {
+        let diag = inverse_diagonal(x);
+        let mut k = 0;
+        for (c, d) in diag.iter().enumerate() {
+            if *d > diag[k] {
+                k = c;
+            }
+        }
+        let mut e = SVector::<f64, D>::zeros();
+        e[k] = 1.0;
+        inverse_apply(x, &e)
+    } else {
+        *v
+    };
+    let mut mu = 0.0;
+    for _ in 0..24 {
         let ny2 = y.norm_squared();
         if !(ny2 > 0.0 && ny2.is_finite()) {
             break;
         }
-        // Rayleigh quotient of g at y: y^T g y / y^T y = y^T x / y^T y.
-        let next = x.dot(&y) / ny2;
-        x = y / libm::sqrt(ny2);
-        let done = (lambda - next).abs() <= 1e-4 * next;
-        lambda = next;
+        let u = y / libm::sqrt(ny2);
+        y = inverse_apply(x, &u);
+        // Rayleigh quotient of g^-1 at u.
+        let next = u.dot(&y);
+        *v = u;
+        let done = (next - mu).abs() <= 1e-4 * next;
+        mu = next;
         if done {
             break;
         }
     }
-    *v = x;
-    (libm::sqrt(lambda.max(0.0)), manipulability)
+    if mu > 0.0 && mu.is_finite() {
+        libm::sqrt(1.0 / mu)
+    } else {
+        0.0
+    }
 }
 
 /// The damping for a smallest singular value `sigma` (see the module docs).
@@ -907,15 +1018,18 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
     }
 }
 
-/// The Cholesky factor of the damped Gram matrix of a task Jacobian `J`, and the conditioning
-/// of `J`.
+/// The inverse Cholesky factor of the damped Gram matrix of a task Jacobian `J`, and the
+/// conditioning of `J`.
 struct Factor<const M: usize, const N: usize> {
-    l: Gram<M, N>,
+    x: Gram<M, N>,
     conditioning: Conditioning,
+    /// Whether `conditioning.sigma_min` is the power-iteration estimate; when not, it is the
+    /// lower bound `1 / sqrt(trace(g^-1))` (undamped, and `x` is the undamped factor).
+    exact: bool,
 }
 
-/// Factor of `J J^T + lambda^2 I` (at least as many joints as equations) or of
-/// `J^T J + lambda^2 I`.
+/// Inverse factor `X = L^-1` of `J J^T + lambda^2 I = L L^T` (at least as many joints as
+/// equations) or of `J^T J + lambda^2 I`.
 enum Gram<const M: usize, const N: usize> {
     Row(SMatrix<f64, M, M>),
     Col(SMatrix<f64, N, N>),
@@ -926,57 +1040,107 @@ impl<const M: usize, const N: usize> Factor<M, N> {
     /// `J^T (J J^T + lambda^2 I)^-1 e`, or `(J^T J + lambda^2 I)^-1 J^T e`.
     #[inline(always)]
     fn solve(&self, j: &SMatrix<f64, M, N>, e: &SVector<f64, M>) -> JointVector<N> {
-        match &self.l {
-            Gram::Row(l) => j.transpose() * cholesky_solve(l, e),
-            Gram::Col(l) => cholesky_solve(l, &(j.transpose() * e)),
+        match &self.x {
+            Gram::Row(x) => j.tr_mul(&inverse_apply(x, e)),
+            Gram::Col(x) => inverse_apply(x, &j.tr_mul(e)),
         }
+    }
+
+    /// The conditioning with `sigma_min` estimated (see [`sigma_min`]) if it was only bounded.
+    fn exact_conditioning(&self, warm: &mut Warm<M, N>) -> Conditioning {
+        let mut c = self.conditioning;
+        if !self.exact {
+            let cold = core::mem::replace(&mut warm.cold, false);
+            c.sigma_min = match &self.x {
+                Gram::Row(x) => sigma_min(x, &mut warm.row, cold),
+                Gram::Col(x) => sigma_min(x, &mut warm.col, cold),
+            };
+        }
+        c
     }
 }
 
-/// Factors the Gram matrix of `j`, estimating `sigma_min` and choosing the damping; `None`
-/// when it is singular and damping is off.
+/// Factors the Gram matrix `g` (`D x D`): `(sigma, exact, manipulability, lambda, X)`, `X` the
+/// inverse factor of `g + lambda^2 I`, `None` when that is singular (damping off).
+///
+/// `sigma_min^2 = lambda_min(g) >= 1 / trace(g^-1)`: when that bound is at least the
+/// threshold, no damping is needed and, unless `want_exact`, `sigma` is the bound (`exact`
+/// false); otherwise it is estimated by [`sigma_min`].
+#[inline(always)]
+fn factor_gram<const D: usize>(
+    g: &SMatrix<f64, D, D>,
+    options: &CompensateOptions,
+    v: &mut SVector<f64, D>,
+    cold: &mut bool,
+    want_exact: bool,
+) -> (f64, bool, f64, f64, Option<SMatrix<f64, D, D>>) {
+    let x = cholesky(g, 0.0).and_then(|l| lower_inverse(&l));
+    let Some(x) = x else {
+        // Numerically singular.
+        let lambda = damping_for(0.0, options);
+        let x = if lambda > 0.0 {
+            cholesky(g, lambda * lambda).and_then(|l| lower_inverse(&l))
+        } else {
+            None
+        };
+        return (0.0, true, 0.0, lambda, x);
+    };
+    let mut inv_m = 1.0;
+    for c in 0..D {
+        inv_m *= x[(c, c)];
+    }
+    let manipulability = 1.0 / inv_m;
+    let trace: f64 = inverse_diagonal(&x).iter().sum();
+    let bound = libm::sqrt(1.0 / trace);
+    if bound >= options.singular_threshold && !want_exact {
+        return (bound, false, manipulability, 0.0, Some(x));
+    }
+    let sigma = sigma_min(&x, v, core::mem::replace(cold, false));
+    let lambda = damping_for(sigma, options);
+    let x = if lambda > 0.0 {
+        cholesky(g, lambda * lambda).and_then(|l| lower_inverse(&l))
+    } else {
+        Some(x)
+    };
+    (sigma, true, manipulability, lambda, x)
+}
+
+/// Factors the Gram matrix of `j` and chooses the damping (see [`factor_gram`]); `None` when it
+/// is singular and damping is off.
+#[inline(always)]
 fn factor<const M: usize, const N: usize>(
     j: &SMatrix<f64, M, N>,
     options: &CompensateOptions,
     warm: &mut Warm<M, N>,
+    want_exact: bool,
 ) -> Option<Factor<M, N>> {
-    let cold = core::mem::replace(&mut warm.cold, false);
-    let (sigma_min, manipulability, lambda, l) = if N >= M {
-        let g = gram_rows(j);
-        let l = cholesky(&g, 0.0);
-        let (sigma, m) = match &l {
-            Some(l) => condition(l, &mut warm.row, cold),
-            None => (0.0, 0.0),
-        };
-        let lambda = damping_for(sigma, options);
-        let l = if lambda > 0.0 {
-            cholesky(&g, lambda * lambda)
-        } else {
-            l
-        };
-        (sigma, m, lambda, l.map(Gram::Row))
+    let (sigma_min, exact, manipulability, lambda, x) = if N >= M {
+        let (s, e, m, l, x) = factor_gram(
+            &gram_rows(j),
+            options,
+            &mut warm.row,
+            &mut warm.cold,
+            want_exact,
+        );
+        (s, e, m, l, x.map(Gram::Row))
     } else {
-        let g = gram_cols(j);
-        let l = cholesky(&g, 0.0);
-        let (sigma, m) = match &l {
-            Some(l) => condition(l, &mut warm.col, cold),
-            None => (0.0, 0.0),
-        };
-        let lambda = damping_for(sigma, options);
-        let l = if lambda > 0.0 {
-            cholesky(&g, lambda * lambda)
-        } else {
-            l
-        };
-        (sigma, m, lambda, l.map(Gram::Col))
+        let (s, e, m, l, x) = factor_gram(
+            &gram_cols(j),
+            options,
+            &mut warm.col,
+            &mut warm.cold,
+            want_exact,
+        );
+        (s, e, m, l, x.map(Gram::Col))
     };
     Some(Factor {
-        l: l?,
+        x: x?,
         conditioning: Conditioning {
             sigma_min,
             manipulability,
             damping: lambda,
         },
+        exact,
     })
 }
 

@@ -4,7 +4,9 @@
 //! The identification has no Cholesky: its ridge solves go through the symmetric
 //! eigen-decomposition (every `lambda` from one factorisation) or the Givens triangular factor.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SMatrix;
+#[cfg(test)]
+use nalgebra::SVector;
 
 /// The lower Cholesky factor `L` (`g = L L^T`) of a small symmetric matrix `g` plus
 /// `shift * I`; `None` unless positive definite.
@@ -40,8 +42,9 @@ pub(crate) fn factor<const D: usize>(
     Some(l)
 }
 
-/// Solves `L L^T x = b` with the factor `l` of [`factor`].
-#[inline(always)]
+/// Solves `L L^T x = b` with the factor `l` of [`factor`] (compensation applies the inverse
+/// factor instead; kept for the tests).
+#[cfg(test)]
 pub(crate) fn solve<const D: usize>(
     l: &SMatrix<f64, D, D>,
     b: &SVector<f64, D>,
