@@ -1,28 +1,38 @@
 //! Compensation on the ZU18 (paper Table 2) with seeded simulated errors (+-0.5 mm, +-0.1 deg on
 //! all 32 parameters): one corrected command per call, the target being the nominal model's tool
-//! position or pose at `q_nom` (its forward kinematics is included in the time).
+//! position or pose at `q_nom` (its forward kinematics is included in the time, except in the
+//! `_given_target` benches, which time the solver `compensate()` alone).
 //!
 //! Run with `cargo bench -p calib --bench compensate`.
 //!
 //! Medians measured on the development machine (2-core "Intel Xeon Processor" VM, shared: load
-//! average about 7 during the run, so these are several times slower than on an idle core;
-//! `-- --warm-up-time 1 --measurement-time 3`):
+//! average 7-9 during these runs, so several times slower than on an idle core and noisy by
+//! +-30 %; `-- --warm-up-time 1 --measurement-time 3`). "Before" is the previous version of the
+//! solver (Newton and chord steps alternating, three joint Jacobians and a forward kinematics,
+//! divisions in every triangular solve, inverse iteration for `sigma_min` at every Jacobian),
+//! run back to back with "after" at the same load; instructions per call by callgrind on the
+//! same 64 configurations (regular ones, every pose compensation undamped).
 //!
-//! | bench | median | callgrind instructions per call |
-//! |---|---|---|
-//! | `newton_position` | 2.3 us | 7 800 |
-//! | `newton_pose` | 4.6 us | 13 300 |
-//! | `newton_pose_any_64_random` (near-singular ones included) | 6.1 us | |
-//! | `first_order_position` | 1.3 us | 3 800 |
-//! | `first_order_pose` | 2.1 us | 6 100 |
-//! | `joint_jacobian_6x6` | 0.28 us | 1 450 |
+//! | bench | before: median | after: median | after: instructions per call |
+//! |---|---|---|---|
+//! | `newton_position` | 2.16 us | 1.45-1.50 us | 7 360 |
+//! | `newton_position_given_target` (no nominal FK) | | 1.38 us | |
+//! | `newton_pose` | 3.87 us | 2.46 us | 13 370 |
+//! | `newton_pose_given_target` (no nominal FK) | | 2.34 us | |
+//! | `newton_pose_any_64_random` (near-singular ones included) | 4.89 us | 2.7-3.6 us | |
+//! | `first_order_position` | 1.16 us | 0.73-0.75 us | 3 750 |
+//! | `first_order_pose` | 1.81 us | 1.11-1.13 us | 6 170 |
+//! | `joint_jacobian_6x6` | 0.18-0.25 us | | 1 255 |
 //!
-//! The target is 1 us per compensation; it was not shown here (see the report of the
-//! change). A pose compensation is one nominal forward kinematics (the target), two joint
-//! Jacobians, two calibrated forward kinematics and two 6 x 6 factorisations.
+//! The target is 1 us per compensation; it is not reached here (on this loaded machine).
+//! A pose compensation is now one nominal forward kinematics (the target, 1 140 instructions),
+//! two joint Jacobians (1 255 each), one calibrated forward kinematics to check the result, two
+//! 6 x 6 Gram factorisations and one `sigma_min` estimate; a position one the same with tool
+//! points (577) instead of poses and 3 x 3 factorisations.
 
 use calib::{
-    CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, TargetKind,
+    CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,
+    TargetKind,
 };
 use core::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -63,6 +73,20 @@ fn compensate(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) & 63;
                 black_box(&comp).compensate(black_box(&qs[i]))
+            })
+        });
+        // The solver alone: the target (the nominal model's forward kinematics) given.
+        let targets: Vec<Target> = qs.iter().map(|q| comp.target(q)).collect();
+        g.bench_function(format!("newton_{name}_given_target"), |b| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) & 63;
+                calib::compensate(
+                    black_box(&calibrated),
+                    black_box(&targets[i]),
+                    black_box(&qs[i]),
+                    &opts,
+                )
             })
         });
         let fo = FirstOrder::new(&nominal, &calibrated.params(), kind, opts).expect("finite");

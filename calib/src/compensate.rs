@@ -8,9 +8,11 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | see the bench header |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | |
-//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 1.5 us, pose 2.5 us (7 400 / 13 400 instructions) |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 1.4 us, pose 2.3 us |
+//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.73 us, pose 1.1 us |
+//!
+//! (Times on a shared 2-core machine at a load average of 7-9: several times an idle core's.)
 //!
 //! # Newton / damped least squares
 //!
@@ -35,17 +37,32 @@
 //! `s`; below it, `lambda^2 = damping^2 (1 - (sigma / s)^2)` (the usual adaptive damping of
 //! Nakamura-Hanafusa and Chiaverini): steps stay bounded through a singularity, convergence
 //! becomes linear, and the result reports it ([`Compensation::conditioning`],
-//! [`Compensation::max_damping`]). `sigma` is estimated by inverse iteration on the Cholesky
-//! factor of `J J^T` (warm-started from the previous step; within 2 % of the SVD value over the
-//! near-singular and regular ZU18 configurations of the workspace test
-//! `reported_sigma_min_matches_svd`, which is what the damping decision needs); the
-//! manipulability `sqrt(det(J J^T))` comes from the same factor.
+//! [`Compensation::max_damping`]). The factorisation is the Cholesky factor `L` of
+//! `J J^T` (`J^T J` with fewer joints), inverted once (`X = L^-1`, triangular) so that every
+//! solve is two triangular products without a division. The damping decision takes the bound
+//! `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`): when it clears
+//! `s`, no damping is needed; only otherwise is `sigma` itself estimated, by power iteration on
+//! `(J J^T)^-1 = X^T X` (from the column with the largest diagonal entry, warm-started from the
+//! previous step; never below the SVD value and within 2 % of it over the near-singular and
+//! regular ZU18 configurations of the workspace test `reported_sigma_min_matches_svd`). The
+//! reported [`Conditioning`] is that of the last step's Jacobian, estimated the same way once
+//! the iteration ends; the manipulability `sqrt(det(J J^T))` is the product of the pivots.
 //!
-//! **Steps.** A step with a fresh Jacobian (Newton) is followed by one that reuses its
-//! factorisation at the new point (a chord step), and so on: Traub's two-step scheme, cubic
-//! convergence per Jacobian, for the cost of one forward kinematics every other step. On the
+//! **Steps.** An undamped step with a fresh Jacobian is a second-order one: the Newton step
+//! `dq_N` gives the second-order term of the forward kinematics along it, which for a serial
+//! chain follows from the joint Jacobian alone (`d v_i / d q_j = w_min(i,j) x v_max(i,j)` for
+//! the tool velocity columns `v` and axes `w`, and the Baker-Campbell-Hausdorff term
+//! `sum_(i<j) dq_i dq_j w_i x w_j / 2` for the rotation; `O(N)` cross products), and the step
+//! solves `J dq = e - h(dq_N) / 2` with the same factorisation: the error after it is third
+//! order. The next point gets a fresh Jacobian unless the predicted residual
+//! `|h / 2|^2 / |e|` is below the tolerance; then only a forward kinematics checks it, and if
+//! that check fails the step from it reuses the factorisation (a chord step) before the next
+//! fresh one. The residual reported is always the one evaluated at the returned point. On the
 //! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops to about
-//! 5e-3 mm, 3e-5 mm and 1e-12 mm: three or four steps, two Jacobians.
+//! 1e-5 mm after the first step and to rounding level (below 1e-10 mm) after the second: two
+//! joint Jacobians and one forward kinematics for all 1000 position targets and 991 of 1000
+//! pose targets of the workspace test, one more step for the rest. Damped steps (near a
+//! singularity) are plain damped least-squares steps, alternating with chord steps.
 //!
 //! **Joint limits.** The start `q_nom` must be inside the limits
 //! ([`Error::StartOutsideLimits`]). A step that would take a joint past a limit stops it there
@@ -93,13 +110,14 @@
 //!
 //! # Cost and stack footprint
 //!
-//! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. A Newton step
-//! costs one [`Kinematics::joint_jacobian`] (one forward pass for
-//! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, one or two Cholesky
-//! factorisations and a few triangular solves for `sigma`; a chord step one forward kinematics
-//! and two triangular solves. On the ZU18, callgrind counts about 13 000 instructions for a
-//! pose compensation through [`Compensator`] (including the nominal forward kinematics of the
-//! target) and 7 800 for a position one; see `benches/compensate.rs` for times.
+//! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. A step with a
+//! fresh Jacobian costs one [`Kinematics::joint_jacobian`] (one forward pass for
+//! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its Cholesky factor
+//! and triangular inverse, the second-order term and two solves; a check one forward
+//! kinematics; the final `sigma` a few power-iteration steps. On the ZU18, callgrind counts
+//! about 13 400 instructions for a pose compensation through [`Compensator`] (including
+//! the nominal forward kinematics of the target; a joint Jacobian is about 1 250, a pose 1 140)
+//! and 7 400 for a position one; see `benches/compensate.rs` for times.
 //!
 //! The large locals are the joint Jacobian (`6 N` f64: 288 bytes for `N = 6`), the Gram matrix
 //! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
@@ -166,9 +184,9 @@ use crate::Error;
 /// Tolerances, iteration limit and damping of [`compensate()`] and [`FirstOrder`].
 ///
 /// The defaults suit arms of about a metre (the ZU18): they reach rounding level away from
-/// singularities in three to five steps, and start damping when a unit joint motion (1 rad) moves
-/// the tool by less than 10 mm in some direction (then a millimetre of error would ask for
-/// more than 6 degrees of joint motion).
+/// singularities in two steps (see the module docs), and start damping when a unit joint
+/// motion (1 rad) moves the tool by less than 10 mm in some direction (then a millimetre of
+/// error would ask for more than 6 degrees of joint motion).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompensateOptions {
     /// Position tolerance (mm) on `|target - p(q)|`. Default 1e-10; must be > 0.
@@ -176,7 +194,7 @@ pub struct CompensateOptions {
     /// Orientation tolerance (rad) on the rotation angle between target and reached
     /// orientation, pose targets only. Default 1e-13; must be > 0.
     pub tol_rad: f64,
-    /// Most steps taken (Newton and chord steps alternate, see the module docs). Default 10.
+    /// Most steps taken (fresh-Jacobian and chord steps, see the module docs). Default 10.
     pub max_iter: usize,
     /// Largest damping `lambda` (mm per rad), reached at an exact singularity. Default 20; 0
     /// turns damping off (a singular step then ends the iteration); must be >= 0.
@@ -290,8 +308,8 @@ pub struct Conditioning {
     /// Smallest singular value of the task Jacobian `J` (3 x N for a position target, 6 x N
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
     /// prismatic columns scaled by the same length; columns of joints held at a limit
-    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by inverse
-    /// iteration, to a few per cent.
+    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by power
+    /// iteration on `(J J^T)^-1`: never below the true value, within a few per cent of it.
     pub sigma_min: f64,
     /// Yoshikawa's manipulability `sqrt(det(J J^T))` (`sqrt(det(J^T J))` with fewer joints
     /// than equations); 0 when numerically singular.
@@ -872,18 +890,17 @@ impl<const M: usize, const N: usize> Warm<M, N> {
     }
 }
 
-/// `J J^T` (`M x M`).
+/// `J J^T` (`M x M`), lower triangle.
 #[inline(always)]
 fn gram_rows<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<f64, M, M> {
+    // Lower triangle only: the Cholesky factorisation reads no more.
     let mut g = SMatrix::<f64, M, M>::zeros();
-    for a in 0..M {
-        for b in 0..=a {
-            let mut s = 0.0;
-            for k in 0..N {
-                s += j[(a, k)] * j[(b, k)];
+    for k in 0..N {
+        for b in 0..M {
+            let jb = j[(b, k)];
+            for a in b..M {
+                g[(a, b)] += j[(a, k)] * jb;
             }
-            g[(a, b)] = s;
-            g[(b, a)] = s;
         }
     }
     g
@@ -989,16 +1006,18 @@ fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>, v: &mut SVector<f64, D>, co
         if !(ny2 > 0.0 && ny2.is_finite()) {
             break;
         }
-        let u = y / libm::sqrt(ny2);
+        let u = y;
         y = inverse_apply(x, &u);
-        // Rayleigh quotient of g^-1 at u.
-        let next = u.dot(&y);
+        // Rayleigh quotient of g^-1 at u; y / mu has about the norm of u (no square root).
+        let next = u.dot(&y) / ny2;
         *v = u;
         let done = (next - mu).abs() <= 1e-4 * next;
         mu = next;
-        if done {
+        let positive = mu > 0.0;
+        if done || !positive {
             break;
         }
+        y /= mu;
     }
     if mu > 0.0 && mu.is_finite() {
         libm::sqrt(1.0 / mu)
@@ -1155,6 +1174,14 @@ fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
     ) * 0.5;
     let s = w.norm();
     let c = 0.5 * (r.trace() - 1.0);
+    if c > 0.0 && s < 1e-2 * c {
+        // Small angles (compensation's residuals): angle = atan(t), t = s / c, by its series
+        // atan(t) / t = 1 - t^2/3 + t^4/5 - t^6/7 + t^8/9 (next term below 1e-21).
+        let t = s / c;
+        let t2 = t * t;
+        let ratio = 1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0 - t2 / 9.0)));
+        return w * (ratio / c);
+    }
     let angle = libm::atan2(s, c);
     if c > 0.0 {
         // Below 90 degrees: w is well conditioned; angle / s -> 1 as s -> 0.
@@ -1202,6 +1229,100 @@ mod tests {
             let err = (v - axis.into_inner() * angle).norm();
             assert!(err < 1e-15 + 1e-13 * angle, "angle {angle}: error {err}");
         }
+    }
+
+    /// Checks [`second_order`] at `q` along `dir`: what remains of the forward kinematics after
+    /// the linear and second-order terms is third order in the step.
+    fn check_second_order<const N: usize, const P: usize>(
+        chain: &crate::MdhChain<N, P>,
+        q: JointVector<N>,
+        dir: JointVector<N>,
+        rotation: bool,
+    ) {
+        use crate::Kinematics;
+        let (pose, jj) = chain.joint_jacobian(&q);
+        let mut last = (0.0, 0.0);
+        for (k, h) in [1e-2, 5e-3].into_iter().enumerate() {
+            let dq = dir * h;
+            let (a, b) = second_order(&jj, &dq);
+            let moved = chain.pose(&(q + dq));
+            let dp = moved.translation.vector - pose.translation.vector;
+            let second_p = dp - jj.fixed_rows::<3>(0) * dq;
+            let phi =
+                rotation_vector(&(moved.rotation.matrix() * pose.rotation.matrix().transpose()));
+            let second_r = phi - jj.fixed_rows::<3>(3) * dq;
+            let rem_p = (second_p - a * 0.5).norm();
+            let rem_r = (second_r - b * 0.5).norm();
+            // The second-order terms are what remains after the linear ones, up to O(h^3).
+            assert!(
+                rem_p < 0.05 * second_p.norm(),
+                "h {h}: {rem_p} vs {}",
+                second_p.norm()
+            );
+            if rotation {
+                assert!(
+                    rem_r < 0.05 * second_r.norm(),
+                    "h {h}: {rem_r} vs {}",
+                    second_r.norm()
+                );
+            }
+            if k == 1 {
+                // Halving the step divides the third-order remainder by about 8.
+                assert!(rem_p < last.0 / 6.0, "{rem_p} {last:?}");
+                assert!(!rotation || rem_r < last.1 / 6.0, "{rem_r} {last:?}");
+            }
+            last = (rem_p, rem_r);
+        }
+    }
+
+    /// [`second_order`] on a 4-joint arm with a prismatic joint, a base transform and a tilted
+    /// tool (its axes make the rotation planar: position only), and on the ZU18.
+    #[test]
+    fn second_order_terms_match_forward_kinematics() {
+        use crate::{MdhChain, MdhJoint, MdhModel, Pose6};
+        let model = MdhModel::new(
+            [
+                MdhJoint::revolute_deg(0.0, 300.0, 0.0, 0.0, None, [-170.0, 170.0]),
+                MdhJoint::prismatic_deg(50.0, 100.0, 90.0, 0.0, None, [0.0, 400.0]),
+                MdhJoint::revolute_deg(200.0, 0.0, -90.0, 10.0, None, [-120.0, 120.0]),
+                MdhJoint::revolute_deg(250.0, 20.0, 0.0, 0.0, Some(0.0), [-150.0, 150.0]),
+            ],
+            Pose6 {
+                xyz: [30.0, -10.0, 60.0],
+                rpy: [0.1, -0.2, 0.3],
+            },
+        )
+        .with_base(Pose6 {
+            xyz: [100.0, -50.0, 20.0],
+            rpy: [0.2, 0.1, -0.4],
+        });
+        let chain = MdhChain::<4, 29>::new(model).expect("valid model");
+        check_second_order(
+            &chain,
+            JointVector::<4>::from([0.3, 120.0, -0.7, 1.1]),
+            JointVector::<4>::from([0.6, -40.0, 0.5, -0.8]),
+            false,
+        );
+        let r =
+            |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
+        let zu18 = MdhModel::new(
+            [
+                r(0.0, 142.65, 0.0, None, -360.0, 360.0),
+                r(0.0, -181.65, 90.0, None, -85.0, 265.0),
+                r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0),
+                r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
+                r(0.0, 115.0, 90.0, None, -360.0, 360.0),
+                r(0.0, 103.5, -90.0, None, -360.0, 360.0),
+            ],
+            Pose6::translation(0.0, 0.0, 15.0),
+        );
+        let chain = MdhChain::<6, 32>::new(zu18).expect("valid model");
+        check_second_order(
+            &chain,
+            JointVector::<6>::from([0.1, 0.9, -0.4, 0.3, 1.2, -0.7]),
+            JointVector::<6>::from([0.7, -0.3, 0.5, 0.9, -0.6, 0.4]),
+            true,
+        );
     }
 
     #[test]

@@ -263,6 +263,10 @@ fn reaches_targets(kind: TargetKind, seed: u64) {
          correction {:.4} deg; iterations histogram {iterations:?}",
         worst_dq.to_degrees()
     );
+    // Two steps (a second-order one and a Newton one, two Jacobians, then one forward
+    // kinematics to check) are the rule away from singularities.
+    let within_two: usize = iterations[..=2].iter().sum();
+    assert!(within_two >= 950, "{kind:?}: iterations {iterations:?}");
     assert!(worst_mm < 1e-9, "{kind:?}: {worst_mm:e} mm");
     assert!(worst_rad < 1e-12, "{kind:?}: {worst_rad:e} rad");
     assert!(
