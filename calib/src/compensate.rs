@@ -58,8 +58,8 @@
 //! `|h / 2|^2 / |e|` is below the tolerance; then only a forward kinematics checks it, and if
 //! that check fails the step from it reuses the factorisation (a chord step) before the next
 //! fresh one. The residual reported is always the one evaluated at the returned point. On the
-//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops to about
-//! 1e-5 mm after the first step and to rounding level (below 1e-10 mm) after the second: two
+//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops to
+//! rounding level (below 1e-10 mm) after the second step: two
 //! joint Jacobians and one forward kinematics for all 1000 position targets and 991 of 1000
 //! pose targets of the workspace test, one more step for the rest. Damped steps (near a
 //! singularity) are plain damped least-squares steps, alternating with chord steps.
