@@ -8,9 +8,11 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | see the bench header |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | |
-//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 1.5 us, pose 2.5 us (7 400 / 13 400 instructions) |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 1.4 us, pose 2.3 us |
+//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.73 us, pose 1.1 us |
+//!
+//! (Times on a shared 2-core machine at a load average of 7-9: several times an idle core's.)
 //!
 //! # Newton / damped least squares
 //!
@@ -35,17 +37,32 @@
 //! `s`; below it, `lambda^2 = damping^2 (1 - (sigma / s)^2)` (the usual adaptive damping of
 //! Nakamura-Hanafusa and Chiaverini): steps stay bounded through a singularity, convergence
 //! becomes linear, and the result reports it ([`Compensation::conditioning`],
-//! [`Compensation::max_damping`]). `sigma` is estimated by inverse iteration on the Cholesky
-//! factor of `J J^T` (warm-started from the previous step; within 2 % of the SVD value over the
-//! near-singular and regular ZU18 configurations of the workspace test
-//! `reported_sigma_min_matches_svd`, which is what the damping decision needs); the
-//! manipulability `sqrt(det(J J^T))` comes from the same factor.
+//! [`Compensation::max_damping`]). The factorisation is the Cholesky factor `L` of
+//! `J J^T` (`J^T J` with fewer joints), inverted once (`X = L^-1`, triangular) so that every
+//! solve is two triangular products without a division. The damping decision takes the bound
+//! `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`): when it clears
+//! `s`, no damping is needed; only otherwise is `sigma` itself estimated, by power iteration on
+//! `(J J^T)^-1 = X^T X` (from the column with the largest diagonal entry, warm-started from the
+//! previous step; never below the SVD value and within 2 % of it over the near-singular and
+//! regular ZU18 configurations of the workspace test `reported_sigma_min_matches_svd`). The
+//! reported [`Conditioning`] is that of the last step's Jacobian, estimated the same way once
+//! the iteration ends; the manipulability `sqrt(det(J J^T))` is the product of the pivots.
 //!
-//! **Steps.** A step with a fresh Jacobian (Newton) is followed by one that reuses its
-//! factorisation at the new point (a chord step), and so on: Traub's two-step scheme, cubic
-//! convergence per Jacobian, for the cost of one forward kinematics every other step. On the
-//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops to about
-//! 5e-3 mm, 3e-5 mm and 1e-12 mm: three or four steps, two Jacobians.
+//! **Steps.** An undamped step with a fresh Jacobian is a second-order one: the Newton step
+//! `dq_N` gives the second-order term of the forward kinematics along it, which for a serial
+//! chain follows from the joint Jacobian alone (`d v_i / d q_j = w_min(i,j) x v_max(i,j)` for
+//! the tool velocity columns `v` and axes `w`, and the Baker-Campbell-Hausdorff term
+//! `sum_(i<j) dq_i dq_j w_i x w_j / 2` for the rotation; `O(N)` cross products), and the step
+//! solves `J dq = e - h(dq_N) / 2` with the same factorisation: the error after it is third
+//! order. The next point gets a fresh Jacobian unless the predicted residual
+//! `|h / 2|^2 / |e|` is below the tolerance; then only a forward kinematics checks it, and if
+//! that check fails the step from it reuses the factorisation (a chord step) before the next
+//! fresh one. The residual reported is always the one evaluated at the returned point. On the
+//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops to
+//! rounding level (below 1e-10 mm) after the second step: two
+//! joint Jacobians and one forward kinematics for all 1000 position targets and 991 of 1000
+//! pose targets of the workspace test, one more step for the rest. Damped steps (near a
+//! singularity) are plain damped least-squares steps, alternating with chord steps.
 //!
 //! **Joint limits.** The start `q_nom` must be inside the limits
 //! ([`Error::StartOutsideLimits`]). A step that would take a joint past a limit stops it there
@@ -93,13 +110,14 @@
 //!
 //! # Cost and stack footprint
 //!
-//! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. A Newton step
-//! costs one [`Kinematics::joint_jacobian`] (one forward pass for
-//! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, one or two Cholesky
-//! factorisations and a few triangular solves for `sigma`; a chord step one forward kinematics
-//! and two triangular solves. On the ZU18, callgrind counts about 13 000 instructions for a
-//! pose compensation through [`Compensator`] (including the nominal forward kinematics of the
-//! target) and 7 800 for a position one; see `benches/compensate.rs` for times.
+//! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. A step with a
+//! fresh Jacobian costs one [`Kinematics::joint_jacobian`] (one forward pass for
+//! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its Cholesky factor
+//! and triangular inverse, the second-order term and two solves; a check one forward
+//! kinematics; the final `sigma` a few power-iteration steps. On the ZU18, callgrind counts
+//! about 13 400 instructions for a pose compensation through [`Compensator`] (including
+//! the nominal forward kinematics of the target; a joint Jacobian is about 1 250, a pose 1 140)
+//! and 7 400 for a position one; see `benches/compensate.rs` for times.
 //!
 //! The large locals are the joint Jacobian (`6 N` f64: 288 bytes for `N = 6`), the Gram matrix
 //! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
@@ -159,16 +177,16 @@
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
-use crate::linalg::cholesky::{factor as cholesky, solve as cholesky_solve};
+use crate::linalg::cholesky::factor as cholesky;
 use crate::params::ParamKind;
 use crate::Error;
 
 /// Tolerances, iteration limit and damping of [`compensate()`] and [`FirstOrder`].
 ///
 /// The defaults suit arms of about a metre (the ZU18): they reach rounding level away from
-/// singularities in three to five steps, and start damping when a unit joint motion (1 rad) moves
-/// the tool by less than 10 mm in some direction (then a millimetre of error would ask for
-/// more than 6 degrees of joint motion).
+/// singularities in two steps (see the module docs), and start damping when a unit joint
+/// motion (1 rad) moves the tool by less than 10 mm in some direction (then a millimetre of
+/// error would ask for more than 6 degrees of joint motion).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompensateOptions {
     /// Position tolerance (mm) on `|target - p(q)|`. Default 1e-10; must be > 0.
@@ -176,7 +194,7 @@ pub struct CompensateOptions {
     /// Orientation tolerance (rad) on the rotation angle between target and reached
     /// orientation, pose targets only. Default 1e-13; must be > 0.
     pub tol_rad: f64,
-    /// Most steps taken (Newton and chord steps alternate, see the module docs). Default 10.
+    /// Most steps taken (fresh-Jacobian and chord steps, see the module docs). Default 10.
     pub max_iter: usize,
     /// Largest damping `lambda` (mm per rad), reached at an exact singularity. Default 20; 0
     /// turns damping off (a singular step then ends the iteration); must be >= 0.
@@ -290,8 +308,8 @@ pub struct Conditioning {
     /// Smallest singular value of the task Jacobian `J` (3 x N for a position target, 6 x N
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
     /// prismatic columns scaled by the same length; columns of joints held at a limit
-    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by inverse
-    /// iteration, to a few per cent.
+    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by power
+    /// iteration on `(J J^T)^-1`: never below the true value, within a few per cent of it.
     pub sigma_min: f64,
     /// Yoshikawa's manipulability `sqrt(det(J J^T))` (`sqrt(det(J^T J))` with fewer joints
     /// than equations); 0 when numerically singular.
@@ -396,17 +414,18 @@ where
             q_start,
             &limits,
             options,
+            options.tol_mm,
             |q| {
                 let e = t - calibrated.position(q);
                 (e, e.norm(), 0.0)
             },
-            |q| {
-                let (pose, jj) = calibrated.joint_jacobian(q);
+            |q, jj| {
+                let (pose, j) = calibrated.joint_jacobian(q);
+                *jj = j;
                 let e = t - pose.translation.vector;
-                let col = prismatic_scale(&jj, scale);
-                let j = scale_columns(jj.fixed_rows::<3>(0).into_owned(), &col);
-                (e, j, col, e.norm(), 0.0)
+                (e, e.norm(), 0.0)
             },
+            |jj, dq, _| second_order(jj, dq).0 * 0.5,
         ),
         Target::Pose(t) => {
             let pose_residual = |pose: &IsometryMatrix3<f64>| {
@@ -422,17 +441,59 @@ where
                 q_start,
                 &limits,
                 options,
+                options.tol_mm.min(options.tol_rad * scale),
                 |q| pose_residual(&calibrated.pose(q)),
-                |q| {
-                    let (pose, mut jj) = calibrated.joint_jacobian(q);
-                    let (e, pos, rot) = pose_residual(&pose);
-                    let col = prismatic_scale(&jj, scale);
-                    jj.fixed_rows_mut::<3>(3).scale_mut(scale);
-                    (e, scale_columns(jj, &col), col, pos, rot)
+                |q, jj| {
+                    let (pose, j) = calibrated.joint_jacobian(q);
+                    *jj = j;
+                    pose_residual(&pose)
+                },
+                |jj, dq, e| {
+                    // e_r(q + dq) = log(exp(e_r) exp(-phi)) = e_r - phi - e_r x phi / 2 + O(3)
+                    // (Baker-Campbell-Hausdorff), phi = W dq + b / 2 + O(3).
+                    let (a, b) = second_order(jj, dq);
+                    let er = e.fixed_rows::<3>(3) / scale;
+                    let w_dq = jj.fixed_rows::<3>(3) * dq;
+                    let mut c = SVector::<f64, 6>::zeros();
+                    c.fixed_rows_mut::<3>(0).copy_from(&(a * 0.5));
+                    c.fixed_rows_mut::<3>(3)
+                        .copy_from(&((b + er.cross(&w_dq)) * (0.5 * scale)));
+                    c
                 },
             )
         }
     }
+}
+
+/// The second-order terms of a serial chain's forward kinematics along a joint step `dq`, from
+/// its joint Jacobian `jj` at `q` alone: `p(q + dq) = p + V dq + a / 2 + O(dq^3)` and
+/// `R(q + dq) = exp(W dq + b / 2 + O(dq^3)) R` (rows 0-2 of `jj` are `V`, rows 3-5 `W`).
+///
+/// Column `i` is `(v_i, w_i)` = `(z_i x (p - o_i), z_i)` for a revolute joint, `(z_i, 0)` for a
+/// prismatic one, all in the measurement frame. Joint `j` moves everything after it, so
+/// `d v_i / d q_j = w_min(i,j) x v_max(i,j)` and `a = sum_ij dq_i dq_j w_min(i,j) x v_max(i,j)
+/// = sum_i dq_i w_i x (dq_i v_i + 2 sum_(j>i) dq_j v_j)`; the rotation is the product
+/// `exp(dq_1 w_1) ... exp(dq_N w_N)` with the axes at `q`, whose logarithm is `W dq + b / 2`
+/// with `b = sum_(i<j) dq_i dq_j w_i x w_j` to second order (Baker-Campbell-Hausdorff). `O(N)`
+/// cross products through suffix sums. For a [`Kinematics`] that is not such a chain the terms
+/// are only an approximation; [`newton`] uses them as a predictor, so convergence does not
+/// depend on them.
+#[inline(always)]
+fn second_order<const N: usize>(
+    jj: &SMatrix<f64, 6, N>,
+    dq: &JointVector<N>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (mut sv, mut sw) = (Vector3::zeros(), Vector3::zeros());
+    let (mut a, mut b) = (Vector3::zeros(), Vector3::zeros());
+    for i in (0..N).rev() {
+        let v: Vector3<f64> = jj.fixed_view::<3, 1>(0, i) * dq[i];
+        let w: Vector3<f64> = jj.fixed_view::<3, 1>(3, i) * dq[i];
+        a += w.cross(&(v + sv * 2.0));
+        b += w.cross(&sw);
+        sv += v;
+        sw += w;
+    }
+    (a, b)
 }
 
 /// Compensation of a nominal command: the target is the nominal model's tool position or pose at
@@ -565,7 +626,7 @@ where
                         .into_owned(),
                 };
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, &mut Warm::new())
+                factor(&j, &self.options, &mut Warm::new(), true)
                     .map(|f| (f.solve(&j, &e), f.conditioning))
             }
             TargetKind::Pose => {
@@ -579,7 +640,7 @@ where
                 };
                 j.fixed_rows_mut::<3>(3).scale_mut(scale);
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, &mut Warm::new())
+                factor(&j, &self.options, &mut Warm::new(), true)
                     .map(|f| (f.solve(&j, &e), f.conditioning))
             }
         };
@@ -630,36 +691,6 @@ where
     }
 }
 
-/// The factor of each joint's column of the task Jacobian: `scale` (mm) for a prismatic joint,
-/// so that its motion is measured in units of `scale` mm as rotations are, 1 for a revolute
-/// one; the joint step is the solved step times that factor. A prismatic column is recognised
-/// in the joint Jacobian `jj` by its zero rotation part (a revolute column's is the unit joint
-/// axis).
-#[inline(always)]
-fn prismatic_scale<const N: usize>(jj: &SMatrix<f64, 6, N>, scale: f64) -> [f64; N] {
-    core::array::from_fn(|i| {
-        if jj.fixed_view::<3, 1>(3, i).norm_squared() < 0.25 {
-            scale
-        } else {
-            1.0
-        }
-    })
-}
-
-/// `j` with its columns multiplied by `col` (see [`prismatic_scale`]).
-#[inline(always)]
-fn scale_columns<const M: usize, const N: usize>(
-    mut j: SMatrix<f64, M, N>,
-    col: &[f64; N],
-) -> SMatrix<f64, M, N> {
-    for (i, c) in col.iter().enumerate() {
-        if *c != 1.0 {
-            j.column_mut(i).scale_mut(*c);
-        }
-    }
-    j
-}
-
 /// `q` is finite and inside the limits.
 fn check_start<const N: usize>(q: &JointVector<N>, limits: &[[f64; 2]; N]) -> Result<(), Error> {
     for (i, l) in limits.iter().enumerate() {
@@ -679,20 +710,30 @@ fn check_start<const N: usize>(q: &JointVector<N>, limits: &[[f64; 2]; N]) -> Re
     Ok(())
 }
 
-/// The Newton / damped least-squares loop on a task of `M` equations.
+/// The Newton / damped least-squares loop on a task of `M` equations (`M = 3`: position rows
+/// of the joint Jacobian; `M = 6`: all rows, rotation rows times `rotation_scale_mm`).
 ///
 /// `residual(q)` returns the (scaled) residual and the position (mm) and rotation (rad)
-/// residual norms; `linearise(q)` the same plus the (scaled) task Jacobian and its column
-/// factors (see [`prismatic_scale`]). Steps alternate between a fresh Jacobian (a Newton step)
-/// and the same factorisation again at the new point (a chord step): Traub's two-step scheme,
-/// cubic convergence per Jacobian, at the cost of a forward kinematics for every other step.
+/// residual norms; `linearise(q, jj)` the same, writing the joint Jacobian into `jj`;
+/// `correction(jj, dq, e)` half the second-order term of the (scaled) task at `q` along the
+/// joint step `dq` (see [`second_order`]). `tol` is the scaled-residual level below which the
+/// next point is predicted converged.
+///
+/// An undamped step with a fresh Jacobian is a second-order one (`J dq = e - c(dq_Newton)`),
+/// after which the next point gets a fresh Jacobian again unless the predicted residual
+/// `|c|^2 / |e|` is below `tol`, when only a forward kinematics checks it; a step from such a
+/// check (or from a damped Newton step) reuses the factorisation (a chord step).
+#[inline(always)]
 fn newton<const N: usize, const M: usize>(
     q_start: &JointVector<N>,
     limits: &[[f64; 2]; N],
     options: &CompensateOptions,
+    tol: f64,
     residual: impl Fn(&JointVector<N>) -> (SVector<f64, M>, f64, f64),
-    linearise: impl Fn(&JointVector<N>) -> (SVector<f64, M>, SMatrix<f64, M, N>, [f64; N], f64, f64),
+    linearise: impl Fn(&JointVector<N>, &mut SMatrix<f64, 6, N>) -> (SVector<f64, M>, f64, f64),
+    correction: impl Fn(&SMatrix<f64, 6, N>, &JointVector<N>, &SVector<f64, M>) -> SVector<f64, M>,
 ) -> Result<Compensation<N>, Error> {
+    let scale = options.rotation_scale_mm;
     let mut q = *q_start;
     let mut free = [true; N];
     // First joint stopped at a limit: (index, value it wanted).
@@ -702,30 +743,50 @@ fn newton<const N: usize, const M: usize>(
     let mut max_damping: f64 = 0.0;
     let mut iterations = 0;
     let mut best = (f64::INFINITY, q, f64::INFINITY, f64::INFINITY);
-    // The linearisation in use: Jacobian (held joints zeroed), column factors, factor.
-    let mut lin: Option<(SMatrix<f64, M, N>, [f64; N], Factor<M, N>)> = None;
+    // The joint Jacobian of the last fresh linearisation, the task Jacobian made from it
+    // (scaled, held joints zeroed), its column factors, and (when `have_lin`) its factor.
+    let mut jj = SMatrix::<f64, 6, N>::zeros();
+    let mut j = SMatrix::<f64, M, N>::zeros();
+    let mut col = JointVector::<N>::from_element(1.0);
+    let mut lin: Option<Factor<M, N>> = None;
     let mut fresh_next = true;
+    // Whether `conditioning` is that of the factorisation in `lin`.
+    let mut last_step_conditioning = false;
     loop {
-        let (e, pos, rot, fresh) = if fresh_next || lin.is_none() {
-            let (e, mut j, col, pos, rot) = linearise(&q);
-            for (i, f) in free.iter().enumerate() {
-                if !f {
-                    j.column_mut(i).fill(0.0);
+        let fresh = fresh_next || lin.is_none();
+        let (e, pos, rot) = if fresh {
+            let (e, pos, rot) = linearise(&q, &mut jj);
+            // The task Jacobian: prismatic columns times `scale` (so that a prismatic joint's
+            // motion is measured in units of `scale` mm, as rotations are; the joint step is
+            // the solved one times that factor), rotation rows times `scale`, held joints'
+            // columns zero. A prismatic column is recognised by its zero rotation part (a
+            // revolute one's is the unit joint axis).
+            for c in 0..N {
+                let prismatic = jj.fixed_view::<3, 1>(3, c).norm_squared() < 0.25;
+                col[c] = if prismatic { scale } else { 1.0 };
+                let f = if free[c] { col[c] } else { 0.0 };
+                for r in 0..M {
+                    j[(r, c)] = jj[(r, c)] * if r >= 3 { f * scale } else { f };
                 }
             }
             let converged = pos <= options.tol_mm && rot <= options.tol_rad;
             if converged || iterations >= options.max_iter || !e.norm().is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
-                    conditioning = factor(&j, options, &mut warm).map(|f| f.conditioning);
+                    conditioning = factor(&j, options, &mut warm, true).map(|f| f.conditioning);
                 }
             } else {
-                lin = factor(&j, options, &mut warm).map(|f| (j, col, f));
+                let next = factor(&j, options, &mut warm, false);
+                if let (None, true, Some(f)) = (&next, last_step_conditioning, &lin) {
+                    // Singular with damping off: the iteration ends with the last step's.
+                    conditioning = Some(f.exact_conditioning(&mut warm));
+                    last_step_conditioning = false;
+                }
+                lin = next;
             }
-            (e, pos, rot, true)
+            (e, pos, rot)
         } else {
-            let (e, pos, rot) = residual(&q);
-            (e, pos, rot, false)
+            residual(&q)
         };
         let r = e.norm();
         if !r.is_finite() {
@@ -741,17 +802,33 @@ fn newton<const N: usize, const M: usize>(
             // Fewer free joints than equations: the target needs the joints held at limits.
             break;
         }
-        let Some((j, col, f)) = &lin else {
+        let Some(f) = &lin else {
             // Singular with damping off: no step can be computed.
             break;
         };
+        let mut dq = f.solve(&j, &e);
+        fresh_next = true;
         if fresh {
+            // Made exact (if only bounded) once the loop ends: see `exact_conditioning`.
             conditioning = Some(f.conditioning);
+            last_step_conditioning = true;
             max_damping = max_damping.max(f.conditioning.damping);
+            if f.conditioning.damping > 0.0 {
+                // Damped: the next step reuses this factorisation.
+                fresh_next = false;
+            } else {
+                // Held joints have zero columns, hence zero steps.
+                let c = correction(&jj, &dq.component_mul(&col), &e);
+                let cn = c.norm();
+                // A predictor only: skipped when it is not small against the residual.
+                if cn < 0.5 * r {
+                    dq = f.solve(&j, &(e - c));
+                    // Third-order remainder, estimated from the ratio of the terms.
+                    fresh_next = cn * cn > tol * r;
+                }
+            }
         }
-        let dq = f.solve(j, &e);
-        let mut next = q + dq.component_mul(&JointVector::<N>::from(*col));
-        fresh_next = !fresh;
+        let mut next = q + dq.component_mul(&col);
         for (i, l) in limits.iter().enumerate() {
             if free[i] && (next[i] < l[0] || next[i] > l[1]) {
                 stopped.get_or_insert((i, next[i]));
@@ -763,6 +840,9 @@ fn newton<const N: usize, const M: usize>(
         }
         q = next;
         iterations += 1;
+    }
+    if let (true, Some(f)) = (last_step_conditioning, &lin) {
+        conditioning = Some(f.exact_conditioning(&mut warm));
     }
     let (_, q, residual_mm, residual_rad) = best;
     let converged = residual_mm <= options.tol_mm && residual_rad <= options.tol_rad;
@@ -792,39 +872,35 @@ fn newton<const N: usize, const M: usize>(
     })
 }
 
-/// Start vectors of the inverse iterations, kept from one step to the next.
+/// Start vectors of the power iterations, kept from one step to the next.
 struct Warm<const M: usize, const N: usize> {
     row: SVector<f64, M>,
     col: SVector<f64, N>,
-    /// Whether the vectors are still the arbitrary start (more iterations needed).
+    /// Whether the vectors are still unset (the first factorisation starts from a column).
     cold: bool,
 }
 
 impl<const M: usize, const N: usize> Warm<M, N> {
     fn new() -> Self {
-        // Any vector with a component along every eigenvector; irregular entries avoid
-        // orthogonality to eigenvectors of symmetric configurations.
-        let start = |i: usize| 1.0 + 0.37 * i as f64 + 0.11 * (i * i) as f64;
         Warm {
-            row: SVector::from_fn(|i, _| start(i)),
-            col: SVector::from_fn(|i, _| start(i)),
+            row: SVector::zeros(),
+            col: SVector::zeros(),
             cold: true,
         }
     }
 }
 
-/// `J J^T` (`M x M`).
+/// `J J^T` (`M x M`), lower triangle.
 #[inline(always)]
 fn gram_rows<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<f64, M, M> {
+    // Lower triangle only: the Cholesky factorisation reads no more.
     let mut g = SMatrix::<f64, M, M>::zeros();
-    for a in 0..M {
-        for b in 0..=a {
-            let mut s = 0.0;
-            for k in 0..N {
-                s += j[(a, k)] * j[(b, k)];
+    for k in 0..N {
+        for b in 0..M {
+            let jb = j[(b, k)];
+            for a in b..M {
+                g[(a, b)] += j[(a, k)] * jb;
             }
-            g[(a, b)] = s;
-            g[(b, a)] = s;
         }
     }
     g
@@ -844,56 +920,110 @@ fn gram_cols<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<
     g
 }
 
-/// `sigma_min` (square root of the smallest eigenvalue, by inverse iteration) and
-/// manipulability (`sqrt(det g)`) of the Gram matrix `g` with factor `l`.
-///
-/// Cold, the iteration starts from `L^-T e_D` (the direction the last, smallest-by-construction
-/// pivot stands for, a LINPACK-style start that is already close to the weakest direction near a
-/// singularity); warm, from the previous step's vector `v`. It stops when the Rayleigh quotient
-/// changes by less than 1e-4 relative (at most 24 iterations cold, 2 warm).
-fn condition<const D: usize>(
-    l: &SMatrix<f64, D, D>,
-    v: &mut SVector<f64, D>,
-    cold: bool,
-) -> (f64, f64) {
-    let mut manipulability = 1.0;
+/// The inverse `X = L^-1` of the lower Cholesky factor `l` (lower triangular), by forward
+/// substitution with the reciprocal pivots; `g^-1 = X^T X`.
+#[inline(always)]
+fn lower_inverse<const D: usize>(l: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
+    let rinv: [f64; D] = core::array::from_fn(|r| 1.0 / l[(r, r)]);
+    if !rinv.iter().all(|r| r.is_finite() && *r > 0.0) {
+        return None;
+    }
+    let mut x = SMatrix::<f64, D, D>::zeros();
     for c in 0..D {
-        manipulability *= l[(c, c)];
-    }
-    if cold {
-        // Back substitution L^T x = e_D.
-        let mut x = SVector::<f64, D>::zeros();
-        x[D - 1] = 1.0;
-        for r in (0..D).rev() {
-            let mut t = x[r];
-            for k in r + 1..D {
-                t -= l[(k, r)] * x[k];
+        x[(c, c)] = rinv[c];
+        for r in c + 1..D {
+            let mut t = 0.0;
+            for k in c..r {
+                t += l[(r, k)] * x[(k, c)];
             }
-            x[r] = t / l[(r, r)];
-        }
-        if x.iter().all(|t| t.is_finite()) {
-            *v = x;
+            x[(r, c)] = -t * rinv[r];
         }
     }
-    let mut x = v.normalize();
-    let mut lambda = f64::INFINITY;
-    for _ in 0..if cold { 24 } else { 2 } {
-        let y = cholesky_solve(l, &x);
+    Some(x)
+}
+
+/// `X^T (X v)` for a lower-triangular `X`: `g^-1 v`.
+#[inline(always)]
+fn inverse_apply<const D: usize>(x: &SMatrix<f64, D, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
+    let mut y = [0.0; D];
+    for (r, yr) in y.iter_mut().enumerate() {
+        let mut t = 0.0;
+        for k in 0..=r {
+            t += x[(r, k)] * v[k];
+        }
+        *yr = t;
+    }
+    let mut z = SVector::<f64, D>::zeros();
+    for c in 0..D {
+        let mut t = 0.0;
+        for (r, yr) in y.iter().enumerate().skip(c) {
+            t += x[(r, c)] * yr;
+        }
+        z[c] = t;
+    }
+    z
+}
+
+/// The diagonal of `g^-1 = X^T X` (column sums of squares of the lower-triangular `X`).
+#[inline(always)]
+fn inverse_diagonal<const D: usize>(x: &SMatrix<f64, D, D>) -> [f64; D] {
+    core::array::from_fn(|c| {
+        let mut t = 0.0;
+        for r in c..D {
+            t += x[(r, c)] * x[(r, c)];
+        }
+        t
+    })
+}
+
+/// `sigma_min = sqrt(lambda_min(g))` of the Gram matrix `g` with inverse factor `x = L^-1`.
+///
+/// `lambda_min(g)` is `1 / lambda_max(g^-1)`, found by power iteration on `g^-1 = X^T X` (two
+/// triangular products a step, no division). Cold, it starts from the column of `g^-1` with
+/// the largest diagonal entry, which is already close to the weakest direction near a
+/// singularity; warm, from the previous step's vector `v`. It stops when the Rayleigh quotient
+/// changes by less than 1e-4 relative (at most 24 steps). The Rayleigh quotient never exceeds
+/// `lambda_max(g^-1)`, so the estimate is never below the true `sigma_min`.
+fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>, v: &mut SVector<f64, D>, cold: bool) -> f64 {
+    let usable = v.norm_squared() > 0.0;
+    let mut y = if cold || !usable {
+        let diag = inverse_diagonal(x);
+        let mut k = 0;
+        for (c, d) in diag.iter().enumerate() {
+            if *d > diag[k] {
+                k = c;
+            }
+        }
+        let mut e = SVector::<f64, D>::zeros();
+        e[k] = 1.0;
+        inverse_apply(x, &e)
+    } else {
+        *v
+    };
+    let mut mu = 0.0;
+    for _ in 0..24 {
         let ny2 = y.norm_squared();
         if !(ny2 > 0.0 && ny2.is_finite()) {
             break;
         }
-        // Rayleigh quotient of g at y: y^T g y / y^T y = y^T x / y^T y.
-        let next = x.dot(&y) / ny2;
-        x = y / libm::sqrt(ny2);
-        let done = (lambda - next).abs() <= 1e-4 * next;
-        lambda = next;
-        if done {
+        let u = y;
+        y = inverse_apply(x, &u);
+        // Rayleigh quotient of g^-1 at u; y / mu has about the norm of u (no square root).
+        let next = u.dot(&y) / ny2;
+        *v = u;
+        let done = (next - mu).abs() <= 1e-4 * next;
+        mu = next;
+        let positive = mu > 0.0;
+        if done || !positive {
             break;
         }
+        y /= mu;
     }
-    *v = x;
-    (libm::sqrt(lambda.max(0.0)), manipulability)
+    if mu > 0.0 && mu.is_finite() {
+        libm::sqrt(1.0 / mu)
+    } else {
+        0.0
+    }
 }
 
 /// The damping for a smallest singular value `sigma` (see the module docs).
@@ -907,15 +1037,18 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
     }
 }
 
-/// The Cholesky factor of the damped Gram matrix of a task Jacobian `J`, and the conditioning
-/// of `J`.
+/// The inverse Cholesky factor of the damped Gram matrix of a task Jacobian `J`, and the
+/// conditioning of `J`.
 struct Factor<const M: usize, const N: usize> {
-    l: Gram<M, N>,
+    x: Gram<M, N>,
     conditioning: Conditioning,
+    /// Whether `conditioning.sigma_min` is the power-iteration estimate; when not, it is the
+    /// lower bound `1 / sqrt(trace(g^-1))` (undamped, and `x` is the undamped factor).
+    exact: bool,
 }
 
-/// Factor of `J J^T + lambda^2 I` (at least as many joints as equations) or of
-/// `J^T J + lambda^2 I`.
+/// Inverse factor `X = L^-1` of `J J^T + lambda^2 I = L L^T` (at least as many joints as
+/// equations) or of `J^T J + lambda^2 I`.
 enum Gram<const M: usize, const N: usize> {
     Row(SMatrix<f64, M, M>),
     Col(SMatrix<f64, N, N>),
@@ -926,57 +1059,107 @@ impl<const M: usize, const N: usize> Factor<M, N> {
     /// `J^T (J J^T + lambda^2 I)^-1 e`, or `(J^T J + lambda^2 I)^-1 J^T e`.
     #[inline(always)]
     fn solve(&self, j: &SMatrix<f64, M, N>, e: &SVector<f64, M>) -> JointVector<N> {
-        match &self.l {
-            Gram::Row(l) => j.transpose() * cholesky_solve(l, e),
-            Gram::Col(l) => cholesky_solve(l, &(j.transpose() * e)),
+        match &self.x {
+            Gram::Row(x) => j.tr_mul(&inverse_apply(x, e)),
+            Gram::Col(x) => inverse_apply(x, &j.tr_mul(e)),
         }
+    }
+
+    /// The conditioning with `sigma_min` estimated (see [`sigma_min`]) if it was only bounded.
+    fn exact_conditioning(&self, warm: &mut Warm<M, N>) -> Conditioning {
+        let mut c = self.conditioning;
+        if !self.exact {
+            let cold = core::mem::replace(&mut warm.cold, false);
+            c.sigma_min = match &self.x {
+                Gram::Row(x) => sigma_min(x, &mut warm.row, cold),
+                Gram::Col(x) => sigma_min(x, &mut warm.col, cold),
+            };
+        }
+        c
     }
 }
 
-/// Factors the Gram matrix of `j`, estimating `sigma_min` and choosing the damping; `None`
-/// when it is singular and damping is off.
+/// Factors the Gram matrix `g` (`D x D`): `(sigma, exact, manipulability, lambda, X)`, `X` the
+/// inverse factor of `g + lambda^2 I`, `None` when that is singular (damping off).
+///
+/// `sigma_min^2 = lambda_min(g) >= 1 / trace(g^-1)`: when that bound is at least the
+/// threshold, no damping is needed and, unless `want_exact`, `sigma` is the bound (`exact`
+/// false); otherwise it is estimated by [`sigma_min`].
+#[inline(always)]
+fn factor_gram<const D: usize>(
+    g: &SMatrix<f64, D, D>,
+    options: &CompensateOptions,
+    v: &mut SVector<f64, D>,
+    cold: &mut bool,
+    want_exact: bool,
+) -> (f64, bool, f64, f64, Option<SMatrix<f64, D, D>>) {
+    let x = cholesky(g, 0.0).and_then(|l| lower_inverse(&l));
+    let Some(x) = x else {
+        // Numerically singular.
+        let lambda = damping_for(0.0, options);
+        let x = if lambda > 0.0 {
+            cholesky(g, lambda * lambda).and_then(|l| lower_inverse(&l))
+        } else {
+            None
+        };
+        return (0.0, true, 0.0, lambda, x);
+    };
+    let mut inv_m = 1.0;
+    for c in 0..D {
+        inv_m *= x[(c, c)];
+    }
+    let manipulability = 1.0 / inv_m;
+    let trace: f64 = inverse_diagonal(&x).iter().sum();
+    let bound = libm::sqrt(1.0 / trace);
+    if bound >= options.singular_threshold && !want_exact {
+        return (bound, false, manipulability, 0.0, Some(x));
+    }
+    let sigma = sigma_min(&x, v, core::mem::replace(cold, false));
+    let lambda = damping_for(sigma, options);
+    let x = if lambda > 0.0 {
+        cholesky(g, lambda * lambda).and_then(|l| lower_inverse(&l))
+    } else {
+        Some(x)
+    };
+    (sigma, true, manipulability, lambda, x)
+}
+
+/// Factors the Gram matrix of `j` and chooses the damping (see [`factor_gram`]); `None` when it
+/// is singular and damping is off.
+#[inline(always)]
 fn factor<const M: usize, const N: usize>(
     j: &SMatrix<f64, M, N>,
     options: &CompensateOptions,
     warm: &mut Warm<M, N>,
+    want_exact: bool,
 ) -> Option<Factor<M, N>> {
-    let cold = core::mem::replace(&mut warm.cold, false);
-    let (sigma_min, manipulability, lambda, l) = if N >= M {
-        let g = gram_rows(j);
-        let l = cholesky(&g, 0.0);
-        let (sigma, m) = match &l {
-            Some(l) => condition(l, &mut warm.row, cold),
-            None => (0.0, 0.0),
-        };
-        let lambda = damping_for(sigma, options);
-        let l = if lambda > 0.0 {
-            cholesky(&g, lambda * lambda)
-        } else {
-            l
-        };
-        (sigma, m, lambda, l.map(Gram::Row))
+    let (sigma_min, exact, manipulability, lambda, x) = if N >= M {
+        let (s, e, m, l, x) = factor_gram(
+            &gram_rows(j),
+            options,
+            &mut warm.row,
+            &mut warm.cold,
+            want_exact,
+        );
+        (s, e, m, l, x.map(Gram::Row))
     } else {
-        let g = gram_cols(j);
-        let l = cholesky(&g, 0.0);
-        let (sigma, m) = match &l {
-            Some(l) => condition(l, &mut warm.col, cold),
-            None => (0.0, 0.0),
-        };
-        let lambda = damping_for(sigma, options);
-        let l = if lambda > 0.0 {
-            cholesky(&g, lambda * lambda)
-        } else {
-            l
-        };
-        (sigma, m, lambda, l.map(Gram::Col))
+        let (s, e, m, l, x) = factor_gram(
+            &gram_cols(j),
+            options,
+            &mut warm.col,
+            &mut warm.cold,
+            want_exact,
+        );
+        (s, e, m, l, x.map(Gram::Col))
     };
     Some(Factor {
-        l: l?,
+        x: x?,
         conditioning: Conditioning {
             sigma_min,
             manipulability,
             damping: lambda,
         },
+        exact,
     })
 }
 
@@ -991,6 +1174,14 @@ fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
     ) * 0.5;
     let s = w.norm();
     let c = 0.5 * (r.trace() - 1.0);
+    if c > 0.0 && s < 1e-2 * c {
+        // Small angles (compensation's residuals): angle = atan(t), t = s / c, by its series
+        // atan(t) / t = 1 - t^2/3 + t^4/5 - t^6/7 + t^8/9 (next term below 1e-21).
+        let t = s / c;
+        let t2 = t * t;
+        let ratio = 1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0 - t2 / 9.0)));
+        return w * (ratio / c);
+    }
     let angle = libm::atan2(s, c);
     if c > 0.0 {
         // Below 90 degrees: w is well conditioned; angle / s -> 1 as s -> 0.
@@ -1038,6 +1229,100 @@ mod tests {
             let err = (v - axis.into_inner() * angle).norm();
             assert!(err < 1e-15 + 1e-13 * angle, "angle {angle}: error {err}");
         }
+    }
+
+    /// Checks [`second_order`] at `q` along `dir`: what remains of the forward kinematics after
+    /// the linear and second-order terms is third order in the step.
+    fn check_second_order<const N: usize, const P: usize>(
+        chain: &crate::MdhChain<N, P>,
+        q: JointVector<N>,
+        dir: JointVector<N>,
+        rotation: bool,
+    ) {
+        use crate::Kinematics;
+        let (pose, jj) = chain.joint_jacobian(&q);
+        let mut last = (0.0, 0.0);
+        for (k, h) in [1e-2, 5e-3].into_iter().enumerate() {
+            let dq = dir * h;
+            let (a, b) = second_order(&jj, &dq);
+            let moved = chain.pose(&(q + dq));
+            let dp = moved.translation.vector - pose.translation.vector;
+            let second_p = dp - jj.fixed_rows::<3>(0) * dq;
+            let phi =
+                rotation_vector(&(moved.rotation.matrix() * pose.rotation.matrix().transpose()));
+            let second_r = phi - jj.fixed_rows::<3>(3) * dq;
+            let rem_p = (second_p - a * 0.5).norm();
+            let rem_r = (second_r - b * 0.5).norm();
+            // The second-order terms are what remains after the linear ones, up to O(h^3).
+            assert!(
+                rem_p < 0.05 * second_p.norm(),
+                "h {h}: {rem_p} vs {}",
+                second_p.norm()
+            );
+            if rotation {
+                assert!(
+                    rem_r < 0.05 * second_r.norm(),
+                    "h {h}: {rem_r} vs {}",
+                    second_r.norm()
+                );
+            }
+            if k == 1 {
+                // Halving the step divides the third-order remainder by about 8.
+                assert!(rem_p < last.0 / 6.0, "{rem_p} {last:?}");
+                assert!(!rotation || rem_r < last.1 / 6.0, "{rem_r} {last:?}");
+            }
+            last = (rem_p, rem_r);
+        }
+    }
+
+    /// [`second_order`] on a 4-joint arm with a prismatic joint, a base transform and a tilted
+    /// tool (its axes make the rotation planar: position only), and on the ZU18.
+    #[test]
+    fn second_order_terms_match_forward_kinematics() {
+        use crate::{MdhChain, MdhJoint, MdhModel, Pose6};
+        let model = MdhModel::new(
+            [
+                MdhJoint::revolute_deg(0.0, 300.0, 0.0, 0.0, None, [-170.0, 170.0]),
+                MdhJoint::prismatic_deg(50.0, 100.0, 90.0, 0.0, None, [0.0, 400.0]),
+                MdhJoint::revolute_deg(200.0, 0.0, -90.0, 10.0, None, [-120.0, 120.0]),
+                MdhJoint::revolute_deg(250.0, 20.0, 0.0, 0.0, Some(0.0), [-150.0, 150.0]),
+            ],
+            Pose6 {
+                xyz: [30.0, -10.0, 60.0],
+                rpy: [0.1, -0.2, 0.3],
+            },
+        )
+        .with_base(Pose6 {
+            xyz: [100.0, -50.0, 20.0],
+            rpy: [0.2, 0.1, -0.4],
+        });
+        let chain = MdhChain::<4, 29>::new(model).expect("valid model");
+        check_second_order(
+            &chain,
+            JointVector::<4>::from([0.3, 120.0, -0.7, 1.1]),
+            JointVector::<4>::from([0.6, -40.0, 0.5, -0.8]),
+            false,
+        );
+        let r =
+            |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
+        let zu18 = MdhModel::new(
+            [
+                r(0.0, 142.65, 0.0, None, -360.0, 360.0),
+                r(0.0, -181.65, 90.0, None, -85.0, 265.0),
+                r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0),
+                r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
+                r(0.0, 115.0, 90.0, None, -360.0, 360.0),
+                r(0.0, 103.5, -90.0, None, -360.0, 360.0),
+            ],
+            Pose6::translation(0.0, 0.0, 15.0),
+        );
+        let chain = MdhChain::<6, 32>::new(zu18).expect("valid model");
+        check_second_order(
+            &chain,
+            JointVector::<6>::from([0.1, 0.9, -0.4, 0.3, 1.2, -0.7]),
+            JointVector::<6>::from([0.7, -0.3, 0.5, 0.9, -0.6, 0.4]),
+            true,
+        );
     }
 
     #[test]
