@@ -11,6 +11,7 @@ mod jacobian;
 mod kinematics;
 mod macro_robot;
 mod redundancy;
+mod robots;
 mod ui;
 mod urdf;
 mod zu18_paper;

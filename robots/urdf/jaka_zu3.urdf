@@ -1,0 +1,70 @@
+<?xml version="1.0"?>
+<!--
+  The JAKA Zu 3, written by the calib project (not a vendor file) from the joint origins of
+  JAKA's official URDF (JAKARobotics/jaka_ros2, src/jaka_description/urdf/), read off as an MDH
+  table: every joint origin is xyz = (a_{i-1}, -d_i sin(alpha_{i-1}), d_i cos(alpha_{i-1})),
+  rpy = (alpha_{i-1}, 0, 0), axis z, with alpha written as exact pi/2 (the vendor file rounds
+  it to 1.5708). Numbers in mm:
+  d1 = 150.55, a2 = 248, a3 = 228, d4 = -115, d5 = 117.5, d6 = 106.5;
+  alpha = (0, 90, 0, 0, 90, -90) deg. Offsets that MDH alone cannot express, kept as in the
+  vendor file: base joint (world to Link_0) xyz = (-2, 0, -0.01) mm; joint_4 origin y = +0.011925 mm.
+  Joint limits (rad) as in the vendor file. Lengths in metres, angles in rad. No geometry
+  or inertia: kinematics only. Base link `world`, flange link `Link_6`.
+-->
+<robot name="jaka_zu3">
+  <link name="world"/>
+  <link name="Link_0"/>
+  <link name="Link_1"/>
+  <link name="Link_2"/>
+  <link name="Link_3"/>
+  <link name="Link_4"/>
+  <link name="Link_5"/>
+  <link name="Link_6"/>
+  <joint name="fixed" type="fixed">
+    <parent link="world"/>
+    <child link="Link_0"/>
+    <origin xyz="-0.002 0 -0.00001" rpy="0 0 0"/>
+  </joint>
+  <joint name="joint_1" type="revolute">
+    <parent link="Link_0"/>
+    <child link="Link_1"/>
+    <origin xyz="0 0 0.15055" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.28" upper="6.28" effort="0" velocity="0"/>
+  </joint>
+  <joint name="joint_2" type="revolute">
+    <parent link="Link_1"/>
+    <child link="Link_2"/>
+    <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1.48" upper="4.62" effort="0" velocity="0"/>
+  </joint>
+  <joint name="joint_3" type="revolute">
+    <parent link="Link_2"/>
+    <child link="Link_3"/>
+    <origin xyz="0.248 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.05" upper="3.05" effort="0" velocity="0"/>
+  </joint>
+  <joint name="joint_4" type="revolute">
+    <parent link="Link_3"/>
+    <child link="Link_4"/>
+    <origin xyz="0.228 0.000011925 -0.115" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1.48" upper="4.62" effort="0" velocity="0"/>
+  </joint>
+  <joint name="joint_5" type="revolute">
+    <parent link="Link_4"/>
+    <child link="Link_5"/>
+    <origin xyz="0 -0.1175 0" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.28" upper="6.28" effort="0" velocity="0"/>
+  </joint>
+  <joint name="joint_6" type="revolute">
+    <parent link="Link_5"/>
+    <child link="Link_6"/>
+    <origin xyz="0 0.1065 0" rpy="-1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.28" upper="6.28" effort="0" velocity="0"/>
+  </joint>
+</robot>
