@@ -1,36 +1,35 @@
-//! The predefined robots `--robot NAME` can name: one table, extended by adding rows.
+//! The predefined robots `--robot NAME` can name: the `robots` crate's registry
+//! ([`robots::ROBOTS`]), turned into run-time models.
+//!
+//! Adding a robot to `robots::ROBOTS` makes it available to every command; its
+//! `(joints, parameters)` must lie in the dispatch table of [`calib::with_dims!`] (1 to 7
+//! joints, `4 N + 6 ..= 5 N + 12` parameters), which every predefined robot does (checked by
+//! the workspace test `robots::registry_models_are_the_robot_types`).
+
+use robots::{AnyModel, RobotInfo};
 
 use crate::model::RobotModel;
 
-/// One predefined robot.
-pub(crate) struct RobotEntry {
-    /// Name given to `--robot`.
-    pub(crate) name: &'static str,
-    /// One line: what it is and where its numbers come from.
-    pub(crate) description: &'static str,
-    /// Builds the nominal model.
-    pub(crate) build: fn() -> RobotModel,
+/// Every predefined robot, in the registry's order.
+pub(crate) fn all() -> &'static [RobotInfo] {
+    robots::ROBOTS
 }
 
-/// Every predefined robot. To add one, add a row (the model itself lives in the `robots` crate).
-pub(crate) const ROBOTS: &[RobotEntry] = &[RobotEntry {
-    name: "jaka-zu18-paper",
-    description:
-        "JAKA ZU18, Table 2 of the adaptive-ridge paper, tool z = 15 mm, paper beta placement",
-    build: || RobotModel::from_fixed(Some("jaka-zu18-paper"), &robots::jaka_zu18_paper()),
-}];
+/// The run-time model of a predefined robot.
+pub(crate) fn model_of(info: &RobotInfo) -> RobotModel {
+    match &info.model {
+        AnyModel::Dof6(m) => RobotModel::from_fixed(Some(info.name), m),
+        AnyModel::Dof7(m) => RobotModel::from_fixed(Some(info.name), m),
+    }
+}
 
 /// The robot called `name`, or an error listing the known names.
 pub(crate) fn find(name: &str) -> crate::error::Result<RobotModel> {
-    ROBOTS
-        .iter()
-        .find(|r| r.name == name)
-        .map(|r| (r.build)())
-        .ok_or_else(|| {
-            let names: Vec<&str> = ROBOTS.iter().map(|r| r.name).collect();
-            crate::error::CliError::new(format!(
-                "--robot {name}: unknown robot; known: {} (see `calib robots`)",
-                names.join(", ")
-            ))
-        })
+    robots::find(name).map(model_of).ok_or_else(|| {
+        let names: Vec<&str> = all().iter().map(|r| r.name).collect();
+        crate::error::CliError::new(format!(
+            "--robot {name}: unknown robot; known: {} (see `calib robots`)",
+            names.join(", ")
+        ))
+    })
 }

@@ -891,3 +891,151 @@ fn demo_reproduces_the_paper_layout() {
         assert!(text.starts_with("<svg") && text.contains("validation point"));
     }
 }
+
+/// Flange position (mm) of a predefined robot at `q`, from the library.
+fn library_position<const N: usize, const P: usize>(
+    info: &robots::RobotInfo,
+    q: &[f64],
+) -> Option<[f64; 3]> {
+    let chain = MdhChain::<N, P>::new(info.model.get::<N>()?).ok()?;
+    let v = chain.position(&JointVector::<N>::from_column_slice(q));
+    Some([v.x, v.y, v.z])
+}
+
+#[test]
+fn robots_lists_every_registered_robot() {
+    let v = json(&["robots", "--json"]);
+    let list = v["robots"].as_array().expect("list");
+    assert_eq!(list.len(), robots::ROBOTS.len());
+    for (row, info) in list.iter().zip(robots::ROBOTS) {
+        assert_eq!(row["name"], info.name);
+        assert_eq!(row["dof"], info.dof);
+        assert_eq!(row["parameters"], info.param_count);
+        assert_eq!(row["description"], info.description);
+        assert_eq!(row["source"], info.source);
+    }
+    let names: Vec<&str> = list.iter().filter_map(|r| r["name"].as_str()).collect();
+    for name in [
+        "jaka-zu3",
+        "jaka-zu5",
+        "jaka-zu7",
+        "jaka-zu12",
+        "jaka-zu18",
+        "jaka-zu20",
+        "jaka-zu30",
+        "jaka-zu18-paper",
+        "ur5e",
+        "ur10",
+        "panda",
+        "iiwa14",
+    ] {
+        assert!(names.contains(&name), "{name} missing from {names:?}");
+    }
+    let text = ok(&["robots"]);
+    assert!(
+        robots::ROBOTS.iter().all(|r| text.contains(r.name)),
+        "{text}"
+    );
+}
+
+/// Every predefined robot goes through the (joints, parameters) dispatch of the commands:
+/// `fk` gives the library's position, `redundancy` the macro's rank.
+#[test]
+fn every_command_size_dispatch_accepts_every_robot() {
+    for info in robots::ROBOTS {
+        // A configuration inside the limits: the middle of each joint's range.
+        let q: Vec<f64> = match &info.model {
+            robots::AnyModel::Dof6(m) => m
+                .joints
+                .iter()
+                .map(|j| 0.5 * (j.limits[0] + j.limits[1]) + 0.1)
+                .collect(),
+            robots::AnyModel::Dof7(m) => m
+                .joints
+                .iter()
+                .map(|j| 0.5 * (j.limits[0] + j.limits[1]) + 0.1)
+                .collect(),
+        };
+        let qs = q.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+        let v = json(&["fk", "--robot", info.name, "--q", &qs, "--json"]);
+        let expected = calib::with_dims!(
+            (info.dof, info.param_count),
+            library_position(info, &q),
+            None
+        )
+        .expect("dispatched");
+        close(&v["position_mm"], &expected, 1e-9);
+        let r = json(&["redundancy", "--robot", info.name, "--json"]);
+        assert_eq!(r["parameters"], info.param_count, "{}", info.name);
+        let rank = r["rank"].as_u64().expect("rank") as usize;
+        assert!(
+            (20..info.param_count).contains(&rank),
+            "{}: rank {rank}",
+            info.name
+        );
+    }
+}
+
+/// simulate -> identify -> evaluate on a 7-joint robot (the Panda, 34 parameters).
+#[test]
+fn identify_a_seven_joint_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = p(dir.path(), "train.csv");
+    let valid = p(dir.path(), "valid.csv");
+    let model = p(dir.path(), "cal.toml");
+    let v = json(&[
+        "simulate",
+        "--robot",
+        "panda",
+        "--poses",
+        "102",
+        "--noise",
+        "0",
+        "--seed",
+        "5",
+        "--out",
+        s(&train),
+        "--json",
+    ]);
+    assert_eq!(v["poses"], 102);
+    let truth = p(dir.path(), "train.true.toml");
+    ok(&[
+        "simulate",
+        "--mdh",
+        s(&truth),
+        "--poses",
+        "30",
+        "--noise",
+        "0",
+        "--seed",
+        "77",
+        "--length-error",
+        "0",
+        "--angle-error",
+        "0",
+        "--out",
+        s(&valid),
+    ]);
+    let id = json(&[
+        "identify",
+        "--robot",
+        "panda",
+        "--data",
+        s(&train),
+        "--out",
+        s(&model),
+        "--json",
+    ]);
+    assert!(id["train_rms_mm"].as_f64().unwrap() < 1e-6, "{id}");
+    let e = json(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&valid),
+        "--json",
+    ]);
+    // Noise-free: the 30 other poses are reached to rounding (measured: ~1e-12 mm).
+    assert!(e["max_mm"].as_f64().unwrap() < 1e-9, "{e}");
+    assert!(e["before"]["mean_mm"].as_f64().unwrap() > 0.3, "{e}");
+}

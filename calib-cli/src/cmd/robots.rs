@@ -4,35 +4,42 @@ use serde_json::json;
 
 use crate::error::Result;
 use crate::output::print_json;
-use crate::registry::ROBOTS;
+use crate::registry;
 
 /// Arguments of `calib robots`.
 #[derive(Clone, Debug, clap::Args)]
 pub(crate) struct Args {
-    /// Print one JSON object: `{"robots": [{"name", "dof", "parameters", "description"}]}`.
+    /// Print one JSON object:
+    /// `{"robots": [{"name", "dof", "parameters", "description", "source"}]}`.
     #[arg(long)]
     pub(crate) json: bool,
 }
 
 /// Runs `calib robots`.
 pub(crate) fn run(args: &Args) -> Result<()> {
-    let rows: Vec<_> = ROBOTS
+    let rows: Vec<_> = registry::all()
         .iter()
         .map(|r| {
-            let m = (r.build)();
-            (r.name, m.dof(), m.param_count(), r.description)
+            // The run-time model's sizes, as every command sees them.
+            let m = registry::model_of(r);
+            (r.name, m.dof(), m.param_count(), r.description, r.source)
         })
         .collect();
     if args.json {
         let list: Vec<_> = rows
             .iter()
-            .map(|(name, dof, p, d)| json!({"name": name, "dof": dof, "parameters": p, "description": d}))
+            .map(|(name, dof, p, d, s)| {
+                json!({"name": name, "dof": dof, "parameters": p, "description": d, "source": s})
+            })
             .collect();
         return print_json(&json!({ "robots": list }));
     }
-    println!("{:<20} {:>3} {:>6}  description", "name", "dof", "params");
-    for (name, dof, p, d) in rows {
-        println!("{name:<20} {dof:>3} {p:>6}  {d}");
+    println!(
+        "{:<16} {:>3} {:>6}  description (source)",
+        "name", "dof", "params"
+    );
+    for (name, dof, p, d, s) in rows {
+        println!("{name:<16} {dof:>3} {p:>6}  {d} ({s})");
     }
     Ok(())
 }
