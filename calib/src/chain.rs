@@ -414,6 +414,10 @@ pub struct MdhChain<const N: usize, const P: usize, S: Structure<N> = RuntimeStr
     segments: [Frame; N],
     /// The tool point in the frame right after the last joint motion: `B_{N-1} * tool`.
     tip: Vector3<f64>,
+    /// The tool point after the last segment and joint motion, as `k0 + k1 c + k2 s` with
+    /// `(c, s)` the cos and sin of the last joint value (revolute), or `k0 + k1 q` (prismatic,
+    /// `k2 = 0`): one multiply-add step less on the dependency chain of the position kernel.
+    tip_terms: [Vector3<f64>; 3],
     structure: S,
     tool_start: usize,
 }
@@ -471,6 +475,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             base_axes: [Vector3::zeros(); 3],
             segments: [Frame::IDENTITY; N],
             tip: Vector3::zeros(),
+            tip_terms: [Vector3::zeros(); 3],
             structure,
             tool_start: 0,
         };
@@ -481,7 +486,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// Rebuilds the cached link data from `self.model`.
     ///
     /// Each link is split as `T_j = A_j * motion_j(q_j) * B_j` with constant `A_j`, `B_j`:
-    /// revolute: `A = Rx(alpha) Tx(a) [Ry(beta) Hayati]`, `motion = Rz(theta + q)`,
+    /// revolute: `A = Rx(alpha) Tx(a) [Ry(beta) Hayati] Rz(theta)`, `motion = Rz(q)`,
     /// `B = Tz(d) [Ry(beta) paper]`; prismatic: `A = Rx(alpha) Tx(a) [Ry(beta) Hayati] Rz(theta)
     /// Tz(d)`, `motion = Tz(q)`, `B = [Ry(beta) paper]`. Neighbouring constants are multiplied
     /// once here, so that the position kernel applies one rotation and one rigid transform per
@@ -527,6 +532,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 a.rot_z(l.ct, l.st);
                 a.o += a.z * l.d;
             } else {
+                a.rot_z(l.ct, l.st);
                 b.o.z = l.d;
             }
             if st.has_beta(j) && !st.hayati() {
@@ -536,6 +542,19 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             before = b;
         }
         self.tip = before.apply(&self.tool.o);
+        if N > 0 {
+            let (m, t) = (&self.segments[N - 1], self.tip);
+            self.tip_terms = if st.prismatic(N - 1) {
+                [m.apply(&t), m.z, Vector3::zeros()]
+            } else {
+                // S (Rz(q) t) = S.o + S.z t_z + c (S.x t_x + S.y t_y) + s (S.y t_x - S.x t_y).
+                [
+                    m.o + m.z * t.z,
+                    m.x * t.x + m.y * t.y,
+                    m.y * t.x - m.x * t.y,
+                ]
+            };
+        }
     }
 
     /// The model at the current parameter vector.
@@ -716,20 +735,40 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         core::array::from_fn(|i| self.model.joints[i].limits)
     }
 
-    /// Runs from the tool point back to the base applying each joint motion and each constant
-    /// segment to a vector: no rotation matrix products, one `sin_cos` per revolute joint.
+    /// Multiplies each constant segment by its joint motion (independent per joint), then runs
+    /// from the tool point back to the base applying them to a vector: no rotation matrix
+    /// products, one `sin_cos` per revolute joint, and a dependency chain of one rigid
+    /// transform of a vector per joint.
     #[inline]
     fn position(&self, q: &JointVector<N>) -> Vector3<f64> {
-        let (sin, cos) = self.joint_trig(q);
-        let mut v = self.tip;
-        for j in (0..N).rev() {
-            if self.structure.prismatic(j) {
-                v.z += q[j];
-            } else {
-                let (c, s) = (cos[j], sin[j]);
-                v = Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z);
+        if N == 0 {
+            return self.tip;
+        }
+        // The constant theta_j is in the segments: the joint motions are Rz(q_j) or Tz(q_j).
+        let mut angles = [0.0; N];
+        for (j, a) in angles.iter_mut().enumerate() {
+            if !self.structure.prismatic(j) {
+                *a = q[j];
             }
-            v = self.segments[j].apply(&v);
+        }
+        let (sin, cos) = sin_cos_array(&angles);
+        let last = N - 1;
+        let [k0, k1, k2] = &self.tip_terms;
+        let mut v = if self.structure.prismatic(last) {
+            k0 + k1 * q[last]
+        } else {
+            (k0 + k1 * cos[last]) + k2 * sin[last]
+        };
+        let mut m = self.segments;
+        for (j, mj) in m.iter_mut().enumerate().take(last) {
+            if self.structure.prismatic(j) {
+                mj.o += mj.z * q[j];
+            } else {
+                mj.rot_z(cos[j], sin[j]);
+            }
+        }
+        for mj in m.iter().take(last).rev() {
+            v = mj.apply(&v);
         }
         v
     }

@@ -48,7 +48,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 ///
 /// The same results as [`sin_cos`] entry by entry; written without branches so that the
 /// compiler can evaluate several entries at once in vector registers.
-#[inline]
+#[inline(always)]
 pub fn sin_cos_array<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
@@ -93,14 +93,22 @@ fn kernel(x: f64) -> (f64, f64) {
 }
 
 /// sin and cos of the reduced argument `|r| <= pi/4`.
+///
+/// fdlibm's polynomials, evaluated in Estrin's scheme (pairs of terms, then powers `z^2`,
+/// `z^4`) instead of Horner's: the same terms, but about half the dependency chain, which is
+/// what limits forward kinematics. The reordering only changes the rounding of the tail terms,
+/// which are below `r^3 / 6`, so the result keeps its accuracy (see the tests).
 #[inline(always)]
 fn polynomials(r: f64) -> (f64, f64) {
     let z = r * r;
-    let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let ps = (S1 + z * S2) + z2 * (S3 + z * S4) + z4 * (S5 + z * S6);
+    let s = r + r * z * ps;
     let hz = 0.5 * z;
     let w = 1.0 - hz;
-    let c =
-        w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
+    let pc = (C1 + z * C2) + z2 * (C3 + z * C4) + z4 * (C5 + z * C6);
+    let c = w + (((1.0 - w) - hz) + z2 * pc);
     (s, c)
 }
 
