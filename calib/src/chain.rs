@@ -142,6 +142,16 @@ pub trait Structure<const N: usize>: Copy + core::fmt::Debug {
     /// The model has a base transform (6 parameters).
     fn has_base(&self) -> bool;
 
+    /// Index in the parameter vector of joint `j`'s first parameter `a_{j-1}` (0-based `j`;
+    /// `j = N` gives the first tool parameter): four per joint before it, plus its beta.
+    ///
+    /// With constant answers (a generated robot) and a constant `j` this is a constant, so
+    /// the Jacobian kernels index their columns without run-time checks.
+    #[inline(always)]
+    fn param_start(&self, j: usize) -> usize {
+        (0..j).map(|i| 4 + usize::from(self.has_beta(i))).sum()
+    }
+
     /// `true` if `model` has this shape.
     fn matches(&self, model: &MdhModel<N>) -> bool {
         let r = RuntimeStructure::of(model);
@@ -227,6 +237,26 @@ impl<
     fn has_base(&self) -> bool {
         BASE
     }
+}
+
+/// Runs `$body` for `$i` in `0..$n`, written out for the first eight values so that the
+/// compiler sees straight-line code for a robot of up to eight joints (LLVM does not fully
+/// unroll the link loops, whose bodies are large, by itself), and as a loop after that.
+/// With `$n` a constant, the copies past `$n` are removed at compile time.
+macro_rules! unrolled {
+    ($n:expr, |$i:ident| $body:block) => {{
+        unrolled!(@each $n, $i, $body, 0 1 2 3 4 5 6 7);
+        #[allow(clippy::needless_range_loop)]
+        for $i in 8..$n $body
+    }};
+    (@each $n:expr, $i:ident, $body:block, $($k:literal)*) => {
+        $(
+            if $k < $n {
+                let $i: usize = $k;
+                $body
+            }
+        )*
+    };
 }
 
 /// A rigid transform as rotation columns and origin.
@@ -322,53 +352,27 @@ struct Link {
     theta: f64,
     ca: f64,
     sa: f64,
-    /// cos/sin of theta (used by prismatic joints, whose angle is constant).
+    /// cos/sin of theta (the constant rotation of a prismatic joint; for a revolute joint,
+    /// the part of its rotation folded into the position kernel's segments).
     ct: f64,
     st: f64,
     /// cos/sin of beta (1, 0 when the joint has none).
     cb: f64,
     sb: f64,
-    /// Index of this joint's `a` in the parameter vector.
-    start: usize,
 }
 
-/// Axes and points of the perturbation of one joint, at one configuration, in the measurement
-/// frame (see [`MdhChain::position_jacobian`]).
-#[derive(Clone, Copy)]
-struct LinkAxes {
-    /// x axis and origin of frame i-1: `alpha` rotates about it, `a` translates along it.
-    x_prev: Vector3<f64>,
-    o_prev: Vector3<f64>,
-    /// Axis and a point of the beta rotation.
-    y_beta: Vector3<f64>,
-    o_beta: Vector3<f64>,
-    /// z axis of joint i and a point on it: `theta` rotates about it, `d` translates along it.
-    z: Vector3<f64>,
-    o_z: Vector3<f64>,
-}
-
-impl LinkAxes {
-    /// Position and rotation parts of the `theta_i` column (also `d position / d q_i` of a
-    /// revolute joint) for the tool point `p`.
-    #[inline(always)]
-    fn theta_column(&self, p: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-        (self.z.cross(&(p - self.o_z)), self.z)
-    }
-
-    /// The `d_i` column (also `d position / d q_i` of a prismatic joint).
-    #[inline(always)]
-    fn d_column(&self) -> (Vector3<f64>, Vector3<f64>) {
-        (self.z, Vector3::zeros())
-    }
-
-    const ZERO: LinkAxes = LinkAxes {
-        x_prev: Vector3::new(0.0, 0.0, 0.0),
-        o_prev: Vector3::new(0.0, 0.0, 0.0),
-        y_beta: Vector3::new(0.0, 0.0, 0.0),
-        o_beta: Vector3::new(0.0, 0.0, 0.0),
-        z: Vector3::new(0.0, 0.0, 0.0),
-        o_z: Vector3::new(0.0, 0.0, 0.0),
-    };
+/// Where [`MdhChain::forward`] is in a link when it reports an axis: the frame's axis there
+/// and its origin (a point on the axis) give the columns of that link's parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stage {
+    /// The frame of joint i-1: `alpha_{i-1}` rotates about its x axis, `a_{i-1}` translates
+    /// along it.
+    Prev,
+    /// The frame of the beta rotation: `beta_i` rotates about its y axis.
+    Beta,
+    /// The frame of joint i after its rotation: `theta_i` rotates about its z axis, `d_i`
+    /// translates along it.
+    Joint,
 }
 
 /// The generic runtime kinematics of an [`MdhModel`] with `N` joints and `P` parameters.
@@ -419,7 +423,6 @@ pub struct MdhChain<const N: usize, const P: usize, S: Structure<N> = RuntimeStr
     /// `k2 = 0`): one multiply-add step less on the dependency chain of the position kernel.
     tip_terms: [Vector3<f64>; 3],
     structure: S,
-    tool_start: usize,
 }
 
 impl<const N: usize, const P: usize> MdhChain<N, P> {
@@ -467,7 +470,6 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 st: 0.0,
                 cb: 1.0,
                 sb: 0.0,
-                start: 0,
             }; N],
             tool: Frame::IDENTITY,
             tool_axes: [Vector3::zeros(); 3],
@@ -477,7 +479,6 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             tip: Vector3::zeros(),
             tip_terms: [Vector3::zeros(); 3],
             structure,
-            tool_start: 0,
         };
         chain.refresh();
         chain
@@ -492,7 +493,6 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// once here, so that the position kernel applies one rotation and one rigid transform per
     /// joint.
     fn refresh(&mut self) {
-        let mut start = 0;
         for (link, j) in self.links.iter_mut().zip(&self.model.joints) {
             let (sa, ca) = sin_cos(j.alpha);
             let (st, ct) = sin_cos(j.theta);
@@ -507,11 +507,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 st,
                 cb,
                 sb,
-                start,
             };
-            start += j.param_count();
         }
-        self.tool_start = start;
         (self.tool, self.tool_axes) = Frame::from_pose6(&self.model.tool);
         (self.base, self.base_axes) = match &self.model.base {
             Some(b) => Frame::from_pose6(b),
@@ -588,38 +585,36 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         }
     }
 
-    /// Runs the chain forward from the base, calling `visit(i, axes)` with the perturbation
-    /// axes of link `i`, and returns the flange frame.
+    /// Runs the chain forward from the base and returns the flange frame. For each link `i`
+    /// it calls `axes(i, stage, frame)` at the perturbation axes of its parameters (see
+    /// [`Stage`]) and `link_end(i, frame)` with the frame after the whole link.
     #[inline(always)]
     fn forward(
         &self,
         q: &JointVector<N>,
-        mut visit: impl FnMut(usize, &LinkAxes, &Frame),
+        mut link_end: impl FnMut(usize, &Frame),
+        mut axes: impl FnMut(usize, Stage, &Frame),
     ) -> Frame {
         let (sin, cos) = self.joint_trig(q);
         let mut f = self.base;
-        for (i, l) in self.links.iter().enumerate() {
-            let mut ax = LinkAxes::ZERO;
-            ax.x_prev = f.x;
-            ax.o_prev = f.o;
+        unrolled!(N, |i| {
+            let l = &self.links[i];
+            axes(i, Stage::Prev, &f);
             f.rot_x(l.ca, l.sa);
             f.o += f.x * l.a;
             if self.structure.has_beta(i) && self.structure.hayati() {
-                ax.y_beta = f.y;
-                ax.o_beta = f.o;
+                axes(i, Stage::Beta, &f);
                 f.rot_y(l.cb, l.sb);
             }
             f.rot_z(cos[i], sin[i]);
-            ax.z = f.z;
-            ax.o_z = f.o;
+            axes(i, Stage::Joint, &f);
             f.o += f.z * self.offset(i, q);
             if self.structure.has_beta(i) && !self.structure.hayati() {
-                ax.y_beta = f.y;
-                ax.o_beta = f.o;
+                axes(i, Stage::Beta, &f);
                 f.rot_y(l.cb, l.sb);
             }
-            visit(i, &ax, &f);
-        }
+            link_end(i, &f);
+        });
         f
     }
 
@@ -627,7 +622,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// frame, and the tool frame, at `q`.
     pub fn frames(&self, q: &JointVector<N>) -> ([IsometryMatrix3<f64>; N], IsometryMatrix3<f64>) {
         let mut out = [IsometryMatrix3::identity(); N];
-        let flange = self.forward(q, |i, _, f| out[i] = f.to_isometry());
+        let flange = self.forward(q, |i, f| out[i] = f.to_isometry(), |_, _, _| {});
         (out, flange.compose(&self.tool).to_isometry())
     }
 
@@ -640,29 +635,61 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         )
     }
 
-    /// Fills the columns of one joint's parameters.
+    /// The identification Jacobian (`R` = 3 or 6 rows) written into `jac`, returning the
+    /// flange frame.
+    ///
+    /// One forward pass from the base writes every joint column as soon as its axis is known:
+    /// `a` and `d` columns are the axes themselves; a rotation column (`alpha`, `theta`,
+    /// `beta`) is `w x (p - o) = w x p - w x o` for its axis `w` through the point `o`, and the
+    /// tool point `p` is known only at the end, so the pass writes the moment `w x o` in its
+    /// place and a last pass over the rotation columns subtracts it from `w x p` (reading `w`
+    /// back from the `a` / `d` column, or from a short array for beta). No copy of the link
+    /// axes, no second run of the chain. Then the tool and base columns.
     #[inline(always)]
-    fn joint_columns<const R: usize>(
+    fn jacobian_into<const R: usize>(
         &self,
+        q: &JointVector<N>,
         jac: &mut SMatrix<f64, R, P>,
-        i: usize,
-        ax: &LinkAxes,
-        p: &Vector3<f64>,
-    ) {
-        let l = &self.links[i];
-        let k = l.start;
-        let cols = [
-            (ax.x_prev, Vector3::zeros()),
-            ax.d_column(),
-            (ax.x_prev.cross(&(p - ax.o_prev)), ax.x_prev),
-            ax.theta_column(p),
-        ];
-        for (c, (lin, ang)) in cols.iter().enumerate() {
-            set_column(jac, k + c, lin, ang);
-        }
-        if self.structure.has_beta(i) {
-            set_column(jac, k + 4, &ax.y_beta.cross(&(p - ax.o_beta)), &ax.y_beta);
-        }
+    ) -> (Frame, Vector3<f64>) {
+        let st = self.structure;
+        let zero = Vector3::zeros();
+        let mut beta_axes = [zero; N];
+        let flange = self.forward(
+            q,
+            |_, _| {},
+            |i, stage, f| {
+                let k = st.param_start(i);
+                match stage {
+                    Stage::Prev => {
+                        set_column(jac, k, &f.x, &zero);
+                        set_column(jac, k + 2, &f.x.cross(&f.o), &f.x);
+                    }
+                    Stage::Joint => {
+                        set_column(jac, k + 1, &f.z, &zero);
+                        set_column(jac, k + 3, &f.z.cross(&f.o), &f.z);
+                    }
+                    Stage::Beta => {
+                        beta_axes[i] = f.y;
+                        set_column(jac, k + 4, &f.y.cross(&f.o), &f.y);
+                    }
+                }
+            },
+        );
+        let p = flange.apply(&self.tool.o);
+        unrolled!(N, |i| {
+            let k = st.param_start(i);
+            for (axis, c) in [(k, k + 2), (k + 1, k + 3)] {
+                let w = Vector3::new(jac[(0, axis)], jac[(1, axis)], jac[(2, axis)]);
+                let m = Vector3::new(jac[(0, c)], jac[(1, c)], jac[(2, c)]);
+                set_lin(jac, c, &(w.cross(&p) - m));
+            }
+            if st.has_beta(i) {
+                let m = Vector3::new(jac[(0, k + 4)], jac[(1, k + 4)], jac[(2, k + 4)]);
+                set_lin(jac, k + 4, &(beta_axes[i].cross(&p) - m));
+            }
+        });
+        self.tool_base_columns(jac, &flange, &p);
+        (flange, p)
     }
 
     /// Columns of the tool and base parameters.
@@ -673,7 +700,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         flange: &Frame,
         p: &Vector3<f64>,
     ) {
-        let k = self.tool_start;
+        let k = self.structure.param_start(N);
         let zero = Vector3::zeros();
         set_column(jac, k, &flange.x, &zero);
         set_column(jac, k + 1, &flange.y, &zero);
@@ -714,6 +741,18 @@ fn set_column<const R: usize, const P: usize>(
         jac[(4, c)] = ang.y;
         jac[(5, c)] = ang.z;
     }
+}
+
+/// Writes the linear (position) rows of a Jacobian column.
+#[inline(always)]
+fn set_lin<const R: usize, const P: usize>(
+    jac: &mut SMatrix<f64, R, P>,
+    c: usize,
+    lin: &Vector3<f64>,
+) {
+    jac[(0, c)] = lin.x;
+    jac[(1, c)] = lin.y;
+    jac[(2, c)] = lin.z;
 }
 
 impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhChain<N, P, S> {
@@ -774,55 +813,54 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     }
 
     fn pose(&self, q: &JointVector<N>) -> IsometryMatrix3<f64> {
-        self.forward(q, |_, _, _| {})
+        self.forward(q, |_, _| {}, |_, _, _| {})
             .compose(&self.tool)
             .to_isometry()
     }
 
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>) {
-        let mut axes = [LinkAxes::ZERO; N];
-        let flange = self.forward(q, |i, ax, _| axes[i] = *ax);
-        let p = flange.apply(&self.tool.o);
-        let mut jac = PositionJacobian::<P>::zeros();
-        for (i, ax) in axes.iter().enumerate() {
-            self.joint_columns(&mut jac, i, ax, &p);
-        }
-        self.tool_base_columns(&mut jac, &flange, &p);
-        (p, jac)
+        // Built in place: the result is returned without a copy.
+        let mut out = (Vector3::zeros(), PositionJacobian::<P>::zeros());
+        out.0 = self.jacobian_into(q, &mut out.1).1;
+        out
     }
 
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>) {
-        let mut axes = [LinkAxes::ZERO; N];
-        let flange = self.forward(q, |i, ax, _| axes[i] = *ax);
-        let tool = flange.compose(&self.tool);
-        let mut jac = PoseJacobian::<P>::zeros();
-        for (i, ax) in axes.iter().enumerate() {
-            self.joint_columns(&mut jac, i, ax, &tool.o);
-        }
-        self.tool_base_columns(&mut jac, &flange, &tool.o);
-        (tool.to_isometry(), jac)
+        let mut out = (IsometryMatrix3::identity(), PoseJacobian::<P>::zeros());
+        let (flange, p) = self.jacobian_into(q, &mut out.1);
+        let mut tool = flange.compose(&self.tool);
+        tool.o = p;
+        out.0 = tool.to_isometry();
+        out
     }
 
     /// The same forward pass as [`pose_jacobian`](Kinematics::pose_jacobian), keeping only the
     /// `theta_i` (revolute) or `d_i` (prismatic) column of each joint.
     #[inline]
     fn joint_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, JointJacobian<N>) {
-        // Only the joint axes are needed: keep z and its point, not all of `LinkAxes`.
-        let mut axes = [LinkAxes::ZERO; N];
-        let flange = self.forward(q, |i, ax, _| {
-            axes[i].z = ax.z;
-            axes[i].o_z = ax.o_z;
-        });
+        // Only the joint axes are needed: z and its point.
+        let mut z = [Vector3::zeros(); N];
+        let mut o = [Vector3::zeros(); N];
+        let flange = self.forward(
+            q,
+            |_, _| {},
+            |i, stage, f| {
+                if stage == Stage::Joint {
+                    (z[i], o[i]) = (f.z, f.o);
+                }
+            },
+        );
         let tool = flange.compose(&self.tool);
-        let mut jac = JointJacobian::<N>::zeros();
-        for (i, ax) in axes.iter().enumerate() {
-            let (lin, ang) = if self.structure.prismatic(i) {
-                ax.d_column()
+        let mut out = (IsometryMatrix3::identity(), JointJacobian::<N>::zeros());
+        unrolled!(N, |i| {
+            if self.structure.prismatic(i) {
+                // A prismatic joint moves the tool along z without turning it.
+                set_column(&mut out.1, i, &z[i], &Vector3::zeros());
             } else {
-                ax.theta_column(&tool.o)
-            };
-            set_column(&mut jac, i, &lin, &ang);
-        }
-        (tool.to_isometry(), jac)
+                set_column(&mut out.1, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
+            }
+        });
+        out.0 = tool.to_isometry();
+        out
     }
 }
