@@ -819,19 +819,17 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     }
 
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>) {
-        // Built in place: the result is returned without a copy.
-        let mut out = (Vector3::zeros(), PositionJacobian::<P>::zeros());
-        out.0 = self.jacobian_into(q, &mut out.1).1;
-        out
+        let mut jac = PositionJacobian::<P>::zeros();
+        let p = self.jacobian_into(q, &mut jac).1;
+        (p, jac)
     }
 
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>) {
-        let mut out = (IsometryMatrix3::identity(), PoseJacobian::<P>::zeros());
-        let (flange, p) = self.jacobian_into(q, &mut out.1);
+        let mut jac = PoseJacobian::<P>::zeros();
+        let (flange, p) = self.jacobian_into(q, &mut jac);
         let mut tool = flange.compose(&self.tool);
         tool.o = p;
-        out.0 = tool.to_isometry();
-        out
+        (tool.to_isometry(), jac)
     }
 
     /// The same forward pass as [`pose_jacobian`](Kinematics::pose_jacobian), keeping only the
@@ -851,16 +849,15 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
             },
         );
         let tool = flange.compose(&self.tool);
-        let mut out = (IsometryMatrix3::identity(), JointJacobian::<N>::zeros());
+        let mut jac = JointJacobian::<N>::zeros();
         unrolled!(N, |i| {
             if self.structure.prismatic(i) {
                 // A prismatic joint moves the tool along z without turning it.
-                set_column(&mut out.1, i, &z[i], &Vector3::zeros());
+                set_column(&mut jac, i, &z[i], &Vector3::zeros());
             } else {
-                set_column(&mut out.1, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
+                set_column(&mut jac, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
             }
         });
-        out.0 = tool.to_isometry();
-        out
+        (tool.to_isometry(), jac)
     }
 }

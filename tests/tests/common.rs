@@ -26,6 +26,45 @@ pub(crate) fn with_prismatic() -> MdhModel<4> {
     )
 }
 
+/// Three joints, the last one prismatic: the position kernel's last step is then a
+/// translation (`Tz(q)`), not a rotation.
+pub(crate) fn prismatic_last() -> MdhModel<3> {
+    MdhModel::new(
+        [
+            MdhJoint::revolute_deg(0.0, 200.0, 0.0, 5.0, None, [-170.0, 170.0]),
+            MdhJoint::revolute_deg(300.0, 10.0, 0.0, 0.0, Some(0.0), [-150.0, 150.0]),
+            MdhJoint::prismatic_deg(250.0, 40.0, 180.0, 30.0, None, [0.0, 300.0]),
+        ],
+        Pose6 {
+            xyz: [20.0, 5.0, 40.0],
+            rpy: [0.2, 0.1, -0.3],
+        },
+    )
+}
+
+/// Nine joints (one prismatic, two with beta): more joints than the kernels write out one by
+/// one (eight), so their loop after the eighth joint runs too.
+pub(crate) fn nine_joints() -> MdhModel<9> {
+    let r = |a, d, alpha, beta| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [-170.0, 170.0]);
+    MdhModel::new(
+        [
+            r(0.0, 300.0, 0.0, None),
+            r(0.0, 0.0, 90.0, None),
+            r(400.0, 0.0, 0.0, Some(0.0)),
+            r(300.0, 50.0, 0.0, Some(0.0)),
+            r(0.0, 200.0, 90.0, None),
+            r(0.0, 150.0, -90.0, None),
+            r(0.0, 100.0, 90.0, None),
+            MdhJoint::prismatic_deg(20.0, 50.0, -90.0, 10.0, None, [0.0, 200.0]),
+            r(0.0, 80.0, 90.0, None),
+        ],
+        Pose6 {
+            xyz: [10.0, -20.0, 60.0],
+            rpy: [0.1, 0.2, 0.3],
+        },
+    )
+}
+
 /// A base transform far from identity (mm, rad).
 pub(crate) fn some_base() -> Pose6 {
     Pose6 {

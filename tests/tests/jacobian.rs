@@ -107,6 +107,19 @@ fn zu18_with_base_both_placements() {
 }
 
 #[test]
+fn prismatic_last_joint_and_nine_joints() {
+    check_jacobian::<3, 19>(prismatic_last(), 410);
+    check_jacobian::<3, 25>(prismatic_last().with_base(some_base()), 411);
+    check_jacobian::<9, 44>(nine_joints(), 412);
+    check_jacobian::<9, 50>(
+        nine_joints()
+            .with_base(some_base())
+            .with_beta_placement(BetaPlacement::Hayati),
+        413,
+    );
+}
+
+#[test]
 fn prismatic_chain_both_placements_with_and_without_base() {
     check_jacobian::<4, 23>(with_prismatic(), 400);
     check_jacobian::<4, 23>(

@@ -90,6 +90,14 @@ fn prismatic_chain_matches_reference() {
 }
 
 #[test]
+fn prismatic_last_joint_and_nine_joints_match_reference() {
+    check_fk::<3, 19>(prismatic_last(), 43);
+    check_fk::<3, 25>(prismatic_last().with_base(some_base()), 44);
+    check_fk::<9, 44>(nine_joints(), 45);
+    check_fk::<9, 44>(nine_joints().with_beta_placement(BetaPlacement::Hayati), 46);
+}
+
+#[test]
 fn parameter_vector_round_trip_and_count_check() {
     let m = zu18().with_base(some_base());
     let x = m.to_params::<38>().unwrap();
