@@ -4,6 +4,12 @@
 //!
 //! Run with `cargo bench -p robots --bench kinematics`. Medians are reported in the closing notes
 //! of the change that added this bench, with the machine.
+//!
+//! Last measured (2-core shared VM, Intel Xeon 2.6 GHz, SSE2 baseline target, other builds
+//! running: load 7, which doubles every figure, `k` included): generated FK 78 ns, generic
+//! 74 ns, `k` 691 ns; 3 x 32 Jacobian generated 210 ns, generic 249 ns. Same-condition
+//! minimum of 30 runs: generated FK 39-40 ns (was 55), 3 x 32 Jacobian 105 ns (was 154-181).
+//! Instructions per call (callgrind): generated FK 548, 3 x 32 Jacobian 1380 (was 1751).
 
 #![allow(clippy::std_instead_of_core)]
 
