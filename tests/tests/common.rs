@@ -2,7 +2,7 @@
 
 use calib::rng::Rng;
 use calib::{BetaPlacement, JointVector, Kinematics, MdhJoint, MdhModel, ParamVector, Pose6};
-use nalgebra::{Matrix4, Rotation3, Vector3};
+use nalgebra::{Matrix4, Rotation3, Unit, Vector3};
 
 /// The ZU18 of the paper's Table 2 with tool z = 15 mm (32 parameters).
 pub(crate) fn zu18() -> MdhModel<6> {
@@ -181,4 +181,85 @@ pub(crate) fn zu18_offset_tool() -> MdhModel<6> {
     let mut m = zu18();
     m.tool = Pose6::translation(40.0, -25.0, 120.0);
     m
+}
+
+/// The directory of the vendor URDFs (`../shared/urdf` beside the workspace), or `None` after
+/// printing "skipped: ../shared not found".
+pub(crate) fn shared_urdf() -> Option<std::path::PathBuf> {
+    let dir = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/urdf"));
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!("skipped: ../shared not found");
+        None
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The independent reference: the URDF joint chain as a plain product of 4x4 matrices (mm).
+
+/// One joint of the reference chain: its origin, and for a movable joint its unit axis and
+/// whether it is prismatic.
+pub(crate) type Step = (Matrix4<f64>, Option<(Vector3<f64>, bool)>);
+
+pub(crate) struct UrdfFk {
+    /// Joints from base to tip.
+    steps: Vec<Step>,
+}
+
+impl UrdfFk {
+    pub(crate) fn new(robot: &urdf_rs::Robot, base: &str, tip: &str) -> Self {
+        let mut path = Vec::new();
+        let mut cur = tip.to_owned();
+        while cur != base {
+            let j = robot
+                .joints
+                .iter()
+                .find(|j| j.child.link == cur)
+                .expect("tip below base");
+            path.push(j.clone());
+            cur = j.parent.link.clone();
+        }
+        path.reverse();
+        let steps = path
+            .iter()
+            .map(|j| {
+                let o = &j.origin;
+                let origin = Matrix4::new_translation(&(Vector3::from(o.xyz.0) * 1000.0))
+                    * Rotation3::from_euler_angles(o.rpy[0], o.rpy[1], o.rpy[2]).to_homogeneous();
+                let axis = Vector3::from(j.axis.xyz.0).normalize();
+                let motion = match j.joint_type {
+                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                        Some((axis, false))
+                    }
+                    urdf_rs::JointType::Prismatic => Some((axis, true)),
+                    _ => None,
+                };
+                (origin, if j.mimic.is_some() { None } else { motion })
+            })
+            .collect();
+        UrdfFk { steps }
+    }
+
+    /// Number of moving joints (the length of `q` for [`pose`](Self::pose)).
+    pub(crate) fn movable(&self) -> usize {
+        self.steps.iter().filter(|(_, m)| m.is_some()).count()
+    }
+
+    pub(crate) fn pose(&self, q: &[f64]) -> Matrix4<f64> {
+        let mut t = Matrix4::identity();
+        let mut k = 0;
+        for (origin, motion) in &self.steps {
+            t *= origin;
+            if let Some((axis, prismatic)) = motion {
+                t *= if *prismatic {
+                    Matrix4::new_translation(&(axis * q[k]))
+                } else {
+                    Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), q[k]).to_homogeneous()
+                };
+                k += 1;
+            }
+        }
+        t
+    }
 }

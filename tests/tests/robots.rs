@@ -15,70 +15,14 @@ use calib::redundancy::{analyze, RedundancyOptions};
 use calib::rng::Rng;
 use calib::sim::{preset_errors, random_configuration, ErrorSizes, Simulator};
 use calib::{JointVector, Kinematics, MdhModel};
-use nalgebra::{Matrix4, Rotation3, Unit, Vector3};
+use nalgebra::Vector3;
+
+use crate::common::{shared_urdf, UrdfFk};
 
 /// Text of a vendor URDF, or `None` (with the notice) when `../shared` is absent.
 fn vendor_text(file: &str) -> Option<String> {
-    let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/urdf"));
-    if !dir.is_dir() {
-        println!("skipped: ../shared not found");
-        return None;
-    }
+    let dir = shared_urdf()?;
     Some(std::fs::read_to_string(dir.join(file)).expect("vendor URDF readable"))
-}
-
-/// The URDF joint chain from `base` to `tip`: origins (mm) and, for movable joints, unit axes.
-struct ReferenceFk {
-    steps: Vec<(Matrix4<f64>, Option<Vector3<f64>>)>,
-}
-
-impl ReferenceFk {
-    fn new(text: &str, base: &str, tip: &str) -> Self {
-        let robot = urdf_rs::read_from_string(text).expect("URDF parses");
-        let mut path = Vec::new();
-        let mut link = tip.to_owned();
-        while link != base {
-            let j = robot
-                .joints
-                .iter()
-                .find(|j| j.child.link == link)
-                .expect("tip below base");
-            link = j.parent.link.clone();
-            path.push(j.clone());
-        }
-        path.reverse();
-        let steps = path
-            .iter()
-            .map(|j| {
-                let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
-                let origin = Matrix4::new_translation(&(Vector3::from(xyz) * 1000.0))
-                    * Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).to_homogeneous();
-                let movable = matches!(
-                    j.joint_type,
-                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
-                );
-                (
-                    origin,
-                    movable.then(|| Vector3::from(j.axis.xyz.0).normalize()),
-                )
-            })
-            .collect();
-        ReferenceFk { steps }
-    }
-
-    fn pose(&self, q: &[f64]) -> Matrix4<f64> {
-        let mut t = Matrix4::identity();
-        let mut k = 0;
-        for (origin, axis) in &self.steps {
-            t *= origin;
-            if let Some(axis) = axis {
-                t *= Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), q[k]).to_homogeneous();
-                k += 1;
-            }
-        }
-        assert_eq!(k, q.len(), "movable joints on the chain");
-        t
-    }
 }
 
 /// Largest flange position difference (mm) and rotation difference (rad) of `robot` against
@@ -89,7 +33,9 @@ fn compare<K: Kinematics<N, P>, const N: usize, const P: usize>(
     base: &str,
     tip: &str,
 ) -> (f64, f64) {
-    let reference = ReferenceFk::new(text, base, tip);
+    let robot_urdf = urdf_rs::read_from_string(text).expect("URDF parses");
+    let reference = UrdfFk::new(&robot_urdf, base, tip);
+    assert_eq!(reference.movable(), N, "movable joints on the chain");
     let limits = robot.joint_limits();
     let mut rng = Rng::seed_from_u64(7);
     let (mut dp, mut dr) = (0.0f64, 0.0f64);

@@ -4,22 +4,12 @@
 //! root); without it those tests print "skipped: ../shared not found" and return. The synthetic
 //! chains and the bad-input tests need no file.
 
+use crate::common::{shared_urdf, UrdfFk};
 use calib::rng::Rng;
 use calib::urdf::{UrdfChain, UrdfErrorKind, UrdfOptions};
 use calib::{BetaPlacement, JointKind, JointVector, Kinematics, MdhChain};
 use core::fmt::Write as _;
-use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, Vector3};
-use std::path::PathBuf;
-
-fn shared_urdf() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/urdf"));
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipped: ../shared not found");
-        None
-    }
-}
+use nalgebra::{Matrix3, Vector3};
 
 /// Vendor files and the tip link each test uses (`None`: the default tip).
 const FILES: &[(&str, Option<&str>, usize)] = &[
@@ -41,70 +31,6 @@ const FILES: &[(&str, Option<&str>, usize)] = &[
     ),
     ("kinova_gen3_7dof.urdf", None, 7),
 ];
-
-// ---------------------------------------------------------------------------------------------
-// The independent reference: the URDF joint chain as a plain product of 4x4 matrices (mm).
-
-/// One joint of the reference chain: its origin, and for a movable joint its unit axis and
-/// whether it is prismatic.
-type Step = (Matrix4<f64>, Option<(Vector3<f64>, bool)>);
-
-struct UrdfFk {
-    /// Joints from base to tip.
-    steps: Vec<Step>,
-}
-
-impl UrdfFk {
-    fn new(robot: &urdf_rs::Robot, base: &str, tip: &str) -> Self {
-        let mut path = Vec::new();
-        let mut cur = tip.to_owned();
-        while cur != base {
-            let j = robot
-                .joints
-                .iter()
-                .find(|j| j.child.link == cur)
-                .expect("tip below base");
-            path.push(j.clone());
-            cur = j.parent.link.clone();
-        }
-        path.reverse();
-        let steps = path
-            .iter()
-            .map(|j| {
-                let o = &j.origin;
-                let origin = Matrix4::new_translation(&(Vector3::from(o.xyz.0) * 1000.0))
-                    * Rotation3::from_euler_angles(o.rpy[0], o.rpy[1], o.rpy[2]).to_homogeneous();
-                let axis = Vector3::from(j.axis.xyz.0).normalize();
-                let motion = match j.joint_type {
-                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                        Some((axis, false))
-                    }
-                    urdf_rs::JointType::Prismatic => Some((axis, true)),
-                    _ => None,
-                };
-                (origin, if j.mimic.is_some() { None } else { motion })
-            })
-            .collect();
-        UrdfFk { steps }
-    }
-
-    fn pose(&self, q: &[f64]) -> Matrix4<f64> {
-        let mut t = Matrix4::identity();
-        let mut k = 0;
-        for (origin, motion) in &self.steps {
-            t *= origin;
-            if let Some((axis, prismatic)) = motion {
-                t *= if *prismatic {
-                    Matrix4::new_translation(&(axis * q[k]))
-                } else {
-                    Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), q[k]).to_homogeneous()
-                };
-                k += 1;
-            }
-        }
-        t
-    }
-}
 
 fn sample_q<const N: usize>(rng: &mut Rng, limits: &[[f64; 2]; N]) -> JointVector<N> {
     JointVector::<N>::from_fn(|i, _| {
