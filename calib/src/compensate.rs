@@ -1303,19 +1303,7 @@ mod tests {
             JointVector::<4>::from([0.6, -40.0, 0.5, -0.8]),
             false,
         );
-        let r =
-            |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
-        let zu18 = MdhModel::new(
-            [
-                r(0.0, 142.65, 0.0, None, -360.0, 360.0),
-                r(0.0, -181.65, 90.0, None, -85.0, 265.0),
-                r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0),
-                r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
-                r(0.0, 115.0, 90.0, None, -360.0, 360.0),
-                r(0.0, 103.5, -90.0, None, -360.0, 360.0),
-            ],
-            Pose6::translation(0.0, 0.0, 15.0),
-        );
+        let zu18 = crate::model::zu18_for_tests();
         let chain = MdhChain::<6, 32>::new(zu18).expect("valid model");
         check_second_order(
             &chain,

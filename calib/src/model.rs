@@ -412,3 +412,21 @@ impl<const N: usize> fmt::Display for MdhTable<'_, N> {
         )
     }
 }
+
+/// The ZU18 of the paper's Table 2 with its tool (z = 15 mm), for calib's own unit tests (the
+/// `robots` crate has the real one; calib cannot depend on it).
+#[cfg(test)]
+pub(crate) fn zu18_for_tests() -> MdhModel<6> {
+    let r = |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
+    MdhModel::new(
+        [
+            r(0.0, 142.65, 0.0, None, -360.0, 360.0),
+            r(0.0, -181.65, 90.0, None, -85.0, 265.0),
+            r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0),
+            r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
+            r(0.0, 115.0, 90.0, None, -360.0, 360.0),
+            r(0.0, 103.5, -90.0, None, -360.0, 360.0),
+        ],
+        Pose6::translation(0.0, 0.0, 15.0),
+    )
+}

@@ -622,23 +622,10 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{MdhJoint, Pose6};
     use crate::params::ParamKind;
 
     fn zu18() -> MdhModel<6> {
-        let r =
-            |a, d, alpha, beta, lo, hi| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
-        MdhModel::new(
-            [
-                r(0.0, 142.65, 0.0, None, -360.0, 360.0),
-                r(0.0, -181.65, 90.0, None, -85.0, 265.0),
-                r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0),
-                r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
-                r(0.0, 115.0, 90.0, None, -360.0, 360.0),
-                r(0.0, 103.5, -90.0, None, -360.0, 360.0),
-            ],
-            Pose6::translation(0.0, 0.0, 15.0),
-        )
+        crate::model::zu18_for_tests()
     }
 
     #[test]
