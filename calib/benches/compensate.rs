@@ -24,7 +24,12 @@
 //! | `first_order_pose` | 1.81 us | 1.11-1.13 us | 6 170 |
 //! | `joint_jacobian_6x6` | 0.18-0.25 us | | 1 255 |
 //!
-//! The target is 1 us per compensation; it is not reached here (on this loaded machine).
+//! Quiet re-run after the kinematics work was merged (one bench at a time, nothing else running,
+//! `--measurement-time 4`): `newton_position` 0.68 us, `newton_position_given_target` 0.65 us,
+//! `newton_pose` 1.18 us, `newton_pose_given_target` 1.13 us, `newton_pose_any_64_random` 2.15 us,
+//! `first_order_position` 0.36 us, `first_order_pose` 0.64 us, `joint_jacobian_6x6` 0.14 us.
+//!
+//! The target is 1 us per compensation: met for position targets, not for pose targets.
 //! A pose compensation is now one nominal forward kinematics (the target, 1 140 instructions),
 //! two joint Jacobians (1 255 each), one calibrated forward kinematics to check the result, two
 //! 6 x 6 Gram factorisations and one `sigma_min` estimate; a position one the same with tool

@@ -21,6 +21,10 @@
 //! (On a quieter machine the same "before" code gave 2.54 - 2.94 ms and 2.02 - 2.16 ms for the
 //! two ridge rows; the ratio of the instruction counts below is the load-independent figure.)
 //!
+//! Quiet re-run on main (one bench at a time, nothing else running, `--measurement-time 5`):
+//! ridge sigma 0.02 mm 1.80 ms, noise-free 2.11 ms, least squares 40 poses 0.21 ms, 1500 poses
+//! 3.2 ms.
+//!
 //! Instructions (callgrind, one identification, same inputs): ridge sigma 0.02 mm 37.6 M ->
 //! 21.0 M (the same lambdas and dampings, parameters within 2e-7 of before: 6 instead of 8
 //! Gauss-Newton iterations, the relative step rule [`IterOptions::step_rel`] ends the loop once

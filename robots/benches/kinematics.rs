@@ -9,6 +9,9 @@
 //! running: load 7, which doubles every figure, `k` included): generated FK 78 ns, generic
 //! 74 ns, `k` 691 ns; 3 x 32 Jacobian generated 210 ns, generic 249 ns. Same-condition
 //! minimum of 30 runs: generated FK 39-40 ns (was 55), 3 x 32 Jacobian 105 ns (was 154-181).
+//! Quiet re-run on main (one bench at a time, `--warm-up-time 1 --measurement-time 4`): generated
+//! FK 41.1 ns, generic 45.6 ns, `k` 355 ns; 3 x 32 Jacobian generated 103 ns, generic 124 ns,
+//! `k` 6 x 6 geometric Jacobian 1.47 us.
 //! Instructions per call (callgrind): generated FK 548, 3 x 32 Jacobian 1380 (was 1751).
 
 #![allow(clippy::std_instead_of_core)]
