@@ -83,19 +83,6 @@ fn configs(n: usize, seed: u64) -> Vec<[f64; 6]> {
 }
 
 #[test]
-fn robots_lists_the_registry() {
-    let v = json(&["robots", "--json"]);
-    let list = v["robots"].as_array().expect("list");
-    let zu18 = list
-        .iter()
-        .find(|r| r["name"] == "jaka-zu18-paper")
-        .expect("zu18 listed");
-    assert_eq!(zu18["dof"], 6);
-    assert_eq!(zu18["parameters"], 32);
-    assert!(ok(&["robots"]).contains("jaka-zu18-paper"));
-}
-
-#[test]
 fn fk_matches_the_library() {
     let q = Q.map(|v| v.to_string()).join(",");
     let v = json(&["fk", "--robot", "jaka-zu18-paper", "--q", &q, "--json"]);
@@ -540,38 +527,30 @@ fn redundancy_of_the_zu18() {
     assert!(ok(&["redundancy", "--robot", "jaka-zu18-paper"]).contains("rank"));
 }
 
-/// simulate -> identify (ridge and LS) -> evaluate -> export, on the ZU18.
-#[test]
-fn simulate_identify_evaluate_round_trip() {
-    let dir = tempfile::tempdir().unwrap();
-    let train = p(dir.path(), "train.csv");
-    let valid = p(dir.path(), "valid.csv");
-    let model = p(dir.path(), "cal.toml");
-    let v = json(&[
-        "simulate",
-        "--robot",
-        "jaka-zu18-paper",
-        "--poses",
-        "40",
-        "--seed",
-        "3",
-        "--out",
-        s(&train),
-        "--json",
-    ]);
-    assert_eq!(v["poses"], 40);
-    let truth = p(dir.path(), "train.true.toml");
+/// Simulated training data of `robot` (preset errors, `--seed seed`) in `dir/train.csv`, and
+/// validation poses of the same true robot (its `train.true.toml`, no further errors) in
+/// `dir/valid.csv`; returns both paths and the JSON report of the first simulation.
+fn simulate_train_valid(
+    dir: &Path,
+    robot: &str,
+    (poses, seed): (&str, &str),
+    (valid_poses, valid_seed): (&str, &str),
+    noise: Option<&str>,
+) -> (PathBuf, PathBuf, Value) {
+    let train = p(dir, "train.csv");
+    let valid = p(dir, "valid.csv");
+    let noise: Vec<&str> = noise.map_or(vec![], |n| vec!["--noise", n]);
+    let mut args = vec!["simulate", "--robot", robot, "--poses", poses];
+    args.extend(&noise);
+    args.extend(["--seed", seed, "--out", s(&train), "--json"]);
+    let v = json(&args);
+    let truth = p(dir, "train.true.toml");
     assert!(truth.exists());
-    // Validation poses of the same true robot (same error seed, other configurations are
-    // drawn from seed + 1, so use the true model with zero preset errors).
-    ok(&[
-        "simulate",
-        "--mdh",
-        s(&truth),
-        "--poses",
-        "20",
+    let mut args = vec!["simulate", "--mdh", s(&truth), "--poses", valid_poses];
+    args.extend(&noise);
+    args.extend([
         "--seed",
-        "99",
+        valid_seed,
         "--length-error",
         "0",
         "--angle-error",
@@ -579,6 +558,25 @@ fn simulate_identify_evaluate_round_trip() {
         "--out",
         s(&valid),
     ]);
+    ok(&args);
+    (train, valid, v)
+}
+
+/// simulate -> identify (ridge and LS) -> evaluate -> export, on the ZU18.
+#[test]
+fn simulate_identify_evaluate_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = p(dir.path(), "cal.toml");
+    // Validation poses of the same true robot (same error seed, other configurations are
+    // drawn from seed + 1, so use the true model with zero preset errors).
+    let (train, valid, v) = simulate_train_valid(
+        dir.path(),
+        "jaka-zu18-paper",
+        ("40", "3"),
+        ("20", "99"),
+        None,
+    );
+    assert_eq!(v["poses"], 40);
     let id = json(&[
         "identify",
         "--robot",
@@ -914,6 +912,12 @@ fn robots_lists_every_registered_robot() {
         assert_eq!(row["description"], info.description);
         assert_eq!(row["source"], info.source);
     }
+    let zu18 = list
+        .iter()
+        .find(|r| r["name"] == "jaka-zu18-paper")
+        .expect("zu18 listed");
+    assert_eq!(zu18["dof"], 6);
+    assert_eq!(zu18["parameters"], 32);
     let names: Vec<&str> = list.iter().filter_map(|r| r["name"].as_str()).collect();
     for name in [
         "jaka-zu3",
@@ -980,42 +984,10 @@ fn every_command_size_dispatch_accepts_every_robot() {
 #[test]
 fn identify_a_seven_joint_robot() {
     let dir = tempfile::tempdir().unwrap();
-    let train = p(dir.path(), "train.csv");
-    let valid = p(dir.path(), "valid.csv");
     let model = p(dir.path(), "cal.toml");
-    let v = json(&[
-        "simulate",
-        "--robot",
-        "panda",
-        "--poses",
-        "102",
-        "--noise",
-        "0",
-        "--seed",
-        "5",
-        "--out",
-        s(&train),
-        "--json",
-    ]);
+    let (train, valid, v) =
+        simulate_train_valid(dir.path(), "panda", ("102", "5"), ("30", "77"), Some("0"));
     assert_eq!(v["poses"], 102);
-    let truth = p(dir.path(), "train.true.toml");
-    ok(&[
-        "simulate",
-        "--mdh",
-        s(&truth),
-        "--poses",
-        "30",
-        "--noise",
-        "0",
-        "--seed",
-        "77",
-        "--length-error",
-        "0",
-        "--angle-error",
-        "0",
-        "--out",
-        s(&valid),
-    ]);
     let id = json(&[
         "identify",
         "--robot",
