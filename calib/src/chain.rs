@@ -640,11 +640,11 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     ///
     /// One forward pass from the base writes every joint column as soon as its axis is known:
     /// `a` and `d` columns are the axes themselves; a rotation column (`alpha`, `theta`,
-    /// `beta`) is `w x (p - o) = w x p - w x o` for its axis `w` through the point `o`, and the
-    /// tool point `p` is known only at the end, so the pass writes the moment `w x o` in its
-    /// place and a last pass over the rotation columns subtracts it from `w x p` (reading `w`
-    /// back from the `a` / `d` column, or from a short array for beta). No copy of the link
-    /// axes, no second run of the chain. Then the tool and base columns.
+    /// `beta`) is `w x (p - o)` for its axis `w` through the point `o`, and the tool point `p`
+    /// is known only at the end, so the pass writes `o` in its place and a last pass over the
+    /// rotation columns replaces it by `w x (p - o)` (reading `w` back from the `a` / `d`
+    /// column, or from a short array for beta). One cross product per column, no copy of the
+    /// link axes, no second run of the chain. Then the tool and base columns.
     #[inline(always)]
     fn jacobian_into<const R: usize>(
         &self,
@@ -662,15 +662,15 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 match stage {
                     Stage::Prev => {
                         set_column(jac, k, &f.x, &zero);
-                        set_column(jac, k + 2, &f.x.cross(&f.o), &f.x);
+                        set_column(jac, k + 2, &f.o, &f.x);
                     }
                     Stage::Joint => {
                         set_column(jac, k + 1, &f.z, &zero);
-                        set_column(jac, k + 3, &f.z.cross(&f.o), &f.z);
+                        set_column(jac, k + 3, &f.o, &f.z);
                     }
                     Stage::Beta => {
                         beta_axes[i] = f.y;
-                        set_column(jac, k + 4, &f.y.cross(&f.o), &f.y);
+                        set_column(jac, k + 4, &f.o, &f.y);
                     }
                 }
             },
@@ -680,12 +680,12 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             let k = st.param_start(i);
             for (axis, c) in [(k, k + 2), (k + 1, k + 3)] {
                 let w = Vector3::new(jac[(0, axis)], jac[(1, axis)], jac[(2, axis)]);
-                let m = Vector3::new(jac[(0, c)], jac[(1, c)], jac[(2, c)]);
-                set_lin(jac, c, &(w.cross(&p) - m));
+                let o = Vector3::new(jac[(0, c)], jac[(1, c)], jac[(2, c)]);
+                set_lin(jac, c, &w.cross(&(p - o)));
             }
             if st.has_beta(i) {
-                let m = Vector3::new(jac[(0, k + 4)], jac[(1, k + 4)], jac[(2, k + 4)]);
-                set_lin(jac, k + 4, &(beta_axes[i].cross(&p) - m));
+                let o = Vector3::new(jac[(0, k + 4)], jac[(1, k + 4)], jac[(2, k + 4)]);
+                set_lin(jac, k + 4, &beta_axes[i].cross(&(p - o)));
             }
         });
         self.tool_base_columns(jac, &flange, &p);
@@ -819,17 +819,19 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     }
 
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>) {
-        let mut jac = PositionJacobian::<P>::zeros();
-        let p = self.jacobian_into(q, &mut jac).1;
-        (p, jac)
+        // Built in place in the return value (no copy of the matrix on the way out).
+        let mut out = (Vector3::zeros(), PositionJacobian::<P>::zeros());
+        out.0 = self.jacobian_into(q, &mut out.1).1;
+        out
     }
 
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>) {
-        let mut jac = PoseJacobian::<P>::zeros();
-        let (flange, p) = self.jacobian_into(q, &mut jac);
+        let mut out = (IsometryMatrix3::identity(), PoseJacobian::<P>::zeros());
+        let (flange, p) = self.jacobian_into(q, &mut out.1);
         let mut tool = flange.compose(&self.tool);
         tool.o = p;
-        (tool.to_isometry(), jac)
+        out.0 = tool.to_isometry();
+        out
     }
 
     /// The same forward pass as [`pose_jacobian`](Kinematics::pose_jacobian), keeping only the

@@ -82,14 +82,20 @@ fn kinematics(c: &mut Criterion) {
         let mut i = 0;
         b.iter(|| {
             i = (i + 1) & 63;
-            black_box(&generated).position_jacobian(black_box(&qs[i]))
+            // Kept in place (a reference to the result), so that the harness does not add a
+            // copy of the 800-byte result per call.
+            let out = black_box(&generated).position_jacobian(black_box(&qs[i]));
+            black_box(&out);
         })
     });
     g.bench_function("generic_3x32", |b| {
         let mut i = 0;
         b.iter(|| {
             i = (i + 1) & 63;
-            black_box(&generic).position_jacobian(black_box(&qs[i]))
+            // Kept in place (a reference to the result), so that the harness does not add a
+            // copy of the 800-byte result per call.
+            let out = black_box(&generic).position_jacobian(black_box(&qs[i]));
+            black_box(&out);
         })
     });
     g.bench_function("k_6x6_geometric", |b| {
