@@ -17,10 +17,19 @@ pub(crate) fn all() -> &'static [RobotInfo] {
 
 /// The run-time model of a predefined robot.
 pub(crate) fn model_of(info: &RobotInfo) -> RobotModel {
-    match &info.model {
+    let mut model = match &info.model {
         AnyModel::Dof6(m) => RobotModel::from_fixed(Some(info.name), m),
         AnyModel::Dof7(m) => RobotModel::from_fixed(Some(info.name), m),
-    }
+    };
+    // An inline table's names are `joint1`, `joint2`, ...: what `joint_label` shows for an
+    // unnamed joint anyway, so only real (URDF) names are kept.
+    model.joint_names = info
+        .joint_names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (*n != format!("joint{}", i + 1)).then(|| n.to_string()))
+        .collect();
+    model
 }
 
 /// The robot called `name`, or an error listing the known names.

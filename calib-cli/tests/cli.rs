@@ -208,6 +208,29 @@ fn export_urdf_reproduces_forward_kinematics() {
     }
 }
 
+/// A predefined robot built from a URDF keeps that file's joint names in what the CLI writes.
+#[test]
+fn predefined_robot_exports_carry_its_joint_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let (urdf, mdh) = (p(dir.path(), "zu3.urdf"), p(dir.path(), "zu3.toml"));
+    ok(&[
+        "export",
+        "--robot",
+        "jaka-zu3",
+        "--urdf",
+        s(&urdf),
+        "--mdh",
+        s(&mdh),
+    ]);
+    let urdf = std::fs::read_to_string(&urdf).unwrap();
+    let mdh = std::fs::read_to_string(&mdh).unwrap();
+    for i in 1..=6 {
+        let name = format!("joint_{i}");
+        assert!(urdf.contains(&format!("<joint name=\"{name}\"")), "{urdf}");
+        assert!(mdh.contains(&format!("\"{name}\"")), "{mdh}");
+    }
+}
+
 #[test]
 fn export_writes_nothing_when_one_output_fails() {
     let dir = tempfile::tempdir().unwrap();

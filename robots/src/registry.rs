@@ -91,6 +91,9 @@ pub struct RobotInfo {
     pub dof: usize,
     /// Number of parameters `P`.
     pub param_count: usize,
+    /// Joint names, joint 1 first (the robot type's `JOINT_NAMES`: the URDF's joint names,
+    /// or `joint1`, `joint2`, ... for an inline table).
+    pub joint_names: &'static [&'static str],
     /// The nominal model (the robot type's `MODEL`).
     pub model: AnyModel,
 }
@@ -103,6 +106,7 @@ macro_rules! entry {
             source: $source,
             dof: $ty::DOF,
             param_count: $ty::PARAM_COUNT,
+            joint_names: &$ty::JOINT_NAMES,
             model: AnyModel::$variant($ty::MODEL),
         }
     };

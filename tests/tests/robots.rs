@@ -398,6 +398,7 @@ fn registry_models_are_the_robot_types() {
         ($name:literal, $ty:ident) => {{
             let info = ::robots::find($name).expect($name);
             same::<$ty, { $ty::DOF }, { $ty::PARAM_COUNT }>(info, &$ty::new(), $ty::MODEL);
+            assert_eq!(info.joint_names, &$ty::JOINT_NAMES[..], $name);
         }};
     }
     check!("jaka-zu3", JakaZu3);
