@@ -114,6 +114,33 @@ impl<const P: usize> Tridiagonal<P> {
         }
     }
 
+    /// `x <- Q^T x` for the first `cols` columns of the block `xt` stored transposed (`xt[j][c]`
+    /// is entry `j` of column `c`): [`to_basis`](Self::to_basis) of many vectors at once, with
+    /// the inner loops running along the columns (no horizontal sums, the same flops).
+    pub fn to_basis_columns(&self, xt: &mut Square<P>, cols: usize) {
+        let n = self.n;
+        let cols = cols.min(P);
+        for k in 0..n.saturating_sub(2) {
+            let t = self.tau[k];
+            if t == 0.0 {
+                continue;
+            }
+            let vk = &self.v[k];
+            let mut s = [0.0; P];
+            for (xj, vj) in xt[k + 1..n].iter().zip(&vk[k + 1..n]) {
+                for (si, x) in s[..cols].iter_mut().zip(&xj[..cols]) {
+                    *si += vj * x;
+                }
+            }
+            for (xj, vj) in xt[k + 1..n].iter_mut().zip(&vk[k + 1..n]) {
+                let f = t * vj;
+                for (x, si) in xj[..cols].iter_mut().zip(&s[..cols]) {
+                    *x -= f * si;
+                }
+            }
+        }
+    }
+
     /// `y <- Q y` (first `n` entries): back from the basis of `T`.
     pub fn from_basis(&self, y: &mut [f64]) {
         let n = self.n.min(y.len());

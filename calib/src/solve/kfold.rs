@@ -371,11 +371,13 @@ pub fn cross_validate<const P: usize>(
 /// A held-out fold's residual `|z - R u|^2 + rest` (from its triangular factor) in the
 /// coordinates `y` of the training basis (`u = Q y`): `|z - Y y|^2 + rest` with `Y = R Q`.
 /// Setting up costs `2 n^2` flops per row of `R`, each evaluation `rows * n` multiply-adds.
+/// `Y` is stored transposed, so that both the set-up and the evaluations run along its columns.
 struct HeldOut<const P: usize> {
     n: usize,
-    /// Rows of `Y` (first `rows`): only the rows of `R` that are not exactly zero (with their
-    /// `z`); a fold of `p` poses has at most `3 p` of them, and the others contribute exactly 0.
-    y: Square<P>,
+    /// `yt[j][i] = Y[i][j]` for the first `rows` rows of `Y`: only the rows of `R` that are not
+    /// exactly zero (with their `z`); a fold of `p` poses has at most `3 p` of them, and the
+    /// others contribute exactly 0.
+    yt: Square<P>,
     z: [f64; P],
     rows: usize,
     rest: f64,
@@ -387,24 +389,23 @@ impl<const P: usize> HeldOut<P> {
     fn new(tri: &Tridiagonal<P>, fold: &QrAccumulator<P>, keep: &[usize]) -> Self {
         let n = tri.n.min(keep.len());
         let m = fold.n;
-        let mut y = [[0.0; P]; P];
+        let mut yt = [[0.0; P]; P];
         let mut z = [0.0; P];
         let mut rows = 0;
         for (i, (ri, &zi)) in fold.r.iter().zip(&fold.z).enumerate().take(m) {
             if zi == 0.0 && ri[i..m].iter().all(|&x| x == 0.0) {
                 continue;
             }
-            let yr = &mut y[rows];
-            for (yc, &j) in yr.iter_mut().zip(&keep[..n]) {
-                *yc = if j >= i { ri[j] } else { 0.0 };
+            for (yj, &j) in yt.iter_mut().zip(&keep[..n]) {
+                yj[rows] = if j >= i { ri[j] } else { 0.0 };
             }
-            tri.to_basis(&mut yr[..n]);
             z[rows] = zi;
             rows += 1;
         }
+        tri.to_basis_columns(&mut yt, rows);
         HeldOut {
             n,
-            y,
+            yt,
             z,
             rows,
             rest: fold.rest,
@@ -414,13 +415,14 @@ impl<const P: usize> HeldOut<P> {
     /// The weighted squared residual of the fold after the step with basis coordinates `c`.
     #[inline]
     fn value(&self, c: &[f64; P]) -> f64 {
-        let n = self.n;
-        let mut s = self.rest;
-        for (yi, zi) in self.y.iter().zip(&self.z[..self.rows]) {
-            let d = zi - dot(&yi[..n], &c[..n]);
-            s += d * d;
+        let rows = self.rows;
+        let mut d = self.z;
+        for (yj, cj) in self.yt[..self.n].iter().zip(c) {
+            for (di, y) in d[..rows].iter_mut().zip(&yj[..rows]) {
+                *di -= cj * y;
+            }
         }
-        s
+        self.rest + dot(&d[..rows], &d[..rows])
     }
 }
 

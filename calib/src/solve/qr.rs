@@ -8,7 +8,158 @@
 //! values are those of `J` to rounding of the largest one. Memory is `8 P^2 + 8 P + 8` bytes,
 //! independent of the number of rows; each row costs about `3 n^2` flops.
 
-use crate::linalg::{dot, givens, Square};
+use crate::linalg::{dot, Square};
+
+/// Rows folded in by one pass of [`fold_rows`] when merging factors or adding the ridge rows.
+const ABSORB_ROWS: usize = 4;
+
+/// Folds the `M` rows `a` (right-hand sides `b`), zero before column `from`, into the
+/// upper-triangular `(r, z)` on the leading `n` columns, one Householder reflection per column:
+/// at column `k` the reflection of row `k` of `r` and the rows of `a` zeroes their entries in
+/// column `k`, and `r[k][k]` becomes the (positive) norm of that column. Afterwards
+/// `R'^T R' = R^T R + A^T A` (and the same for the right-hand side); `b` holds what the
+/// reflections left over (its squares add to the residual).
+///
+/// Where row `k` of `r` is still empty (`r[k][k] = 0` and the row zero: a pivot that the rows
+/// before did not reach), one row of `a` with a non-zero entry there is first moved into it
+/// exactly and the reflection runs over the others, so that the block leaves exactly zero rows
+/// behind, as Givens rotations do (not rounding-level ones) and a factor of fewer rows than
+/// columns keeps exactly zero rows.
+///
+/// One square root and one division per column for all `M` rows (Givens rotations need one per
+/// row and column), and one pass over the column's entries with `2 M + 1` multiply-adds each.
+#[inline]
+fn fold_rows<const P: usize, const M: usize>(
+    r: &mut Square<P>,
+    z: &mut [f64; P],
+    n: usize,
+    a: &mut [[f64; P]; M],
+    b: &mut [f64; M],
+    from: usize,
+) {
+    let n = n.min(P);
+    let mut live = [true; M];
+    for k in from..n {
+        let mut sigma = 0.0;
+        for row in a.iter() {
+            sigma += row[k] * row[k];
+        }
+        if sigma == 0.0 {
+            continue;
+        }
+        if r[k][k] == 0.0 && r[k][k + 1..n].iter().all(|&x| x == 0.0) {
+            // Empty pivot: move the last live row with an entry here into it (exact).
+            let Some(t) = (0..M).rev().find(|&t| live[t] && a[t][k] != 0.0) else {
+                continue;
+            };
+            r[k][k..n].copy_from_slice(&a[t][k..n]);
+            z[k] = b[t];
+            a[t] = [0.0; P];
+            b[t] = 0.0;
+            live[t] = false;
+            sigma = 0.0;
+            for row in a.iter() {
+                sigma += row[k] * row[k];
+            }
+            if sigma == 0.0 {
+                if r[k][k] < 0.0 {
+                    r[k][k..n].iter_mut().for_each(|x| *x = -*x);
+                    z[k] = -z[k];
+                }
+                continue;
+            }
+        }
+        // H = I - tau v v^T with v = (1, a_k / v0), v0 = x0 - mu, tau = 2 v0^2 / (sigma + v0^2)
+        // = -v0 / mu; one division gives both 1 / v0 and tau (v0 = -sigma / (x0 + mu) without
+        // cancellation for x0 > 0).
+        let x0 = r[k][k];
+        let mu = libm::sqrt(x0 * x0 + sigma);
+        let (tau, inv) = if x0 <= 0.0 {
+            let v0 = x0 - mu;
+            let d = 1.0 / (v0 * mu);
+            (-v0 * v0 * d, mu * d)
+        } else {
+            let s = x0 + mu;
+            let d = 1.0 / (s * mu * sigma);
+            (sigma * sigma * d, -s * s * mu * d)
+        };
+        let mut c = [0.0; M];
+        let mut f = [0.0; M];
+        for i in 0..M {
+            c[i] = a[i][k] * inv;
+            f[i] = tau * c[i];
+            a[i][k] = 0.0;
+        }
+        r[k][k] = mu;
+        let mut wz = z[k];
+        for i in 0..M {
+            wz += c[i] * b[i];
+        }
+        z[k] -= tau * wz;
+        for i in 0..M {
+            b[i] -= f[i] * wz;
+        }
+        update_columns(&mut r[k][k + 1..n], a, k + 1..n, &c, &f, tau);
+    }
+}
+
+/// The reflection of [`fold_rows`] on the columns `cols` after the pivot: with
+/// `w = rk + sum_i c_i a_i`, `rk -= tau w` and `a_i -= f_i w`. One pass; the three- and
+/// four-row cases are written as zipped iterators so that the compiler vectorises them.
+#[inline]
+fn update_columns<const P: usize>(
+    rk: &mut [f64],
+    a: &mut [[f64; P]],
+    cols: core::ops::Range<usize>,
+    c: &[f64],
+    f: &[f64],
+    tau: f64,
+) {
+    match (a, c, f) {
+        ([a0, a1, a2], &[c0, c1, c2], &[f0, f1, f2]) => {
+            for (((x, y0), y1), y2) in rk
+                .iter_mut()
+                .zip(&mut a0[cols.clone()])
+                .zip(&mut a1[cols.clone()])
+                .zip(&mut a2[cols])
+            {
+                let w = *x + c0 * *y0 + c1 * *y1 + c2 * *y2;
+                *x -= tau * w;
+                *y0 -= f0 * w;
+                *y1 -= f1 * w;
+                *y2 -= f2 * w;
+            }
+        }
+        ([a0, a1, a2, a3], &[c0, c1, c2, c3], &[f0, f1, f2, f3]) => {
+            for ((((x, y0), y1), y2), y3) in rk
+                .iter_mut()
+                .zip(&mut a0[cols.clone()])
+                .zip(&mut a1[cols.clone()])
+                .zip(&mut a2[cols.clone()])
+                .zip(&mut a3[cols])
+            {
+                let w = *x + c0 * *y0 + c1 * *y1 + c2 * *y2 + c3 * *y3;
+                *x -= tau * w;
+                *y0 -= f0 * w;
+                *y1 -= f1 * w;
+                *y2 -= f2 * w;
+                *y3 -= f3 * w;
+            }
+        }
+        (a, c, f) => {
+            for (j, x) in cols.zip(rk.iter_mut()) {
+                let mut w = *x;
+                for (ai, ci) in a.iter().zip(c) {
+                    w += ci * ai[j];
+                }
+                *x -= tau * w;
+                for (ai, fi) in a.iter_mut().zip(f) {
+                    ai[j] -= fi * w;
+                }
+            }
+        }
+    }
+}
 
 /// `R` (upper triangular, leading `n x n`), `z = Q^T W^(1/2) e` and the squared residual left
 /// over after the rotations.
@@ -35,48 +186,53 @@ impl<const P: usize> QrAccumulator<P> {
         }
     }
 
-    /// Rotates the row `(a, b)` (`a` the Jacobian row from column `from` on, `b` its residual)
-    /// into `(r, z)`.
-    #[inline]
-    fn rotate_in(
-        r: &mut Square<P>,
-        z: &mut [f64; P],
-        n: usize,
-        a: &mut [f64; P],
-        b: &mut f64,
-        from: usize,
-    ) {
-        givens::rotate_in(r, n, a, from, |k, c, s| {
-            let (x, y) = (z[k], *b);
-            z[k] = c * x + s * y;
-            *b = c * y - s * x;
-        });
-    }
-
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
     pub fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
+        let n = self.n;
         let sw = libm::sqrt(w);
-        for (row, &er) in jac.iter().zip(e) {
-            let mut a = [0.0; P];
-            for (x, y) in a[..self.n].iter_mut().zip(&row[..self.n]) {
+        let mut a = [[0.0; P]; 3];
+        for (ar, row) in a.iter_mut().zip(jac) {
+            for (x, y) in ar[..n].iter_mut().zip(&row[..n]) {
                 *x = sw * y;
             }
-            let mut b = sw * er;
-            Self::rotate_in(&mut self.r, &mut self.z, self.n, &mut a, &mut b, 0);
-            self.rest += b * b;
         }
+        let mut b = [sw * e[0], sw * e[1], sw * e[2]];
+        fold_rows(&mut self.r, &mut self.z, n, &mut a, &mut b, 0);
+        self.rest += b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
     }
 
     /// Adds the rows of another factor (the same problem's other poses): afterwards `self`
     /// is the factor of the union of both row sets.
     pub fn absorb(&mut self, other: &Self) {
         let n = self.n;
+        // The non-empty rows of `other` (row `i` is zero before column `i`), folded in four
+        // at a time; an empty row only adds its right-hand side to the residual.
+        let mut a = [[0.0; P]; ABSORB_ROWS];
+        let mut b = [0.0; ABSORB_ROWS];
+        let (mut m, mut from) = (0, 0);
         for i in 0..n {
-            let mut a = [0.0; P];
-            a[i..n].copy_from_slice(&other.r[i][i..n]);
-            let mut b = other.z[i];
-            Self::rotate_in(&mut self.r, &mut self.z, n, &mut a, &mut b, i);
-            self.rest += b * b;
+            let row = &other.r[i][i..n];
+            if row.iter().all(|&x| x == 0.0) {
+                self.rest += other.z[i] * other.z[i];
+                continue;
+            }
+            if m == 0 {
+                from = i;
+            }
+            a[m][i..n].copy_from_slice(row);
+            b[m] = other.z[i];
+            m += 1;
+            if m == ABSORB_ROWS || i + 1 == n {
+                fold_rows(&mut self.r, &mut self.z, n, &mut a, &mut b, from);
+                self.rest += dot(&b, &b);
+                a = [[0.0; P]; ABSORB_ROWS];
+                b = [0.0; ABSORB_ROWS];
+                m = 0;
+            }
+        }
+        if m > 0 {
+            fold_rows(&mut self.r, &mut self.z, n, &mut a, &mut b, from);
+            self.rest += dot(&b, &b);
         }
         self.rest += other.rest;
     }
@@ -118,17 +274,24 @@ impl<const P: usize> QrAccumulator<P> {
         let n = self.n;
         let mut r = self.r;
         let mut z = self.z;
-        for (s, with_prior) in [
-            (libm::sqrt(lambda.max(0.0)), true),
-            (libm::sqrt(mu.max(0.0)), false),
-        ] {
-            if s > 0.0 {
-                for i in 0..n {
-                    let mut a = [0.0; P];
-                    a[i] = s;
-                    let mut b = if with_prior { -s * prior[i] } else { 0.0 };
-                    Self::rotate_in(&mut r, &mut z, n, &mut a, &mut b, i);
+        // The rows `sqrt(lambda) (e_i, -prior_i)` and `sqrt(mu) (e_i, 0)` together add
+        // `(lambda + mu) I` to `R^T R` and `-lambda prior` to `R^T z`: so does the one row
+        // `s (e_i, -lambda prior_i / s^2)` with `s^2 = lambda + mu` (the residual is not needed).
+        let (lambda, mu) = (lambda.max(0.0), mu.max(0.0));
+        let s2 = lambda + mu;
+        if s2 > 0.0 {
+            let s = libm::sqrt(s2);
+            let t = -s * (lambda / s2);
+            for i0 in (0..n).step_by(ABSORB_ROWS) {
+                let mut a = [[0.0; P]; ABSORB_ROWS];
+                let mut b = [0.0; ABSORB_ROWS];
+                for (d, (ad, bd)) in a.iter_mut().zip(b.iter_mut()).enumerate() {
+                    if i0 + d < n {
+                        ad[i0 + d] = s;
+                        *bd = t * prior[i0 + d];
+                    }
                 }
+                fold_rows(&mut r, &mut z, n, &mut a, &mut b, i0);
             }
         }
         let mut u = [0.0; P];
