@@ -28,7 +28,7 @@
 //!   `J^T J` squares the condition number, and the weakest identifiable direction of the ZU18
 //!   (singular value ~`2e-8` of the largest, a third-order effect of the "redundant"
 //!   parameters) is lost in it; so the step itself is solved on a triangular factor `R`
-//!   accumulated by Givens rotations ([`QrAccumulator`]), and when the Gram-based choice falls
+//!   accumulated by Householder reflections ([`QrAccumulator`]), and when the Gram-based choice falls
 //!   at or below `1e-8 tr(G)` the low end of the curve is re-validated from per-fold factors
 //!   ([`cross_validate_precise`]). Noise-free data are then fitted to ~`1e-12` mm instead of
 //!   ~`1e-7` mm.
@@ -584,11 +584,14 @@ fn accumulate<K, const N: usize, const P: usize>(
         *q = QrAccumulator::zeros(m);
     }
     let mut jc = [[0.0; P]; 3];
+    let mut inv_scale = [0.0; P];
+    for (v, &sc) in inv_scale[..m].iter_mut().zip(&scale[..m]) {
+        *v = 1.0 / sc;
+    }
     for (i, s) in samples.iter().enumerate() {
         let (p, jac) = chain.position_jacobian(&s.q);
         let e = s.position - p;
-        for (k, (&c, &sc)) in idx[..m].iter().zip(&scale[..m]).enumerate() {
-            let inv = 1.0 / sc;
+        for (k, (&c, &inv)) in idx[..m].iter().zip(&inv_scale[..m]).enumerate() {
             jc[0][k] = jac[(0, c)] * inv;
             jc[1][k] = jac[(1, c)] * inv;
             jc[2][k] = jac[(2, c)] * inv;

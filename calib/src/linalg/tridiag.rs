@@ -202,10 +202,11 @@ impl<const P: usize> Tridiagonal<P> {
         let mut inv_d = [0.0; P];
         let mut d = self.diag[0] + lambda;
         let mut z = a[0] - t * b[0];
+        // The pivots are checked once at the end: a pivot that is not positive and finite makes
+        // every later one and the result meaningless, but not the loop unsafe.
+        let mut ok = true;
         for i in 0..n {
-            if !(d > 0.0 && d.is_finite()) {
-                return None;
-            }
+            ok &= d > 0.0 && d < f64::INFINITY;
             let id = 1.0 / d;
             inv_d[i] = id;
             y[i] = z;
@@ -214,6 +215,9 @@ impl<const P: usize> Tridiagonal<P> {
                 d = self.diag[i + 1] + lambda - li * self.off[i];
                 z = a[i + 1] - t * b[i + 1] - li * z;
             }
+        }
+        if !ok {
+            return None;
         }
         // Back: D L^T y = z, i.e. y_i = (z_i - off_i y_{i+1}) / d_i.
         let mut next = y[n - 1] * inv_d[n - 1];

@@ -11,7 +11,7 @@
 //! | [`NormalEquations`] (`J^T W J`, `J^T W e`, `e^T W e`) | `solve/mod.rs` | `8 P^2 + 8 P + 32` bytes |
 //! | [`SymEigen`] | `linalg/sym_eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
 //! | [`RidgeSolve`] (one eigen-decomposition, any `lambda`) | `solve/ridge.rs` | `16 P` bytes + a reference |
-//! | [`QrAccumulator`] (`R` with `R^T R = J^T W J`, Givens rotations; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
+//! | [`QrAccumulator`] (`R` with `R^T R = J^T W J`, Householder reflections pose by pose; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
 //! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a training copy, a [`Tridiagonal`] reduction and its work copy, the held-out factor in its basis (`8 P^2` bytes each); the caller holds the per-fold [`NormalEquations`] and [`QrAccumulator`]s |
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.

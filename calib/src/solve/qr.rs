@@ -1,12 +1,14 @@
-//! A triangular factor of the stacked Jacobian, accumulated row by row with Givens rotations
-//! ([`crate::linalg::givens`]), and the ridge solve on it.
+//! A triangular factor of the stacked Jacobian, accumulated pose by pose with Householder
+//! reflections (one per column for the pose's three rows), and the ridge solve on it.
 //!
 //! Forming `G = J^T J` squares the condition number: a direction whose singular value is `1e-8`
 //! of the largest (third-order effects of "redundant" parameters on the ZU18) has an eigenvalue
 //! of `1e-16` of the largest in `G`, at rounding level, and is lost. The factor `R` with
 //! `R^T R = J^T W J`, built by orthogonal rotations without forming `G`, keeps it: its singular
 //! values are those of `J` to rounding of the largest one. Memory is `8 P^2 + 8 P + 8` bytes,
-//! independent of the number of rows; each row costs about `3 n^2` flops.
+//! independent of the number of rows; each pose costs about `7 n^2` flops, `n` square roots and
+//! `n` divisions (Givens rotations, row by row: `9 n^2` flops, `3 n` square roots and `6 n`
+//! divisions, a chain of latencies).
 
 use crate::linalg::{dot, Square};
 
@@ -261,8 +263,8 @@ impl<const P: usize> QrAccumulator<P> {
     }
 
     /// The ridge solution `min |R u - z|^2 + lambda |prior + u|^2` (`lambda >= 0`), by
-    /// rotating the rows `sqrt(lambda) (e_i, -prior_i)` into a copy of `(R, z)` and
-    /// back-substituting. Unknowns whose diagonal stays exactly zero (only possible for
+    /// folding the rows `sqrt(lambda) (e_i, -prior_i)` into a copy of `(R, z)` (Householder
+    /// reflections, four rows at a time) and back-substituting. Unknowns whose diagonal stays exactly zero (only possible for
     /// `lambda = 0`) are set to 0.
     pub fn ridge_solve(&self, prior: &[f64; P], lambda: f64) -> [f64; P] {
         self.ridge_solve_damped(prior, lambda, 0.0)
@@ -380,5 +382,48 @@ mod tests {
             }
         }
         assert!((a.residual_after(&u) - all.residual_after(&u)).abs() < 1e-10);
+    }
+
+    #[test]
+    fn few_rows_leave_exactly_zero_rows_and_damping_adds_to_lambda() {
+        // Two poses (6 rows) on 9 unknowns: R^T R = G, and rows 6.. of R exactly zero.
+        let mut rng = Rng::seed_from_u64(12);
+        let mut qr = QrAccumulator::<10>::zeros(9);
+        let mut ne = NormalEquations::<10>::zeros(9);
+        for _ in 0..2 {
+            let mut jac = [[0.0; 10]; 3];
+            for row in &mut jac {
+                for x in row.iter_mut().take(9) {
+                    *x = rng.uniform(-1.0, 1.0);
+                }
+            }
+            let e = [rng.normal(), rng.normal(), rng.normal()];
+            qr.add_pose(&jac, &e, 1.5);
+            ne.add_pose(&jac, &e, 1.5);
+        }
+        ne.symmetrize();
+        for k in 0..9 {
+            assert_eq!(qr.r[k][k] > 0.0, k < 6, "pivot {k}");
+            if k >= 6 {
+                assert!(qr.r[k].iter().all(|&x| x == 0.0) && qr.z[k] == 0.0);
+            }
+            for j in 0..9 {
+                let rtr: f64 = (0..9).map(|l| qr.r[l][k] * qr.r[l][j]).sum();
+                assert!((rtr - ne.gram[k][j]).abs() < 1e-12, "({k},{j})");
+            }
+        }
+        // Six rows fit nine unknowns exactly: nothing is left over.
+        assert!(qr.rest.abs() < 1e-12);
+        // (G + (lambda + mu) I) u = b - lambda prior.
+        let prior = [0.3, -0.1, 0.2, 0.0, 0.4, 0.1, -0.2, 0.05, 0.0, 0.0];
+        let (lambda, mu) = (0.3, 0.05);
+        let u = qr.ridge_solve_damped(&prior, lambda, mu);
+        for a in 0..9 {
+            let lhs = dot(&ne.gram[a][..9], &u[..9]) + (lambda + mu) * u[a];
+            assert!(
+                (lhs - ne.rhs[a] + lambda * prior[a]).abs() < 1e-12,
+                "row {a}"
+            );
+        }
     }
 }
