@@ -212,6 +212,13 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
 /// - Selection rules decided from the training data only, all worse: 10 folds 0.1061 mm, the
 ///   one-standard-error rule 0.1074 mm (5 folds) and 0.1127 mm (10 folds), 5-fold CV averaged
 ///   over 3 or 6 seeded fold assignments 0.1054 and 0.1068 mm.
+/// - Over 100 seeds (the same experiment, seeds 0..100; paired, on the seeds where the ridge
+///   converges) the gap is real: with the default options ridge-all 0.0996 mm against
+///   LS-reduced 0.0950 mm on 95 seeds (5 `NotConverged`), mean paired difference +0.0045 mm,
+///   standard error 0.0011 mm; the ridge is at least as good on 36 of the 95. With `max_iter`
+///   64: +0.0049 +- 0.0011 mm (98 seeds); 10 folds: +0.0057 +- 0.0013 mm (94); the
+///   one-standard-error rule: +0.0055 +- 0.0015 mm (99); 3 folds: +0.0025 +- 0.0011 mm (99,
+///   ridge 0.0974 mm against 0.0949 mm). No training-only rule tried closes it.
 ///
 /// Run with `--ignored` to see the numbers.
 #[test]
