@@ -40,6 +40,29 @@
 //! re-validation of the low end of the grid from merged triangular factors takes 42 % (10 M):
 //! Givens rotations, bound by the latency of a square root and a division per rotation.
 //!
+//! Householder factors (this round): the per-fold triangular factors, their merges and the ridge
+//! rows folded in by one Householder reflection per column (a pose's three rows, or four rows of
+//! another factor, at once: one square root and one division per column instead of one square
+//! root and two divisions per row and column), the held-out factor moved into the training basis
+//! column-wise. Same lambdas, parameters within 5e-12 (sigma 0.02 mm) of before; noise-free,
+//! within 4e-7 along weakly identifiable directions, validation error unchanged (2.0e-12 mm
+//! mean over 20 seeds). Instructions (callgrind, one identification): ridge sigma 0.02 mm
+//! 21.0 M -> 18.0 M, noise-free 24.3 M -> 19.2 M. Medians (`--warm-up-time 1
+//! --measurement-time 4`, load average about 5 on 2 cores from other builds, before and after
+//! built from the same tree and run alternately, two rounds):
+//!
+//! | bench | before | now | target |
+//! |---|---|---|---|
+//! | ridge, sigma 0.02 mm | 2.91 - 2.97 ms | 2.17 - 2.18 ms | 1 ms (not met) |
+//! | ridge, noise-free | 3.72 - 3.76 ms | 2.55 - 2.71 ms | 1 ms (not met) |
+//!
+//! Where the ridge time goes now (callgrind, sigma 0.02 mm, 18.0 M): the cross-validation 55 %
+//! (tridiagonalisations 17 %, ~105 k instructions per fold; the held-out factor moved into their
+//! basis 11 %; the ~27 shifted solves and held-out evaluations per fold most of the rest), the
+//! accumulation 29 % (the triangular factors 12 %, the Jacobian 3 %), merging the fold factors for
+//! the step 7 %. Noise-free (19.2 M): the precise re-validation 36 % (its merged factors 12 %, the
+//! ridge solves of 5 picks x 5 folds 21 %), the Gram-based CV 34 %, the accumulation 20 %.
+//!
 //! [`IterOptions::step_rel`]: calib::IterOptions::step_rel
 
 use calib::sim::Simulator;
