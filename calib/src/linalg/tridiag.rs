@@ -114,6 +114,33 @@ impl<const P: usize> Tridiagonal<P> {
         }
     }
 
+    /// `x <- Q^T x` for the first `cols` columns of the block `xt` stored transposed (`xt[j][c]`
+    /// is entry `j` of column `c`): [`to_basis`](Self::to_basis) of many vectors at once, with
+    /// the inner loops running along the columns (no horizontal sums, the same flops).
+    pub fn to_basis_columns(&self, xt: &mut Square<P>, cols: usize) {
+        let n = self.n;
+        let cols = cols.min(P);
+        for k in 0..n.saturating_sub(2) {
+            let t = self.tau[k];
+            if t == 0.0 {
+                continue;
+            }
+            let vk = &self.v[k];
+            let mut s = [0.0; P];
+            for (xj, vj) in xt[k + 1..n].iter().zip(&vk[k + 1..n]) {
+                for (si, x) in s[..cols].iter_mut().zip(&xj[..cols]) {
+                    *si += vj * x;
+                }
+            }
+            for (xj, vj) in xt[k + 1..n].iter_mut().zip(&vk[k + 1..n]) {
+                let f = t * vj;
+                for (x, si) in xj[..cols].iter_mut().zip(&s[..cols]) {
+                    *x -= f * si;
+                }
+            }
+        }
+    }
+
     /// `y <- Q y` (first `n` entries): back from the basis of `T`.
     pub fn from_basis(&self, y: &mut [f64]) {
         let n = self.n.min(y.len());
@@ -175,10 +202,11 @@ impl<const P: usize> Tridiagonal<P> {
         let mut inv_d = [0.0; P];
         let mut d = self.diag[0] + lambda;
         let mut z = a[0] - t * b[0];
+        // The pivots are checked once at the end: a pivot that is not positive and finite makes
+        // every later one and the result meaningless, but not the loop unsafe.
+        let mut ok = true;
         for i in 0..n {
-            if !(d > 0.0 && d.is_finite()) {
-                return None;
-            }
+            ok &= d > 0.0 && d < f64::INFINITY;
             let id = 1.0 / d;
             inv_d[i] = id;
             y[i] = z;
@@ -187,6 +215,9 @@ impl<const P: usize> Tridiagonal<P> {
                 d = self.diag[i + 1] + lambda - li * self.off[i];
                 z = a[i + 1] - t * b[i + 1] - li * z;
             }
+        }
+        if !ok {
+            return None;
         }
         // Back: D L^T y = z, i.e. y_i = (z_i - off_i y_{i+1}) / d_i.
         let mut next = y[n - 1] * inv_d[n - 1];
