@@ -40,7 +40,7 @@ use calib::{
     TargetKind,
 };
 use core::hint::black_box;
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 
 #[path = "support/zu18.rs"]
 #[allow(dead_code)]
@@ -121,4 +121,55 @@ fn compensate(c: &mut Criterion) {
 }
 
 criterion_group!(benches, compensate);
-criterion_main!(benches);
+
+/// `COMPENSATE_CALLS=<kind>:<calls>` (kind `position`, `pose` or `pose_given_target`) runs that
+/// many calls over the 64 regular configurations and exits, without criterion: for instruction
+/// counts, the difference between two call counts divided by the difference in calls.
+fn count_calls(spec: &str) {
+    let (kind, calls) = spec
+        .split_once(':')
+        .expect("COMPENSATE_CALLS=<kind>:<calls>");
+    let calls: usize = calls.parse().expect("a call count");
+    let calibrated = zu18::chain();
+    let nominal = nominal();
+    let opts = CompensateOptions::default();
+    let pose = Compensator::new(&nominal, &calibrated, TargetKind::Pose, opts).expect("valid");
+    let regular: Vec<JointVector<6>> = zu18::configurations(256)
+        .iter()
+        .filter(|q| pose.compensate(q).is_ok_and(|c| c.converged && !c.damped()))
+        .copied()
+        .take(64)
+        .collect();
+    let target_kind = if kind == "position" {
+        TargetKind::Position
+    } else {
+        TargetKind::Pose
+    };
+    let comp = Compensator::new(&nominal, &calibrated, target_kind, opts).expect("valid");
+    let targets: Vec<Target> = regular.iter().map(|q| comp.target(q)).collect();
+    let mut acc = 0.0;
+    for i in 0..calls {
+        let k = i & 63;
+        let c = if kind == "pose_given_target" {
+            calib::compensate(
+                black_box(&calibrated),
+                black_box(&targets[k]),
+                black_box(&regular[k]),
+                &opts,
+            )
+        } else {
+            black_box(&comp).compensate(black_box(&regular[k]))
+        };
+        acc += c.expect("compensates").q[0];
+    }
+    println!("{kind}: {calls} calls, checksum {acc}");
+}
+
+fn main() {
+    if let Ok(spec) = std::env::var("COMPENSATE_CALLS") {
+        count_calls(&spec);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -37,14 +37,16 @@
 //! `s`; below it, `lambda^2 = damping^2 (1 - (sigma / s)^2)` (the usual adaptive damping of
 //! Nakamura-Hanafusa and Chiaverini): steps stay bounded through a singularity, convergence
 //! becomes linear, and the result reports it ([`Compensation::conditioning`],
-//! [`Compensation::max_damping`]). The factorisation is the Cholesky factor `L` of
-//! `J J^T` (`J^T J` with fewer joints), inverted once (`X = L^-1`, triangular) so that every
-//! solve is two triangular products without a division. The damping decision takes the bound
-//! `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`): when it clears
-//! `s`, no damping is needed; only otherwise is `sigma` itself estimated, by power iteration on
-//! `(J J^T)^-1 = X^T X` (from the column with the largest diagonal entry, warm-started from the
-//! previous step; never below the SVD value and within 2 % of it over the near-singular and
-//! regular ZU18 configurations of the workspace test `reported_sigma_min_matches_svd`). The
+//! [`Compensation::max_damping`]). The factorisation is the inverse `X = L^-1` of the Cholesky
+//! factor `L` of `J J^T` (`J^T J` with fewer joints), computed with it (one division per row)
+//! so that every solve is two triangular products without a division. The damping decision
+//! takes the bound `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`):
+//! when it clears `s`, no damping is needed; only otherwise is `sigma` itself estimated, as the
+//! largest Ritz value of `(J J^T)^-1 = X^T X` after `min(M, 4)` Lanczos steps from the unit
+//! vector of its largest diagonal entry (exact for `M <= 4`, so for position targets; never
+//! below the SVD value, up to rounding, and within 4.4e-4 relative of it over 3000 regular and
+//! near-singular perturbed ZU18 configurations of the unit test `sigma_min_matches_svd`,
+//! 4.9e-4 over those of the workspace test `reported_sigma_min_matches_svd`). The
 //! reported [`Conditioning`] is that of the last step's Jacobian, estimated the same way once
 //! the iteration ends; the manipulability `sqrt(det(J J^T))` is the product of the pivots.
 //!
@@ -112,9 +114,9 @@
 //!
 //! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. A step with a
 //! fresh Jacobian costs one [`Kinematics::joint_jacobian`] (one forward pass for
-//! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its Cholesky factor
-//! and triangular inverse, the second-order term and two solves; a check one forward
-//! kinematics; the final `sigma` a few power-iteration steps. On the ZU18, callgrind counts
+//! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its inverse Cholesky
+//! factor, the second-order term and two solves; a check one forward kinematics; the final
+//! `sigma` four Lanczos steps (three for a position target). On the ZU18, callgrind counts
 //! about 13 400 instructions for a pose compensation through [`Compensator`] (including
 //! the nominal forward kinematics of the target; a joint Jacobian is about 1 250, a pose 1 140)
 //! and 7 400 for a position one; see `benches/compensate.rs` for times.
@@ -177,7 +179,7 @@
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
-use crate::linalg::cholesky::factor as cholesky;
+use crate::linalg::cholesky::factor as inverse_factor;
 use crate::params::ParamKind;
 use crate::Error;
 
@@ -308,8 +310,9 @@ pub struct Conditioning {
     /// Smallest singular value of the task Jacobian `J` (3 x N for a position target, 6 x N
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
     /// prismatic columns scaled by the same length; columns of joints held at a limit
-    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by power
-    /// iteration on `(J J^T)^-1`: never below the true value, within a few per cent of it.
+    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by Lanczos
+    /// steps on `(J J^T)^-1` (see the [module docs](self)): never below the true value (up to
+    /// rounding), within 1e-3 relative of it on the ZU18 (exact for position targets).
     pub sigma_min: f64,
     /// Yoshikawa's manipulability `sqrt(det(J J^T))` (`sqrt(det(J^T J))` with fewer joints
     /// than equations); 0 when numerically singular.
@@ -626,8 +629,7 @@ where
                         .into_owned(),
                 };
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, &mut Warm::new(), true)
-                    .map(|f| (f.solve(&j, &e), f.conditioning))
+                factor(&j, &self.options, true).map(|f| (f.solve(&j, &e), f.conditioning))
             }
             TargetKind::Pose => {
                 let scale = self.options.rotation_scale_mm;
@@ -640,8 +642,7 @@ where
                 };
                 j.fixed_rows_mut::<3>(3).scale_mut(scale);
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, &mut Warm::new(), true)
-                    .map(|f| (f.solve(&j, &e), f.conditioning))
+                factor(&j, &self.options, true).map(|f| (f.solve(&j, &e), f.conditioning))
             }
         };
         // A singular Jacobian with damping off: no correction can be computed.
@@ -738,7 +739,6 @@ fn newton<const N: usize, const M: usize>(
     let mut free = [true; N];
     // First joint stopped at a limit: (index, value it wanted).
     let mut stopped: Option<(usize, f64)> = None;
-    let mut warm = Warm::new();
     let mut conditioning = None;
     let mut max_damping: f64 = 0.0;
     let mut iterations = 0;
@@ -765,21 +765,25 @@ fn newton<const N: usize, const M: usize>(
                 let prismatic = jj.fixed_view::<3, 1>(3, c).norm_squared() < 0.25;
                 col[c] = if prismatic { scale } else { 1.0 };
                 let f = if free[c] { col[c] } else { 0.0 };
-                for r in 0..M {
-                    j[(r, c)] = jj[(r, c)] * if r >= 3 { f * scale } else { f };
+                let fr = f * scale;
+                for r in 0..M.min(3) {
+                    j[(r, c)] = jj[(r, c)] * f;
+                }
+                for r in 3..M {
+                    j[(r, c)] = jj[(r, c)] * fr;
                 }
             }
             let converged = pos <= options.tol_mm && rot <= options.tol_rad;
             if converged || iterations >= options.max_iter || !e.norm().is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
-                    conditioning = factor(&j, options, &mut warm, true).map(|f| f.conditioning);
+                    conditioning = factor(&j, options, true).map(|f| f.conditioning);
                 }
             } else {
-                let next = factor(&j, options, &mut warm, false);
+                let next = factor(&j, options, false);
                 if let (None, true, Some(f)) = (&next, last_step_conditioning, &lin) {
                     // Singular with damping off: the iteration ends with the last step's.
-                    conditioning = Some(f.exact_conditioning(&mut warm));
+                    conditioning = Some(f.exact_conditioning());
                     last_step_conditioning = false;
                 }
                 lin = next;
@@ -842,7 +846,7 @@ fn newton<const N: usize, const M: usize>(
         iterations += 1;
     }
     if let (true, Some(f)) = (last_step_conditioning, &lin) {
-        conditioning = Some(f.exact_conditioning(&mut warm));
+        conditioning = Some(f.exact_conditioning());
     }
     let (_, q, residual_mm, residual_rad) = best;
     let converged = residual_mm <= options.tol_mm && residual_rad <= options.tol_rad;
@@ -870,24 +874,6 @@ fn newton<const N: usize, const M: usize>(
         max_damping,
         at_limit: free.map(|f| !f),
     })
-}
-
-/// Start vectors of the power iterations, kept from one step to the next.
-struct Warm<const M: usize, const N: usize> {
-    row: SVector<f64, M>,
-    col: SVector<f64, N>,
-    /// Whether the vectors are still unset (the first factorisation starts from a column).
-    cold: bool,
-}
-
-impl<const M: usize, const N: usize> Warm<M, N> {
-    fn new() -> Self {
-        Warm {
-            row: SVector::zeros(),
-            col: SVector::zeros(),
-            cold: true,
-        }
-    }
 }
 
 /// `J J^T` (`M x M`), lower triangle.
@@ -918,28 +904,6 @@ fn gram_cols<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<
         }
     }
     g
-}
-
-/// The inverse `X = L^-1` of the lower Cholesky factor `l` (lower triangular), by forward
-/// substitution with the reciprocal pivots; `g^-1 = X^T X`.
-#[inline(always)]
-fn lower_inverse<const D: usize>(l: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
-    let rinv: [f64; D] = core::array::from_fn(|r| 1.0 / l[(r, r)]);
-    if !rinv.iter().all(|r| r.is_finite() && *r > 0.0) {
-        return None;
-    }
-    let mut x = SMatrix::<f64, D, D>::zeros();
-    for c in 0..D {
-        x[(c, c)] = rinv[c];
-        for r in c + 1..D {
-            let mut t = 0.0;
-            for k in c..r {
-                t += l[(r, k)] * x[(k, c)];
-            }
-            x[(r, c)] = -t * rinv[r];
-        }
-    }
-    Some(x)
 }
 
 /// `X^T (X v)` for a lower-triangular `X`: `g^-1 v`.
@@ -978,52 +942,99 @@ fn inverse_diagonal<const D: usize>(x: &SMatrix<f64, D, D>) -> [f64; D] {
 
 /// `sigma_min = sqrt(lambda_min(g))` of the Gram matrix `g` with inverse factor `x = L^-1`.
 ///
-/// `lambda_min(g)` is `1 / lambda_max(g^-1)`, found by power iteration on `g^-1 = X^T X` (two
-/// triangular products a step, no division). Cold, it starts from the column of `g^-1` with
-/// the largest diagonal entry, which is already close to the weakest direction near a
-/// singularity; warm, from the previous step's vector `v`. It stops when the Rayleigh quotient
-/// changes by less than 1e-4 relative (at most 24 steps). The Rayleigh quotient never exceeds
-/// `lambda_max(g^-1)`, so the estimate is never below the true `sigma_min`.
-fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>, v: &mut SVector<f64, D>, cold: bool) -> f64 {
-    let usable = v.norm_squared() > 0.0;
-    let mut y = if cold || !usable {
-        let diag = inverse_diagonal(x);
-        let mut k = 0;
-        for (c, d) in diag.iter().enumerate() {
-            if *d > diag[k] {
-                k = c;
+/// `lambda_min(g)` is `1 / lambda_max(g^-1)`, estimated by the largest Ritz value of
+/// `g^-1 = X^T X` on the Krylov space of `min(D, 4)` dimensions spanned from the unit vector of
+/// the largest diagonal entry of `g^-1` (already close to the weakest direction near a
+/// singularity): Lanczos steps (two triangular products each, three-term recurrence), then the
+/// largest eigenvalue of the small tridiagonal matrix by [`tridiagonal_max`]. A Ritz value
+/// never exceeds `lambda_max(g^-1)`, so the estimate is never below the true `sigma_min` (up to
+/// rounding); for `D <= 4` the Krylov space is the whole space and the value exact.
+#[inline(always)]
+fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
+    let diag = inverse_diagonal(x);
+    let mut k = 0;
+    for (c, d) in diag.iter().enumerate() {
+        if *d > diag[k] {
+            k = c;
+        }
+    }
+    // Ritz values of the first `D.min(4)` Lanczos steps; after a breakdown (an invariant
+    // subspace, whose Ritz values are exact) the rest of `a` and `b` stays zero, which only
+    // adds zero eigenvalues (below every eigenvalue of the positive definite g^-1).
+    let mut a = [0.0; 4];
+    let mut b = [0.0; 4];
+    let mut prev = SVector::<f64, D>::zeros();
+    let mut cur = SVector::<f64, D>::zeros();
+    cur[k] = 1.0;
+    let mut live = true;
+    for i in 0..4 {
+        if i >= D || !live {
+            break;
+        }
+        let mut w = inverse_apply(x, &cur);
+        let alpha = cur.dot(&w);
+        a[i] = alpha;
+        if i + 1 < D.min(4) {
+            let beta_prev = if i > 0 { b[i - 1] } else { 0.0 };
+            w -= cur * alpha + prev * beta_prev;
+            let beta = w.norm();
+            if beta > 1e-14 * diag[k] && beta.is_finite() {
+                b[i] = beta;
+                prev = cur;
+                cur = w / beta;
+            } else {
+                live = false;
             }
         }
-        let mut e = SVector::<f64, D>::zeros();
-        e[k] = 1.0;
-        inverse_apply(x, &e)
-    } else {
-        *v
-    };
-    let mut mu = 0.0;
-    for _ in 0..24 {
-        let ny2 = y.norm_squared();
-        if !(ny2 > 0.0 && ny2.is_finite()) {
-            break;
-        }
-        let u = y;
-        y = inverse_apply(x, &u);
-        // Rayleigh quotient of g^-1 at u; y / mu has about the norm of u (no square root).
-        let next = u.dot(&y) / ny2;
-        *v = u;
-        let done = (next - mu).abs() <= 1e-4 * next;
-        mu = next;
-        let positive = mu > 0.0;
-        if done || !positive {
-            break;
-        }
-        y /= mu;
     }
+    let mu = tridiagonal_max(&a, &b, D.min(4));
     if mu > 0.0 && mu.is_finite() {
         libm::sqrt(1.0 / mu)
     } else {
         0.0
     }
+}
+
+/// The largest eigenvalue of the symmetric tridiagonal matrix with diagonal `a[..n]` and
+/// off-diagonal `b[..n - 1]`, `1 <= n <= 4`: Laguerre's method on its characteristic polynomial
+/// (three-term recurrences for it and its first two derivatives) from the Gershgorin upper
+/// bound. For a polynomial with real roots it decreases monotonically to the largest root,
+/// cubically once close; it stops when the step is below 1e-12 relative (two or three steps).
+#[inline(always)]
+fn tridiagonal_max(a: &[f64; 4], b: &[f64; 4], n: usize) -> f64 {
+    let mut t = f64::NEG_INFINITY;
+    for i in 0..n {
+        let left = if i > 0 { b[i - 1] } else { 0.0 };
+        let right = if i + 1 < n { b[i] } else { 0.0 };
+        t = t.max(a[i] + left + right);
+    }
+    let degree = n as f64;
+    for _ in 0..16 {
+        // p(t) = det(t I - T), p', p''.
+        let (mut p0, mut p1) = (1.0, t - a[0]);
+        let (mut d0, mut d1) = (0.0, 1.0);
+        let (mut s0, mut s1) = (0.0, 0.0);
+        for i in 1..n {
+            let bb = b[i - 1] * b[i - 1];
+            let u = t - a[i];
+            let p2 = u * p1 - bb * p0;
+            let d2 = p1 + u * d1 - bb * d0;
+            let s2 = 2.0 * d1 + u * s1 - bb * s0;
+            (p0, p1, d0, d1, s0, s1) = (p1, p2, d1, d2, s1, s2);
+        }
+        let g = d1 / p1;
+        let h = g * g - s1 / p1;
+        let root = libm::sqrt(((degree - 1.0) * (degree * h - g * g)).max(0.0));
+        let step = degree / (g + root);
+        if !(step > 0.0 && step.is_finite()) {
+            break;
+        }
+        t -= step;
+        if step <= 1e-12 * t {
+            break;
+        }
+    }
+    t
 }
 
 /// The damping for a smallest singular value `sigma` (see the module docs).
@@ -1042,8 +1053,8 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
 struct Factor<const M: usize, const N: usize> {
     x: Gram<M, N>,
     conditioning: Conditioning,
-    /// Whether `conditioning.sigma_min` is the power-iteration estimate; when not, it is the
-    /// lower bound `1 / sqrt(trace(g^-1))` (undamped, and `x` is the undamped factor).
+    /// Whether `conditioning.sigma_min` is the Lanczos estimate; when not, it is the lower
+    /// bound `1 / sqrt(trace(g^-1))` (undamped, and `x` is the undamped factor).
     exact: bool,
 }
 
@@ -1066,21 +1077,21 @@ impl<const M: usize, const N: usize> Factor<M, N> {
     }
 
     /// The conditioning with `sigma_min` estimated (see [`sigma_min`]) if it was only bounded.
-    fn exact_conditioning(&self, warm: &mut Warm<M, N>) -> Conditioning {
+    fn exact_conditioning(&self) -> Conditioning {
         let mut c = self.conditioning;
         if !self.exact {
-            let cold = core::mem::replace(&mut warm.cold, false);
             c.sigma_min = match &self.x {
-                Gram::Row(x) => sigma_min(x, &mut warm.row, cold),
-                Gram::Col(x) => sigma_min(x, &mut warm.col, cold),
+                Gram::Row(x) => sigma_min(x),
+                Gram::Col(x) => sigma_min(x),
             };
         }
         c
     }
 }
 
-/// Factors the Gram matrix `g` (`D x D`): `(sigma, exact, manipulability, lambda, X)`, `X` the
-/// inverse factor of `g + lambda^2 I`, `None` when that is singular (damping off).
+/// Factors the Gram matrix `g` (`D x D`, lower triangle): `(sigma, exact, manipulability,
+/// lambda, X)`, `X` the inverse factor of `g + lambda^2 I`, `None` when that is singular
+/// (damping off).
 ///
 /// `sigma_min^2 = lambda_min(g) >= 1 / trace(g^-1)`: when that bound is at least the
 /// threshold, no damping is needed and, unless `want_exact`, `sigma` is the bound (`exact`
@@ -1089,35 +1100,33 @@ impl<const M: usize, const N: usize> Factor<M, N> {
 fn factor_gram<const D: usize>(
     g: &SMatrix<f64, D, D>,
     options: &CompensateOptions,
-    v: &mut SVector<f64, D>,
-    cold: &mut bool,
     want_exact: bool,
 ) -> (f64, bool, f64, f64, Option<SMatrix<f64, D, D>>) {
-    let x = cholesky(g, 0.0).and_then(|l| lower_inverse(&l));
-    let Some(x) = x else {
+    let Some((x, manipulability)) = inverse_factor(g, 0.0) else {
         // Numerically singular.
         let lambda = damping_for(0.0, options);
         let x = if lambda > 0.0 {
-            cholesky(g, lambda * lambda).and_then(|l| lower_inverse(&l))
+            inverse_factor(g, lambda * lambda).map(|(x, _)| x)
         } else {
             None
         };
         return (0.0, true, 0.0, lambda, x);
     };
-    let mut inv_m = 1.0;
+    // trace(g^-1) = |X|_F^2.
+    let mut trace = 0.0;
     for c in 0..D {
-        inv_m *= x[(c, c)];
+        for r in c..D {
+            trace += x[(r, c)] * x[(r, c)];
+        }
     }
-    let manipulability = 1.0 / inv_m;
-    let trace: f64 = inverse_diagonal(&x).iter().sum();
     let bound = libm::sqrt(1.0 / trace);
     if bound >= options.singular_threshold && !want_exact {
         return (bound, false, manipulability, 0.0, Some(x));
     }
-    let sigma = sigma_min(&x, v, core::mem::replace(cold, false));
+    let sigma = sigma_min(&x);
     let lambda = damping_for(sigma, options);
     let x = if lambda > 0.0 {
-        cholesky(g, lambda * lambda).and_then(|l| lower_inverse(&l))
+        inverse_factor(g, lambda * lambda).map(|(x, _)| x)
     } else {
         Some(x)
     };
@@ -1130,26 +1139,13 @@ fn factor_gram<const D: usize>(
 fn factor<const M: usize, const N: usize>(
     j: &SMatrix<f64, M, N>,
     options: &CompensateOptions,
-    warm: &mut Warm<M, N>,
     want_exact: bool,
 ) -> Option<Factor<M, N>> {
     let (sigma_min, exact, manipulability, lambda, x) = if N >= M {
-        let (s, e, m, l, x) = factor_gram(
-            &gram_rows(j),
-            options,
-            &mut warm.row,
-            &mut warm.cold,
-            want_exact,
-        );
+        let (s, e, m, l, x) = factor_gram(&gram_rows(j), options, want_exact);
         (s, e, m, l, x.map(Gram::Row))
     } else {
-        let (s, e, m, l, x) = factor_gram(
-            &gram_cols(j),
-            options,
-            &mut warm.col,
-            &mut warm.cold,
-            want_exact,
-        );
+        let (s, e, m, l, x) = factor_gram(&gram_cols(j), options, want_exact);
         (s, e, m, l, x.map(Gram::Col))
     };
     Some(Factor {
@@ -1338,5 +1334,54 @@ mod tests {
             })
         ));
         assert!(CompensateOptions::default().validate().is_ok());
+    }
+}
+
+#[cfg(test)]
+mod sigma_tests {
+    use super::*;
+    use crate::rng::Rng;
+    use crate::{Kinematics, MdhChain};
+
+    /// [`sigma_min`] (four Lanczos steps on the pose Gram matrix, three on the position one,
+    /// there exact) against nalgebra's SVD on a perturbed ZU18, a third of the configurations
+    /// near the wrist singularity (`|q5| < 0.02`): never below it (up to rounding), and within
+    /// 2e-3 relative (4.4e-4 measured over these 3000 configurations).
+    #[test]
+    fn sigma_min_matches_svd() {
+        let mut chain = MdhChain::<6, 32>::new(crate::model::zu18_for_tests()).expect("valid");
+        let mut rng = Rng::seed_from_u64(81);
+        let mut x = chain.params();
+        for (k, id) in chain.layout().iter().enumerate() {
+            let size = if id.kind.is_angle() {
+                0.1f64.to_radians()
+            } else {
+                0.5
+            };
+            x[k] += rng.uniform(-size, size);
+        }
+        chain.set_params(&x).expect("finite");
+        let limits = chain.joint_limits();
+        let (mut worst_pose, mut worst_position) = (0.0f64, 0.0f64);
+        for n in 0..3000 {
+            let mut q = JointVector::<6>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]));
+            if n % 3 == 0 {
+                q[4] = rng.uniform(-0.02, 0.02);
+            }
+            let (_, mut j) = chain.joint_jacobian(&q);
+            let jp = j.fixed_rows::<3>(0).into_owned();
+            j.fixed_rows_mut::<3>(3).scale_mut(1000.0);
+            let svd = j.svd(false, false).singular_values.min();
+            let (xi, _) = inverse_factor(&(j * j.transpose()), 0.0).expect("regular");
+            let estimate = sigma_min(&xi);
+            assert!(estimate >= svd * (1.0 - 1e-9) - 1e-8, "{estimate} {svd}");
+            worst_pose = worst_pose.max((estimate - svd) / svd.max(1e-3));
+            let svd = jp.svd(false, false).singular_values.min();
+            let (xi, _) = inverse_factor(&(jp * jp.transpose()), 0.0).expect("regular");
+            let estimate = sigma_min(&xi);
+            worst_position = worst_position.max((estimate - svd).abs() / svd.max(1e-3));
+        }
+        assert!(worst_pose < 2e-3, "{worst_pose:e}");
+        assert!(worst_position < 1e-9, "{worst_position:e}");
     }
 }

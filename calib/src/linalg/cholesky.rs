@@ -1,36 +1,48 @@
-//! Cholesky factorisation `g + shift I = L L^T` of a small fixed-size symmetric matrix, and the
-//! solve with it (compensation's `J J^T` and `J^T J`, `3 x 3` to `6 x 6`).
+//! Inverse Cholesky factor `X = L^-1` (`g + shift I = L L^T`) of a small fixed-size symmetric
+//! matrix (compensation's `J J^T` and `J^T J`, `3 x 3` to `6 x 6`): `(g + shift I)^-1 = X^T X`,
+//! so that every solve with it is two triangular products without a division.
 //!
 //! The identification has no Cholesky: its ridge solves go through the symmetric
 //! eigen-decomposition (every `lambda` from one factorisation) or the Givens triangular factor.
 
 use nalgebra::SMatrix;
-#[cfg(test)]
-use nalgebra::SVector;
 
-/// The lower Cholesky factor `L` (`g = L L^T`) of a small symmetric matrix `g` plus
-/// `shift * I`; `None` unless positive definite.
+/// The inverse `X = L^-1` of the lower Cholesky factor `L` of `g + shift I` (lower
+/// triangular), and the product of the pivots of `L`, `sqrt(det(g + shift I))`; `None`
+/// unless positive definite (numerically: every pivot positive and finite).
 ///
-/// A fixed-size, fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it
-/// is several times cheaper than `nalgebra::Cholesky` (measured with callgrind), and it runs up
+/// Only the lower triangle of `g` is read. `L` column by column, keeping the reciprocal pivots,
+/// then `X` by forward substitution with them (`X_rr = 1 / L_rr`,
+/// `X_rc = -X_rr sum_(c <= k < r) L_rk X_kc`): one division per row in all. A fixed-size, fully
+/// unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it is several times
+/// cheaper than `nalgebra::Cholesky` and an inversion (measured with callgrind), and it runs up
 /// to `max_iter` times per control cycle.
 #[inline(always)]
 pub(crate) fn factor<const D: usize>(
     g: &SMatrix<f64, D, D>,
     shift: f64,
-) -> Option<SMatrix<f64, D, D>> {
+) -> Option<(SMatrix<f64, D, D>, f64)> {
+    // L by columns, keeping the reciprocal pivots.
     let mut l = SMatrix::<f64, D, D>::zeros();
+    let mut rinv = [0.0; D];
+    let mut pivots = 1.0;
     for c in 0..D {
         let mut d = g[(c, c)] + shift;
         for k in 0..c {
             d -= l[(c, k)] * l[(c, k)];
         }
-        if d.is_nan() || d <= 0.0 {
+        // Also rejects NaN.
+        if !(d > 0.0) {
             return None;
         }
         let lcc = libm::sqrt(d);
-        l[(c, c)] = lcc;
         let inv = 1.0 / lcc;
+        if !(inv > 0.0) {
+            // Infinite pivot.
+            return None;
+        }
+        pivots *= lcc;
+        rinv[c] = inv;
         for r in c + 1..D {
             let mut v = g[(r, c)];
             for k in 0..c {
@@ -39,32 +51,19 @@ pub(crate) fn factor<const D: usize>(
             l[(r, c)] = v * inv;
         }
     }
-    Some(l)
-}
-
-/// Solves `L L^T x = b` with the factor `l` of [`factor`] (compensation applies the inverse
-/// factor instead; kept for the tests).
-#[cfg(test)]
-pub(crate) fn solve<const D: usize>(
-    l: &SMatrix<f64, D, D>,
-    b: &SVector<f64, D>,
-) -> SVector<f64, D> {
-    let mut y = *b;
-    for r in 0..D {
-        let mut v = y[r];
-        for k in 0..r {
-            v -= l[(r, k)] * y[k];
+    // X = L^-1 by forward substitution, multiplying by the reciprocal pivots.
+    let mut x = SMatrix::<f64, D, D>::zeros();
+    for c in 0..D {
+        x[(c, c)] = rinv[c];
+        for r in c + 1..D {
+            let mut t = 0.0;
+            for k in c..r {
+                t += l[(r, k)] * x[(k, c)];
+            }
+            x[(r, c)] = -t * rinv[r];
         }
-        y[r] = v / l[(r, r)];
     }
-    for r in (0..D).rev() {
-        let mut v = y[r];
-        for k in r + 1..D {
-            v -= l[(k, r)] * y[k];
-        }
-        y[r] = v / l[(r, r)];
-    }
-    y
+    Some((x, pivots))
 }
 
 #[cfg(test)]
@@ -72,15 +71,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn factor_solves_and_rejects_indefinite() {
-        let g = SMatrix::<f64, 3, 3>::new(4.0, 2.0, 0.4, 2.0, 5.0, 1.0, 0.4, 1.0, 3.0);
-        let l = factor(&g, 0.5).expect("positive definite");
-        let shifted = g + SMatrix::<f64, 3, 3>::identity() * 0.5;
-        assert!((l * l.transpose() - shifted).norm() < 1e-14);
-        let b = SVector::<f64, 3>::new(1.0, -2.0, 0.5);
-        let x = solve(&l, &b);
-        assert!((shifted * x - b).norm() < 1e-14);
+    fn factor_inverts_and_rejects_indefinite() {
+        // Lower triangle only: the upper one is garbage and must not be read.
+        let g = SMatrix::<f64, 3, 3>::new(4.0, 9.0, 9.0, 2.0, 5.0, 9.0, 0.4, 1.0, 3.0);
+        let (x, pivots) = factor(&g, 0.5).expect("positive definite");
+        let sym = SMatrix::<f64, 3, 3>::new(4.0, 2.0, 0.4, 2.0, 5.0, 1.0, 0.4, 1.0, 3.0);
+        let shifted = sym + SMatrix::<f64, 3, 3>::identity() * 0.5;
+        assert!((x.transpose() * x * shifted - SMatrix::<f64, 3, 3>::identity()).norm() < 1e-14);
+        assert!(x[(0, 1)] == 0.0 && x[(0, 2)] == 0.0 && x[(1, 2)] == 0.0);
+        assert!((pivots * pivots - shifted.determinant()).abs() < 1e-12 * shifted.determinant());
         assert!(factor(&g, -10.0).is_none());
         assert!(factor(&(g * f64::NAN), 0.0).is_none());
+        assert!(factor(&(g * f64::INFINITY), 0.0).is_none());
     }
 }
