@@ -41,12 +41,12 @@
 //! factor `L` of `J J^T` (`J^T J` with fewer joints), computed with it (one division per row)
 //! so that every solve is two triangular products without a division. The damping decision
 //! takes the bound `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`):
-//! when it clears `s`, no damping is needed; only otherwise is `sigma` itself estimated, as the
-//! largest Ritz value of `(J J^T)^-1 = X^T X` after `min(M, 4)` Lanczos steps from the unit
-//! vector of its largest diagonal entry (exact for `M <= 4`, so for position targets; never
-//! below the SVD value, up to rounding, and within 4.4e-4 relative of it over 3000 regular and
-//! near-singular perturbed ZU18 configurations of the unit test `sigma_min_matches_svd`,
-//! 4.9e-4 over those of the workspace test `reported_sigma_min_matches_svd`). The
+//! when it clears `s`, no damping is needed; only otherwise is `sigma` itself estimated, by
+//! power iteration on `(J J^T)^-1 = X^T X` from the column with the largest diagonal entry
+//! (never below the SVD value, up to rounding; within 1.8e-2 relative of it over the
+//! near-singular and regular ZU18 configurations of the workspace test
+//! `reported_sigma_min_matches_svd`, 2.5e-3 for pose and 0.145 for position targets over the
+//! 3000 of the unit test `sigma_min_matches_svd`). The
 //! reported [`Conditioning`] is that of the last step's Jacobian, estimated the same way once
 //! the iteration ends; the manipulability `sqrt(det(J J^T))` is the product of the pivots.
 //!
@@ -116,7 +116,7 @@
 //! fresh Jacobian costs one [`Kinematics::joint_jacobian`] (one forward pass for
 //! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its inverse Cholesky
 //! factor, the second-order term and two solves; a check one forward kinematics; the final
-//! `sigma` four Lanczos steps (three for a position target). On the ZU18, callgrind counts
+//! `sigma` a few power-iteration steps. On the ZU18, callgrind counts
 //! about 13 400 instructions for a pose compensation through [`Compensator`] (including
 //! the nominal forward kinematics of the target; a joint Jacobian is about 1 250, a pose 1 140)
 //! and 7 400 for a position one; see `benches/compensate.rs` for times.
@@ -310,9 +310,10 @@ pub struct Conditioning {
     /// Smallest singular value of the task Jacobian `J` (3 x N for a position target, 6 x N
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
     /// prismatic columns scaled by the same length; columns of joints held at a limit
-    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by Lanczos
-    /// steps on `(J J^T)^-1` (see the [module docs](self)): never below the true value (up to
-    /// rounding), within 1e-3 relative of it on the ZU18 (exact for position targets).
+    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by power
+    /// iteration on `(J J^T)^-1` (see the [module docs](self)): never below the true value (up
+    /// to rounding), usually within a few per cent of it (up to 15 % measured for a few
+    /// position targets on the ZU18).
     pub sigma_min: f64,
     /// Yoshikawa's manipulability `sqrt(det(J J^T))` (`sqrt(det(J^T J))` with fewer joints
     /// than equations); 0 when numerically singular.
@@ -435,9 +436,14 @@ where
                 let ep = t.translation.vector - pose.translation.vector;
                 let er =
                     rotation_vector(&(t.rotation.matrix() * pose.rotation.matrix().transpose()));
-                let mut e = SVector::<f64, 6>::zeros();
-                e.fixed_rows_mut::<3>(0).copy_from(&ep);
-                e.fixed_rows_mut::<3>(3).copy_from(&(er * scale));
+                let e = SVector::<f64, 6>::new(
+                    ep.x,
+                    ep.y,
+                    ep.z,
+                    er.x * scale,
+                    er.y * scale,
+                    er.z * scale,
+                );
                 (e, ep.norm(), er.norm())
             };
             newton::<N, 6>(
@@ -909,19 +915,25 @@ fn gram_cols<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<
 /// `X^T (X v)` for a lower-triangular `X`: `g^-1 v`.
 #[inline(always)]
 fn inverse_apply<const D: usize>(x: &SMatrix<f64, D, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
-    let mut y = [0.0; D];
-    for (r, yr) in y.iter_mut().enumerate() {
+    let mut y = SVector::<f64, D>::zeros();
+    for r in 0..D {
         let mut t = 0.0;
         for k in 0..=r {
             t += x[(r, k)] * v[k];
         }
-        *yr = t;
+        y[r] = t;
     }
+    lower_tr_mul(x, &y)
+}
+
+/// `X^T y` for a lower-triangular `X` (dot products of its columns with `y`).
+#[inline(always)]
+fn lower_tr_mul<const D: usize>(x: &SMatrix<f64, D, D>, y: &SVector<f64, D>) -> SVector<f64, D> {
     let mut z = SVector::<f64, D>::zeros();
     for c in 0..D {
         let mut t = 0.0;
-        for (r, yr) in y.iter().enumerate().skip(c) {
-            t += x[(r, c)] * yr;
+        for r in c..D {
+            t += x[(r, c)] * y[r];
         }
         z[c] = t;
     }
@@ -942,13 +954,17 @@ fn inverse_diagonal<const D: usize>(x: &SMatrix<f64, D, D>) -> [f64; D] {
 
 /// `sigma_min = sqrt(lambda_min(g))` of the Gram matrix `g` with inverse factor `x = L^-1`.
 ///
-/// `lambda_min(g)` is `1 / lambda_max(g^-1)`, estimated by the largest Ritz value of
-/// `g^-1 = X^T X` on the Krylov space of `min(D, 4)` dimensions spanned from the unit vector of
-/// the largest diagonal entry of `g^-1` (already close to the weakest direction near a
-/// singularity): Lanczos steps (two triangular products each, three-term recurrence), then the
-/// largest eigenvalue of the small tridiagonal matrix by [`tridiagonal_max`]. A Ritz value
-/// never exceeds `lambda_max(g^-1)`, so the estimate is never below the true `sigma_min` (up to
-/// rounding); for `D <= 4` the Krylov space is the whole space and the value exact.
+/// `lambda_min(g)` is `1 / lambda_max(g^-1)`, found by power iteration on `g^-1 = X^T X` (two
+/// triangular products a step) from the column of `g^-1` with the largest diagonal entry, which
+/// is already close to the weakest direction near a singularity. It stops when the Rayleigh
+/// quotient changes by less than 1e-4 relative (at most 24 steps). The Rayleigh quotient never
+/// exceeds `lambda_max(g^-1)`, so the estimate is never below the true `sigma_min` (up to
+/// rounding).
+///
+/// When the start vector is nearly orthogonal to the weakest direction, the quotient can
+/// settle near the next eigenvalue first: the unit test `sigma_min_matches_svd` measures the
+/// error. (Lanczos steps from the same vector, exact for `D <= 4` and five times as accurate
+/// for `D = 6`, cost more time on the ZU18; see `benches/compensate.rs`.)
 #[inline(always)]
 fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
     let diag = inverse_diagonal(x);
@@ -958,83 +974,32 @@ fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
             k = c;
         }
     }
-    // Ritz values of the first `D.min(4)` Lanczos steps; after a breakdown (an invariant
-    // subspace, whose Ritz values are exact) the rest of `a` and `b` stays zero, which only
-    // adds zero eigenvalues (below every eigenvalue of the positive definite g^-1).
-    let mut a = [0.0; 4];
-    let mut b = [0.0; 4];
-    let mut prev = SVector::<f64, D>::zeros();
-    let mut cur = SVector::<f64, D>::zeros();
-    cur[k] = 1.0;
-    let mut live = true;
-    for i in 0..4 {
-        if i >= D || !live {
+    let mut e = SVector::<f64, D>::zeros();
+    e[k] = 1.0;
+    let mut y = inverse_apply(x, &e);
+    let mut mu = 0.0;
+    for _ in 0..24 {
+        let ny2 = y.norm_squared();
+        if !(ny2 > 0.0 && ny2.is_finite()) {
             break;
         }
-        let mut w = inverse_apply(x, &cur);
-        let alpha = cur.dot(&w);
-        a[i] = alpha;
-        if i + 1 < D.min(4) {
-            let beta_prev = if i > 0 { b[i - 1] } else { 0.0 };
-            w -= cur * alpha + prev * beta_prev;
-            let beta = w.norm();
-            if beta > 1e-14 * diag[k] && beta.is_finite() {
-                b[i] = beta;
-                prev = cur;
-                cur = w / beta;
-            } else {
-                live = false;
-            }
+        let u = y;
+        y = inverse_apply(x, &u);
+        // Rayleigh quotient of g^-1 at u; y / mu has about the norm of u (no square root).
+        let next = u.dot(&y) / ny2;
+        let done = (next - mu).abs() <= 1e-4 * next;
+        mu = next;
+        let positive = mu > 0.0;
+        if done || !positive {
+            break;
         }
+        y /= mu;
     }
-    let mu = tridiagonal_max(&a, &b, D.min(4));
     if mu > 0.0 && mu.is_finite() {
         libm::sqrt(1.0 / mu)
     } else {
         0.0
     }
-}
-
-/// The largest eigenvalue of the symmetric tridiagonal matrix with diagonal `a[..n]` and
-/// off-diagonal `b[..n - 1]`, `1 <= n <= 4`: Laguerre's method on its characteristic polynomial
-/// (three-term recurrences for it and its first two derivatives) from the Gershgorin upper
-/// bound. For a polynomial with real roots it decreases monotonically to the largest root,
-/// cubically once close; it stops when the step is below 1e-12 relative (two or three steps).
-#[inline(always)]
-fn tridiagonal_max(a: &[f64; 4], b: &[f64; 4], n: usize) -> f64 {
-    let mut t = f64::NEG_INFINITY;
-    for i in 0..n {
-        let left = if i > 0 { b[i - 1] } else { 0.0 };
-        let right = if i + 1 < n { b[i] } else { 0.0 };
-        t = t.max(a[i] + left + right);
-    }
-    let degree = n as f64;
-    for _ in 0..16 {
-        // p(t) = det(t I - T), p', p''.
-        let (mut p0, mut p1) = (1.0, t - a[0]);
-        let (mut d0, mut d1) = (0.0, 1.0);
-        let (mut s0, mut s1) = (0.0, 0.0);
-        for i in 1..n {
-            let bb = b[i - 1] * b[i - 1];
-            let u = t - a[i];
-            let p2 = u * p1 - bb * p0;
-            let d2 = p1 + u * d1 - bb * d0;
-            let s2 = 2.0 * d1 + u * s1 - bb * s0;
-            (p0, p1, d0, d1, s0, s1) = (p1, p2, d1, d2, s1, s2);
-        }
-        let g = d1 / p1;
-        let h = g * g - s1 / p1;
-        let root = libm::sqrt(((degree - 1.0) * (degree * h - g * g)).max(0.0));
-        let step = degree / (g + root);
-        if !(step > 0.0 && step.is_finite()) {
-            break;
-        }
-        t -= step;
-        if step <= 1e-12 * t {
-            break;
-        }
-    }
-    t
 }
 
 /// The damping for a smallest singular value `sigma` (see the module docs).
@@ -1053,7 +1018,7 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
 struct Factor<const M: usize, const N: usize> {
     x: Gram<M, N>,
     conditioning: Conditioning,
-    /// Whether `conditioning.sigma_min` is the Lanczos estimate; when not, it is the lower
+    /// Whether `conditioning.sigma_min` is the power-iteration estimate; when not, it is the lower
     /// bound `1 / sqrt(trace(g^-1))` (undamped, and `x` is the undamped factor).
     exact: bool,
 }
@@ -1343,10 +1308,9 @@ mod sigma_tests {
     use crate::rng::Rng;
     use crate::{Kinematics, MdhChain};
 
-    /// [`sigma_min`] (four Lanczos steps on the pose Gram matrix, three on the position one,
-    /// there exact) against nalgebra's SVD on a perturbed ZU18, a third of the configurations
-    /// near the wrist singularity (`|q5| < 0.02`): never below it (up to rounding), and within
-    /// 2e-3 relative (4.4e-4 measured over these 3000 configurations).
+    /// [`sigma_min`] against nalgebra's SVD on a perturbed ZU18, a third of the configurations
+    /// near the wrist singularity (`|q5| < 0.02`), for the pose (6 x 6) and position (3 x 3)
+    /// Gram matrices: never below it (up to rounding), and within the relative errors below.
     #[test]
     fn sigma_min_matches_svd() {
         let mut chain = MdhChain::<6, 32>::new(crate::model::zu18_for_tests()).expect("valid");
@@ -1379,9 +1343,12 @@ mod sigma_tests {
             let svd = jp.svd(false, false).singular_values.min();
             let (xi, _) = inverse_factor(&(jp * jp.transpose()), 0.0).expect("regular");
             let estimate = sigma_min(&xi);
-            worst_position = worst_position.max((estimate - svd).abs() / svd.max(1e-3));
+            assert!(estimate >= svd * (1.0 - 1e-9) - 1e-8, "{estimate} {svd}");
+            worst_position = worst_position.max((estimate - svd) / svd.max(1e-3));
         }
-        assert!(worst_pose < 2e-3, "{worst_pose:e}");
-        assert!(worst_position < 1e-9, "{worst_position:e}");
+        // 2.5e-3 and 0.145 measured: a few position Gram matrices whose start vector is nearly
+        // orthogonal to the weakest direction stop near the middle eigenvalue.
+        assert!(worst_pose < 5e-3, "{worst_pose:e}");
+        assert!(worst_position < 0.2, "{worst_position:e}");
     }
 }
