@@ -434,8 +434,11 @@ where
         Target::Pose(t) => {
             let pose_residual = |pose: &IsometryMatrix3<f64>| {
                 let ep = t.translation.vector - pose.translation.vector;
-                let er =
-                    rotation_vector(&(t.rotation.matrix() * pose.rotation.matrix().transpose()));
+                // R_target R^T, entry by entry (no intermediate zeroing).
+                let (rt, rp) = (t.rotation.matrix(), pose.rotation.matrix());
+                let er = rotation_vector(&Matrix3::from_fn(|a, b| {
+                    rt[(a, 0)] * rp[(b, 0)] + rt[(a, 1)] * rp[(b, 1)] + rt[(a, 2)] * rp[(b, 2)]
+                }));
                 let e = SVector::<f64, 6>::new(
                     ep.x,
                     ep.y,
@@ -771,12 +774,10 @@ fn newton<const N: usize, const M: usize>(
                 let prismatic = jj.fixed_view::<3, 1>(3, c).norm_squared() < 0.25;
                 col[c] = if prismatic { scale } else { 1.0 };
                 let f = if free[c] { col[c] } else { 0.0 };
-                let fr = f * scale;
-                for r in 0..M.min(3) {
-                    j[(r, c)] = jj[(r, c)] * f;
-                }
-                for r in 3..M {
-                    j[(r, c)] = jj[(r, c)] * fr;
+                // Row factors of the column (one multiplication per entry, vectorisable).
+                let rows: [f64; M] = core::array::from_fn(|r| if r < 3 { f } else { f * scale });
+                for r in 0..M {
+                    j[(r, c)] = jj[(r, c)] * rows[r];
                 }
             }
             let converged = pos <= options.tol_mm && rot <= options.tol_rad;
