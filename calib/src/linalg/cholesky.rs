@@ -31,14 +31,13 @@ pub(crate) fn factor<const D: usize>(
         for k in 0..c {
             d -= l[(c, k)] * l[(c, k)];
         }
-        // Also rejects NaN.
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return None;
         }
         let lcc = libm::sqrt(d);
         let inv = 1.0 / lcc;
-        if !(inv > 0.0) {
-            // Infinite pivot.
+        if inv <= 0.0 {
+            // An infinite pivot.
             return None;
         }
         pivots *= lcc;
