@@ -34,6 +34,32 @@
 //! two joint Jacobians (1 255 each), one calibrated forward kinematics to check the result, two
 //! 6 x 6 Gram factorisations and one `sigma_min` estimate; a position one the same with tool
 //! points (577) instead of poses and 3 x 3 factorisations.
+//!
+//! Instructions per call, counted with `COMPENSATE_CALLS=<kind>:<calls>` (see `count_calls`:
+//! the same 64 regular configurations, no criterion) under callgrind as
+//! `(Ir(6400 calls) - Ir(0 calls)) / 6400`. Solver work since the table above: the inverse
+//! Cholesky factor in one routine (no separate inversion pass and pivot check), the power
+//! iteration for `sigma_min` started cold from the largest column of `(J J^T)^-1` (no warm-start
+//! state), the task Jacobian scaled with one factor per entry, the pose residual and
+//! `R_target R^T` built entry by entry:
+//!
+//! | count | before | after |
+//! |---|---|---|
+//! | `newton_pose` (with the nominal FK) | 12 934 | 12 346 |
+//! | `newton_pose_given_target` | 12 003 | 11 416 |
+//! | `newton_position` | 7 335 | 7 127 |
+//!
+//! Of the 12 346, the kinematics (not this module) are about 4 900: the nominal and the checking
+//! forward kinematics (about 1 070 each) and two joint Jacobians (about 1 300 each, as called
+//! here); the final `sigma_min` about 980. Wall clock, before and after back to back at a
+//! load average of 3 (other builds running; CPU time of 640 000 calls, four alternations):
+//! pose 1.65-1.77 us before, 1.55-1.67 us after (about 6 % less), position 0.92-0.95 us both.
+//! Scaled to the quiet figure above, a pose compensation is about 1.1 us: the 1 us target is
+//! still not met. Tried and dropped: four Lanczos steps with Laguerre's method on the
+//! tridiagonal for `sigma_min` (exact for 3 x 3, five times as accurate for 6 x 6, but more
+//! instructions and about 5 % more time: longer chains of divisions and square roots); the
+//! first power step as one triangular product; `X v` as column updates; the task Jacobian by a
+//! copy then a column scaling (all more instructions).
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -8,7 +8,7 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 1.5 us, pose 2.5 us (7 400 / 13 400 instructions) |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 1.5 us, pose 2.5 us (7 100 / 12 300 instructions) |
 //! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 1.4 us, pose 2.3 us |
 //! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.73 us, pose 1.1 us |
 //!
@@ -117,9 +117,9 @@
 //! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its inverse Cholesky
 //! factor, the second-order term and two solves; a check one forward kinematics; the final
 //! `sigma` a few power-iteration steps. On the ZU18, callgrind counts
-//! about 13 400 instructions for a pose compensation through [`Compensator`] (including
+//! about 12 300 instructions for a pose compensation through [`Compensator`] (including
 //! the nominal forward kinematics of the target; a joint Jacobian is about 1 250, a pose 1 140)
-//! and 7 400 for a position one; see `benches/compensate.rs` for times.
+//! and 7 100 for a position one; see `benches/compensate.rs` for times.
 //!
 //! The large locals are the joint Jacobian (`6 N` f64: 288 bytes for `N = 6`), the Gram matrix
 //! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
