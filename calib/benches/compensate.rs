@@ -59,7 +59,8 @@
 //! tridiagonal for `sigma_min` (exact for 3 x 3, five times as accurate for 6 x 6, but more
 //! instructions and about 5 % more time: longer chains of divisions and square roots); the
 //! first power step as one triangular product; `X v` as column updates; the task Jacobian by a
-//! copy then a column scaling (all more instructions).
+//! copy then a column scaling (all more instructions); `J J^T` as dot products of the columns
+//! of `J^T` (no change).
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,
