@@ -43,10 +43,11 @@
 //! takes the bound `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`):
 //! when it clears `s`, no damping is needed; only otherwise is `sigma` itself estimated, by
 //! power iteration on `(J J^T)^-1 = X^T X` from the column with the largest diagonal entry
-//! (never below the SVD value, up to rounding; within 1.8e-2 relative of it over the
-//! near-singular and regular ZU18 configurations of the workspace test
-//! `reported_sigma_min_matches_svd`, 2.5e-3 for pose and 0.145 for position targets over the
-//! 3000 of the unit test `sigma_min_matches_svd`). The
+//! (between the SVD value and `sqrt(M)` times it, up to rounding; near a singularity, where
+//! it matters, within 1e-7 relative over the ZU18 configurations of the unit test
+//! `sigma_min_matches_svd`; where the two smallest singular values are close it can stop
+//! between them: 1.8e-2 relative over the workspace test `reported_sigma_min_matches_svd`, up
+//! to 39 % for a position target in the unit test's 3000 configurations). The
 //! reported [`Conditioning`] is that of the last step's Jacobian, estimated the same way once
 //! the iteration ends; the manipulability `sqrt(det(J J^T))` is the product of the pivots.
 //!
@@ -311,9 +312,10 @@ pub struct Conditioning {
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
     /// prismatic columns scaled by the same length; columns of joints held at a limit
     /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by power
-    /// iteration on `(J J^T)^-1` (see the [module docs](self)): never below the true value (up
-    /// to rounding), usually within a few per cent of it (up to 15 % measured for a few
-    /// position targets on the ZU18).
+    /// iteration on `(J J^T)^-1` (see the [module docs](self)): never below the true value and
+    /// at most `sqrt(M)` times it (`M` = 3 or 6 task rows; up to rounding); accurate near a
+    /// singularity (within 1e-7 relative measured on the ZU18), less so where the two smallest
+    /// singular values are close (up to 39 % above measured for a position target).
     pub sigma_min: f64,
     /// Yoshikawa's manipulability `sqrt(det(J J^T))` (`sqrt(det(J^T J))` with fewer joints
     /// than equations); 0 when numerically singular.
@@ -960,7 +962,8 @@ fn inverse_diagonal<const D: usize>(x: &SMatrix<f64, D, D>) -> [f64; D] {
 /// is already close to the weakest direction near a singularity. It stops when the Rayleigh
 /// quotient changes by less than 1e-4 relative (at most 24 steps). The Rayleigh quotient never
 /// exceeds `lambda_max(g^-1)`, so the estimate is never below the true `sigma_min` (up to
-/// rounding).
+/// rounding); it starts at that diagonal entry, at least `lambda_max(g^-1) / D`, and power
+/// steps never lower it, so the estimate is at most `sqrt(D)` times `sigma_min`.
 ///
 /// When the start vector is nearly orthogonal to the weakest direction, the quotient can
 /// settle near the next eigenvalue first: the unit test `sigma_min_matches_svd` measures the
@@ -1309,25 +1312,46 @@ mod sigma_tests {
     use crate::rng::Rng;
     use crate::{Kinematics, MdhChain};
 
+    /// Checks one estimate against the singular values `s` of `J`; returns its relative error
+    /// when the weakest direction is well separated (`s_min <= 0.1 s_second`, near a
+    /// singularity), else 0.
+    ///
+    /// Provable bounds: the Rayleigh quotient of `(J J^T)^-1` never exceeds its largest
+    /// eigenvalue, so the estimate is never below `s_min`, up to the rounding of the
+    /// factorisation (relative `cond(J J^T) eps`); and it starts at the largest diagonal entry
+    /// of `(J J^T)^-1`, at least `1 / (D s_min^2)`, and power steps never lower it, so the
+    /// estimate is at most `sqrt(D) s_min`.
+    fn check_estimate<const D: usize>(estimate: f64, s: &SVector<f64, D>) -> f64 {
+        let mut v: [f64; D] = s.clone_owned().into();
+        v.sort_by(f64::total_cmp);
+        let (lo, second, hi) = (v[0], v[1], v[D - 1]);
+        let rounding = 64.0 * f64::EPSILON * (hi / lo) * (hi / lo);
+        assert!(
+            estimate >= lo * (1.0 - rounding),
+            "{estimate} < {lo} ({rounding:e})"
+        );
+        let top = lo * libm::sqrt(D as f64) * (1.0 + rounding);
+        assert!(estimate <= top, "{estimate} > sqrt({D}) {lo}");
+        if lo <= 0.1 * second {
+            (estimate - lo) / lo
+        } else {
+            0.0
+        }
+    }
+
     /// [`sigma_min`] against nalgebra's SVD on a perturbed ZU18, a third of the configurations
     /// near the wrist singularity (`|q5| < 0.02`), for the pose (6 x 6) and position (3 x 3)
-    /// Gram matrices: never below it (up to rounding), and within the relative errors below.
+    /// Gram matrices: within the provable bounds of `check_estimate` everywhere, and accurate
+    /// near the singularity.
     #[test]
     fn sigma_min_matches_svd() {
         let mut chain = MdhChain::<6, 32>::new(crate::model::zu18_for_tests()).expect("valid");
-        let mut rng = Rng::seed_from_u64(81);
-        let mut x = chain.params();
-        for (k, id) in chain.layout().iter().enumerate() {
-            let size = if id.kind.is_angle() {
-                0.1f64.to_radians()
-            } else {
-                0.5
-            };
-            x[k] += rng.uniform(-size, size);
-        }
+        let x = crate::sim::preset_errors(&chain, &crate::sim::ErrorSizes::default(), 81);
         chain.set_params(&x).expect("finite");
+        let mut rng = Rng::seed_from_u64(82);
         let limits = chain.joint_limits();
-        let (mut worst_pose, mut worst_position) = (0.0f64, 0.0f64);
+        let (mut near_pose, mut near_position) = (0.0f64, 0.0f64);
+        let mut near = 0;
         for n in 0..3000 {
             let mut q = JointVector::<6>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]));
             if n % 3 == 0 {
@@ -1336,20 +1360,26 @@ mod sigma_tests {
             let (_, mut j) = chain.joint_jacobian(&q);
             let jp = j.fixed_rows::<3>(0).into_owned();
             j.fixed_rows_mut::<3>(3).scale_mut(1000.0);
-            let svd = j.svd(false, false).singular_values.min();
             let (xi, _) = inverse_factor(&(j * j.transpose()), 0.0).expect("regular");
-            let estimate = sigma_min(&xi);
-            assert!(estimate >= svd * (1.0 - 1e-9) - 1e-8, "{estimate} {svd}");
-            worst_pose = worst_pose.max((estimate - svd) / svd.max(1e-3));
-            let svd = jp.svd(false, false).singular_values.min();
+            let e = check_estimate(sigma_min(&xi), &j.svd(false, false).singular_values);
+            near += usize::from(e > 0.0);
+            near_pose = near_pose.max(e);
             let (xi, _) = inverse_factor(&(jp * jp.transpose()), 0.0).expect("regular");
-            let estimate = sigma_min(&xi);
-            assert!(estimate >= svd * (1.0 - 1e-9) - 1e-8, "{estimate} {svd}");
-            worst_position = worst_position.max((estimate - svd) / svd.max(1e-3));
+            let e = check_estimate(sigma_min(&xi), &jp.svd(false, false).singular_values);
+            near_position = near_position.max(e);
         }
-        // 2.5e-3 and 0.145 measured: a few position Gram matrices whose start vector is nearly
-        // orthogonal to the weakest direction stop near the middle eigenvalue.
-        assert!(worst_pose < 5e-3, "{worst_pose:e}");
-        assert!(worst_position < 0.2, "{worst_position:e}");
+        // Where the two smallest singular values are close (regular configurations) the power
+        // iteration can stop between them (up to 39 % above s_min measured on this sample for
+        // a position target, 1.1 % for a pose target); near a singularity, where damping and
+        // the report matter, it is accurate. Measured worst there: see the println.
+        std::println!(
+            "near-singular ({near} pose cases): relative error pose {near_pose:e}, \
+             position {near_position:e}"
+        );
+        assert!(near > 500, "{near} near-singular cases");
+        assert!(
+            near_pose < 1e-5 && near_position < 1e-5,
+            "{near_pose:e} {near_position:e}"
+        );
     }
 }

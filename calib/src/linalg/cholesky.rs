@@ -3,7 +3,7 @@
 //! so that every solve with it is two triangular products without a division.
 //!
 //! The identification has no Cholesky: its ridge solves go through the symmetric
-//! eigen-decomposition (every `lambda` from one factorisation) or the Givens triangular factor.
+//! eigen-decomposition (every `lambda` from one factorisation) or the triangular factor.
 
 use nalgebra::SMatrix;
 

@@ -4,11 +4,11 @@
 //! | kernel | file | used by |
 //! |---|---|---|
 //! | [`dot`], [`norm2`] | `linalg/mod.rs` | everywhere below |
-//! | Givens rotation of a row into an upper-triangular factor ([`givens::rotate_in`]) | `linalg/givens.rs` | [`crate::solve::QrAccumulator`] (identification), the redundancy analysis's triangular factor |
+//! | Givens rotation of a row into an upper-triangular factor ([`givens::rotate_in`]) | `linalg/givens.rs` | the redundancy analysis's triangular factor (identification's [`crate::solve::QrAccumulator`] folds rows in by Householder reflections) |
 //! | symmetric eigen-decomposition, Householder + implicit QL ([`SymEigen`]) | `linalg/sym_eigen.rs` | identification: rank check, the least-squares solve, statistics |
 //! | Householder tridiagonalisation with kept reflectors and shifted tridiagonal solves ([`Tridiagonal`]) | `linalg/tridiag.rs` | the ridge cross-validation (every `lambda` in `O(n)` per fold) |
 //! | singular values by one-sided Jacobi ([`jacobi::singular_values`]) | `linalg/jacobi.rs` | the redundancy analysis's rank decision |
-//! | small fixed-size Cholesky factor and solve ([`cholesky::factor`]) | `linalg/cholesky.rs` | compensation (`3 x 3` and `6 x 6` Gram matrices) |
+//! | small fixed-size Cholesky factorisation returning the inverse lower factor ([`cholesky::factor`]) | `linalg/cholesky.rs` | compensation (`3 x 3` and `6 x 6` Gram matrices) |
 //!
 //! # Why both a symmetric eigen-decomposition and a Jacobi SVD
 //!
