@@ -61,6 +61,15 @@
 //! first power step as one triangular product; `X v` as column updates; the task Jacobian by a
 //! copy then a column scaling (all more instructions); `J J^T` as dot products of the columns
 //! of `J^T` (no change).
+//!
+//! Quiet medians on main after this work, on the machine the project now runs on (2-core shared
+//! "AMD EPYC" VM, 2.45 GHz, x86-64 baseline target; one bench at a time, nothing else running,
+//! `--warm-up-time 1 --measurement-time 4`; this machine is slower on this bench than the Xeon
+//! above, so compare instruction counts across machines): `newton_position` 0.95-0.98 us,
+//! `newton_position_given_target` 0.86 us, `newton_pose` 1.59-1.86 us (two runs),
+//! `newton_pose_given_target` 1.46 us, `newton_pose_any_64_random` 2.27 us,
+//! `first_order_position` 0.43 us, `first_order_pose` 0.68 us, `joint_jacobian_6x6` 107 ns.
+//! The 1 us target: met for position targets (barely, on this machine), not for pose targets.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -63,6 +63,12 @@
 //! the step 7 %. Noise-free (19.2 M): the precise re-validation 36 % (its merged factors 12 %, the
 //! ridge solves of 5 picks x 5 folds 21 %), the Gram-based CV 34 %, the accumulation 20 %.
 //!
+//! Quiet medians on main after this work, on the machine the project now runs on (2-core shared
+//! "AMD EPYC" VM, 2.45 GHz, x86-64 baseline target; one bench at a time, nothing else running,
+//! `--warm-up-time 1 --measurement-time 5`, two runs): ridge sigma 0.02 mm 1.44-1.52 ms,
+//! noise-free 1.70-1.72 ms (target 1 ms: not met), least squares 40 poses 0.20 ms, 1500 poses
+//! 2.87-2.94 ms (target 20 ms: met).
+//!
 //! [`IterOptions::step_rel`]: calib::IterOptions::step_rel
 
 use calib::sim::Simulator;

@@ -13,6 +13,18 @@
 //! FK 41.1 ns, generic 45.6 ns, `k` 355 ns; 3 x 32 Jacobian generated 103 ns, generic 124 ns,
 //! `k` 6 x 6 geometric Jacobian 1.47 us.
 //! Instructions per call (callgrind): generated FK 548, 3 x 32 Jacobian 1380 (was 1751).
+//!
+//! Rotation columns from the stored axis point (`w x (p - o)`, one cross product per column
+//! instead of two) and the Jacobian kept in place by the bench (the harness had copied the
+//! 800-byte result on every call, about 100 instructions): 3 x 32 Jacobian 1379 + 100 (harness
+//! copy) -> 1286 instructions per call, everything included. Quiet medians on the machine the
+//! project now runs on (2-core shared "AMD EPYC" VM, 2.45 GHz, x86-64 baseline target, one bench
+//! at a time, two runs): generated FK 52.9-53.4 ns, generic 62.3-64.3 ns, `k` 318-332 ns (6.0-6.2x
+//! the generated one); 3 x 32 Jacobian generated 113-129 ns, generic 127-131 ns, `k` 6 x 6
+//! geometric Jacobian 1.08-1.14 us. The same code built with `-C target-cpu=native` (AVX2, FMA)
+//! was not measurably faster under load (1057 instead of 1334 instructions in the generated
+//! Jacobian kernel, no fused multiply-adds: Rust does not contract them), so the project keeps
+//! the baseline target. Targets (FK <= 40 ns, Jacobian <= 60 ns): not met on this machine.
 
 #![allow(clippy::std_instead_of_core)]
 
