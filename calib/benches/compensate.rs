@@ -87,14 +87,12 @@ fn nominal() -> MdhChain<6, 32> {
     MdhChain::new(zu18::model()).expect("32 parameters")
 }
 
-fn compensate(c: &mut Criterion) {
-    let calibrated = zu18::chain();
-    let nominal = nominal();
-    let opts = CompensateOptions::default();
-    // Typical commands: configurations where the pose compensation converges undamped
-    // (near-singular ones take up to `max_iter` damped steps and are timed separately).
-    let pose = Compensator::new(&nominal, &calibrated, TargetKind::Pose, opts).expect("valid");
-    let all = zu18::configurations(256);
+/// Typical commands: the first 64 of `all` where the pose compensation converges undamped
+/// (near-singular ones take up to `max_iter` damped steps and are timed separately).
+fn regular(
+    pose: &Compensator<'_, MdhChain<6, 32>, MdhChain<6, 32>>,
+    all: &[JointVector<6>],
+) -> Vec<JointVector<6>> {
     let regular: Vec<JointVector<6>> = all
         .iter()
         .filter(|q| pose.compensate(q).is_ok_and(|c| c.converged && !c.damped()))
@@ -102,6 +100,16 @@ fn compensate(c: &mut Criterion) {
         .take(64)
         .collect();
     assert_eq!(regular.len(), 64);
+    regular
+}
+
+fn compensate(c: &mut Criterion) {
+    let calibrated = zu18::chain();
+    let nominal = nominal();
+    let opts = CompensateOptions::default();
+    let pose = Compensator::new(&nominal, &calibrated, TargetKind::Pose, opts).expect("valid");
+    let all = zu18::configurations(256);
+    let regular = regular(&pose, &all);
     let qs = &regular;
     let mut g = c.benchmark_group("zu18_compensate");
     for (name, kind) in [
@@ -170,12 +178,7 @@ fn count_calls(spec: &str) {
     let nominal = nominal();
     let opts = CompensateOptions::default();
     let pose = Compensator::new(&nominal, &calibrated, TargetKind::Pose, opts).expect("valid");
-    let regular: Vec<JointVector<6>> = zu18::configurations(256)
-        .iter()
-        .filter(|q| pose.compensate(q).is_ok_and(|c| c.converged && !c.damped()))
-        .copied()
-        .take(64)
-        .collect();
+    let regular = regular(&pose, &zu18::configurations(256));
     let target_kind = if kind == "position" {
         TargetKind::Position
     } else {

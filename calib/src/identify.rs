@@ -28,8 +28,8 @@
 //!   `J^T J` squares the condition number, and the weakest identifiable direction of the ZU18
 //!   (singular value ~`2e-8` of the largest, a third-order effect of the "redundant"
 //!   parameters) is lost in it; so the step itself is solved on a triangular factor `R`
-//!   accumulated by Householder reflections ([`QrAccumulator`]), and when the Gram-based choice falls
-//!   at or below `1e-8 tr(G)` the low end of the curve is re-validated from per-fold factors
+//!   accumulated by Householder reflections ([`QrAccumulator`]), and when the Gram-based choice
+//!   falls at or below `1e-8 tr(G)` the low end of the curve is re-validated from per-fold factors
 //!   ([`cross_validate_precise`]). Noise-free data are then fitted to ~`1e-12` mm instead of
 //!   ~`1e-7` mm.
 //!

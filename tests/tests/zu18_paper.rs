@@ -222,7 +222,7 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
 ///
 /// Run with `--ignored` to see the numbers.
 #[test]
-#[ignore = "target not met: ridge 3 % worse than LS-reduced, 1 of 20 seeds does not converge"]
+#[ignore = "claim not met: ridge 3 % worse than LS-reduced over these 20 seeds (1 NotConverged); +0.0045 +- 0.0011 mm paired over 100 seeds"]
 fn few_poses_ridge_generalises_at_least_as_well() {
     // 12 poses (36 rows for 22 or 32 parameters), sigma = 0.05 mm per axis, 20 seeds.
     let (mut ridge_all, mut ls_red, mut both, mut failed) = (0.0, 0.0, 0usize, 0usize);

@@ -429,7 +429,8 @@ impl<const P: usize> HeldOut<P> {
 /// The held-out error of the ridge at the grid values `picks` (indices into `curve`), computed
 /// from triangular factors: fold `f` is trained on the factor of all other folds (merged with
 /// Householder reflections) and validated on its own factor. Overwrites `curve.rms` at those
-/// indices and sets `curve.best` to the smallest error among them (the larger `lambda` within [`CV_TIE`]).
+/// indices and sets `curve.best` to the smallest error among them (the larger `lambda` within
+/// [`CV_TIE`]).
 ///
 /// This resolves directions that the Gram-based [`cross_validate`] treats as null (eigenvalues
 /// below [`NULL_TOL`] of the largest), at `O(k^2 n^3)` for the merges plus `O(k n^3)` per value.

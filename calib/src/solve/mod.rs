@@ -145,6 +145,23 @@ impl<const P: usize> NormalEquations<P> {
     }
 }
 
+/// A random pose for the solver unit tests: three Jacobian rows uniform in `[-1, 1]` on the
+/// first `cols` columns (the rest exactly zero) and three standard normal residuals, drawn in
+/// that order from `rng`.
+#[cfg(test)]
+pub(crate) fn random_pose<const P: usize>(
+    rng: &mut crate::rng::Rng,
+    cols: usize,
+) -> ([[f64; P]; 3], [f64; 3]) {
+    let mut jac = [[0.0; P]; 3];
+    for row in &mut jac {
+        for x in row.iter_mut().take(cols) {
+            *x = rng.uniform(-1.0, 1.0);
+        }
+    }
+    (jac, [rng.normal(), rng.normal(), rng.normal()])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -264,8 +264,8 @@ impl<const P: usize> QrAccumulator<P> {
 
     /// The ridge solution `min |R u - z|^2 + lambda |prior + u|^2` (`lambda >= 0`), by
     /// folding the rows `sqrt(lambda) (e_i, -prior_i)` into a copy of `(R, z)` (Householder
-    /// reflections, four rows at a time) and back-substituting. Unknowns whose diagonal stays exactly zero (only possible for
-    /// `lambda = 0`) are set to 0.
+    /// reflections, four rows at a time) and back-substituting. Unknowns whose diagonal stays
+    /// exactly zero (only possible for `lambda = 0`) are set to 0.
     pub fn ridge_solve(&self, prior: &[f64; P], lambda: f64) -> [f64; P] {
         self.ridge_solve_damped(prior, lambda, 0.0)
     }
@@ -321,13 +321,7 @@ mod tests {
         let mut qr = QrAccumulator::<6>::zeros(5);
         let mut ne = NormalEquations::<6>::zeros(5);
         for _ in 0..12 {
-            let mut jac = [[0.0; 6]; 3];
-            for row in &mut jac {
-                for x in row.iter_mut().take(5) {
-                    *x = rng.uniform(-1.0, 1.0);
-                }
-            }
-            let e = [rng.normal(), rng.normal(), rng.normal()];
+            let (jac, e) = super::super::random_pose::<6>(&mut rng, 5);
             let w = rng.uniform(0.5, 2.0);
             qr.add_pose(&jac, &e, w);
             ne.add_pose(&jac, &e, w);
@@ -361,13 +355,7 @@ mod tests {
             QrAccumulator::<6>::zeros(5),
         );
         for pose in 0..10 {
-            let mut jac = [[0.0; 6]; 3];
-            for row in &mut jac {
-                for x in row.iter_mut().take(5) {
-                    *x = rng.uniform(-1.0, 1.0);
-                }
-            }
-            let e = [rng.normal(), rng.normal(), rng.normal()];
+            let (jac, e) = super::super::random_pose::<6>(&mut rng, 5);
             if pose % 2 == 0 { &mut a } else { &mut b }.add_pose(&jac, &e, 1.0);
             all.add_pose(&jac, &e, 1.0);
         }
@@ -391,13 +379,7 @@ mod tests {
         let mut qr = QrAccumulator::<10>::zeros(9);
         let mut ne = NormalEquations::<10>::zeros(9);
         for _ in 0..2 {
-            let mut jac = [[0.0; 10]; 3];
-            for row in &mut jac {
-                for x in row.iter_mut().take(9) {
-                    *x = rng.uniform(-1.0, 1.0);
-                }
-            }
-            let e = [rng.normal(), rng.normal(), rng.normal()];
+            let (jac, e) = super::super::random_pose::<10>(&mut rng, 9);
             qr.add_pose(&jac, &e, 1.5);
             ne.add_pose(&jac, &e, 1.5);
         }

@@ -119,14 +119,8 @@ mod tests {
         let mut rng = Rng::seed_from_u64(5);
         let mut ne = NormalEquations::<8>::zeros(6);
         for _ in 0..20 {
-            let mut jac = [[0.0; 8]; 3];
-            for row in &mut jac {
-                for x in row.iter_mut().take(5) {
-                    *x = rng.uniform(-1.0, 1.0);
-                }
-                // Column 5 is exactly zero: a null direction.
-            }
-            let e = [rng.normal(), rng.normal(), rng.normal()];
+            // Column 5 is exactly zero: a null direction.
+            let (jac, e) = super::super::random_pose::<8>(&mut rng, 5);
             ne.add_pose(&jac, &e, 1.0);
         }
         ne.symmetrize();
