@@ -219,6 +219,36 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
 ///   64: +0.0049 +- 0.0011 mm (98 seeds); 10 folds: +0.0057 +- 0.0013 mm (94); the
 ///   one-standard-error rule: +0.0055 +- 0.0015 mm (99); 3 folds: +0.0025 +- 0.0011 mm (99,
 ///   ridge 0.0974 mm against 0.0949 mm). No training-only rule tried closes it.
+/// - Where the claim does hold: a sweep over the pose count and the noise (100 seeds each,
+///   default options, paired on the seeds where the ridge converges; ridge-all minus
+///   LS-reduced mean validation error, with its standard error, and the number of seeds where
+///   the ridge ends with `NotConverged`; least squares converged on every seed):
+///
+///   | poses | sigma (mm) | ridge-all | LS-reduced | difference | ridge not converged |
+///   |---|---|---|---|---|---|
+///   | 8 | 0.05 | 0.2358 | 0.2604 | -0.0247 +- 0.0127 | 16 |
+///   | 8 | 0.1 | 0.3914 | 0.5127 | -0.1213 +- 0.0257 | 4 |
+///   | 10 | 0.05 | 0.1315 | 0.1255 | +0.0060 +- 0.0028 | 11 |
+///   | 10 | 0.1 | 0.2484 | 0.2497 | -0.0013 +- 0.0045 | 2 |
+///   | 12 | 0.05 | 0.0996 | 0.0950 | +0.0045 +- 0.0011 | 5 |
+///   | 12 | 0.1 | 0.1926 | 0.1904 | +0.0022 +- 0.0023 | 12 |
+///   | 12 | 0.2 | 0.3609 | 0.3810 | -0.0201 +- 0.0053 | 8 |
+///   | 16 | 0.05 | 0.0734 | 0.0719 | +0.0016 +- 0.0006 | 9 |
+///   | 16 | 0.2 | 0.2794 | 0.2844 | -0.0049 +- 0.0039 | 11 |
+///   | 40 | 0.02 | 0.01485 | 0.01462 | +0.00022 +- 0.00007 | 2 |
+///
+///   The ridge wins clearly only where least squares is dominated by noise (8 poses for 22
+///   parameters, or 0.2 mm noise); at the 12 poses and 0.05 mm it is 5 % worse. Over
+///   20 seeds the differences are within their standard errors in most rows, so no 20-seed test
+///   could assert the claim in any of them honestly.
+/// - The non-converged runs (2 to 16 in 100) are a weakness of the ridge with few poses: with
+///   the small `lambda` that the CV picks there, the fit follows weakly identifiable directions
+///   whose redundancy at the nominal model is broken only at second order (a curved valley),
+///   the plain Gauss-Newton step is rejected and the damped steps creep (on 16 poses, seed 30:
+///   33 iterations at `mu` = 8.8e-5, then 8.8e-6, then plain steps). A finer damping ladder
+///   (x2 instead of x10) and remembering the last damping were tried: 16 -> 14-15 and 9 -> 5-6
+///   non-converged in the 8- and 16-pose rows, 2 unchanged at 40 poses; not adopted. Holding
+///   the previous `lambda` unless the CV improves by 0.1-3 % did not help either (16 -> 13).
 ///
 /// Run with `--ignored` to see the numbers.
 #[test]
