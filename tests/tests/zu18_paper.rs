@@ -245,10 +245,14 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
 ///   the small `lambda` that the CV picks there, the fit follows weakly identifiable directions
 ///   whose redundancy at the nominal model is broken only at second order (a curved valley),
 ///   the plain Gauss-Newton step is rejected and the damped steps creep (on 16 poses, seed 30:
-///   33 iterations at `mu` = 8.8e-5, then 8.8e-6, then plain steps). A finer damping ladder
-///   (x2 instead of x10) and remembering the last damping were tried: 16 -> 14-15 and 9 -> 5-6
-///   non-converged in the 8- and 16-pose rows, 2 unchanged at 40 poses; not adopted. Holding
-///   the previous `lambda` unless the CV improves by 0.1-3 % did not help either (16 -> 13).
+///   33 iterations at `mu` = 8.8e-5, then 8.8e-6, then plain steps; on 40 poses, seed 67: the
+///   plain step rejected 40 times, the first damping 8.7e-7 accepted, steps shrinking by 11 % per
+///   iteration, a stall after 40). A finer damping ladder (x2 or x3 instead of x10, starting as
+///   low as 1e-14 instead of 1e-6 `tr(G)/n`) and remembering the last damping were tried:
+///   16 -> 14-15 and 9 -> 5-10 non-converged in the 8- and 16-pose rows, 2-3 at 40 poses; not
+///   adopted. Holding the previous `lambda` unless the CV improves by 0.1-3 % did not help
+///   either (16 -> 13). What would: a step that models the valley's curvature (a second-order
+///   term, as `compensate` uses), not a different damping.
 ///
 /// Run with `--ignored` to see the numbers.
 #[test]
