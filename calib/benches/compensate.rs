@@ -70,6 +70,48 @@
 //! `newton_pose_given_target` 1.46 us, `newton_pose_any_64_random` 2.27 us,
 //! `first_order_position` 0.43 us, `first_order_pose` 0.68 us, `joint_jacobian_6x6` 107 ns.
 //! The 1 us target: met for position targets (barely, on this machine), not for pose targets.
+//!
+//! Then: the second step's corrected solve skipped when the second-order term is below a tenth
+//! of the tolerance (the step from a point whose residual is already third order); the inverse
+//! Cholesky factor written in place into one of two alternating slots (no copies of the factor
+//! through return values; the previous one survives a failed factorisation, whose conditioning
+//! report needs it); the first power-iteration vector as `X^T` times column `k` of `X` (one
+//! triangular product less). Instructions per call, same 64 configurations:
+//!
+//! | count | before | skipped solve | + in place | + first power vector |
+//! |---|---|---|---|---|
+//! | `newton_pose` (with the nominal FK) | 12 319 | 12 202 | 12 047 | 12 006 |
+//! | `newton_pose_given_target` | 11 388 | 11 271 | 11 116 | 11 075 |
+//! | `newton_position` | 7 128 | 7 066 | 7 027 | 7 021 |
+//!
+//! Per call before these, for a pose target (callgrind, with the solver's functions kept out
+//! of line): the joint Jacobian 1 303 (twice), the pose 1 054 (twice), the final `sigma_min`
+//! 970 to 1 140 (5.2 triangular products `X^T X v` of about 126 instructions each, the rest
+//! norms, quotients and the diagonal), each factorisation about 1 550 with its Gram matrix (450)
+//! and Cholesky factor (415), the second-order term 330 (twice).
+//!
+//! Tried for the square pose case and dropped: `J^-1` by Gauss-Jordan elimination with partial
+//! pivoting instead of the Gram matrix and its inverse Cholesky factor, the Newton step as
+//! `J^-1 e` and the same certified bound `1 / |J^-1|_F` (the Gram path kept for damping).
+//! Forming `J^-1` is `6^3` = 216 multiply-adds, the same as `J J^T`, its factor, the factor's
+//! inverse and the trace together (217), and the power iteration for `sigma_min` on
+//! `J^-T J^-1` costs more per step than on `X^T X`: 13 280, then 12 351 (index loops instead of
+//! iterators), then 12 746 (branch-free elimination rows, power steps as two products with
+//! `J^-1`) instructions per pose compensation, against 12 319. An LU factor alone gives only the
+//! looser bound `1 / (|U^-1|_F |L^-1|_F)`, which falls below the threshold at 220 of 2000
+//! random configurations of the perturbed ZU18 whose `sigma_min` is above it (the Cholesky
+//! bound at none), and still needs two triangular inverses (70 multiply-adds) for it. Also
+//! tried: `g^-1 = X^T X` formed once for the power iteration (pose 12 493, position 7 058
+//! against 12 253 and 7 104: it takes only about four steps); a task-Jacobian loop without the
+//! per-row factor array (pose 12 405 against 12 319); `J J^T` by whole columns for `M = 6`
+//! (vectorisable, pose 12 169 against 12 047).
+//!
+//! Where a pose compensation's 12 000 instructions go, roughly: kinematics 4 700 (two
+//! Jacobians, two poses), the final `sigma_min` about 900, the two factorisations about 2 900
+//! (out of line; their copies, removed since, were about 150 of it), the rest (solves,
+//! second-order terms, residuals and rotation vectors, the task Jacobians, limits) spread over
+//! many small pieces. The target needs about 7 300 per pose compensation, i.e. under
+//! 2 600 outside the kinematics: not reached.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

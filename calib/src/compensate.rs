@@ -8,7 +8,7 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 1.5 us, pose 2.5 us (7 100 / 12 300 instructions) |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 1.5 us, pose 2.5 us (7 020 / 12 000 instructions) |
 //! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 1.4 us, pose 2.3 us |
 //! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.73 us, pose 1.1 us |
 //!
@@ -57,12 +57,14 @@
 //! the tool velocity columns `v` and axes `w`, and the Baker-Campbell-Hausdorff term
 //! `sum_(i<j) dq_i dq_j w_i x w_j / 2` for the rotation; `O(N)` cross products), and the step
 //! solves `J dq = e - h(dq_N) / 2` with the same factorisation: the error after it is third
-//! order. The next point gets a fresh Jacobian unless the predicted residual
-//! `|h / 2|^2 / |e|` is below the tolerance; then only a forward kinematics checks it, and if
-//! that check fails the step from it reuses the factorisation (a chord step) before the next
-//! fresh one. The residual reported is always the one evaluated at the returned point. On the
-//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops to
-//! rounding level (below 1e-10 mm) after the second step: two
+//! order. When `|h / 2|` is below a tenth of the tolerance (the second step from `q_nom`, whose
+//! residual is already third order) that second solve is skipped: it would move the residual
+//! at the next point by about `|h / 2|`, which the check below still sees. The next point
+//! gets a fresh Jacobian unless the predicted residual `|h / 2|^2 / |e|` is below the
+//! tolerance; then only a forward kinematics checks it, and if that check fails the step from
+//! it reuses the factorisation (a chord step) before the next fresh one. The residual reported is always the one evaluated at the returned point. On the
+//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops below the
+//! 1e-10 mm tolerance after the second step: two
 //! joint Jacobians and one forward kinematics for all 1000 position targets and 991 of 1000
 //! pose targets of the workspace test, one more step for the rest. Damped steps (near a
 //! singularity) are plain damped least-squares steps, alternating with chord steps.
@@ -116,11 +118,23 @@
 //! No heap, no panics, `no_std`; every buffer is a fixed-size value on the stack. A step with a
 //! fresh Jacobian costs one [`Kinematics::joint_jacobian`] (one forward pass for
 //! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its inverse Cholesky
-//! factor, the second-order term and two solves; a check one forward kinematics; the final
-//! `sigma` a few power-iteration steps. On the ZU18, callgrind counts
-//! about 12 300 instructions for a pose compensation through [`Compensator`] (including
-//! the nominal forward kinematics of the target; a joint Jacobian is about 1 250, a pose 1 140)
-//! and 7 100 for a position one; see `benches/compensate.rs` for times.
+//! factor, the second-order term and two solves (one when the term is below a tenth of the
+//! tolerance); a check one forward kinematics; the final `sigma` a few power-iteration steps.
+//! On the ZU18, callgrind counts about 12 000 instructions for a pose compensation through
+//! [`Compensator`] (including the nominal forward kinematics of the target; a joint Jacobian
+//! is about 1 300, a pose 1 050) and 7 020 for a position one; see `benches/compensate.rs`
+//! for times and for what was tried.
+//!
+//! For a square task (pose target, six joints) the Newton step is `J^-1 e`, and factoring `J`
+//! (LU) looks cheaper than `J J^T` and its Cholesky factor. It is not, once the damping
+//! decision is certified and `sigma` reported: the bound `1 / |J^-1|_F` needs `J^-1` itself
+//! (Gauss-Jordan, `D^3` = 216 multiply-adds, as many as `J J^T` (126), its factor and the
+//! factor's inverse (70) and the trace (21) together); the looser bound
+//! `1 / (|U^-1|_F |L^-1|_F)` from the triangular factors falls below the threshold at 220 of
+//! 2000 random configurations of a perturbed ZU18 whose `sigma` is above it (the Cholesky one
+//! at none); and the power iteration on `J^-T J^-1` costs more per step than on `X^T X`.
+//! Measured: 12 351 to 13 280 instructions per pose compensation with a Gauss-Jordan path,
+//! against 12 319 for the Cholesky one.
 //!
 //! The large locals are the joint Jacobian (`6 N` f64: 288 bytes for `N = 6`), the Gram matrix
 //! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
@@ -180,7 +194,7 @@
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
-use crate::linalg::cholesky::factor as inverse_factor;
+use crate::linalg::cholesky::factor as inverse_factor_into;
 use crate::params::ParamKind;
 use crate::Error;
 
@@ -731,7 +745,8 @@ fn check_start<const N: usize>(q: &JointVector<N>, limits: &[[f64; 2]; N]) -> Re
 /// joint step `dq` (see [`second_order`]). `tol` is the scaled-residual level below which the
 /// next point is predicted converged.
 ///
-/// An undamped step with a fresh Jacobian is a second-order one (`J dq = e - c(dq_Newton)`),
+/// An undamped step with a fresh Jacobian is a second-order one (`J dq = e - c(dq_Newton)`,
+/// kept at `J dq = e` when `|c|` is below a tenth of `tol`),
 /// after which the next point gets a fresh Jacobian again unless the predicted residual
 /// `|c|^2 / |e|` is below `tol`, when only a forward kinematics checks it; a step from such a
 /// check (or from a damped Newton step) reuses the factorisation (a chord step).
@@ -755,11 +770,14 @@ fn newton<const N: usize, const M: usize>(
     let mut iterations = 0;
     let mut best = (f64::INFINITY, q, f64::INFINITY, f64::INFINITY);
     // The joint Jacobian of the last fresh linearisation, the task Jacobian made from it
-    // (scaled, held joints zeroed), its column factors, and (when `have_lin`) its factor.
+    // (scaled, held joints zeroed), its column factors, and (`lin`: which slot) its factor.
     let mut jj = SMatrix::<f64, 6, N>::zeros();
     let mut j = SMatrix::<f64, M, N>::zeros();
     let mut col = JointVector::<N>::from_element(1.0);
-    let mut lin: Option<Factor<M, N>> = None;
+    // Two factors: a new one is made in place in the slot not holding the current one (the
+    // current one's conditioning is still needed when the new one fails).
+    let mut slots = [Factor::<M, N>::empty(), Factor::<M, N>::empty()];
+    let mut lin: Option<usize> = None;
     let mut fresh_next = true;
     // Whether `conditioning` is that of the factorisation in `lin`.
     let mut last_step_conditioning = false;
@@ -789,13 +807,14 @@ fn newton<const N: usize, const M: usize>(
                     conditioning = factor(&j, options, true).map(|f| f.conditioning);
                 }
             } else {
-                let next = factor(&j, options, false);
-                if let (None, true, Some(f)) = (&next, last_step_conditioning, &lin) {
+                let k = lin.map_or(0, |c| 1 - c);
+                let ok = slots[k].refactor(&j, options, false);
+                if let (false, true, Some(c)) = (ok, last_step_conditioning, lin) {
                     // Singular with damping off: the iteration ends with the last step's.
-                    conditioning = Some(f.exact_conditioning());
+                    conditioning = Some(slots[c].exact_conditioning());
                     last_step_conditioning = false;
                 }
-                lin = next;
+                lin = ok.then_some(k);
             }
             (e, pos, rot)
         } else {
@@ -815,7 +834,7 @@ fn newton<const N: usize, const M: usize>(
             // Fewer free joints than equations: the target needs the joints held at limits.
             break;
         }
-        let Some(f) = &lin else {
+        let Some(f) = lin.map(|c| &slots[c]) else {
             // Singular with damping off: no step can be computed.
             break;
         };
@@ -833,9 +852,13 @@ fn newton<const N: usize, const M: usize>(
                 // Held joints have zero columns, hence zero steps.
                 let c = correction(&jj, &dq.component_mul(&col), &e);
                 let cn = c.norm();
-                // A predictor only: skipped when it is not small against the residual.
+                // A predictor only: skipped when it is not small against the residual, and not
+                // solved for when it is below a tenth of the tolerance (it would change the
+                // residual at the next point by about its size).
                 if cn < 0.5 * r {
-                    dq = f.solve(&j, &(e - c));
+                    if cn > 0.1 * tol {
+                        dq = f.solve(&j, &(e - c));
+                    }
                     // Third-order remainder, estimated from the ratio of the terms.
                     fresh_next = cn * cn > tol * r;
                 }
@@ -854,8 +877,8 @@ fn newton<const N: usize, const M: usize>(
         q = next;
         iterations += 1;
     }
-    if let (true, Some(f)) = (last_step_conditioning, &lin) {
-        conditioning = Some(f.exact_conditioning());
+    if let (true, Some(c)) = (last_step_conditioning, lin) {
+        conditioning = Some(slots[c].exact_conditioning());
     }
     let (_, q, residual_mm, residual_rad) = best;
     let converged = residual_mm <= options.tol_mm && residual_rad <= options.tol_rad;
@@ -978,9 +1001,8 @@ fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
             k = c;
         }
     }
-    let mut e = SVector::<f64, D>::zeros();
-    e[k] = 1.0;
-    let mut y = inverse_apply(x, &e);
+    // g^-1 e_k = X^T (X e_k), and X e_k is column k of X.
+    let mut y = lower_tr_mul(x, &x.column(k).into_owned());
     let mut mu = 0.0;
     for _ in 0..24 {
         let ny2 = y.norm_squared();
@@ -1035,6 +1057,46 @@ enum Gram<const M: usize, const N: usize> {
 }
 
 impl<const M: usize, const N: usize> Factor<M, N> {
+    /// Storage for [`refactor`](Self::refactor), not yet a factor.
+    #[inline(always)]
+    fn empty() -> Self {
+        Factor {
+            x: if N >= M {
+                Gram::Row(SMatrix::zeros())
+            } else {
+                Gram::Col(SMatrix::zeros())
+            },
+            conditioning: Conditioning {
+                sigma_min: 0.0,
+                manipulability: 0.0,
+                damping: 0.0,
+            },
+            exact: false,
+        }
+    }
+
+    /// Factors the Gram matrix of `j` in place and chooses the damping (see [`factor_gram`]);
+    /// `false` when it is singular and damping is off (`self` is then no factor).
+    #[inline(always)]
+    fn refactor(
+        &mut self,
+        j: &SMatrix<f64, M, N>,
+        options: &CompensateOptions,
+        want_exact: bool,
+    ) -> bool {
+        let (sigma_min, exact, manipulability, damping, ok) = match &mut self.x {
+            Gram::Row(x) => factor_gram(&gram_rows(j), options, want_exact, x),
+            Gram::Col(x) => factor_gram(&gram_cols(j), options, want_exact, x),
+        };
+        self.conditioning = Conditioning {
+            sigma_min,
+            manipulability,
+            damping,
+        };
+        self.exact = exact;
+        ok
+    }
+
     /// The damped least-squares step for `J dq = e`: minimum norm
     /// `J^T (J J^T + lambda^2 I)^-1 e`, or `(J^T J + lambda^2 I)^-1 J^T e`.
     #[inline(always)]
@@ -1059,8 +1121,8 @@ impl<const M: usize, const N: usize> Factor<M, N> {
 }
 
 /// Factors the Gram matrix `g` (`D x D`, lower triangle): `(sigma, exact, manipulability,
-/// lambda, X)`, `X` the inverse factor of `g + lambda^2 I`, `None` when that is singular
-/// (damping off).
+/// lambda, ok)`, with `x` the inverse factor of `g + lambda^2 I`; `ok` false when that is
+/// singular (damping off).
 ///
 /// `sigma_min^2 = lambda_min(g) >= 1 / trace(g^-1)`: when that bound is at least the
 /// threshold, no damping is needed and, unless `want_exact`, `sigma` is the bound (`exact`
@@ -1070,16 +1132,13 @@ fn factor_gram<const D: usize>(
     g: &SMatrix<f64, D, D>,
     options: &CompensateOptions,
     want_exact: bool,
-) -> (f64, bool, f64, f64, Option<SMatrix<f64, D, D>>) {
-    let Some((x, manipulability)) = inverse_factor(g, 0.0) else {
+    x: &mut SMatrix<f64, D, D>,
+) -> (f64, bool, f64, f64, bool) {
+    let Some(manipulability) = inverse_factor_into(g, 0.0, x) else {
         // Numerically singular.
         let lambda = damping_for(0.0, options);
-        let x = if lambda > 0.0 {
-            inverse_factor(g, lambda * lambda).map(|(x, _)| x)
-        } else {
-            None
-        };
-        return (0.0, true, 0.0, lambda, x);
+        let ok = lambda > 0.0 && inverse_factor_into(g, lambda * lambda, x).is_some();
+        return (0.0, true, 0.0, lambda, ok);
     };
     // trace(g^-1) = |X|_F^2.
     let mut trace = 0.0;
@@ -1090,16 +1149,12 @@ fn factor_gram<const D: usize>(
     }
     let bound = libm::sqrt(1.0 / trace);
     if bound >= options.singular_threshold && !want_exact {
-        return (bound, false, manipulability, 0.0, Some(x));
+        return (bound, false, manipulability, 0.0, true);
     }
-    let sigma = sigma_min(&x);
+    let sigma = sigma_min(x);
     let lambda = damping_for(sigma, options);
-    let x = if lambda > 0.0 {
-        inverse_factor(g, lambda * lambda).map(|(x, _)| x)
-    } else {
-        Some(x)
-    };
-    (sigma, true, manipulability, lambda, x)
+    let ok = lambda <= 0.0 || inverse_factor_into(g, lambda * lambda, x).is_some();
+    (sigma, true, manipulability, lambda, ok)
 }
 
 /// Factors the Gram matrix of `j` and chooses the damping (see [`factor_gram`]); `None` when it
@@ -1110,22 +1165,8 @@ fn factor<const M: usize, const N: usize>(
     options: &CompensateOptions,
     want_exact: bool,
 ) -> Option<Factor<M, N>> {
-    let (sigma_min, exact, manipulability, lambda, x) = if N >= M {
-        let (s, e, m, l, x) = factor_gram(&gram_rows(j), options, want_exact);
-        (s, e, m, l, x.map(Gram::Row))
-    } else {
-        let (s, e, m, l, x) = factor_gram(&gram_cols(j), options, want_exact);
-        (s, e, m, l, x.map(Gram::Col))
-    };
-    Some(Factor {
-        x: x?,
-        conditioning: Conditioning {
-            sigma_min,
-            manipulability,
-            damping: lambda,
-        },
-        exact,
-    })
+    let mut f = Factor::empty();
+    f.refactor(j, options, want_exact).then_some(f)
 }
 
 /// The rotation vector (axis times angle, rad) of the rotation matrix `r`, accurate for every
@@ -1360,11 +1401,13 @@ mod sigma_tests {
             let (_, mut j) = chain.joint_jacobian(&q);
             let jp = j.fixed_rows::<3>(0).into_owned();
             j.fixed_rows_mut::<3>(3).scale_mut(1000.0);
-            let (xi, _) = inverse_factor(&(j * j.transpose()), 0.0).expect("regular");
+            let (xi, _) =
+                crate::linalg::cholesky::factor_owned(&(j * j.transpose()), 0.0).expect("regular");
             let e = check_estimate(sigma_min(&xi), &j.svd(false, false).singular_values);
             near += usize::from(e > 0.0);
             near_pose = near_pose.max(e);
-            let (xi, _) = inverse_factor(&(jp * jp.transpose()), 0.0).expect("regular");
+            let (xi, _) = crate::linalg::cholesky::factor_owned(&(jp * jp.transpose()), 0.0)
+                .expect("regular");
             let e = check_estimate(sigma_min(&xi), &jp.svd(false, false).singular_values);
             near_position = near_position.max(e);
         }

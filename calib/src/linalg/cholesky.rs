@@ -7,9 +7,21 @@
 
 use nalgebra::SMatrix;
 
+/// [`factor`] returning `X` by value (the tests').
+#[cfg(test)]
+pub(crate) fn factor_owned<const D: usize>(
+    g: &SMatrix<f64, D, D>,
+    shift: f64,
+) -> Option<(SMatrix<f64, D, D>, f64)> {
+    let mut x = SMatrix::<f64, D, D>::zeros();
+    factor(g, shift, &mut x).map(|pivots| (x, pivots))
+}
+
 /// The inverse `X = L^-1` of the lower Cholesky factor `L` of `g + shift I` (lower
-/// triangular), and the product of the pivots of `L`, `sqrt(det(g + shift I))`; `None`
-/// unless positive definite (numerically: every pivot positive and finite).
+/// triangular), written into `x` (every entry, zero above the diagonal: callers keep it in
+/// place, without copies; unspecified when `None`), and the product of the pivots of `L`,
+/// `sqrt(det(g + shift I))`; `None` unless positive definite (numerically: every pivot
+/// positive and finite).
 ///
 /// Only the lower triangle of `g` is read. `L` column by column, keeping the reciprocal pivots,
 /// then `X` by forward substitution with them (`X_rr = 1 / L_rr`,
@@ -21,7 +33,8 @@ use nalgebra::SMatrix;
 pub(crate) fn factor<const D: usize>(
     g: &SMatrix<f64, D, D>,
     shift: f64,
-) -> Option<(SMatrix<f64, D, D>, f64)> {
+    x: &mut SMatrix<f64, D, D>,
+) -> Option<f64> {
     // L by columns, keeping the reciprocal pivots.
     let mut l = SMatrix::<f64, D, D>::zeros();
     let mut rinv = [0.0; D];
@@ -51,8 +64,10 @@ pub(crate) fn factor<const D: usize>(
         }
     }
     // X = L^-1 by forward substitution, multiplying by the reciprocal pivots.
-    let mut x = SMatrix::<f64, D, D>::zeros();
     for c in 0..D {
+        for r in 0..c {
+            x[(r, c)] = 0.0;
+        }
         x[(c, c)] = rinv[c];
         for r in c + 1..D {
             let mut t = 0.0;
@@ -62,7 +77,7 @@ pub(crate) fn factor<const D: usize>(
             x[(r, c)] = -t * rinv[r];
         }
     }
-    Some((x, pivots))
+    Some(pivots)
 }
 
 #[cfg(test)]
@@ -73,14 +88,14 @@ mod tests {
     fn factor_inverts_and_rejects_indefinite() {
         // Lower triangle only: the upper one is garbage and must not be read.
         let g = SMatrix::<f64, 3, 3>::new(4.0, 9.0, 9.0, 2.0, 5.0, 9.0, 0.4, 1.0, 3.0);
-        let (x, pivots) = factor(&g, 0.5).expect("positive definite");
+        let (x, pivots) = factor_owned(&g, 0.5).expect("positive definite");
         let sym = SMatrix::<f64, 3, 3>::new(4.0, 2.0, 0.4, 2.0, 5.0, 1.0, 0.4, 1.0, 3.0);
         let shifted = sym + SMatrix::<f64, 3, 3>::identity() * 0.5;
         assert!((x.transpose() * x * shifted - SMatrix::<f64, 3, 3>::identity()).norm() < 1e-14);
         assert!(x[(0, 1)] == 0.0 && x[(0, 2)] == 0.0 && x[(1, 2)] == 0.0);
         assert!((pivots * pivots - shifted.determinant()).abs() < 1e-12 * shifted.determinant());
-        assert!(factor(&g, -10.0).is_none());
-        assert!(factor(&(g * f64::NAN), 0.0).is_none());
-        assert!(factor(&(g * f64::INFINITY), 0.0).is_none());
+        assert!(factor_owned(&g, -10.0).is_none());
+        assert!(factor_owned(&(g * f64::NAN), 0.0).is_none());
+        assert!(factor_owned(&(g * f64::INFINITY), 0.0).is_none());
     }
 }
