@@ -84,6 +84,14 @@
 //! | `newton_pose_given_target` | 11 388 | 11 271 | 11 116 | 11 075 |
 //! | `newton_position` | 7 128 | 7 066 | 7 027 | 7 021 |
 //!
+//! Wall clock, before and after alternating twice at a load average of 4.7-4.9 (other builds
+//! running; `--warm-up-time 1 --measurement-time 4`), too noisy for a 2.5 % difference:
+//! `newton_pose` 3.28 and 1.66 us before, 1.58 and 1.64 us after; `newton_pose_given_target`
+//! 1.70 and 1.55 us before, 1.49 and 1.61 us after; `newton_position` 1.24 and 0.98 us before,
+//! 0.99 and 0.89 us after. The worst residuals of the workspace accuracy test are unchanged
+//! by the skipped solve (3.4e-11 mm position, 7.3e-11 mm and 8.1e-14 rad pose, the same
+//! iteration histograms).
+//!
 //! Per call before these, for a pose target (callgrind, with the solver's functions kept out
 //! of line): the joint Jacobian 1 303 (twice), the pose 1 054 (twice), the final `sigma_min`
 //! 970 to 1 140 (5.2 triangular products `X^T X v` of about 126 instructions each, the rest
