@@ -69,6 +69,60 @@
 //! noise-free 1.70-1.72 ms (target 1 ms: not met), least squares 40 poses 0.20 ms, 1500 poses
 //! 2.87-2.94 ms (target 20 ms: met).
 //!
+//! Issue 4's target, this round (callgrind, one identification, same inputs; before = main
+//! as above):
+//!
+//! | change | ridge sigma 0.02 mm | noise-free |
+//! |---|---|---|
+//! | before | 17.91 M | 19.13 M |
+//! | stopping on the predicted remaining change (`step_rel` `1e-5` -> `1e-3`): 5 iterations instead of 6 with noise; the exactly zero tool-rotation columns left out of the accumulation, merges and precise solves (29 of 32 columns); grid logarithms once; tridiagonal reflectors kept in the work copy | 14.40 M | 17.41 M |
+//! | accumulators emptied in place (leading block only), one held-out buffer for all folds, leave-one-out merges of the precise re-validation by divide and conquer (10 merges for 5 folds instead of 15) | 13.75 M | 16.18 M |
+//! | pivot check of the shifted tridiagonal solve by the smallest pivot and the pivot sum (a dozen integer instructions per pivot before) | 13.41 M | 15.90 M |
+//! | the step's factor of all folds from the precise re-validation's two halves (1 merge instead of 4) | 13.46 M | 15.63 M |
+//! | four shifted tridiagonal solves at once (their chains of divisions interleave) | 13.38 M | 15.57 M |
+//!
+//! That is -25 % with noise and -19 % noise-free: short of the third asked for. Part of the
+//! memset/memcpy counts are `rep stos`/`rep movs` of whole `P x P` arrays, which callgrind
+//! counts per element and the CPU does far faster. Cycles (`perf record`) tell more than
+//! instructions about the tridiagonal solves: a chain of dependent divisions, 16 % of the
+//! cycles and 2 % of the instructions with one solve at a time, 6 % of the cycles with four
+//! interleaved.
+//!
+//! Same lambdas in every iteration; sigma 0.02 mm: parameters within `1e-4` of their
+//! standard errors of before (the skipped sixth step; the largest change 2e-5 mm on a
+//! parameter with a 0.84 mm standard error); noise-free: within 1.3e-7 mm along weakly
+//! identifiable directions (the merge order of the triangular factors), training RMS
+//! 3.8e-13 mm (3.6e-13 before). The paper's tests over 20 seeds (`tests/tests/zu18_paper.rs`):
+//! noise-free ridge-all mean validation error 1.9e-12 mm, worst seed 1.4e-11 mm (2.0e-12 and
+//! 1.4e-11 before); sigma 0.02 mm ridge-all 0.01541 mm, LS-reduced 0.01530 mm (unchanged).
+//!
+//! Where the time goes now (callgrind, sigma 0.02 mm, 13.4 M): the cross-validation 55 %
+//! (tridiagonalisations 18 %, the held-out factors moved into their bases 13 %, the shifted
+//! solves 4 %, the held-out evaluations most of the rest), the accumulation 28 % (triangular
+//! factors 13 %), the step evaluations 7 %, the step's merges 6 %. Noise-free (15.6 M): the
+//! Gram-based CV 38 %, the precise re-validation 34 % (its ridge solves 23 %, its merges
+//! about 10 %), the accumulation 20 %.
+//!
+//! Tried and dropped: the tridiagonal reduction on the upper triangle only (+0.4 M: the
+//! triangle's short rows vectorise worse than full ones); the per-fold normal equations from
+//! the triangular factors (`R^T R`) instead of from the poses (no gain: the short rows of the
+//! triangle again); two poses (six rows) per Householder pass into the fold factors (half
+//! the square-root and division chains, no measurable change in cycles); a finer
+//! Levenberg-Marquardt damping ladder (`sqrt(10)` steps: still 5 iterations); eight rows
+//! instead of four per Householder pass in the merges and ridge solves (same instructions,
+//! no measurable change in cycles).
+//!
+//! Medians (criterion's median, `--warm-up-time 1 --measurement-time 4`, load average about
+//! 1 on 2 cores from another job; before = main, both built the same way and run alternately,
+//! two rounds):
+//!
+//! | bench | before | now | target |
+//! |---|---|---|---|
+//! | ridge, sigma 0.02 mm | 1.43 - 1.46 ms | 1.04 - 1.06 ms | 1 ms (not met) |
+//! | ridge, noise-free | 1.70 ms | 1.39 - 1.40 ms | 1 ms (not met) |
+//! | least squares, 22 parameters, 40 poses | 0.20 ms | 0.20 - 0.21 ms | |
+//! | least squares, 22 parameters, 1500 poses | 2.86 - 2.93 ms | 2.85 - 2.90 ms | 20 ms |
+//!
 //! [`IterOptions::step_rel`]: calib::IterOptions::step_rel
 
 use calib::sim::Simulator;

@@ -40,9 +40,11 @@
 //!
 //! The loop stops when the last step moved the predicted positions by at most
 //! `max(`[`IterOptions::step_tol`]`, `[`IterOptions::step_rel`]` * rms)` mm RMS (a change
-//! of the predictions far below the training residual cannot matter statistically), or the
-//! training RMS changed by at most
-//! [`IterOptions::residual_tol`] (relative), or Gauss-Newton stalled
+//! of the predictions far below the training residual cannot matter statistically), or when
+//! the last two steps (not counting the first) were undamped, shrank by
+//! `rho = last / previous < 1`, and the steps still to come under that linear convergence,
+//! `last * rho / (1 - rho)`, are within `step_rel * rms`, or the training RMS changed by at
+//! most [`IterOptions::residual_tol`] (relative), or Gauss-Newton stalled
 //! ([`Identification::stalled`]). It fails with [`Error::Diverged`] when the training
 //! RMS exceeds [`IterOptions::divergence`] times its nominal value (or is not finite), and with
 //! [`Error::NotConverged`] at the iteration limit.
@@ -54,13 +56,14 @@
 //! stack: per fold one [`NormalEquations`] and one [`QrAccumulator`] (`MAX_FOLDS` of each,
 //! `8 P^2` bytes apiece), plus about a dozen more `P x P` arrays alive at the deepest point (the
 //! total, a training copy, the tridiagonal reduction and its work copy, the held-out fold's
-//! factor in its basis, merged and augmented triangular factors, the final eigen-decomposition
-//! for the statistics) and the report (about 5 kB). In
-//! bytes, roughly `8 P^2 (2 MAX_FOLDS + 13) + 8 kB`: for the ZU18 (`P = 32`) about 280 kB.
-//! Measured: the `P = 32`, 5-fold ridge runs on a 320 KiB thread and overflows a 288 KiB one
-//! (opt-level 3). That fits the 2 MiB of a test thread and the 8 MiB of a main thread; on a
-//! small embedded stack, run it on a dedicated thread or task with at least 512 KiB. Least
-//! squares uses the same state.
+//! factor in its basis, merged and augmented triangular factors, `log2 k` more in the
+//! divide-and-conquer merges of [`cross_validate_precise`], the final eigen-decomposition for
+//! the statistics) and the report (about 5 kB). In bytes, roughly
+//! `8 P^2 (2 MAX_FOLDS + 13) + 8 kB`: for the ZU18 (`P = 32`) about 280 kB. Measured: the
+//! `P = 32`, 5-fold ridge runs on a 320 KiB thread and overflows a 288 KiB one (opt-level 3,
+//! sigma 0.02 mm and noise-free, which takes the precise re-validation). That fits the 2 MiB
+//! of a test thread and the 8 MiB of a main thread; on a small embedded stack, run it on a
+//! dedicated thread or task with at least 512 KiB. Least squares uses the same state.
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
@@ -223,10 +226,20 @@ pub struct IterOptions {
     /// (mm). Default `1e-10` mm.
     pub step_tol: f64,
     /// Stop as well when the last step changed the predicted training positions by at most this
-    /// fraction of the training RMS, when that step was not damped. Default `1e-5`: with noisy data Gauss-Newton converges
-    /// linearly, and steps of `1e-5` of the residual move the predictions by far less than
-    /// their standard error; with exact data the RMS tends to 0 and
+    /// fraction of the training RMS, when that step was not damped; or when the last two steps
+    /// (the first one, from the nominal model, not counted) were undamped and shrank by
+    /// `rho = last / previous < 1`, and the remaining steps of that linear convergence,
+    /// `last * rho / (1 - rho)`, are within this fraction. Default `1e-3`:
+    /// with noisy data Gauss-Newton converges linearly, and the standard error of the
+    /// predicted positions is a sizeable fraction of the residual (about half of it for the
+    /// paper's 40 poses and 32 parameters), so changes of `1e-3` of the residual are far below
+    /// it; with exact data the RMS tends to 0 with the remaining steps and
     /// [`step_tol`](Self::step_tol) decides. 0 disables the rule.
+    ///
+    /// (Measured on the paper's experiment with sigma 0.02 mm: 5 iterations instead of 6 with
+    /// the earlier default `1e-5`; the skipped step moved the predictions by `5e-8` mm RMS and
+    /// no parameter by more than `1e-4` of its standard error. Noise-free: 4 iterations either
+    /// way.)
     pub step_rel: f64,
     /// Stop when the training RMS changed by at most this fraction of itself. Default `1e-10`.
     pub residual_tol: f64,
@@ -240,7 +253,7 @@ impl Default for IterOptions {
         IterOptions {
             max_iter: 30,
             step_tol: 1e-10,
-            step_rel: 1e-5,
+            step_rel: 1e-3,
             residual_tol: 1e-10,
             divergence: 100.0,
         }
@@ -563,26 +576,30 @@ where
     run(robot, samples, set, opts, Some(ridge))
 }
 
-/// Accumulates the scaled, compacted normal equations of every pose into its fold.
+/// Accumulates the scaled, compacted normal equations of every pose into its fold, on the
+/// first `live` of the `m` estimated columns. Returns whether the Jacobian entries of the other
+/// columns (`live..m`, exactly zero at the nominal model) were all exactly zero.
 #[allow(clippy::too_many_arguments)]
 fn accumulate<K, const N: usize, const P: usize>(
     chain: &K,
     samples: &[Sample<N>],
     idx: &[usize; P],
-    m: usize,
+    (live, m): (usize, usize),
     scale: &[f64; P],
     folds: Option<&FoldAssignment>,
     acc: &mut [NormalEquations<P>],
     qr: &mut [QrAccumulator<P>],
-) where
+) -> bool
+where
     K: Kinematics<N, P>,
 {
     for a in acc.iter_mut() {
-        *a = NormalEquations::zeros(m);
+        a.clear(live);
     }
     for q in qr.iter_mut() {
-        *q = QrAccumulator::zeros(m);
+        q.clear(live);
     }
+    let mut tail_zero = true;
     let mut jc = [[0.0; P]; 3];
     let mut inv_scale = [0.0; P];
     for (v, &sc) in inv_scale[..m].iter_mut().zip(&scale[..m]) {
@@ -591,10 +608,13 @@ fn accumulate<K, const N: usize, const P: usize>(
     for (i, s) in samples.iter().enumerate() {
         let (p, jac) = chain.position_jacobian(&s.q);
         let e = s.position - p;
-        for (k, (&c, &inv)) in idx[..m].iter().zip(&inv_scale[..m]).enumerate() {
+        for (k, (&c, &inv)) in idx[..live].iter().zip(&inv_scale[..live]).enumerate() {
             jc[0][k] = jac[(0, c)] * inv;
             jc[1][k] = jac[(1, c)] * inv;
             jc[2][k] = jac[(2, c)] * inv;
+        }
+        for &c in &idx[live..m] {
+            tail_zero &= jac[(0, c)] == 0.0 && jac[(1, c)] == 0.0 && jac[(2, c)] == 0.0;
         }
         let f = folds.map_or(0, |fa| fa.fold_of(i));
         acc[f].add_pose(&jc, &[e.x, e.y, e.z], s.weight);
@@ -605,6 +625,7 @@ fn accumulate<K, const N: usize, const P: usize>(
     for a in acc.iter_mut() {
         a.symmetrize();
     }
+    tail_zero
 }
 
 fn run<K, const N: usize, const P: usize>(
@@ -659,12 +680,37 @@ where
         &chain,
         samples,
         &idx,
-        m,
+        (m, m),
         &scale,
         None,
         &mut acc[..1],
         &mut [],
     );
+    // Columns that are exactly zero on every pose at the nominal model (tool rotations under
+    // position measurements) go last, and the solvers work on the `live` columns before them
+    // while they stay exactly zero (checked on every accumulation): the solution leaves them at
+    // the prior anyway, and they would only cost time (`(29/32)^3` on the ZU18). Where a column
+    // is already in place (the ZU18's tool rotations end the layout) nothing is reordered.
+    let mut order = [0usize; P];
+    let mut count = 0;
+    for nonzero in [true, false] {
+        for k in 0..m {
+            if (acc[0].gram[k][k] != 0.0) == nonzero {
+                order[count] = k;
+                count += 1;
+            }
+        }
+    }
+    let live = (0..m).filter(|&k| acc[0].gram[k][k] != 0.0).count();
+    if order[..m].iter().enumerate().any(|(k, &o)| k != o) {
+        let (old_idx, old) = (idx, acc[0]);
+        for a in 0..m {
+            idx[a] = old_idx[order[a]];
+            for b in 0..m {
+                acc[0].gram[a][b] = old.gram[order[a]][order[b]];
+            }
+        }
+    }
     let mut s_max: f64 = 0.0;
     for k in 0..m {
         scale[k] = libm::sqrt(acc[0].gram[k][k].max(0.0));
@@ -727,6 +773,10 @@ where
     let mut initial_rms = 0.0;
     let mut prev_rms = f64::NAN;
     let mut last_step = f64::INFINITY;
+    // The step before the last one, when both were undamped and neither was the first (NaN
+    // otherwise).
+    let mut prev_step = f64::NAN;
+    let mut live = live;
     let mut cv = CvCurve::EMPTY;
     let mut lambda = 0.0;
     let mut iterations = 0;
@@ -735,20 +785,28 @@ where
     let mut last_mu = 0.0;
     let mut stalled = false;
     loop {
-        accumulate(
-            &chain,
-            samples,
-            &idx,
-            m,
-            &scale,
-            folds.as_ref(),
-            &mut acc[..n_folds],
-            if method == Method::AdaptiveRidge {
-                &mut qr[..n_folds]
-            } else {
-                &mut []
-            },
-        );
+        let mut accumulated = false;
+        while !accumulated {
+            accumulated = accumulate(
+                &chain,
+                samples,
+                &idx,
+                (live, m),
+                &scale,
+                folds.as_ref(),
+                &mut acc[..n_folds],
+                if method == Method::AdaptiveRidge {
+                    &mut qr[..n_folds]
+                } else {
+                    &mut []
+                },
+            );
+            // A column that was exactly zero at the nominal model no longer is: solve on all
+            // columns from here on.
+            if !accumulated {
+                live = m;
+            }
+        }
         total = acc[0];
         for a in &acc[1..n_folds] {
             total.add_scaled(a, 1.0);
@@ -773,8 +831,17 @@ where
             0.0
         };
         let step_limit = opts.step_tol.max(rel);
-        let converged =
-            iterations > 0 && (last_step <= step_limit || change <= opts.residual_tol * rms);
+        // Two undamped steps that shrink by `rho = last / previous` converge linearly (or
+        // faster): the steps still to come move the predictions by about
+        // `last * rho / (1 - rho)`, which the relative rule may judge in place of the last step.
+        let ahead = if last_mu == 0.0 && last_step < prev_step {
+            let rho = last_step / prev_step;
+            last_step * rho / (1.0 - rho)
+        } else {
+            f64::INFINITY
+        };
+        let converged = iterations > 0
+            && (last_step <= step_limit || ahead <= rel || change <= opts.residual_tol * rms);
         if iterations > 0 && !converged && last_mu > 0.0 && change <= STALL_TOL * rms {
             stalled = true;
         }
@@ -789,6 +856,8 @@ where
             });
         }
         let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
+        // The factor of all folds, for the ridge step (the precise re-validation merges it).
+        let mut merged = None;
         if let Some(r) = ridge {
             cv = cross_validate(
                 &acc[..n_folds],
@@ -811,7 +880,7 @@ where
                     k -= PRECISE_STRIDE as isize;
                 }
                 picks[..count].reverse();
-                cross_validate_precise(
+                merged = cross_validate_precise(
                     &qr[..n_folds],
                     &prior,
                     total.weight,
@@ -835,12 +904,15 @@ where
         } else {
             None
         };
-        let mut all = qr[0];
-        if method == Method::AdaptiveRidge {
-            for q in &qr[1..n_folds] {
-                all.absorb(q);
+        let all = merged.unwrap_or_else(|| {
+            let mut all = qr[0];
+            if method == Method::AdaptiveRidge {
+                for q in &qr[1..n_folds] {
+                    all.absorb(q);
+                }
             }
-        }
+            all
+        });
         let solve = |mu: f64| -> ([f64; P], f64) {
             match &eig {
                 Some(eig) => {
@@ -917,6 +989,14 @@ where
         };
         x = x_new;
         prev_rms = rms;
+        // The first step (from the nominal model) is not part of the convergence: its size is
+        // that of the preset errors, and its ratio to the second one says nothing about the
+        // steps to come.
+        prev_step = if iterations > 1 && last_mu == 0.0 && mu == 0.0 {
+            last_step
+        } else {
+            f64::NAN
+        };
         last_step = step;
         last_mu = mu;
         iterations += 1;
@@ -924,7 +1004,8 @@ where
 
     // Statistics at the final estimate.
     let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
-    let eig = SymEigen::new(&total.gram, m)?;
+    // On the live columns; the others are null directions (standard error 0).
+    let eig = SymEigen::new(&total.gram, total.n)?;
     let null_tol = if method == Method::LeastSquares {
         0.0
     } else {
@@ -935,7 +1016,7 @@ where
         Method::LeastSquares => (m as f64, m),
         Method::AdaptiveRidge => (
             rs.effective_dof(lambda),
-            eig.values[..m]
+            eig.values[..eig.n]
                 .iter()
                 .filter(|&&w| w > NULL_TOL * eig.max_value())
                 .count(),
@@ -992,4 +1073,113 @@ fn scaled_deviation<const P: usize>(
         }
     }
     xi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{IsometryMatrix3, Translation3};
+
+    use crate::chain::{PoseJacobian, PositionJacobian};
+
+    /// A one-joint toy whose third parameter `c` enters only through `(a - 1) c`: its Jacobian
+    /// column is exactly zero at the nominal `a = 1` and not once `a` has moved.
+    /// `at` places `(a, b, c)` in the parameter vector.
+    #[derive(Clone)]
+    struct Toy {
+        layout: [ParamId; 3],
+        x: ParamVector<3>,
+        at: [usize; 3],
+    }
+
+    impl Toy {
+        fn new(abc: [f64; 3], at: [usize; 3]) -> Self {
+            let id = |s: &str| ParamId::parse(s).expect("name");
+            let mut x = ParamVector::<3>::zeros();
+            for (v, &k) in abc.iter().zip(&at) {
+                x[k] = *v;
+            }
+            Toy {
+                layout: [id("a0"), id("d1"), id("x_t")],
+                x,
+                at,
+            }
+        }
+    }
+
+    impl Kinematics<1, 3> for Toy {
+        fn layout(&self) -> &[ParamId; 3] {
+            &self.layout
+        }
+        fn params(&self) -> ParamVector<3> {
+            self.x
+        }
+        fn set_params(&mut self, x: &ParamVector<3>) -> Result<(), Error> {
+            self.x = *x;
+            Ok(())
+        }
+        fn joint_limits(&self) -> [[f64; 2]; 1] {
+            [[-3.0, 3.0]]
+        }
+        fn position(&self, q: &JointVector<1>) -> Vector3<f64> {
+            self.position_jacobian(q).0
+        }
+        fn pose(&self, q: &JointVector<1>) -> IsometryMatrix3<f64> {
+            IsometryMatrix3::from_parts(Translation3::from(self.position(q)), Default::default())
+        }
+        fn position_jacobian(&self, q: &JointVector<1>) -> (Vector3<f64>, PositionJacobian<3>) {
+            let [ka, kb, kc] = self.at;
+            let (a, b, c) = (self.x[ka], self.x[kb], self.x[kc]);
+            let (s, co) = (libm::sin(q[0]), libm::cos(q[0]));
+            let p = Vector3::new(a * co, a * s + b, b * co + (a - 1.0) * c * s);
+            let mut j = PositionJacobian::<3>::zeros();
+            j[(0, ka)] = co;
+            j[(1, ka)] = s;
+            j[(2, ka)] = c * s;
+            j[(1, kb)] = 1.0;
+            j[(2, kb)] = co;
+            j[(2, kc)] = (a - 1.0) * s;
+            (p, j)
+        }
+        fn pose_jacobian(&self, q: &JointVector<1>) -> (IsometryMatrix3<f64>, PoseJacobian<3>) {
+            let (_, jp) = self.position_jacobian(q);
+            let mut j = PoseJacobian::<3>::zeros();
+            j.fixed_view_mut::<3, 3>(0, 0).copy_from(&jp);
+            (self.pose(q), j)
+        }
+    }
+
+    #[test]
+    fn a_column_zero_at_nominal_is_solved_for_once_it_is_not() {
+        // `c` last (left in place) and first (moved behind the others).
+        for at in [[0, 1, 2], [1, 2, 0]] {
+            let truth = Toy::new([1.2, 2.1, 0.5], at);
+            let samples: [Sample<1>; 12] = core::array::from_fn(|i| {
+                let q = JointVector::<1>::new(-2.5 + 0.45 * i as f64);
+                Sample::new(q, truth.position(&q))
+            });
+            let nominal = Toy::new([1.0, 2.0, 0.0], at);
+            // At the nominal model the `c` column is exactly zero: it starts out of the solves.
+            let (_, j) = nominal.position_jacobian(&samples[3].q);
+            assert_eq!(j.column(at[2]).norm(), 0.0);
+            let ridge = RidgeOptions {
+                folds: 3,
+                ..RidgeOptions::default()
+            };
+            let id = adaptive_ridge(
+                &nominal,
+                &samples,
+                &ParamSet::All,
+                &IterOptions::default(),
+                &ridge,
+            )
+            .expect("converges");
+            // Had `c` stayed out, the fit could not reach the exact data.
+            assert!(id.rms < 1e-9, "{at:?}: rms {:e}", id.rms);
+            let got = [id.params[at[0]], id.params[at[1]], id.params[at[2]]];
+            for (g, want) in got.iter().zip([1.2, 2.1, 0.5]) {
+                assert!((g - want).abs() < 1e-8, "{at:?}: {got:?}");
+            }
+        }
+    }
 }

@@ -23,7 +23,8 @@ pub struct Tridiagonal<const P: usize> {
     pub diag: [f64; P],
     /// Off-diagonal of `T`: `off[i] = T[i][i+1] = T[i+1][i]` (first `n - 1` entries).
     pub off: [f64; P],
-    /// Row `k` holds `v_k` in entries `k+1..n` (`v_k[k+1] = 1`).
+    /// Row `k` holds `v_k` in entries `k+1..n` (`v_k[k+1] = 1`) where `tau_k != 0`; the other
+    /// entries are left-overs of the reduction and never read.
     v: Square<P>,
     tau: [f64; P],
 }
@@ -33,11 +34,14 @@ impl<const P: usize> Tridiagonal<P> {
     /// agree); `n` is clamped to `P`.
     pub fn new(a: &Square<P>, n: usize) -> Self {
         let n = n.min(P);
+        // The work copy; once column `k` is reduced, row `k` of it (entries `k+1..n`) holds
+        // `v_k`, so the reflectors need no storage (and no zeroing) of their own.
         let mut w = *a;
-        let mut v = [[0.0; P]; P];
         let mut tau = [0.0; P];
         let mut diag = [0.0; P];
         let mut off = [0.0; P];
+        let mut q = [0.0; P];
+        let mut vk = [0.0; P];
         for k in 0..n.saturating_sub(2) {
             // x = A[k+1.., k] (row k by symmetry, contiguous).
             let x0 = w[k][k + 1];
@@ -54,17 +58,16 @@ impl<const P: usize> Tridiagonal<P> {
                 -sigma / (x0 + mu)
             };
             let t = 2.0 * v0 * v0 / (sigma + v0 * v0);
-            let vk = &mut v[k];
             vk[k + 1] = 1.0;
             let inv = 1.0 / v0;
             for (vi, xi) in vk[k + 2..n].iter_mut().zip(&w[k][k + 2..n]) {
                 *vi = xi * inv;
             }
+            w[k][k + 1..n].copy_from_slice(&vk[k + 1..n]);
             tau[k] = t;
             off[k] = mu;
-            // p = tau A' v, q = p - (tau p.v / 2) v; A' -= v q^T + q v^T on the trailing block.
-            let vk = &v[k];
-            let mut q = [0.0; P];
+            // p = tau A' v, q = p - (tau p.v / 2) v; A' -= v q^T + q v^T on the trailing block
+            // (both triangles: full rows vectorise better than the triangle's short ones).
             for i in k + 1..n {
                 q[i] = t * dot(&w[i][k + 1..n], &vk[k + 1..n]);
             }
@@ -94,7 +97,7 @@ impl<const P: usize> Tridiagonal<P> {
             n,
             diag,
             off,
-            v,
+            v: w,
             tau,
         }
     }
@@ -179,7 +182,8 @@ impl<const P: usize> Tridiagonal<P> {
 
     /// Solves `(T + lambda I) y = r` (first `n` entries) by the `L D L^T` factorisation of the
     /// tridiagonal matrix, `8 n` flops. Returns `None` when a pivot is not positive (`T + lambda
-    /// I` is not positive definite to working precision) or not finite.
+    /// I` is not positive definite to working precision) or not finite (or the pivots add up to
+    /// more than `f64::MAX`).
     pub fn solve_shifted(&self, lambda: f64, r: &[f64; P]) -> Option<[f64; P]> {
         self.solve_shifted_difference(lambda, r, &[0.0; P], 0.0)
     }
@@ -193,40 +197,73 @@ impl<const P: usize> Tridiagonal<P> {
         b: &[f64; P],
         t: f64,
     ) -> Option<[f64; P]> {
+        let [y] = self.solve_shifted_differences(&[lambda], a, b, &[t]);
+        y
+    }
+
+    /// Solves `(T + lambda_j I) y_j = a - t_j b` for `K` shifts at once (first `n` entries;
+    /// `None` for a shift where [`solve_shifted`](Self::solve_shifted) would give `None`).
+    ///
+    /// Each solve is a chain of dependent divisions (`d_{i+1} = t_{i+1,i+1} + lambda -
+    /// t_{i,i+1}^2 / d_i`), so one solve waits on the latency of a division per entry; `K`
+    /// interleaved solves fill those waits, and the results are bit for bit those of `K` single
+    /// solves.
+    pub fn solve_shifted_differences<const K: usize>(
+        &self,
+        lambdas: &[f64; K],
+        a: &[f64; P],
+        b: &[f64; P],
+        t: &[f64; K],
+    ) -> [Option<[f64; P]>; K] {
         let n = self.n;
-        let mut y = [0.0; P];
+        let mut y = [[0.0; P]; K];
         if n == 0 {
-            return Some(y);
+            return y.map(Some);
         }
         // Forward: pivots d_i of L D L^T (multipliers off_i / d_i), L z = a - t b into `y`.
-        let mut inv_d = [0.0; P];
-        let mut d = self.diag[0] + lambda;
-        let mut z = a[0] - t * b[0];
+        let (diag, off, a, b) = (&self.diag[..n], &self.off[..n], &a[..n], &b[..n]);
+        let mut inv_d = [[0.0; P]; K];
+        let mut d: [f64; K] = core::array::from_fn(|j| diag[0] + lambdas[j]);
+        let mut z: [f64; K] = core::array::from_fn(|j| a[0] - t[j] * b[0]);
         // The pivots are checked once at the end: a pivot that is not positive and finite makes
-        // every later one and the result meaningless, but not the loop unsafe.
-        let mut ok = true;
+        // every later one and the result meaningless, but not the loop unsafe. Their smallest
+        // value and their sum (NaN or infinite when one is) are all the check needs: two
+        // instructions per pivot, where testing each one for a positive finite value costs a
+        // dozen.
+        let (mut d_min, mut d_sum) = (d, [0.0; K]);
         for i in 0..n {
-            ok &= d > 0.0 && d < f64::INFINITY;
-            let id = 1.0 / d;
-            inv_d[i] = id;
-            y[i] = z;
-            if i + 1 < n {
-                let li = self.off[i] * id;
-                d = self.diag[i + 1] + lambda - li * self.off[i];
-                z = a[i + 1] - t * b[i + 1] - li * z;
+            for j in 0..K {
+                let dj = d[j];
+                d_min[j] = if dj < d_min[j] { dj } else { d_min[j] };
+                d_sum[j] += dj;
+                let id = 1.0 / dj;
+                inv_d[j][i] = id;
+                y[j][i] = z[j];
+                if i + 1 < n {
+                    let li = off[i] * id;
+                    d[j] = diag[i + 1] + lambdas[j] - li * off[i];
+                    z[j] = a[i + 1] - t[j] * b[i + 1] - li * z[j];
+                }
             }
         }
-        if !ok {
-            return None;
-        }
         // Back: D L^T y = z, i.e. y_i = (z_i - off_i y_{i+1}) / d_i.
-        let mut next = y[n - 1] * inv_d[n - 1];
-        y[n - 1] = next;
-        for i in (0..n - 1).rev() {
-            next = (y[i] - self.off[i] * next) * inv_d[i];
-            y[i] = next;
+        let mut next: [f64; K] = core::array::from_fn(|j| y[j][n - 1] * inv_d[j][n - 1]);
+        for j in 0..K {
+            y[j][n - 1] = next[j];
         }
-        Some(y)
+        for i in (0..n - 1).rev() {
+            for j in 0..K {
+                next[j] = (y[j][i] - off[i] * next[j]) * inv_d[j][i];
+                y[j][i] = next[j];
+            }
+        }
+        let mut out = [None; K];
+        for (o, (yj, (lo, sum))) in out.iter_mut().zip(y.iter().zip(d_min.iter().zip(&d_sum))) {
+            if *lo > 0.0 && *sum < f64::INFINITY {
+                *o = Some(*yj);
+            }
+        }
+        out
     }
 }
 
@@ -291,6 +328,25 @@ mod tests {
             }
             assert!(n == 0 || t.spectral_bound() >= 1.0);
         }
+        // Several shifts at once: bit for bit the single solves, `None` where a single one is.
+        let mut a = [[0.0; 6]; 6];
+        for i in 0..6 {
+            for j in 0..6 {
+                a[i][j] = 1.0 / (1 + i + j) as f64 + if i == j { 0.5 } else { 0.0 };
+            }
+        }
+        let t = Tridiagonal::new(&a, 6);
+        let (r, b) = (
+            [1.0, -2.0, 0.5, 3.0, 0.0, 1.5],
+            [0.3, 0.1, -0.7, 0.2, 0.9, -0.4],
+        );
+        let lambdas = [0.0, 1e-3, -10.0, 2.0];
+        let many = t.solve_shifted_differences(&lambdas, &r, &b, &[0.5, 0.0, 1.0, 2.0]);
+        for (j, y) in many.iter().enumerate() {
+            let single = t.solve_shifted_difference(lambdas[j], &r, &b, [0.5, 0.0, 1.0, 2.0][j]);
+            assert_eq!(*y, single, "shift {j}");
+        }
+        assert!(many[2].is_none() && many[0].is_some());
         // Not positive definite: refused.
         let mut a = [[0.0; 3]; 3];
         a[0][0] = -1.0;

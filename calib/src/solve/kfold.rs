@@ -24,6 +24,10 @@ pub const CV_TIE: f64 = 1e-6;
 /// Largest number of `lambda` values in a [`LambdaGrid`].
 pub const MAX_LAMBDAS: usize = 64;
 
+/// Shifted tridiagonal solves done at once by [`cross_validate`]
+/// ([`Tridiagonal::solve_shifted_differences`]: their chains of divisions interleave).
+const SHIFTS: usize = 4;
+
 /// Seeded assignment of `poses` pose indices to `folds` folds through a pseudo-random
 /// permutation (a four-round Feistel network with cycle walking), computed per index in `O(1)`
 /// time and memory.
@@ -160,11 +164,17 @@ impl LambdaGrid {
 
     /// Value `k` of the grid (`k < count`).
     pub fn value(&self, k: usize) -> f64 {
+        self.value_between(libm::log(self.min), libm::log(self.max), k)
+    }
+
+    /// Value `k` from the logarithms of `min` and `max` (so that filling a curve takes them
+    /// once).
+    fn value_between(&self, log_min: f64, log_max: f64, k: usize) -> f64 {
         if self.count <= 1 {
             return self.min;
         }
         let t = k as f64 / (self.count - 1) as f64;
-        libm::exp(libm::log(self.min) * (1.0 - t) + libm::log(self.max) * t)
+        libm::exp(log_min * (1.0 - t) + log_max * t)
     }
 }
 
@@ -272,8 +282,9 @@ pub fn cross_validate<const P: usize>(
     }
     let mut curve = CvCurve::EMPTY;
     curve.len = grid.count;
+    let (log_min, log_max) = (libm::log(grid.min), libm::log(grid.max));
     for (k, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
-        *l = grid.value(k);
+        *l = grid.value_between(log_min, log_max, k);
     }
     // Columns that vanish on every pose (zero diagonal of the total Gram matrix, e.g. tool
     // rotations under position measurements) are exactly null in every fold: the solution
@@ -296,7 +307,9 @@ pub fn cross_validate<const P: usize>(
     let prior_c = compact(prior);
     // Per-fold mean squared held-out error, for the standard error of the CV estimate.
     let mut fold_mse = [[0.0; MAX_LAMBDAS]; MAX_FOLDS];
+    // The training Gram matrix and the held-out factor in its basis, reused by every fold.
     let mut g = [[0.0; P]; P];
+    let mut yt = [[0.0; P]; P];
     for ((fold, factor), mse) in folds.iter().zip(factors).zip(fold_mse.iter_mut()) {
         for (ga, &ja) in g.iter_mut().zip(&keep[..n]) {
             let (t, f) = (&total.gram[ja], &fold.gram[ja]);
@@ -313,25 +326,38 @@ pub fn cross_validate<const P: usize>(
         let mut zeta = prior_c;
         tri.to_basis(&mut zeta[..n]);
         let floor = NULL_TOL * tri.spectral_bound();
-        let held = HeldOut::new(&tri, factor, &keep[..n]);
+        let held = HeldOut::new(&tri, factor, &keep[..n], &mut yt);
         let fw = fold.weight.max(f64::MIN_POSITIVE);
-        let mut last = (f64::NAN, 0.0);
-        for ((ss, m), &lambda) in curve.rms[..grid.count]
-            .iter_mut()
-            .zip(mse.iter_mut())
-            .zip(&curve.lambdas[..grid.count])
-        {
+        // The distinct shifts (the grid is ascending, so values clamped to the floor are
+        // adjacent), solved `SHIFTS` at a time.
+        let mut shifts = [0.0; MAX_LAMBDAS];
+        let mut of = [0usize; MAX_LAMBDAS];
+        let mut count = 0;
+        for (o, &lambda) in of.iter_mut().zip(&curve.lambdas[..grid.count]) {
             let l = lambda.max(floor);
-            let r = if l == last.0 {
-                last.1
-            } else {
-                let r = match tri.solve_shifted_difference(l, &beta, &zeta, l) {
-                    Some(y) => held.value(&y).max(0.0),
+            if count == 0 || shifts[count - 1] != l {
+                shifts[count] = l;
+                count += 1;
+            }
+            *o = count - 1;
+        }
+        let mut value = [0.0; MAX_LAMBDAS];
+        for c in (0..count).step_by(SHIFTS) {
+            let ls: [f64; SHIFTS] = core::array::from_fn(|j| shifts[(c + j).min(count - 1)]);
+            let ys = tri.solve_shifted_differences(&ls, &beta, &zeta, &ls);
+            for (v, y) in value[c..count.min(c + SHIFTS)].iter_mut().zip(&ys) {
+                *v = match y {
+                    Some(y) => held.value(y).max(0.0),
                     None => f64::INFINITY,
                 };
-                last = (l, r);
-                r
-            };
+            }
+        }
+        for ((ss, m), &o) in curve.rms[..grid.count]
+            .iter_mut()
+            .zip(mse.iter_mut())
+            .zip(&of[..grid.count])
+        {
+            let r = value[o];
             *ss += r;
             *m = r / fw;
         }
@@ -372,24 +398,28 @@ pub fn cross_validate<const P: usize>(
 /// coordinates `y` of the training basis (`u = Q y`): `|z - Y y|^2 + rest` with `Y = R Q`.
 /// Setting up costs `2 n^2` flops per row of `R`, each evaluation `rows * n` multiply-adds.
 /// `Y` is stored transposed, so that both the set-up and the evaluations run along its columns.
-struct HeldOut<const P: usize> {
+struct HeldOut<'a, const P: usize> {
     n: usize,
     /// `yt[j][i] = Y[i][j]` for the first `rows` rows of `Y`: only the rows of `R` that are not
     /// exactly zero (with their `z`); a fold of `p` poses has at most `3 p` of them, and the
     /// others contribute exactly 0.
-    yt: Square<P>,
+    yt: &'a Square<P>,
     z: [f64; P],
     rows: usize,
     rest: f64,
 }
 
-impl<const P: usize> HeldOut<P> {
+impl<'a, const P: usize> HeldOut<'a, P> {
     /// `keep` lists the columns of the factor that are in use (ascending; the others are zero
-    /// in every row).
-    fn new(tri: &Tridiagonal<P>, fold: &QrAccumulator<P>, keep: &[usize]) -> Self {
+    /// in every row). `yt` is the storage of `Y` (its leading `n x rows` block is overwritten).
+    fn new(
+        tri: &Tridiagonal<P>,
+        fold: &QrAccumulator<P>,
+        keep: &[usize],
+        yt: &'a mut Square<P>,
+    ) -> Self {
         let n = tri.n.min(keep.len());
         let m = fold.n;
-        let mut yt = [[0.0; P]; P];
         let mut z = [0.0; P];
         let mut rows = 0;
         for (i, (ri, &zi)) in fold.r.iter().zip(&fold.z).enumerate().take(m) {
@@ -402,7 +432,7 @@ impl<const P: usize> HeldOut<P> {
             z[rows] = zi;
             rows += 1;
         }
-        tri.to_basis_columns(&mut yt, rows);
+        tri.to_basis_columns(yt, rows);
         HeldOut {
             n,
             yt,
@@ -433,32 +463,42 @@ impl<const P: usize> HeldOut<P> {
 /// [`CV_TIE`]).
 ///
 /// This resolves directions that the Gram-based [`cross_validate`] treats as null (eigenvalues
-/// below [`NULL_TOL`] of the largest), at `O(k^2 n^3)` for the merges plus `O(k n^3)` per value.
-/// `picks` must be ascending and non-empty.
+/// below [`NULL_TOL`] of the largest), at `O(k log k n^3)` for the merges (divide and conquer:
+/// each half of the folds is validated with the other half merged into the training factor)
+/// plus `O(k n^3)` per value. `picks` must be ascending and non-empty.
+///
+/// Returns the factor of all folds merged (from the two halves, one merge), which the caller
+/// needs for the step anyway; `None` for fewer than two folds (the curve is then unchanged).
 pub fn cross_validate_precise<const P: usize>(
     folds: &[QrAccumulator<P>],
     prior: &[f64; P],
     weight: f64,
     curve: &mut CvCurve,
     picks: &[usize],
-) {
+) -> Option<QrAccumulator<P>> {
+    if folds.len() < 2 {
+        return None;
+    }
     let mut ss = [0.0; MAX_LAMBDAS];
-    for (f, fold) in folds.iter().enumerate() {
-        let mut train: Option<QrAccumulator<P>> = None;
-        for (g, other) in folds.iter().enumerate() {
-            if g != f {
-                match train.as_mut() {
-                    None => train = Some(*other),
-                    Some(t) => t.absorb(other),
-                }
-            }
-        }
-        let Some(train) = train else { return };
+    let mut visit = |f: usize, train: &QrAccumulator<P>| {
         for (s, &k) in ss.iter_mut().zip(picks) {
             let u = train.ridge_solve(prior, curve.lambdas[k]);
-            *s += fold.residual_after(&u);
+            *s += folds[f].residual_after(&u);
         }
-    }
+    };
+    let mid = folds.len() / 2;
+    let (lower, upper) = folds.split_at(mid);
+    let merge = |part: &[QrAccumulator<P>]| {
+        let mut m = part[0];
+        for other in &part[1..] {
+            m.absorb(other);
+        }
+        m
+    };
+    let (mut all, upper_all) = (merge(lower), merge(upper));
+    leave_one_out(lower, 0, &upper_all, &mut visit);
+    leave_one_out(upper, mid, &all, &mut visit);
+    all.absorb(&upper_all);
     let weight = weight.max(f64::MIN_POSITIVE);
     for (s, &k) in ss.iter().zip(picks) {
         curve.rms[k] = libm::sqrt(s / weight);
@@ -470,6 +510,38 @@ pub fn cross_validate_precise<const P: usize>(
         }
     }
     curve.best = best;
+    Some(all)
+}
+
+/// Calls `visit(f, train)` for every fold `f` of `folds` (numbered from `first`) with `train`
+/// the factor `acc` merged with all the other folds of `folds`, by divide and conquer: each
+/// half of the folds is visited with the other half merged into a copy of `acc`. For `k` folds
+/// that is about `k log2 k` merges of one fold's factor, with `log2 k` copies of a factor on the
+/// stack at a time: for 5 folds 10, the caller's two halves included (merging the other folds
+/// afresh for each fold takes `k (k - 2)` = 15).
+fn leave_one_out<const P: usize, F>(
+    folds: &[QrAccumulator<P>],
+    first: usize,
+    acc: &QrAccumulator<P>,
+    visit: &mut F,
+) where
+    F: FnMut(usize, &QrAccumulator<P>),
+{
+    if folds.len() == 1 {
+        visit(first, acc);
+        return;
+    }
+    let mid = folds.len() / 2;
+    for (part, rest, offset) in [
+        (&folds[..mid], &folds[mid..], 0),
+        (&folds[mid..], &folds[..mid], mid),
+    ] {
+        let mut train = *acc;
+        for other in rest {
+            train.absorb(other);
+        }
+        leave_one_out(part, first + offset, &train, visit);
+    }
 }
 
 #[cfg(test)]
@@ -505,6 +577,58 @@ mod tests {
         assert!(FoldAssignment::new(40, 1, 0).is_err());
         assert!(FoldAssignment::new(40, 11, 0).is_err());
         assert!(FoldAssignment::new(3, 5, 0).is_err());
+    }
+
+    #[test]
+    fn precise_validation_matches_merging_each_training_set_afresh() {
+        let mut rng = crate::rng::Rng::seed_from_u64(3);
+        for k in [2usize, 3, 5, 7] {
+            let mut folds = [QrAccumulator::<8>::zeros(6); MAX_FOLDS];
+            for pose in 0..6 * k {
+                let (jac, e) = super::super::random_pose::<8>(&mut rng, 6);
+                folds[pose % k].add_pose(&jac, &e, 1.0 + 0.1 * (pose % 3) as f64);
+            }
+            let folds = &folds[..k];
+            let prior = [0.2, -0.1, 0.0, 0.3, 0.05, -0.2, 0.0, 0.0];
+            let grid = LambdaGrid {
+                min: 1e-4,
+                max: 1e1,
+                count: 6,
+            };
+            let mut curve = CvCurve::EMPTY;
+            curve.len = grid.count;
+            for (i, l) in curve.lambdas[..grid.count].iter_mut().enumerate() {
+                *l = grid.value(i);
+            }
+            let picks = [0, 2, 5];
+            let weight = 6.0 * k as f64 * 1.1;
+            let all = cross_validate_precise(folds, &prior, weight, &mut curve, &picks).unwrap();
+            for &p in &picks {
+                let mut ss = 0.0;
+                for f in 0..k {
+                    let mut train: Option<QrAccumulator<8>> = None;
+                    for (g, other) in folds.iter().enumerate().filter(|&(g, _)| g != f) {
+                        match train.as_mut() {
+                            None => train = Some(folds[g]),
+                            Some(t) => t.absorb(other),
+                        }
+                    }
+                    let u = train.unwrap().ridge_solve(&prior, curve.lambdas[p]);
+                    ss += folds[f].residual_after(&u);
+                }
+                let want = libm::sqrt(ss / weight);
+                assert!((curve.rms[p] / want - 1.0).abs() < 1e-12, "k {k} pick {p}");
+            }
+            let mut merged = folds[0];
+            for other in &folds[1..] {
+                merged.absorb(other);
+            }
+            let (x, y) = (
+                all.ridge_solve(&prior, 0.1),
+                merged.ridge_solve(&prior, 0.1),
+            );
+            assert!((0..6).all(|j| (x[j] - y[j]).abs() < 1e-12), "k {k}");
+        }
     }
 
     #[test]

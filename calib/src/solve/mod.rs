@@ -67,6 +67,21 @@ impl<const P: usize> NormalEquations<P> {
         }
     }
 
+    /// Empties the equations in place on the leading `n <= P` unknowns (`n` clamped to `P`):
+    /// as [`zeros`](Self::zeros) for everything that is read (the leading block), without
+    /// writing the whole array.
+    pub(crate) fn clear(&mut self, n: usize) {
+        let n = n.min(P);
+        self.n = n;
+        for row in &mut self.gram[..n] {
+            row[..n].fill(0.0);
+        }
+        self.rhs[..n].fill(0.0);
+        self.ee = 0.0;
+        self.weight = 0.0;
+        self.poses = 0;
+    }
+
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
     /// Only the upper triangle of `gram` is updated.
     #[inline]

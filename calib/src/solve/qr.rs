@@ -188,6 +188,19 @@ impl<const P: usize> QrAccumulator<P> {
         }
     }
 
+    /// Empties the factor in place on the leading `n <= P` unknowns (`n` clamped to `P`): as
+    /// [`zeros`](Self::zeros) for everything that is read (the leading block), without writing
+    /// the whole array.
+    pub(crate) fn clear(&mut self, n: usize) {
+        let n = n.min(P);
+        self.n = n;
+        for row in &mut self.r[..n] {
+            row[..n].fill(0.0);
+        }
+        self.z[..n].fill(0.0);
+        self.rest = 0.0;
+    }
+
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
     pub fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
         let n = self.n;
