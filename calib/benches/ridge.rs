@@ -123,6 +123,30 @@
 //! | least squares, 22 parameters, 40 poses | 0.20 ms | 0.20 - 0.21 ms | |
 //! | least squares, 22 parameters, 1500 poses | 2.86 - 2.93 ms | 2.85 - 2.90 ms | 20 ms |
 //!
+//! Second commit of this round: the held-out evaluation and the first pass of the basis change
+//! keep eight rows (columns) of their sums in registers over all the columns (rows) instead of
+//! loading and storing the whole vector once per column; the same sums in the same order, so
+//! every result is bit for bit the same. Instructions: ridge sigma 0.02 mm 13.38 M -> 12.58 M,
+//! noise-free 15.57 M -> 14.93 M (-30 % and -22 % from the 17.91 M and 19.13 M of main).
+//! Where the time goes (sigma 0.02 mm, 12.6 M): the cross-validation 53 % (tridiagonalisations
+//! 19 %, held-out factors into their bases 12 %, shifted solves 5 %), the accumulation 29 %
+//! (triangular factors 14 %), the step evaluations 8 %, the step's merges 7 %; noise-free
+//! (14.9 M): the precise re-validation 36 % (ridge solves 24 %), the Gram-based CV 35 %, the
+//! accumulation 21 %.
+//!
+//! Medians after it (criterion's median, `--warm-up-time 1 --measurement-time 4`, load average
+//! 0.6 - 0.9 on 2 cores; before = main, run alternately, two rounds, the first round's "before"
+//! under a passing load):
+//!
+//! | bench | before | now | target |
+//! |---|---|---|---|
+//! | ridge, sigma 0.02 mm | 1.49 - 1.51 ms | 1.01 - 1.03 ms | 1 ms (not met, 1-3 % over) |
+//! | ridge, noise-free | 1.74 - 1.85 ms | 1.37 - 1.43 ms | 1 ms (not met) |
+//! | least squares, 22 parameters, 40 poses | 0.20 - 0.22 ms | 0.21 ms | |
+//! | least squares, 22 parameters, 1500 poses | 2.85 - 3.13 ms | 3.02 - 3.04 ms | 20 ms |
+//!
+//! (The least-squares code did not change; its spread is the machine's.)
+//!
 //! [`IterOptions::step_rel`]: calib::IterOptions::step_rel
 
 use calib::sim::Simulator;

@@ -64,6 +64,16 @@
 //! sigma 0.02 mm and noise-free, which takes the precise re-validation). That fits the 2 MiB
 //! of a test thread and the 8 MiB of a main thread; on a small embedded stack, run it on a
 //! dedicated thread or task with at least 512 KiB. Least squares uses the same state.
+//!
+//! # Cost
+//!
+//! One identification of the paper's experiment (40 poses, 32 parameters, 5 folds, the default
+//! grid; the criterion bench `calib/benches/ridge.rs`, whose header has the figures and their
+//! history): 12.6 M instructions with sigma 0.02 mm (5 iterations), 14.9 M noise-free (4
+//! iterations). With noise the cross-validation takes about half of them (per fold and
+//! iteration a tridiagonalisation, the held-out factor moved into its basis, about 27 shifted
+//! solves and held-out evaluations), the accumulation of the fold factors and normal
+//! equations 29 %; noise-free the precise re-validation takes another third.
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]

@@ -129,9 +129,24 @@ impl<const P: usize> Tridiagonal<P> {
                 continue;
             }
             let vk = &self.v[k];
+            // s = sum_j v_j x_j, eight columns at a time kept in registers over all `j` (the
+            // same sums in the same order as column by column).
+            const B: usize = 8;
             let mut s = [0.0; P];
+            let mut c0 = 0;
+            while c0 + B <= cols {
+                let mut acc = [0.0; B];
+                for (xj, vj) in xt[k + 1..n].iter().zip(&vk[k + 1..n]) {
+                    let x: &[f64; B] = xj[c0..c0 + B].try_into().unwrap_or(&[0.0; B]);
+                    for (a, xc) in acc.iter_mut().zip(x) {
+                        *a += vj * xc;
+                    }
+                }
+                s[c0..c0 + B].copy_from_slice(&acc);
+                c0 += B;
+            }
             for (xj, vj) in xt[k + 1..n].iter().zip(&vk[k + 1..n]) {
-                for (si, x) in s[..cols].iter_mut().zip(&xj[..cols]) {
+                for (si, x) in s[c0..cols].iter_mut().zip(&xj[c0..cols]) {
                     *si += vj * x;
                 }
             }

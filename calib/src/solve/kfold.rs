@@ -443,12 +443,28 @@ impl<'a, const P: usize> HeldOut<'a, P> {
     }
 
     /// The weighted squared residual of the fold after the step with basis coordinates `c`.
+    ///
+    /// Eight rows at a time, kept in registers over all the columns (updating all rows column
+    /// by column instead loads and stores each row once per column).
     #[inline]
     fn value(&self, c: &[f64; P]) -> f64 {
-        let rows = self.rows;
+        const B: usize = 8;
+        let (rows, n) = (self.rows, self.n);
         let mut d = self.z;
-        for (yj, cj) in self.yt[..self.n].iter().zip(c) {
-            for (di, y) in d[..rows].iter_mut().zip(&yj[..rows]) {
+        let mut i0 = 0;
+        while i0 + B <= rows {
+            let mut acc: [f64; B] = core::array::from_fn(|k| d[i0 + k]);
+            for (yj, cj) in self.yt[..n].iter().zip(c) {
+                let y: &[f64; B] = yj[i0..i0 + B].try_into().unwrap_or(&[0.0; B]);
+                for (a, yk) in acc.iter_mut().zip(y) {
+                    *a -= cj * yk;
+                }
+            }
+            d[i0..i0 + B].copy_from_slice(&acc);
+            i0 += B;
+        }
+        for (yj, cj) in self.yt[..n].iter().zip(c) {
+            for (di, y) in d[i0..rows].iter_mut().zip(&yj[i0..rows]) {
                 *di -= cj * y;
             }
         }
