@@ -120,6 +120,14 @@
 //! second-order terms, residuals and rotation vectors, the task Jacobians, limits) spread over
 //! many small pieces. The target needs about 7 300 per pose compensation, i.e. under
 //! 2 600 outside the kinematics: not reached.
+//!
+//! Quiet medians on main after this work (one bench at a time, nothing else running,
+//! `--warm-up-time 1 --measurement-time 4`, two runs): `newton_position` 0.86-0.91 us,
+//! `newton_position_given_target` 0.84-0.87 us, `newton_pose` 1.48-1.51 us,
+//! `newton_pose_given_target` 1.49-1.54 us, `newton_pose_any_64_random` 2.39-2.41 us,
+//! `first_order_position` 0.43-0.45 us, `first_order_pose` 0.72-0.79 us,
+//! `joint_jacobian_6x6` 111-118 ns. The 1 us target: met for position targets, not for pose
+//! targets.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

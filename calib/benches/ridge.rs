@@ -147,6 +147,11 @@
 //!
 //! (The least-squares code did not change; its spread is the machine's.)
 //!
+//! Quiet medians on main after the merge (one bench at a time, nothing else running,
+//! `--warm-up-time 1 --measurement-time 5`, two runs): ridge sigma 0.02 mm 1.01-1.05 ms,
+//! noise-free 1.39-1.46 ms (target 1 ms: not met, by 1-5 % with noise), least squares 40 poses
+//! 0.20-0.21 ms, 1500 poses 2.85-2.94 ms.
+//!
 //! [`IterOptions::step_rel`]: calib::IterOptions::step_rel
 
 use calib::sim::Simulator;

@@ -79,7 +79,7 @@ fn noise_free_ridge_with_all_parameters_is_exact() {
         }
     );
     println!("{id}");
-    // Measured: 2.0e-13 mm (the paper reports 1.8e-5 mm). Before: 1.56 mm.
+    // Measured: 1.6e-13 mm (the paper reports 1.8e-5 mm). Before: 1.56 mm.
     assert!(e.before.mean_abs[3] > 0.5, "{}", e.before.mean_abs[3]);
     assert!(
         e.after.mean_abs[3] <= 1e-10,
@@ -102,7 +102,7 @@ fn noise_free_ridge_over_seeds() {
     }
     let mean = sum / 20.0;
     println!("noise-free ridge, all parameters, 20 seeds: mean {mean:e} mm, worst {worst:e} mm");
-    // Measured: mean 2.0e-12 mm, worst seed 1.4e-11 mm.
+    // Measured: mean 1.9e-12 mm, worst seed 1.4e-11 mm.
     assert!(mean <= 1e-10, "mean over seeds {mean:e} mm");
     assert!(worst <= 1e-9, "worst seed {worst:e} mm");
 }
