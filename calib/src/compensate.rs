@@ -8,11 +8,12 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 1.5 us, pose 2.5 us (7 020 / 12 000 instructions) |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 1.4 us, pose 2.3 us |
-//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.73 us, pose 1.1 us |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.86-0.91 us, pose 1.48-1.51 us (7 020 / 12 000 instructions) |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.84-0.87 us, pose 1.49-1.54 us |
+//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.43-0.45 us, pose 0.72-0.79 us |
 //!
-//! (Times on a shared 2-core machine at a load average of 7-9: several times an idle core's.)
+//! (Medians of two quiet runs, one bench at a time, on a 2-core shared 2.45 GHz AMD EPYC VM,
+//! x86-64 baseline target.)
 //!
 //! # Newton / damped least squares
 //!
@@ -62,12 +63,12 @@
 //! at the next point by about `|h / 2|`, which the check below still sees. The next point
 //! gets a fresh Jacobian unless the predicted residual `|h / 2|^2 / |e|` is below the
 //! tolerance; then only a forward kinematics checks it, and if that check fails the step from
-//! it reuses the factorisation (a chord step) before the next fresh one. The residual reported is always the one evaluated at the returned point. On the
-//! ZU18 with errors of +-0.5 mm and +-0.1 deg, the 2-4 mm residual at `q_nom` drops below the
-//! 1e-10 mm tolerance after the second step: two
-//! joint Jacobians and one forward kinematics for all 1000 position targets and 991 of 1000
-//! pose targets of the workspace test, one more step for the rest. Damped steps (near a
-//! singularity) are plain damped least-squares steps, alternating with chord steps.
+//! it reuses the factorisation (a chord step) before the next fresh one. The residual reported
+//! is always the one evaluated at the returned point. On the ZU18 with errors of +-0.5 mm and
+//! +-0.1 deg, the 2-4 mm residual at `q_nom` drops below the 1e-10 mm tolerance after the
+//! second step: two joint Jacobians and one forward kinematics for all 1000 position targets
+//! and 991 of 1000 pose targets of the workspace test, one more step for the rest. Damped steps
+//! (near a singularity) are plain damped least-squares steps, alternating with chord steps.
 //!
 //! **Joint limits.** The start `q_nom` must be inside the limits
 //! ([`Error::StartOutsideLimits`]). A step that would take a joint past a limit stops it there
