@@ -702,7 +702,7 @@ where
     // the prior anyway, and they would only cost time (`(29/32)^3` on the ZU18). Where a column
     // is already in place (the ZU18's tool rotations end the layout) nothing is reordered.
     let mut order = [0usize; P];
-    let mut count = 0;
+    let (mut count, mut live) = (0, 0);
     for nonzero in [true, false] {
         for k in 0..m {
             if (acc[0].gram[k][k] != 0.0) == nonzero {
@@ -710,8 +710,10 @@ where
                 count += 1;
             }
         }
+        if nonzero {
+            live = count;
+        }
     }
-    let live = (0..m).filter(|&k| acc[0].gram[k][k] != 0.0).count();
     if order[..m].iter().enumerate().any(|(k, &o)| k != o) {
         let (old_idx, old) = (idx, acc[0]);
         for a in 0..m {
@@ -786,7 +788,6 @@ where
     // The step before the last one, when both were undamped and neither was the first (NaN
     // otherwise).
     let mut prev_step = f64::NAN;
-    let mut live = live;
     let mut cv = CvCurve::EMPTY;
     let mut lambda = 0.0;
     let mut iterations = 0;
@@ -914,15 +915,8 @@ where
         } else {
             None
         };
-        let all = merged.unwrap_or_else(|| {
-            let mut all = qr[0];
-            if method == Method::AdaptiveRidge {
-                for q in &qr[1..n_folds] {
-                    all.absorb(q);
-                }
-            }
-            all
-        });
+        // (Least squares has one fold, whose factor is not used.)
+        let all = merged.unwrap_or_else(|| QrAccumulator::merged(&qr[..n_folds]));
         let solve = |mu: f64| -> ([f64; P], f64) {
             match &eig {
                 Some(eig) => {

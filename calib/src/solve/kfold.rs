@@ -504,14 +504,7 @@ pub fn cross_validate_precise<const P: usize>(
     };
     let mid = folds.len() / 2;
     let (lower, upper) = folds.split_at(mid);
-    let merge = |part: &[QrAccumulator<P>]| {
-        let mut m = part[0];
-        for other in &part[1..] {
-            m.absorb(other);
-        }
-        m
-    };
-    let (mut all, upper_all) = (merge(lower), merge(upper));
+    let (mut all, upper_all) = (QrAccumulator::merged(lower), QrAccumulator::merged(upper));
     leave_one_out(lower, 0, &upper_all, &mut visit);
     leave_one_out(upper, mid, &all, &mut visit);
     all.absorb(&upper_all);

@@ -71,12 +71,7 @@ impl<const P: usize> NormalEquations<P> {
     /// as [`zeros`](Self::zeros) for everything that is read (the leading block), without
     /// writing the whole array.
     pub(crate) fn clear(&mut self, n: usize) {
-        let n = n.min(P);
-        self.n = n;
-        for row in &mut self.gram[..n] {
-            row[..n].fill(0.0);
-        }
-        self.rhs[..n].fill(0.0);
+        self.n = clear_leading(&mut self.gram, &mut self.rhs, n);
         self.ee = 0.0;
         self.weight = 0.0;
         self.poses = 0;
@@ -175,6 +170,22 @@ pub(crate) fn random_pose<const P: usize>(
         }
     }
     (jac, [rng.normal(), rng.normal(), rng.normal()])
+}
+
+/// Zeroes the leading `n x n` block of `m` and the first `n` entries of `v` (`n` clamped to
+/// `P`), and returns the clamped `n`: the in-place emptying shared by [`NormalEquations`] and
+/// [`QrAccumulator`].
+pub(crate) fn clear_leading<const P: usize>(
+    m: &mut Square<P>,
+    v: &mut [f64; P],
+    n: usize,
+) -> usize {
+    let n = n.min(P);
+    for row in &mut m[..n] {
+        row[..n].fill(0.0);
+    }
+    v[..n].fill(0.0);
+    n
 }
 
 #[cfg(test)]

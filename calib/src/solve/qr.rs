@@ -10,6 +10,7 @@
 //! `n` divisions (Givens rotations, row by row: `9 n^2` flops, `3 n` square roots and `6 n`
 //! divisions, a chain of latencies).
 
+use super::clear_leading;
 use crate::linalg::{dot, Square};
 
 /// Rows folded in by one pass of [`fold_rows`] when merging factors or adding the ridge rows.
@@ -192,13 +193,21 @@ impl<const P: usize> QrAccumulator<P> {
     /// [`zeros`](Self::zeros) for everything that is read (the leading block), without writing
     /// the whole array.
     pub(crate) fn clear(&mut self, n: usize) {
-        let n = n.min(P);
-        self.n = n;
-        for row in &mut self.r[..n] {
-            row[..n].fill(0.0);
-        }
-        self.z[..n].fill(0.0);
+        self.n = clear_leading(&mut self.r, &mut self.z, n);
         self.rest = 0.0;
+    }
+
+    /// The factor of the union of the row sets of `parts` (`parts[0]` with the others
+    /// absorbed in order; the empty factor for no parts).
+    pub(crate) fn merged(parts: &[Self]) -> Self {
+        let Some((first, rest)) = parts.split_first() else {
+            return Self::zeros(0);
+        };
+        let mut all = *first;
+        for other in rest {
+            all.absorb(other);
+        }
+        all
     }
 
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
