@@ -34,9 +34,26 @@
 //!   ~`1e-7` mm.
 //!
 //! Step control: a step that increases the regularised objective `sum w |e|^2 + lambda |xi|^2`
-//! (the linearisation failed along a weak direction) is retried with Levenberg-Marquardt
-//! damping of the increment, increased tenfold until the objective does not grow; the plain
-//! step is always tried first, so the fixed point is the undamped one.
+//! (the linearisation failed along a weak direction) is retried with the **geodesic
+//! acceleration** of Transtrum and Sethna (2012): the second directional derivative `p_vv` of
+//! the predicted positions along the step `v` (one-sided finite difference, one more forward
+//! kinematics and joint-parameter Jacobian per pose) gives the correction
+//! `a = (J_s^T W J_s + (lambda + mu) I)^-1 J_s^T W p_vv`, and the step becomes `v - a / 2`,
+//! which bends with the valley instead of leaving it; it is used when `2 |a| <= 0.75 |v|`. The
+//! accelerated step is tried undamped, then with Levenberg-Marquardt damping `mu` of the
+//! increment, increased tenfold until the objective does not grow. The plain step is always
+//! tried first, so the fixed point is the undamped one. On the ZU18 with all 32 parameters
+//! the "redundant" directions, whose redundancy is broken only at second order, form such
+//! valleys: along the plain step the objective can grow 860-fold (40 poses, sigma 0.02 mm,
+//! seed 67), and the damped steps alone crept towards the minimum, 11 % per iteration, until
+//! the iteration limit. Over 100 seeds of the paper's setup the acceleration took the failures
+//! from 2 to 0 (with the `lambda` hysteresis below) and the iterations from 3.8 to 3.4 per run
+//! on average; on the bench case from 5 to 3.
+//!
+//! `lambda` hysteresis: from the second iteration on, the previous `lambda` is kept while its
+//! held-out error is within `1e-3` (relative) of the smallest one. Without it two nearly tied
+//! values can alternate for ever (seed 39 of the same setup: CV errors `5e-6` apart, each
+//! step making the other one the smallest).
 //!
 //! The loop stops when the last step moved the predicted positions by at most
 //! `max(`[`IterOptions::step_tol`]`, `[`IterOptions::step_rel`]` * rms)` mm RMS (a change
@@ -69,11 +86,13 @@
 //!
 //! One identification of the paper's experiment (40 poses, 32 parameters, 5 folds, the default
 //! grid; the criterion bench `calib/benches/ridge.rs`, whose header has the figures and their
-//! history): 12.6 M instructions with sigma 0.02 mm (5 iterations), 14.9 M noise-free (4
-//! iterations). With noise the cross-validation takes about half of them (per fold and
-//! iteration a tridiagonalisation, the held-out factor moved into its basis, about 27 shifted
-//! solves and held-out evaluations), the accumulation of the fold factors and normal
-//! equations 29 %; noise-free the precise re-validation takes another third.
+//! history): 7.1 M instructions with sigma 0.02 mm (3 iterations, the second one accelerated),
+//! 14.9 M noise-free (4 iterations). With noise the cross-validation takes about half of them
+//! (per fold and iteration a tridiagonalisation, the held-out factor moved into its basis,
+//! about 27 shifted solves and held-out evaluations), the accumulation of the fold factors and
+//! normal equations 29 %; noise-free the precise re-validation takes another third. An
+//! accelerated attempt costs one pass of forward kinematics and Jacobians over the poses and
+//! one shifted solve, about 1 % of an iteration.
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
@@ -100,6 +119,23 @@ const STALL_TOL: f64 = 1e-4;
 
 /// Number of increases (x10) of the step damping before the loop stops at the current estimate.
 const MAX_DAMPING: usize = 12;
+
+/// Geodesic acceleration (see [`curvature_rhs`]) is used only when the correction is at most
+/// this fraction of the step: `2 |a| <= ACCEL_RATIO |v|` in unit-scaled coordinates (the value
+/// Transtrum and Sethna recommend; a larger correction means the second-order model of the path
+/// does not hold over the step, which is then damped instead).
+const ACCEL_RATIO: f64 = 0.75;
+
+/// Relative step of the finite difference along the step `v` that estimates the second
+/// directional derivative of the predictions (Transtrum and Sethna's `h`).
+const ACCEL_H: f64 = 0.1;
+
+/// The `lambda` of the previous iteration is kept while its held-out error is within this
+/// relative tolerance of the smallest one: two nearly tied values (measured on the ZU18, 40
+/// poses, sigma 0.02 mm, seed 39: CV errors `5e-6` apart) would otherwise alternate from one
+/// iteration to the next and the loop would never converge. Far below the sampling uncertainty
+/// of a CV error (several per cent).
+const LAMBDA_HOLD: f64 = 1e-3;
 
 /// Grid stride of the precise re-validation of the low end of the CV curve (every 4th value:
 /// two decades on the default grid).
@@ -344,6 +380,9 @@ pub struct IterRecord {
     /// Levenberg-Marquardt damping `mu` the step needed to decrease the objective (0 for the
     /// plain Gauss-Newton step; in unit-scaled units like `lambda`).
     pub damping: f64,
+    /// Whether the step carried the geodesic acceleration (second-order) correction: only
+    /// after the plain step was rejected.
+    pub accelerated: bool,
 }
 
 impl IterRecord {
@@ -353,6 +392,7 @@ impl IterRecord {
         lambda: 0.0,
         cv_rms: 0.0,
         damping: 0.0,
+        accelerated: false,
     };
 }
 
@@ -490,8 +530,14 @@ impl<const P: usize> fmt::Display for Identification<P> {
         for (i, r) in self.history().iter().enumerate() {
             writeln!(
                 f,
-                "{:>5} {:>11.3e} {:>12.3e} {:>11.1e} {:>13.3e} {:>9.1e}",
-                i, r.rms, r.step, r.lambda, r.cv_rms, r.damping
+                "{:>5} {:>11.3e} {:>12.3e} {:>11.1e} {:>13.3e} {:>9.1e}{}",
+                i,
+                r.rms,
+                r.step,
+                r.lambda,
+                r.cv_rms,
+                r.damping,
+                if r.accelerated { " (accelerated)" } else { "" }
             )?;
         }
         writeln!(
@@ -795,6 +841,9 @@ where
     let mut qr = [QrAccumulator::<P>::zeros(m); MAX_FOLDS];
     let mut last_mu = 0.0;
     let mut stalled = false;
+    // The robot at `x + h v` and its parameters, for the geodesic acceleration.
+    let mut probe = robot.clone();
+    let mut probe_x = nominal;
     loop {
         let mut accumulated = false;
         while !accumulated {
@@ -881,7 +930,11 @@ where
             // Below the Gram matrix's resolution the curve above is blind to the weakest
             // directions: re-validate the low end from the triangular factors.
             let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
+            // The Gram-based choice, where the re-validated values (every PRECISE_STRIDE-th
+            // below it) start.
+            let mut precise_top = None;
             if cv.lambda() <= PRECISE_BELOW * trace {
+                let top = cv.best;
                 let mut picks = [0usize; MAX_LAMBDAS];
                 let mut count = 0;
                 let mut k = cv.best as isize;
@@ -898,6 +951,25 @@ where
                     &mut cv,
                     &picks[..count],
                 );
+                if merged.is_some() {
+                    precise_top = Some(top);
+                }
+            }
+            // The previous lambda stays while it is as good as the best within LAMBDA_HOLD
+            // (compared on the same curve: both Gram-based, or both re-validated).
+            if iterations > 0 {
+                let revalidated = |k: usize| match precise_top {
+                    None => true,
+                    Some(top) => k <= top && (top - k) % PRECISE_STRIDE == 0,
+                };
+                if let Some(k) = (0..cv.len).find(|&k| cv.lambdas[k] == lambda) {
+                    if k != cv.best
+                        && revalidated(k)
+                        && cv.rms[k] <= cv.rms[cv.best] * (1.0 + LAMBDA_HOLD)
+                    {
+                        cv.best = k;
+                    }
+                }
             }
             lambda = cv.lambda();
         }
@@ -932,20 +1004,53 @@ where
             }
         };
         // Step control: the regularised objective `sum w |e|^2 + lambda |xi|^2` must not grow.
-        // A step that makes it grow (the linearisation failed along a weak direction) is retried
-        // with Levenberg-Marquardt damping `mu |u|^2` of the increment; `mu` is 0 whenever the
-        // plain step is accepted, so the fixed point is the undamped one.
+        // A plain step that makes it grow (the linearisation failed along a weak direction) is
+        // retried with the geodesic acceleration correction, first undamped, then with
+        // Levenberg-Marquardt damping `mu |u|^2` of the increment, increased tenfold. `mu` is 0
+        // whenever the plain step is accepted, so the fixed point is the undamped one.
         let objective =
             |ee: f64, xi: &[f64; P]| ee + lambda * xi[..m].iter().map(|v| v * v).sum::<f64>();
         let f_old = objective(total.ee, &prior);
         let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
+        // `|J_s u|^2`, and `(J_s^T W J_s + shift I)^-1 g`, on this linearisation.
+        let predicted = |u: &[f64; P]| match &eig {
+            Some(_) => quadratic_form(&total.gram, u, m),
+            None => all.predicted_change_sq(u),
+        };
+        let shifted_solve = |g: &[f64; P], shift: f64| match &eig {
+            Some(eig) => RidgeSolve::new(eig, g, &[0.0; P], 0.0).solve(shift),
+            None => all.shifted_normal_solve(g, shift),
+        };
         let mut mu = 0.0;
+        let mut accelerate = false;
         let mut accepted = None;
         let mut plain_step = 0.0;
-        for attempt in 0..=MAX_DAMPING {
-            let (u, pred) = solve(mu);
-            if attempt == 0 {
-                plain_step = libm::sqrt(pred / total.weight);
+        let mut attempts = 0;
+        while attempts <= MAX_DAMPING + 1 {
+            attempts += 1;
+            let (v, pred_v) = solve(mu);
+            if attempts == 1 {
+                plain_step = libm::sqrt(pred_v / total.weight);
+            }
+            let mut u = v;
+            if accelerate {
+                for k in 0..m {
+                    probe_x[idx[k]] = x[idx[k]] + ACCEL_H * v[k] / scale[k];
+                }
+                chain.set_params(&x)?;
+                probe.set_params(&probe_x)?;
+                let g = curvature_rhs(&chain, &probe, samples, &idx, live, &scale, &v);
+                let a = shifted_solve(&g, lambda + mu);
+                let norm = |w: &[f64; P]| libm::sqrt(w[..m].iter().map(|c| c * c).sum::<f64>());
+                if 2.0 * norm(&a) <= ACCEL_RATIO * norm(&v) {
+                    for k in 0..m {
+                        u[k] -= 0.5 * a[k];
+                    }
+                } else {
+                    // The path bends too much over this step: damp it (no evaluation).
+                    mu = next_damping(mu, trace, m);
+                    continue;
+                }
             }
             let mut x_new = x;
             let mut xi_new = prior;
@@ -965,14 +1070,15 @@ where
             };
             let f_new = objective(ee, &xi_term);
             if f_new.is_finite() && f_new <= f_old * (1.0 + 1e-12) {
+                let pred = if accelerate { predicted(&u) } else { pred_v };
                 accepted = Some((x_new, pred));
                 break;
             }
-            mu = if mu == 0.0 {
-                1e-6 * trace / m.max(1) as f64
+            if accelerate {
+                mu = next_damping(mu, trace, m);
             } else {
-                mu * 10.0
-            };
+                accelerate = true;
+            }
         }
         let Some((x_new, pred)) = accepted else {
             // No step decreases the objective: a minimum within what the linear model can
@@ -990,6 +1096,7 @@ where
             lambda,
             cv_rms: cv.best_rms(),
             damping: mu,
+            accelerated: accelerate,
         };
         x = x_new;
         prev_rms = rms;
@@ -1058,6 +1165,67 @@ where
         cv,
         history,
     })
+}
+
+/// The next Levenberg-Marquardt damping of the increment: `1e-6 tr(G) / m` first, then ten
+/// times the last.
+fn next_damping(mu: f64, trace: f64, m: usize) -> f64 {
+    if mu == 0.0 {
+        1e-6 * trace / m.max(1) as f64
+    } else {
+        mu * 10.0
+    }
+}
+
+/// `u^T G u` on the leading `m` entries.
+fn quadratic_form<const P: usize>(g: &[[f64; P]; P], u: &[f64; P], m: usize) -> f64 {
+    (0..m)
+        .map(|a| u[a] * (0..m).map(|b| g[a][b] * u[b]).sum::<f64>())
+        .sum()
+}
+
+/// The right-hand side of the geodesic acceleration (Transtrum and Sethna, "Improvements to the
+/// Levenberg-Marquardt algorithm for nonlinear least-squares minimization", 2012) of the
+/// unit-scaled step `v`: `J_s^T W p_vv` on the first `live` columns, where
+/// `p_vv ~ (2 / h) ((p(x + h v) - p(x)) / h - J_s v)` is the second directional derivative of each
+/// predicted position along `v` by a one-sided finite difference (`h` = [`ACCEL_H`]; `chain` at
+/// `x`, `probe` at `x + h v`). The acceleration, `a = (J_s^T W J_s + shift I)^-1` times this,
+/// corrects the step to `v - a / 2`, which follows a curved valley (the "redundant" directions of
+/// the ZU18, whose redundancy is broken only at second order) where the straight step `v`
+/// leaves it.
+fn curvature_rhs<K, const N: usize, const P: usize>(
+    chain: &K,
+    probe: &K,
+    samples: &[Sample<N>],
+    idx: &[usize; P],
+    live: usize,
+    scale: &[f64; P],
+    v: &[f64; P],
+) -> [f64; P]
+where
+    K: Kinematics<N, P>,
+{
+    let mut g = [0.0; P];
+    for s in samples {
+        let (p0, jac) = chain.position_jacobian(&s.q);
+        let ph = probe.position(&s.q);
+        let mut jv = [0.0; 3];
+        for k in 0..live {
+            let c = v[k] / scale[k];
+            for (r, t) in jv.iter_mut().enumerate() {
+                *t += jac[(r, idx[k])] * c;
+            }
+        }
+        let mut pvv = [0.0; 3];
+        for (r, t) in pvv.iter_mut().enumerate() {
+            *t = s.weight * (2.0 / ACCEL_H) * ((ph[r] - p0[r]) / ACCEL_H - jv[r]);
+        }
+        for k in 0..live {
+            let c = idx[k];
+            g[k] += (jac[(0, c)] * pvv[0] + jac[(1, c)] * pvv[1] + jac[(2, c)] * pvv[2]) / scale[k];
+        }
+    }
+    g
 }
 
 /// `xi = D (x - x_nominal)` on the estimated parameters (zero for least squares, which has no
@@ -1151,6 +1319,44 @@ mod tests {
             j.fixed_view_mut::<3, 3>(0, 0).copy_from(&jp);
             (self.pose(q), j)
         }
+    }
+
+    #[test]
+    fn curvature_rhs_is_exact_on_a_bilinear_model() {
+        // The toy is bilinear in (a, c): the one-sided difference of the acceleration is exact,
+        // p_vv = (0, 0, 2 da dc sin q) for the parameter step (da, db, dc) = v / scale.
+        let at = [0, 1, 2];
+        let x = Toy::new([1.2, 2.1, 0.5], at);
+        let scale = [1.3, 0.7, 2.0];
+        let v = [0.3, -0.2, 0.4];
+        let mut probe = x.clone();
+        let mut xh = x.params();
+        for k in 0..3 {
+            xh[k] += ACCEL_H * v[k] / scale[k];
+        }
+        probe.set_params(&xh).unwrap();
+        let samples: [Sample<1>; 5] = core::array::from_fn(|i| {
+            let q = JointVector::<1>::new(-1.9 + 0.8 * i as f64);
+            Sample::new(q, Vector3::zeros()).with_weight(0.5 + 0.25 * i as f64)
+        });
+        let g = curvature_rhs(&x, &probe, &samples, &[0, 1, 2], 3, &scale, &v);
+        let mut want = [0.0; 3];
+        for s in &samples {
+            let (_, j) = x.position_jacobian(&s.q);
+            let pvv_z = 2.0 * (v[0] / scale[0]) * (v[2] / scale[2]) * libm::sin(s.q[0]);
+            for k in 0..3 {
+                want[k] += s.weight * j[(2, k)] / scale[k] * pvv_z;
+            }
+        }
+        for k in 0..3 {
+            assert!(
+                (g[k] - want[k]).abs() < 1e-12,
+                "{k}: {g:?} against {want:?}"
+            );
+        }
+        // Only the live columns are filled.
+        let g = curvature_rhs(&x, &probe, &samples, &[0, 1, 2], 2, &scale, &v);
+        assert_eq!(g[2], 0.0);
     }
 
     #[test]

@@ -191,19 +191,87 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
     );
 }
 
+/// The paper's setup (40 poses, sigma 0.02 mm) over 100 seeds: the ridge converges on every
+/// one. Before the geodesic acceleration and the `lambda` hysteresis of the step control, two
+/// ended with `NotConverged` (seed 39: two nearly tied `lambda` values alternating; seed 67:
+/// the plain step rejected and the damped steps creeping along a curved valley) and three
+/// stopped as stalled (seeds 15, 26, 36, after 3, 22 and 10 iterations); now seed 15 still
+/// stops as stalled after 3 iterations (a damped step that changed the training RMS by
+/// `3e-4` relative), the others converge. 376 iterations in all on the 98 seeds that
+/// converged before, 340 on the 100 now.
+#[test]
+fn ridge_converges_on_a_hundred_seeds_of_the_paper_setup() {
+    let (mut iterations, mut stalled) = (0, 0);
+    for seed in 0..100 {
+        let x = experiment(seed, 40, 0.02, ErrorSizes::default());
+        let id = adaptive_ridge(
+            &x.nominal,
+            &x.train,
+            &ParamSet::All,
+            &IterOptions::default(),
+            &RidgeOptions::default(),
+        )
+        .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        if id.stalled {
+            println!("seed {seed}: stalled after {} iterations", id.iterations);
+            stalled += 1;
+        }
+        iterations += id.iterations;
+        // Converged to the noise floor, not merely stopped.
+        let err = validate(&x, &id).after.mean_abs[3];
+        assert!(err < 0.03, "seed {seed}: validation error {err} mm");
+    }
+    println!(
+        "40 poses, sigma 0.02 mm, 100 seeds: {iterations} iterations in all, {stalled} stalled"
+    );
+    // Measured: 340 iterations, 1 stalled.
+    assert!(iterations <= 360, "{iterations} iterations");
+    assert!(stalled <= 1, "{stalled} stalled");
+}
+
+/// The two seeds that used to fail, and how they converge now.
+#[test]
+fn ridge_converges_where_lambda_alternated_or_steps_crept() {
+    let run = |seed| {
+        let x = experiment(seed, 40, 0.02, ErrorSizes::default());
+        adaptive_ridge(
+            &x.nominal,
+            &x.train,
+            &ParamSet::All,
+            &IterOptions::default(),
+            &RidgeOptions::default(),
+        )
+        .unwrap_or_else(|e| panic!("seed {seed}: {e}"))
+    };
+    // Seed 39: the CV errors of lambda = 3.2e-6 and 1e-5 differ by 5e-6 relative, and each
+    // iteration's step made the other one the smallest; the previous lambda now stays.
+    let id = run(39);
+    let h = id.history();
+    println!(
+        "seed 39: {} iterations, lambda {:e}",
+        id.iterations, id.lambda
+    );
+    assert!(id.iterations <= 6, "{} iterations", id.iterations);
+    assert!(h
+        .windows(3)
+        .all(|w| !(w[0].lambda == w[2].lambda && w[0].lambda != w[1].lambda)));
+    // Seed 67: the plain step is rejected (the objective grows 860-fold along it) and the first
+    // damping crept, 11 % shorter steps per iteration; the accelerated steps reach the fixed
+    // point.
+    let id = run(67);
+    println!("{id}");
+    assert!(id.history().iter().any(|r| r.accelerated));
+    assert!(id.iterations <= 30, "{} iterations", id.iterations);
+}
+
 /// Target of the issue, not met. Measured here (20 seeds, 5-fold CV, default grid): ridge-all
-/// 0.1035 mm against LS-reduced 0.1004 mm mean validation error on the 19 seeds where the ridge
-/// converges (3 % worse); on seed 14 the ridge ends with `NotConverged` after 30 iterations.
+/// 0.1040 mm against LS-reduced 0.1005 mm mean validation error (3.5 % worse); the ridge
+/// converges on all 20 seeds (before the geodesic acceleration of the step control it ended
+/// with `NotConverged` on seed 14, whose damped steps crawled 3 % shorter per iteration, and
+/// the 19 others gave 0.1035 against 0.1004 mm).
 ///
 /// What was found (12 poses: each fold trains on 9-10 poses, 27-30 rows, for 28 informative
-/// directions):
-/// - `lambda` does not jump between iterations: on seed 14 it is 1e-6 from the second iteration
-///   on. The plain Gauss-Newton step is rejected at every iteration (the regularised objective
-///   grows: the linearisation fails along a weakly identifiable, curved valley) and the damped
-///   step crawls, about 3 % shorter per iteration. With `max_iter` 64 seed 14 converges after
-///   51 iterations (0.1123 mm against 0.1032 mm) and the 20 seeds give 0.1040 mm against
-///   0.1005 mm. Damping tried from `1e-10 tr(G)/n` instead of `1e-6 tr(G)/n`: every smaller value
-///   is rejected too, same results.
+/// directions; the figures in this list are from before the acceleration unless stated):
 /// - The choice of `lambda`, not the solver, costs the 3 %. As a diagnostic (it looks at the
 ///   validation poses, so it is not a selection rule): a fixed `lambda` of 1e-5, 1e-4 or 1e-3
 ///   gives 0.1007, 0.1005 and 0.1008 mm against 0.1005 mm (parity at best, never better); the
@@ -213,50 +281,53 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
 ///   one-standard-error rule 0.1074 mm (5 folds) and 0.1127 mm (10 folds), 5-fold CV averaged
 ///   over 3 or 6 seeded fold assignments 0.1054 and 0.1068 mm.
 /// - Over 100 seeds (the same experiment, seeds 0..100; paired, on the seeds where the ridge
-///   converges) the gap is real: with the default options ridge-all 0.0996 mm against
-///   LS-reduced 0.0950 mm on 95 seeds (5 `NotConverged`), mean paired difference +0.0045 mm,
-///   standard error 0.0011 mm; the ridge is at least as good on 36 of the 95. With `max_iter`
+///   converges) the gap is real: with the default options (now) ridge-all 0.0999 mm against
+///   LS-reduced 0.0950 mm on 98 seeds (2 `NotConverged`), mean paired difference +0.0049 mm,
+///   standard error 0.0011 mm; the ridge is at least as good on 36 of the 98 (before: +0.0045
+///   +- 0.0011 mm on 95 seeds, 5 `NotConverged`). With `max_iter`
 ///   64: +0.0049 +- 0.0011 mm (98 seeds); 10 folds: +0.0057 +- 0.0013 mm (94); the
 ///   one-standard-error rule: +0.0055 +- 0.0015 mm (99); 3 folds: +0.0025 +- 0.0011 mm (99,
 ///   ridge 0.0974 mm against 0.0949 mm). No training-only rule tried closes it.
 /// - Where the claim does hold: a sweep over the pose count and the noise (100 seeds each,
 ///   default options, paired on the seeds where the ridge converges; ridge-all minus
 ///   LS-reduced mean validation error, with its standard error, and the number of seeds where
-///   the ridge ends with `NotConverged`; least squares converged on every seed):
+///   the ridge ends with `NotConverged`, now and before the geodesic acceleration and the
+///   `lambda` hysteresis; least squares converged on every seed):
 ///
-///   | poses | sigma (mm) | ridge-all | LS-reduced | difference | ridge not converged |
-///   |---|---|---|---|---|---|
-///   | 8 | 0.05 | 0.2358 | 0.2604 | -0.0247 +- 0.0127 | 16 |
-///   | 8 | 0.1 | 0.3914 | 0.5127 | -0.1213 +- 0.0257 | 4 |
-///   | 10 | 0.05 | 0.1315 | 0.1255 | +0.0060 +- 0.0028 | 11 |
-///   | 10 | 0.1 | 0.2484 | 0.2497 | -0.0013 +- 0.0045 | 2 |
-///   | 12 | 0.05 | 0.0996 | 0.0950 | +0.0045 +- 0.0011 | 5 |
-///   | 12 | 0.1 | 0.1926 | 0.1904 | +0.0022 +- 0.0023 | 12 |
-///   | 12 | 0.2 | 0.3609 | 0.3810 | -0.0201 +- 0.0053 | 8 |
-///   | 16 | 0.05 | 0.0734 | 0.0719 | +0.0016 +- 0.0006 | 9 |
-///   | 16 | 0.2 | 0.2794 | 0.2844 | -0.0049 +- 0.0039 | 11 |
-///   | 40 | 0.02 | 0.01485 | 0.01462 | +0.00022 +- 0.00007 | 2 |
+///   | poses | sigma (mm) | ridge-all | LS-reduced | difference | ridge at least as good | not converged (before) |
+///   |---|---|---|---|---|---|---|
+///   | 8 | 0.05 | 0.2424 | 0.2557 | -0.0132 +- 0.0131 | 55 / 91 | 9 (16) |
+///   | 8 | 0.1 | 0.3920 | 0.5097 | -0.1177 +- 0.0253 | 77 / 99 | 1 (4) |
+///   | 10 | 0.05 | 0.1322 | 0.1250 | +0.0072 +- 0.0028 | 42 / 96 | 4 (11) |
+///   | 10 | 0.1 | 0.2490 | 0.2498 | -0.0008 +- 0.0045 | 56 / 100 | 0 (2) |
+///   | 12 | 0.05 | 0.0999 | 0.0950 | +0.0049 +- 0.0011 | 36 / 98 | 2 (5) |
+///   | 12 | 0.1 | 0.1947 | 0.1899 | +0.0048 +- 0.0024 | 46 / 98 | 2 (12) |
+///   | 12 | 0.2 | 0.3632 | 0.3790 | -0.0158 +- 0.0055 | 64 / 97 | 3 (8) |
+///   | 16 | 0.05 | 0.0731 | 0.0709 | +0.0022 +- 0.0007 | 47 / 97 | 3 (9) |
+///   | 16 | 0.2 | 0.2807 | 0.2818 | -0.0010 +- 0.0039 | 64 / 98 | 2 (11) |
+///   | 40 | 0.02 | 0.0149 | 0.0147 | +0.0003 +- 0.0001 | 46 / 100 | 0 (2) |
 ///
 ///   The ridge wins clearly only where least squares is dominated by noise (8 poses for 22
 ///   parameters, or 0.2 mm noise); at the issue's 12 poses and 0.05 mm it is 5 % worse. Over
 ///   20 seeds the differences are within their standard errors in most rows, so no 20-seed test
-///   could assert the claim in any of them honestly.
-/// - The non-converged runs (2 to 16 in 100) are a weakness of the ridge with few poses: with
-///   the small `lambda` that the CV picks there, the fit follows weakly identifiable directions
-///   whose redundancy at the nominal model is broken only at second order (a curved valley),
-///   the plain Gauss-Newton step is rejected and the damped steps creep (on 16 poses, seed 30:
-///   33 iterations at `mu` = 8.8e-5, then 8.8e-6, then plain steps; on 40 poses, seed 67: the
-///   plain step rejected 40 times, the first damping 8.7e-7 accepted, steps shrinking by 11 % per
-///   iteration, a stall after 40). A finer damping ladder (x2 or x3 instead of x10, starting as
-///   low as 1e-14 instead of 1e-6 `tr(G)/n`) and remembering the last damping were tried:
-///   16 -> 14-15 and 9 -> 5-10 non-converged in the 8- and 16-pose rows, 2-3 at 40 poses; not
-///   adopted. Holding the previous `lambda` unless the CV improves by 0.1-3 % did not help
-///   either (16 -> 13). What would: a step that models the valley's curvature (a second-order
-///   term, as `compensate` uses), not a different damping.
+///   could assert the claim in any of them honestly. The better convergence did not change
+///   that: the seeds it rescued are not the ones where the ridge loses.
+/// - The non-converged runs were a weakness of the step control with few poses: with the small
+///   `lambda` that the CV picks there, the fit follows weakly identifiable directions whose
+///   redundancy at the nominal model is broken only at second order (a curved valley), the
+///   plain Gauss-Newton step is rejected (on 40 poses, seed 67: the objective grows 860-fold
+///   along it, and already at a twentieth of it) and the damped steps crept (seed 67: the first
+///   damping 8.7e-7 accepted, steps 11 % shorter per iteration). A finer damping ladder (x2 or
+///   x3 instead of x10, from as low as 1e-14 `tr(G)/n`), remembering the last damping, and
+///   holding `lambda` alone helped little (16 -> 13-15 in the 8-pose row). What did: the
+///   geodesic acceleration (a second-order correction of the step along the valley; see
+///   `calib::identify`), with the `lambda` hysteresis for the other failure, two nearly tied
+///   `lambda` values alternating (40 poses, seed 39). Trying the acceleration with the finer
+///   ladders as well was worse in the 8- and 16-pose rows (steps that left the valley).
 ///
 /// Run with `--ignored` to see the numbers.
 #[test]
-#[ignore = "claim not met: ridge 3 % worse than LS-reduced over these 20 seeds (1 NotConverged); +0.0045 +- 0.0011 mm paired over 100 seeds"]
+#[ignore = "claim not met: ridge 3.5 % worse than LS-reduced over these 20 seeds; +0.0049 +- 0.0011 mm paired over 100 seeds"]
 fn few_poses_ridge_generalises_at_least_as_well() {
     // 12 poses (36 rows for 22 or 32 parameters), sigma = 0.05 mm per axis, 20 seeds.
     let (mut ridge_all, mut ls_red, mut both, mut failed) = (0.0, 0.0, 0usize, 0usize);

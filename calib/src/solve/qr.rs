@@ -295,17 +295,65 @@ impl<const P: usize> QrAccumulator<P> {
     /// [`ridge_solve`](Self::ridge_solve) with an extra damping `mu |u|^2` of the increment
     /// (`mu >= 0`; Levenberg-Marquardt step control).
     pub fn ridge_solve_damped(&self, prior: &[f64; P], lambda: f64, mu: f64) -> [f64; P] {
-        let n = self.n;
-        let mut r = self.r;
-        let mut z = self.z;
         // The rows `sqrt(lambda) (e_i, -prior_i)` and `sqrt(mu) (e_i, 0)` together add
         // `(lambda + mu) I` to `R^T R` and `-lambda prior` to `R^T z`: so does the one row
         // `s (e_i, -lambda prior_i / s^2)` with `s^2 = lambda + mu` (the residual is not needed).
         let (lambda, mu) = (lambda.max(0.0), mu.max(0.0));
         let s2 = lambda + mu;
+        let t = if s2 > 0.0 {
+            -libm::sqrt(s2) * (lambda / s2)
+        } else {
+            0.0
+        };
+        let (mut r, mut z) = (self.r, self.z);
+        self.fold_shift(&mut r, &mut z, s2, t, prior);
+        let mut u = [0.0; P];
+        for k in (0..self.n).rev() {
+            let s = dot(&r[k][k + 1..self.n], &u[k + 1..self.n]);
+            u[k] = if r[k][k] != 0.0 {
+                (z[k] - s) / r[k][k]
+            } else {
+                0.0
+            };
+        }
+        u
+    }
+
+    /// The solution `a` of `(R^T R + shift I) a = g` (`shift >= 0`) on the leading `n` unknowns:
+    /// the rows `sqrt(shift) e_i` folded into a copy of `R`, then one forward and one back
+    /// substitution. Unknowns whose diagonal stays exactly zero (only possible for `shift = 0`)
+    /// are set to 0.
+    pub fn shifted_normal_solve(&self, g: &[f64; P], shift: f64) -> [f64; P] {
+        let n = self.n;
+        let (mut r, mut z) = (self.r, self.z);
+        self.fold_shift(&mut r, &mut z, shift.max(0.0), 0.0, &[0.0; P]);
+        // R^T y = g.
+        let mut y = [0.0; P];
+        for k in 0..n {
+            let mut s = g[k];
+            for i in 0..k {
+                s -= r[i][k] * y[i];
+            }
+            y[k] = if r[k][k] != 0.0 { s / r[k][k] } else { 0.0 };
+        }
+        let mut a = [0.0; P];
+        for k in (0..n).rev() {
+            let s = dot(&r[k][k + 1..n], &a[k + 1..n]);
+            a[k] = if r[k][k] != 0.0 {
+                (y[k] - s) / r[k][k]
+            } else {
+                0.0
+            };
+        }
+        a
+    }
+
+    /// Folds the rows `s (e_i, t prior_i)`, `s = sqrt(s2)`, into `(r, z)`, a copy of this
+    /// factor (nothing for `s2 = 0`).
+    fn fold_shift(&self, r: &mut Square<P>, z: &mut [f64; P], s2: f64, t: f64, prior: &[f64; P]) {
+        let n = self.n;
         if s2 > 0.0 {
             let s = libm::sqrt(s2);
-            let t = -s * (lambda / s2);
             for i0 in (0..n).step_by(ABSORB_ROWS) {
                 let mut a = [[0.0; P]; ABSORB_ROWS];
                 let mut b = [0.0; ABSORB_ROWS];
@@ -315,19 +363,9 @@ impl<const P: usize> QrAccumulator<P> {
                         *bd = t * prior[i0 + d];
                     }
                 }
-                fold_rows(&mut r, &mut z, n, &mut a, &mut b, i0);
+                fold_rows(r, z, n, &mut a, &mut b, i0);
             }
         }
-        let mut u = [0.0; P];
-        for k in (0..n).rev() {
-            let s = dot(&r[k][k + 1..n], &u[k + 1..n]);
-            u[k] = if r[k][k] != 0.0 {
-                (z[k] - s) / r[k][k]
-            } else {
-                0.0
-            };
-        }
-        u
     }
 }
 
@@ -427,6 +465,31 @@ mod tests {
             assert!(
                 (lhs - ne.rhs[a] + lambda * prior[a]).abs() < 1e-12,
                 "row {a}"
+            );
+        }
+        // (G + shift I) a = g for any g, also on the rank-deficient G itself (shift 0: the
+        // unknowns without a pivot are 0, the others solve their block).
+        let g = [0.7, -0.3, 0.1, 0.5, -0.2, 0.9, 0.4, -0.6, 0.2, 0.0];
+        let a = qr.shifted_normal_solve(&g, lambda + mu);
+        for r in 0..9 {
+            let lhs = dot(&ne.gram[r][..9], &a[..9]) + (lambda + mu) * a[r];
+            assert!(
+                (lhs - g[r]).abs() < 1e-12,
+                "row {r}: {lhs} against {}",
+                g[r]
+            );
+        }
+        let a = qr.shifted_normal_solve(&g, 0.0);
+        assert!(a[6..9].iter().all(|&x| x == 0.0));
+        // R^T R a = g on the pivots' block: R_11^T R_11 a_1 = g_1.
+        for r in 0..6 {
+            let lhs: f64 = (0..6)
+                .map(|l| qr.r[l][r] * dot(&qr.r[l][..9], &a[..9]))
+                .sum();
+            assert!(
+                (lhs - g[r]).abs() < 1e-10,
+                "row {r}: {lhs} against {}",
+                g[r]
             );
         }
     }
