@@ -152,6 +152,23 @@
 //! noise-free 1.39-1.46 ms (target 1 ms: not met, by 1-5 % with noise), least squares 40 poses
 //! 0.20-0.21 ms, 1500 poses 2.85-2.94 ms.
 //!
+//! Step control with the geodesic acceleration (after a rejected plain step, the step bent
+//! with the valley by a second-order correction; see `calib::identify`) and the `lambda`
+//! hysteresis: the sigma 0.02 mm case takes 3 Gauss-Newton iterations instead of 5 (its second
+//! step, rejected plain and damped twice before, is an undamped accelerated one; training RMS
+//! 0.026536 mm against 0.026538 mm); noise-free nothing changes (4 plain steps). Instructions
+//! (callgrind, one identification): sigma 0.02 mm 12.6 M -> 7.10 M, noise-free 14.93 M ->
+//! 14.90 M. Medians (criterion's median, `--warm-up-time 1 --measurement-time 4`; before =
+//! main, both bench binaries built the same way and run alternately, three rounds, load
+//! average about 1 on 2 cores):
+//!
+//! | bench | before | now | target |
+//! |---|---|---|---|
+//! | ridge, sigma 0.02 mm | 1.00 - 1.02 ms | 0.66 - 0.70 ms | 1 ms (met) |
+//! | ridge, noise-free | 1.40 - 1.43 ms | 1.35 - 1.44 ms | |
+//! | least squares, 22 parameters, 40 poses | 0.20 ms | 0.20 ms | |
+//! | least squares, 22 parameters, 1500 poses | 2.87 ms | 2.90 ms | 20 ms (met) |
+//!
 //! [`IterOptions::step_rel`]: calib::IterOptions::step_rel
 
 use calib::sim::Simulator;

@@ -285,7 +285,7 @@ pub struct IterOptions {
     /// (Measured on the paper's experiment with sigma 0.02 mm: 5 iterations instead of 6 with
     /// the earlier default `1e-5`; the skipped step moved the predictions by `5e-8` mm RMS and
     /// no parameter by more than `1e-4` of its standard error. Noise-free: 4 iterations either
-    /// way.)
+    /// way. The geodesic acceleration of the step control later took the noisy case to 3.)
     pub step_rel: f64,
     /// Stop when the training RMS changed by at most this fraction of itself. Default `1e-10`.
     pub residual_tol: f64,
