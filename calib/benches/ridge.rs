@@ -157,7 +157,8 @@
 //! hysteresis: the sigma 0.02 mm case takes 3 Gauss-Newton iterations instead of 5 (its second
 //! step, rejected plain and damped twice before, is an undamped accelerated one; training RMS
 //! 0.026536 mm against 0.026538 mm); noise-free nothing changes (4 plain steps). Instructions
-//! (callgrind, one identification): sigma 0.02 mm 12.6 M -> 7.10 M, noise-free 14.93 M ->
+//! (callgrind, one identification): sigma 0.02 mm 12.6 M -> 7.10 M (7.08 M after the review
+//! reused the plain step's solve for the first accelerated attempt), noise-free 14.93 M ->
 //! 14.90 M. Medians (criterion's median, `--warm-up-time 1 --measurement-time 4`; before =
 //! main, both bench binaries built the same way and run alternately, three rounds, load
 //! average about 1 on 2 cores):

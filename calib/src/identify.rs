@@ -47,13 +47,17 @@
 //! valleys: along the plain step the objective can grow 860-fold (40 poses, sigma 0.02 mm,
 //! seed 67), and the damped steps alone crept towards the minimum, 11 % per iteration, until
 //! the iteration limit. Over 100 seeds of the paper's setup the acceleration took the failures
-//! from 2 to 0 (with the `lambda` hysteresis below) and the iterations from 3.8 to 3.4 per run
-//! on average; on the bench case from 5 to 3.
+//! from 2 to 0 (with the `lambda` hysteresis below), and the iterations from 376 over the 98
+//! seeds that converged before to 340 over all 100; on the bench case from 5 to 3. An
+//! accelerated step with `mu = 0` counts as undamped for the stopping rules below (its fixed
+//! point is the plain one).
 //!
-//! `lambda` hysteresis: from the second iteration on, the previous `lambda` is kept while its
-//! held-out error is within `1e-3` (relative) of the smallest one. Without it two nearly tied
-//! values can alternate for ever (seed 39 of the same setup: CV errors `5e-6` apart, each
-//! step making the other one the smallest).
+//! `lambda` hysteresis ([`CvRule::Min`] only): from the second iteration on, the previous
+//! `lambda` is kept while its held-out error is within `1e-3` (relative) of the chosen one's,
+//! both on the same kind of values (Gram-based above the re-validation threshold, or both
+//! re-validated); [`Identification::cv`]'s `best` is then the kept one. Without it two nearly
+//! tied values can alternate for ever (seed 39 of the same setup: CV errors `5e-6` apart,
+//! relative, each step making the other one the smallest).
 //!
 //! The loop stops when the last step moved the predicted positions by at most
 //! `max(`[`IterOptions::step_tol`]`, `[`IterOptions::step_rel`]` * rms)` mm RMS (a change
@@ -86,13 +90,16 @@
 //!
 //! One identification of the paper's experiment (40 poses, 32 parameters, 5 folds, the default
 //! grid; the criterion bench `calib/benches/ridge.rs`, whose header has the figures and their
-//! history): 7.1 M instructions with sigma 0.02 mm (3 iterations, the second one accelerated),
-//! 14.9 M noise-free (4 iterations). With noise the cross-validation takes about half of them
+//! history): 7.08 M instructions with sigma 0.02 mm (3 iterations, the second one accelerated),
+//! 14.9 M noise-free (4 iterations). Per iteration (measured with 5 of them, before the
+//! acceleration), with noise the cross-validation takes about half of the instructions
 //! (per fold and iteration a tridiagonalisation, the held-out factor moved into its basis,
 //! about 27 shifted solves and held-out evaluations), the accumulation of the fold factors and
 //! normal equations 29 %; noise-free the precise re-validation takes another third. An
-//! accelerated attempt costs one pass of forward kinematics and Jacobians over the poses and
-//! one shifted solve, about 1 % of an iteration.
+//! accelerated attempt costs, besides the trial evaluation that every attempt has, a pass of
+//! Jacobians and one of forward kinematics over the poses and a shifted solve (a damped one
+//! also its own ridge solve): about 120 k instructions on the ZU18 (40 poses), 5 % of an
+//! iteration.
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
@@ -131,8 +138,8 @@ const ACCEL_RATIO: f64 = 0.75;
 const ACCEL_H: f64 = 0.1;
 
 /// The `lambda` of the previous iteration is kept while its held-out error is within this
-/// relative tolerance of the smallest one: two nearly tied values (measured on the ZU18, 40
-/// poses, sigma 0.02 mm, seed 39: CV errors `5e-6` apart) would otherwise alternate from one
+/// relative tolerance of the chosen one's: two nearly tied values (measured on the ZU18, 40
+/// poses, sigma 0.02 mm, seed 39: CV errors `5e-6` apart, relative) would otherwise alternate from one
 /// iteration to the next and the loop would never converge. Far below the sampling uncertainty
 /// of a CV error (several per cent).
 const LAMBDA_HOLD: f64 = 1e-3;
@@ -378,7 +385,8 @@ pub struct IterRecord {
     /// Held-out RMS position error (mm) at that `lambda` (0 for least squares).
     pub cv_rms: f64,
     /// Levenberg-Marquardt damping `mu` the step needed to decrease the objective (0 for the
-    /// plain Gauss-Newton step; in unit-scaled units like `lambda`).
+    /// plain Gauss-Newton step and for an undamped accelerated one; in unit-scaled units like
+    /// `lambda`).
     pub damping: f64,
     /// Whether the step carried the geodesic acceleration (second-order) correction: only
     /// after the plain step was rejected.
@@ -459,7 +467,9 @@ pub struct Identification<const P: usize> {
     /// accepted one (further steps would only creep along a weakly identifiable, curved valley
     /// of the objective). Seen with the ridge on few poses (12 ZU18 poses, 0.05 mm noise).
     pub stalled: bool,
-    /// Cross-validation curve of the last iteration (empty for least squares).
+    /// Cross-validation curve of the last iteration (empty for least squares). Its `best` is
+    /// the `lambda` used, which the hysteresis of the loop (module docs) may have kept from the
+    /// previous iteration instead of the rule's own choice.
     pub cv: CvCurve,
     history: [IterRecord; MAX_ITER],
 }
@@ -957,14 +967,16 @@ where
             }
             // The previous lambda stays while it is as good as the best within LAMBDA_HOLD
             // (compared on the same curve: both Gram-based, or both re-validated).
-            if iterations > 0 {
-                let revalidated = |k: usize| match precise_top {
-                    None => true,
+            if iterations > 0 && r.rule == CvRule::Min {
+                // Gram-based values below the re-validation threshold are distorted (see
+                // PRECISE_BELOW): never compared.
+                let comparable = |k: usize| match precise_top {
+                    None => cv.lambdas[k] > PRECISE_BELOW * trace,
                     Some(top) => k <= top && (top - k) % PRECISE_STRIDE == 0,
                 };
                 if let Some(k) = (0..cv.len).find(|&k| cv.lambdas[k] == lambda) {
                     if k != cv.best
-                        && revalidated(k)
+                        && comparable(k)
                         && cv.rms[k] <= cv.rms[cv.best] * (1.0 + LAMBDA_HOLD)
                     {
                         cv.best = k;
@@ -1026,10 +1038,12 @@ where
         let mut accepted = None;
         let mut plain_step = 0.0;
         let mut attempts = 0;
+        let mut plain = ([0.0; P], 0.0);
         while attempts <= MAX_DAMPING + 1 {
             attempts += 1;
-            let (v, pred_v) = solve(mu);
+            let (v, pred_v) = if attempts == 2 { plain } else { solve(mu) };
             if attempts == 1 {
+                plain = (v, pred_v);
                 plain_step = libm::sqrt(pred_v / total.weight);
             }
             let mut u = v;
@@ -1354,8 +1368,25 @@ mod tests {
                 "{k}: {g:?} against {want:?}"
             );
         }
-        // Only the live columns are filled.
+        // With two live columns `J_s v` leaves out column 2 (whose step still moved the probe),
+        // and only the two live entries are filled.
         let g = curvature_rhs(&x, &probe, &samples, &[0, 1, 2], 2, &scale, &v);
+        let mut want = [0.0; 3];
+        for s in &samples {
+            let (_, j) = x.position_jacobian(&s.q);
+            let pvv_z = 2.0 * (v[0] / scale[0]) * (v[2] / scale[2]) * libm::sin(s.q[0]);
+            let left_out = |r: usize| (2.0 / ACCEL_H) * j[(r, 2)] * v[2] / scale[2];
+            let pvv = [left_out(0), left_out(1), pvv_z + left_out(2)];
+            for k in 0..2 {
+                want[k] += s.weight * (0..3).map(|r| j[(r, k)] * pvv[r]).sum::<f64>() / scale[k];
+            }
+        }
+        for k in 0..2 {
+            assert!(
+                (g[k] - want[k]).abs() < 1e-11 * want[k].abs().max(1.0),
+                "{k}: {g:?} against {want:?}"
+            );
+        }
         assert_eq!(g[2], 0.0);
     }
 

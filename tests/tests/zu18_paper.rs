@@ -196,8 +196,8 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
 /// ended with `NotConverged` (seed 39: two nearly tied `lambda` values alternating; seed 67:
 /// the plain step rejected and the damped steps creeping along a curved valley) and three
 /// stopped as stalled (seeds 15, 26, 36, after 3, 22 and 10 iterations); now seed 15 still
-/// stops as stalled after 3 iterations (a damped step that changed the training RMS by
-/// `3e-4` relative), the others converge. 376 iterations in all on the 98 seeds that
+/// stops as stalled after 3 iterations (a damped, accelerated step that changed the training
+/// RMS by `9.7e-5` relative, below the stall threshold `1e-4`), the others converge. 376 iterations in all on the 98 seeds that
 /// converged before, 340 on the 100 now.
 #[test]
 fn ridge_converges_on_a_hundred_seeds_of_the_paper_setup() {
@@ -213,7 +213,11 @@ fn ridge_converges_on_a_hundred_seeds_of_the_paper_setup() {
         )
         .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         if id.stalled {
-            println!("seed {seed}: stalled after {} iterations", id.iterations);
+            let last = id.history()[id.iterations - 1];
+            println!(
+                "seed {seed}: stalled after {} iterations, last step {:e} mm, damping {:e}, rms {:e} -> {:e} mm",
+                id.iterations, last.step, last.damping, last.rms, id.rms
+            );
             stalled += 1;
         }
         iterations += id.iterations;
@@ -257,11 +261,16 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
         .all(|w| !(w[0].lambda == w[2].lambda && w[0].lambda != w[1].lambda)));
     // Seed 67: the plain step is rejected (the objective grows 860-fold along it) and the first
     // damping crept, 11 % shorter steps per iteration; the accelerated steps reach the fixed
-    // point.
+    // point, slowly (measured: 25 iterations, 23 of them accelerated; the limit is 30).
     let id = run(67);
     println!("{id}");
-    assert!(id.history().iter().any(|r| r.accelerated));
-    assert!(id.iterations <= 30, "{} iterations", id.iterations);
+    let accelerated = id.history().iter().filter(|r| r.accelerated).count();
+    println!(
+        "seed 67: {} iterations, {accelerated} accelerated",
+        id.iterations
+    );
+    assert!(accelerated > 0);
+    assert!(id.iterations <= 27, "{} iterations", id.iterations);
 }
 
 /// Target of the issue, not met. Measured here (20 seeds, 5-fold CV, default grid): ridge-all
@@ -296,14 +305,14 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 ///
 ///   | poses | sigma (mm) | ridge-all | LS-reduced | difference | ridge at least as good | not converged (before) |
 ///   |---|---|---|---|---|---|---|
-///   | 8 | 0.05 | 0.2424 | 0.2557 | -0.0132 +- 0.0131 | 55 / 91 | 9 (16) |
+///   | 8 | 0.05 | 0.2383 | 0.2571 | -0.0187 +- 0.0124 | 55 / 90 | 10 (16) |
 ///   | 8 | 0.1 | 0.3920 | 0.5097 | -0.1177 +- 0.0253 | 77 / 99 | 1 (4) |
 ///   | 10 | 0.05 | 0.1322 | 0.1250 | +0.0072 +- 0.0028 | 42 / 96 | 4 (11) |
 ///   | 10 | 0.1 | 0.2490 | 0.2498 | -0.0008 +- 0.0045 | 56 / 100 | 0 (2) |
 ///   | 12 | 0.05 | 0.0999 | 0.0950 | +0.0049 +- 0.0011 | 36 / 98 | 2 (5) |
 ///   | 12 | 0.1 | 0.1947 | 0.1899 | +0.0048 +- 0.0024 | 46 / 98 | 2 (12) |
 ///   | 12 | 0.2 | 0.3632 | 0.3790 | -0.0158 +- 0.0055 | 64 / 97 | 3 (8) |
-///   | 16 | 0.05 | 0.0731 | 0.0709 | +0.0022 +- 0.0007 | 47 / 97 | 3 (9) |
+///   | 16 | 0.05 | 0.0731 | 0.0709 | +0.0023 +- 0.0007 | 46 / 96 | 4 (9) |
 ///   | 16 | 0.2 | 0.2807 | 0.2818 | -0.0010 +- 0.0039 | 64 / 98 | 2 (11) |
 ///   | 40 | 0.02 | 0.0149 | 0.0147 | +0.0003 +- 0.0001 | 46 / 100 | 0 (2) |
 ///

@@ -348,8 +348,8 @@ impl<const P: usize> QrAccumulator<P> {
         a
     }
 
-    /// Folds the rows `s (e_i, t prior_i)`, `s = sqrt(s2)`, into `(r, z)`, a copy of this
-    /// factor (nothing for `s2 = 0`).
+    /// Folds the rows `(s e_i, t prior_i)`, `s = sqrt(s2)` (right-hand side `t prior_i`), into
+    /// `(r, z)`, a copy of this factor (nothing for `s2 = 0`).
     fn fold_shift(&self, r: &mut Square<P>, z: &mut [f64; P], s2: f64, t: f64, prior: &[f64; P]) {
         let n = self.n;
         if s2 > 0.0 {
