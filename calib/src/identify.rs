@@ -23,8 +23,9 @@
 //!   default `1e-20 ..= 1e2`, two per decade) by k-fold cross-validation over poses
 //!   ([`cross_validate`]: one Householder tridiagonalisation of the training Gram matrix per
 //!   fold, then every `lambda` in `O(P)` for the tridiagonal solve plus `O(P^2)` for the
-//!   held-out error, which comes from the fold's triangular factor rotated into that basis). Directions that the data do not determine (tool rotations
-//!   under position measurements, exact redundancies) stay at the nominal model. Forming
+//!   held-out error, which comes from the fold's triangular factor rotated into that basis).
+//!   Directions that the data do not determine (tool rotations under position measurements,
+//!   exact redundancies) stay at the nominal model. Forming
 //!   `J^T J` squares the condition number, and the weakest identifiable direction of the ZU18
 //!   (singular value ~`2e-8` of the largest, a third-order effect of the "redundant"
 //!   parameters) is lost in it; so the step itself is solved on a triangular factor `R`
@@ -108,6 +109,7 @@ use core::fmt;
 
 use nalgebra::Vector3;
 
+use crate::linalg::dot;
 use crate::solve::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid,
     NormalEquations, QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
@@ -139,9 +141,9 @@ const ACCEL_H: f64 = 0.1;
 
 /// The `lambda` of the previous iteration is kept while its held-out error is within this
 /// relative tolerance of the chosen one's: two nearly tied values (measured on the ZU18, 40
-/// poses, sigma 0.02 mm, seed 39: CV errors `5e-6` apart, relative) would otherwise alternate from one
-/// iteration to the next and the loop would never converge. Far below the sampling uncertainty
-/// of a CV error (several per cent).
+/// poses, sigma 0.02 mm, seed 39: CV errors `5e-6` apart, relative) would otherwise alternate
+/// from one iteration to the next and the loop would never converge. Far below the sampling
+/// uncertainty of a CV error (several per cent).
 const LAMBDA_HOLD: f64 = 1e-3;
 
 /// Grid stride of the precise re-validation of the low end of the CV curve (every 4th value:
@@ -1055,7 +1057,7 @@ where
                 probe.set_params(&probe_x)?;
                 let g = curvature_rhs(&chain, &probe, samples, &idx, live, &scale, &v);
                 let a = shifted_solve(&g, lambda + mu);
-                let norm = |w: &[f64; P]| libm::sqrt(w[..m].iter().map(|c| c * c).sum::<f64>());
+                let norm = |w: &[f64; P]| libm::sqrt(dot(&w[..m], &w[..m]));
                 if 2.0 * norm(&a) <= ACCEL_RATIO * norm(&v) {
                     for k in 0..m {
                         u[k] -= 0.5 * a[k];
@@ -1193,9 +1195,7 @@ fn next_damping(mu: f64, trace: f64, m: usize) -> f64 {
 
 /// `u^T G u` on the leading `m` entries.
 fn quadratic_form<const P: usize>(g: &[[f64; P]; P], u: &[f64; P], m: usize) -> f64 {
-    (0..m)
-        .map(|a| u[a] * (0..m).map(|b| g[a][b] * u[b]).sum::<f64>())
-        .sum()
+    (0..m).map(|a| u[a] * dot(&g[a][..m], &u[..m])).sum()
 }
 
 /// The right-hand side of the geodesic acceleration (Transtrum and Sethna, "Improvements to the

@@ -197,8 +197,8 @@ fn noisy_ridge_all_matches_least_squares_reduced() {
 /// the plain step rejected and the damped steps creeping along a curved valley) and three
 /// stopped as stalled (seeds 15, 26, 36, after 3, 22 and 10 iterations); now seed 15 still
 /// stops as stalled after 3 iterations (a damped, accelerated step that changed the training
-/// RMS by `9.7e-5` relative, below the stall threshold `1e-4`), the others converge. 376 iterations in all on the 98 seeds that
-/// converged before, 340 on the 100 now.
+/// RMS by `9.7e-5` relative, below the stall threshold `1e-4`), the others converge. 376
+/// iterations in all on the 98 seeds that converged before, 340 on the 100 now.
 #[test]
 fn ridge_converges_on_a_hundred_seeds_of_the_paper_setup() {
     let (mut iterations, mut stalled) = (0, 0);
