@@ -319,8 +319,8 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 ///   The ridge wins clearly only where least squares is dominated by noise (8 poses for 22
 ///   parameters, or 0.2 mm noise); at the 12 poses and 0.05 mm it is 5 % worse. Over
 ///   20 seeds the differences are within their standard errors in most rows, so no 20-seed test
-///   could assert the claim in any of them honestly. The better convergence did not change
-///   that: the seeds it rescued are not the ones where the ridge loses.
+///   could assert the claim in any of them honestly. The better convergence hardly moved the
+///   comparison (12 poses, 0.05 mm: +0.0045 mm before, +0.0049 mm now, paired).
 /// - The non-converged runs were a weakness of the step control with few poses: with the small
 ///   `lambda` that the CV picks there, the fit follows weakly identifiable directions whose
 ///   redundancy at the nominal model is broken only at second order (a curved valley), the
