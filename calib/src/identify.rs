@@ -1038,7 +1038,6 @@ where
         let mut mu = 0.0;
         let mut accelerate = false;
         let mut accepted = None;
-        let mut plain_step = 0.0;
         let mut attempts = 0;
         let mut plain = ([0.0; P], 0.0);
         while attempts <= MAX_DAMPING + 1 {
@@ -1046,7 +1045,6 @@ where
             let (v, pred_v) = if attempts == 2 { plain } else { solve(mu) };
             if attempts == 1 {
                 plain = (v, pred_v);
-                plain_step = libm::sqrt(pred_v / total.weight);
             }
             let mut u = v;
             if accelerate {
@@ -1102,7 +1100,7 @@ where
             chain.set_params(&x)?;
             // At rounding level (a tiny plain step that cannot decrease the objective) this is
             // convergence, otherwise a stall.
-            stalled = !(plain_step <= opts.step_tol.max(1e-8 * rms));
+            stalled = !(libm::sqrt(plain.1 / total.weight) <= opts.step_tol.max(1e-8 * rms));
             break;
         };
         let step = libm::sqrt(pred / total.weight);

@@ -52,7 +52,8 @@ pub(crate) fn validate(x: &Experiment, id: &Identification<32>) -> Evaluation {
     Evaluation::new(&x.nominal, &id.calibrated(&x.nominal).unwrap(), &x.valid).unwrap()
 }
 
-fn ridge(x: &Experiment, set: &ParamSet<32>) -> Identification<32> {
+/// The adaptive ridge with default options on the experiment's training poses.
+fn try_ridge(x: &Experiment, set: &ParamSet<32>) -> Result<Identification<32>, Error> {
     adaptive_ridge(
         &x.nominal,
         &x.train,
@@ -60,7 +61,10 @@ fn ridge(x: &Experiment, set: &ParamSet<32>) -> Identification<32> {
         &IterOptions::default(),
         &RidgeOptions::default(),
     )
-    .unwrap()
+}
+
+fn ridge(x: &Experiment, set: &ParamSet<32>) -> Identification<32> {
+    try_ridge(x, set).unwrap()
 }
 
 fn ls(x: &Experiment, set: &ParamSet<32>) -> Identification<32> {
@@ -204,14 +208,7 @@ fn ridge_converges_on_a_hundred_seeds_of_the_paper_setup() {
     let (mut iterations, mut stalled) = (0, 0);
     for seed in 0..100 {
         let x = experiment(seed, 40, 0.02, ErrorSizes::default());
-        let id = adaptive_ridge(
-            &x.nominal,
-            &x.train,
-            &ParamSet::All,
-            &IterOptions::default(),
-            &RidgeOptions::default(),
-        )
-        .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let id = try_ridge(&x, &ParamSet::All).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         if id.stalled {
             let last = id.history()[id.iterations - 1];
             println!(
@@ -238,14 +235,7 @@ fn ridge_converges_on_a_hundred_seeds_of_the_paper_setup() {
 fn ridge_converges_where_lambda_alternated_or_steps_crept() {
     let run = |seed| {
         let x = experiment(seed, 40, 0.02, ErrorSizes::default());
-        adaptive_ridge(
-            &x.nominal,
-            &x.train,
-            &ParamSet::All,
-            &IterOptions::default(),
-            &RidgeOptions::default(),
-        )
-        .unwrap_or_else(|e| panic!("seed {seed}: {e}"))
+        try_ridge(&x, &ParamSet::All).unwrap_or_else(|e| panic!("seed {seed}: {e}"))
     };
     // Seed 39: the CV errors of lambda = 3.2e-6 and 1e-5 differ by 5e-6 relative, and each
     // iteration's step made the other one the smallest; the previous lambda now stays.
@@ -344,13 +334,7 @@ fn few_poses_ridge_generalises_at_least_as_well() {
         let x = experiment(seed, 12, 0.05, ErrorSizes::default());
         let set = reduced(&x.nominal);
         let l = validate(&x, &ls(&x, &set)).after.mean_abs[3];
-        match adaptive_ridge(
-            &x.nominal,
-            &x.train,
-            &ParamSet::All,
-            &IterOptions::default(),
-            &RidgeOptions::default(),
-        ) {
+        match try_ridge(&x, &ParamSet::All) {
             Ok(id) => {
                 ridge_all += validate(&x, &id).after.mean_abs[3];
                 ls_red += l;
