@@ -1003,24 +1003,28 @@ fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
         }
     }
     // g^-1 e_k = X^T (X e_k), and X e_k is column k of X.
-    let mut y = lower_tr_mul(x, &x.column(k).into_owned());
+    let mut u = lower_tr_mul(x, &x.column(k).into_owned());
     let mut mu = 0.0;
     for _ in 0..24 {
-        let ny2 = y.norm_squared();
-        if !(ny2 > 0.0 && ny2.is_finite()) {
+        let nu2 = u.norm_squared();
+        if !(nu2 > 0.0 && nu2.is_finite()) {
             break;
         }
-        let u = y;
-        y = inverse_apply(x, &u);
-        // Rayleigh quotient of g^-1 at u; y / mu has about the norm of u (no square root).
-        let next = u.dot(&y) / ny2;
+        // Computed beside the product below, not after it: the chain from one step to the
+        // next is the two triangular products and one multiplication.
+        let inv = 1.0 / nu2;
+        let y = inverse_apply(x, &u);
+        // Rayleigh quotient of g^-1 at u.
+        let next = u.dot(&y) * inv;
         let done = (next - mu).abs() <= 1e-4 * next;
         mu = next;
         let positive = mu > 0.0;
         if done || !positive {
             break;
         }
-        y /= mu;
+        // |y| is about mu |u|, so the norms alternate between |u| and mu / |u| (no square
+        // root, no division on the chain).
+        u = y * inv;
     }
     if mu > 0.0 && mu.is_finite() {
         libm::sqrt(1.0 / mu)

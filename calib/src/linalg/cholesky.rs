@@ -23,61 +23,69 @@ pub(crate) fn factor_owned<const D: usize>(
 /// `sqrt(det(g + shift I))`; `None` unless positive definite (numerically: every pivot
 /// positive and finite).
 ///
-/// Only the lower triangle of `g` is read. `L` column by column, keeping the reciprocal pivots,
-/// then `X` by forward substitution with them (`X_rr = 1 / L_rr`,
-/// `X_rc = -X_rr sum_(c <= k < r) L_rk X_kc`): one division per row in all. A fixed-size, fully
-/// unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it is several times
-/// cheaper than `nalgebra::Cholesky` and an inversion (measured with callgrind), and it runs up
-/// to `max_iter` times per control cycle.
+/// Only the lower triangle of `g` is read. The factorisation is the square-root-free
+/// `g + shift I = U D U^T` (`U` unit lower triangular), column by column with the reciprocal
+/// pivots `1 / D_cc`; then `U^-1` by forward substitution, and `X = D^-1/2 U^-1`, so that
+/// `L = U D^1/2`. One division per row, and the square roots are off the dependency chain:
+/// each pivot waits for a division, a multiplication and a multiply-subtract, not for a square
+/// root as well, which on a 6 x 6 Gram matrix shortens the chain by about a third. A fixed-size,
+/// fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it is several
+/// times cheaper than `nalgebra::Cholesky` and an inversion (measured with callgrind), and it
+/// runs up to `max_iter` times per control cycle.
 #[inline(always)]
 pub(crate) fn factor<const D: usize>(
     g: &SMatrix<f64, D, D>,
     shift: f64,
     x: &mut SMatrix<f64, D, D>,
 ) -> Option<f64> {
-    // L by columns, keeping the reciprocal pivots.
-    let mut l = SMatrix::<f64, D, D>::zeros();
-    let mut rinv = [0.0; D];
-    let mut pivots = 1.0;
+    // U by columns, with `w = U D` (the products the next pivots subtract) and the
+    // reciprocal pivots.
+    let mut u = SMatrix::<f64, D, D>::zeros();
+    let mut w = SMatrix::<f64, D, D>::zeros();
+    let mut scale = [0.0; D];
+    let mut inv_pivots = 1.0;
     for c in 0..D {
         let mut d = g[(c, c)] + shift;
         for k in 0..c {
-            d -= l[(c, k)] * l[(c, k)];
+            d -= w[(c, k)] * u[(c, k)];
         }
         if d.is_nan() || d <= 0.0 {
             return None;
         }
-        let lcc = libm::sqrt(d);
-        let inv = 1.0 / lcc;
+        let inv = 1.0 / d;
         if inv <= 0.0 {
             // An infinite pivot.
             return None;
         }
-        pivots *= lcc;
-        rinv[c] = inv;
+        // 1 / L_cc: off the chain of pivots.
+        scale[c] = libm::sqrt(inv);
+        inv_pivots *= scale[c];
         for r in c + 1..D {
             let mut v = g[(r, c)];
             for k in 0..c {
-                v -= l[(r, k)] * l[(c, k)];
+                v -= w[(r, k)] * u[(c, k)];
             }
-            l[(r, c)] = v * inv;
+            w[(r, c)] = v;
+            u[(r, c)] = v * inv;
         }
     }
-    // X = L^-1 by forward substitution, multiplying by the reciprocal pivots.
+    // U^-1 by forward substitution (unit diagonal), each row scaled by 1 / L_rr.
     for c in 0..D {
         for r in 0..c {
             x[(r, c)] = 0.0;
         }
-        x[(c, c)] = rinv[c];
+        x[(c, c)] = scale[c];
+        let mut col = [0.0; D];
         for r in c + 1..D {
-            let mut t = 0.0;
-            for k in c..r {
-                t += l[(r, k)] * x[(k, c)];
+            let mut t = u[(r, c)];
+            for k in c + 1..r {
+                t += u[(r, k)] * col[k];
             }
-            x[(r, c)] = -t * rinv[r];
+            col[r] = -t;
+            x[(r, c)] = -t * scale[r];
         }
     }
-    Some(pivots)
+    Some(1.0 / inv_pivots)
 }
 
 #[cfg(test)]
@@ -97,5 +105,39 @@ mod tests {
         assert!(factor_owned(&g, -10.0).is_none());
         assert!(factor_owned(&(g * f64::NAN), 0.0).is_none());
         assert!(factor_owned(&(g * f64::INFINITY), 0.0).is_none());
+    }
+
+    /// 6 x 6 Gram matrices of seeded random Jacobians, from well to badly conditioned: `X` is
+    /// the inverse of `nalgebra`'s Cholesky factor, and the pivot product its diagonal's.
+    /// Largest differences measured over the 200: 1.8e-11 relative in both (the square-root
+    /// Cholesky this replaced: 1.0e-11); they follow the condition number, not the method.
+    #[test]
+    fn factor_matches_nalgebra_cholesky() {
+        let mut rng = crate::rng::Rng::seed_from_u64(5);
+        for n in 0..200 {
+            let mut j = SMatrix::<f64, 6, 6>::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+            // Shrink one row: condition numbers of g up to about 1e12.
+            let weak = 10f64.powi(-(n % 7));
+            for c in 0..6 {
+                j[(5, c)] *= weak;
+            }
+            let g = j * j.transpose();
+            let shift = if n % 2 == 0 { 0.0 } else { 1e-3 };
+            let (x, pivots) = factor_owned(&g, shift).expect("positive definite");
+            let shifted = g + SMatrix::<f64, 6, 6>::identity() * shift;
+            let l = nalgebra::Cholesky::new(shifted)
+                .expect("positive definite")
+                .unpack();
+            let reference = l.try_inverse().expect("regular");
+            // Relative to the entry sizes of L^-1 (its largest, about 1 / sqrt(lambda_min)).
+            let size = reference.amax();
+            let err = (x - reference).amax() / size;
+            assert!(err <= 1e-9, "{n}: {err:e}");
+            assert!((0..6).all(|r| (r + 1..6).all(|c| x[(r, c)] == 0.0)));
+            // The smallest pivot carries a relative rounding error of up to about eps times the
+            // condition number in either implementation.
+            let det = l.diagonal().product();
+            assert!((pivots - det).abs() <= 1e-9 * det, "{n}: {pivots} {det}");
+        }
     }
 }
