@@ -128,6 +128,35 @@
 //! `first_order_position` 0.43-0.45 us, `first_order_pose` 0.72-0.79 us,
 //! `joint_jacobian_6x6` 111-118 ns. The 1 us target: met for position targets, not for pose
 //! targets.
+//!
+//! Then, for latency rather than instructions (a pose compensation ran at about 3.3
+//! instructions per cycle, the kinematics alone at 4.2: the solver's chains of square roots
+//! and divisions were waiting): the inverse Cholesky factor through the square-root-free
+//! `U D U^T` (each pivot waits for one division instead of a square root and a division; the
+//! square roots of the reciprocal pivots run beside the chain), and the power iteration for
+//! `sigma_min` scaled by `1 / |u|^2`, computed beside the step's triangular products, instead of
+//! dividing the vector by the Rayleigh quotient after them (no division on the step chain).
+//! Instructions per call hardly change (`newton_pose` 12 006 -> 12 084, `newton_position`
+//! 7 021 -> 7 013). Medians, old (main before) and new bench binaries alternately, three
+//! rounds, load average about 1, `--warm-up-time 1 --measurement-time 3`, quietest round:
+//!
+//! | bench | before | after |
+//! |---|---|---|
+//! | `newton_position` | 0.86 us | 0.80 us |
+//! | `newton_position_given_target` | 0.84 us | 0.77 us |
+//! | `newton_pose` | 1.48 us | 1.35 us |
+//! | `newton_pose_given_target` | 1.42 us | 1.31 us |
+//! | `newton_pose_any_64_random` | 2.19 us | 2.04 us |
+//! | `first_order_position` | 0.43 us | 0.36 us |
+//! | `first_order_pose` | 0.69 us | 0.63 us |
+//! | `joint_jacobian_6x6` (unchanged code) | 107 ns | 107 ns |
+//!
+//! The other rounds agree (pose 1.55 and 1.64 us before, 1.35 and 1.40 us after). Tried in
+//! the same way and dropped: two partial sums in the triangular products (shorter chains, more
+//! instructions: pose 1.43-1.44 us against 1.35-1.42 us without), and the small-angle rotation
+//! vector without its square root (no measurable change). The 1 us target: still met for
+//! position targets only; a pose compensation now runs at about 3.7 instructions per cycle,
+//! so what is left is instructions.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -8,12 +8,12 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.86-0.91 us, pose 1.48-1.51 us (7 020 / 12 000 instructions) |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.84-0.87 us, pose 1.49-1.54 us |
-//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.43-0.45 us, pose 0.72-0.79 us |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.80-0.82 us, pose 1.35-1.40 us (7 010 / 12 080 instructions) |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.77-0.79 us, pose 1.31-1.32 us |
+//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.36-0.38 us, pose 0.63-0.64 us |
 //!
-//! (Medians of two quiet runs, one bench at a time, on a 2-core shared 2.45 GHz AMD EPYC VM,
-//! x86-64 baseline target.)
+//! (Medians of the two quieter of three runs alternating with the previous version, on a 2-core
+//! shared 2.45 GHz AMD EPYC VM, x86-64 baseline target.)
 //!
 //! # Newton / damped least squares
 //!
@@ -39,7 +39,8 @@
 //! Nakamura-Hanafusa and Chiaverini): steps stay bounded through a singularity, convergence
 //! becomes linear, and the result reports it ([`Compensation::conditioning`],
 //! [`Compensation::max_damping`]). The factorisation is the inverse `X = L^-1` of the Cholesky
-//! factor `L` of `J J^T` (`J^T J` with fewer joints), computed with it (one division per row)
+//! factor `L` of `J J^T` (`J^T J` with fewer joints), computed with it (one division per row,
+//! through the square-root-free `U D U^T` so that no square root waits on the pivot chain)
 //! so that every solve is two triangular products without a division. The damping decision
 //! takes the bound `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`):
 //! when it clears `s`, no damping is needed; only otherwise is `sigma` itself estimated, by
@@ -121,9 +122,9 @@
 //! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its inverse Cholesky
 //! factor, the second-order term and two solves (one when the term is below a tenth of the
 //! tolerance); a check one forward kinematics; the final `sigma` a few power-iteration steps.
-//! On the ZU18, callgrind counts about 12 000 instructions for a pose compensation through
+//! On the ZU18, callgrind counts about 12 080 instructions for a pose compensation through
 //! [`Compensator`] (including the nominal forward kinematics of the target; a joint Jacobian
-//! is about 1 300, a pose 1 050) and 7 020 for a position one; see `benches/compensate.rs`
+//! is about 1 300, a pose 1 050) and 7 010 for a position one; see `benches/compensate.rs`
 //! for times and for what was tried.
 //!
 //! For a square task (pose target, six joints) the Newton step is `J^-1 e`, and factoring `J`
