@@ -287,6 +287,22 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 ///   64: +0.0049 +- 0.0011 mm (98 seeds); 10 folds: +0.0057 +- 0.0013 mm (94); the
 ///   one-standard-error rule: +0.0055 +- 0.0015 mm (99); 3 folds: +0.0025 +- 0.0011 mm (99,
 ///   ridge 0.0974 mm against 0.0949 mm). No training-only rule tried closes it.
+/// - How much a better choice of `lambda` could give (a diagnostic on 94 of the seeds 0..100,
+///   those where every run converged; each fixed value is a one-value grid): the best single
+///   fixed `lambda` (3.2e-4 to 1e-3) gives 0.0953 mm with all parameters and with the reduced
+///   set, against LS-reduced 0.0955 mm, a tie; the per-seed best of 19 fixed values (1e-9 to
+///   1, chosen by looking at the validation poses, so not a rule) 0.0913 and 0.0915 mm, 4 %
+///   better. The 5-fold CV gets 0.0977 mm on the reduced set. With all parameters a small
+///   `lambda` is costly (fixed 1e-9: 0.1094 mm; the near-redundant directions then fit noise),
+///   and that is where the CV goes wrong: on the 25 of 98 seeds where its final pick is below
+///   1e-5, ridge-all gives 0.1035 mm against 0.0907 mm at a fixed 3.2e-4; on the 36 with picks
+///   in 1e-5 ..= 1e-3, 0.0925 against 0.0921 mm; on the 37 above, 0.1046 against 0.1002 mm.
+///   The small picks come after the first iteration (seed 50: 3e-3, then 3e-8 three times;
+///   seed 41: 3e-4, then 3e-7), where the CV curve is flat over six decades and a
+///   held-out fold of two or three poses decides.
+/// - Ridge on the reduced set (also printed by this test) does no better: 0.1012 mm against
+///   0.1005 mm over these 20 seeds; over 100 seeds +0.0023 +- 0.0011 mm paired, at least as
+///   good on 54 of 100 (a median tie, a worse mean).
 /// - Where the claim does hold: a sweep over the pose count and the noise (100 seeds each,
 ///   default options, paired on the seeds where the ridge converges; ridge-all minus
 ///   LS-reduced mean validation error, with its standard error, and the number of seeds where
@@ -330,26 +346,30 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 fn few_poses_ridge_generalises_at_least_as_well() {
     // 12 poses (36 rows for 22 or 32 parameters), sigma = 0.05 mm per axis, 20 seeds.
     let (mut ridge_all, mut ls_red, mut both, mut failed) = (0.0, 0.0, 0usize, 0usize);
+    let mut ridge_red = 0.0;
     for seed in 0..20 {
         let x = experiment(seed, 12, 0.05, ErrorSizes::default());
         let set = reduced(&x.nominal);
         let l = validate(&x, &ls(&x, &set)).after.mean_abs[3];
-        match try_ridge(&x, &ParamSet::All) {
-            Ok(id) => {
+        match (try_ridge(&x, &ParamSet::All), try_ridge(&x, &set)) {
+            (Ok(id), Ok(id_red)) => {
                 ridge_all += validate(&x, &id).after.mean_abs[3];
+                ridge_red += validate(&x, &id_red).after.mean_abs[3];
                 ls_red += l;
                 both += 1;
             }
-            Err(e) => {
+            (Err(e), _) | (_, Err(e)) => {
                 println!("seed {seed}: ridge failed: {e}");
                 failed += 1;
             }
         }
     }
-    let (ridge_all, ls_red) = (ridge_all / both as f64, ls_red / both as f64);
+    let n = both as f64;
+    let (ridge_all, ridge_red, ls_red) = (ridge_all / n, ridge_red / n, ls_red / n);
     println!(
-        "12 poses, sigma 0.05 mm: ridge-all {ridge_all:.4} mm, LS-reduced {ls_red:.4} mm \
-         over the {both} seeds where the ridge converged; {failed} failed"
+        "12 poses, sigma 0.05 mm: ridge-all {ridge_all:.4} mm, ridge-reduced {ridge_red:.4} mm, \
+         LS-reduced {ls_red:.4} mm over the {both} seeds where the ridge converged; {failed} \
+         failed"
     );
     assert_eq!(failed, 0, "ridge failed on {failed} seeds");
     assert!(
