@@ -298,8 +298,10 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 ///   1e-5, ridge-all gives 0.1035 mm against 0.0907 mm at a fixed 3.2e-4; on the 36 with picks
 ///   in 1e-5 ..= 1e-3, 0.0925 against 0.0921 mm; on the 37 above, 0.1046 against 0.1002 mm.
 ///   The small picks come after the first iteration (seed 50: 3e-3, then 3e-8 three times;
-///   seed 41: 3e-4, then 3e-7), where the CV curve is flat over six decades and a
-///   held-out fold of two or three poses decides.
+///   seed 41: 3e-4, then 3e-7), and they are not ties: at seed 50's last iteration the
+///   held-out RMS is 0.1953 mm at 1e-8 and 0.2176 mm at 1e-3 (seed 41: 0.1135 mm at 1e-7,
+///   0.1225 mm at 1e-3). Models trained on 9 or 10 poses prefer a `lambda` that the model
+///   trained on all 12 should not use.
 /// - Ridge on the reduced set (also printed by this test) does no better: 0.1012 mm against
 ///   0.1005 mm over these 20 seeds; over 100 seeds +0.0023 +- 0.0011 mm paired, at least as
 ///   good on 54 of 100 (a median tie, a worse mean).
