@@ -301,7 +301,11 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 ///   seed 41: 3e-4, then 3e-7), and they are not ties: at seed 50's last iteration the
 ///   held-out RMS is 0.1953 mm at 1e-8 and 0.2176 mm at 1e-3 (seed 41: 0.1135 mm at 1e-7,
 ///   0.1225 mm at 1e-3). Models trained on 9 or 10 poses prefer a `lambda` that the model
-///   trained on all 12 should not use.
+///   trained on all 12 should not use. The CV curves change between iterations only below
+///   1e-6, where the near-redundant directions become weakly identifiable at the current
+///   estimate (which was fitted to every fold). Choosing `lambda` once, by the first
+///   iteration's CV at the nominal model (flat below 1e-5 there), and keeping it does not
+///   help: +0.0038 +- 0.0011 mm paired over 100 seeds, at least as good on 39.
 /// - Ridge on the reduced set (also printed by this test) does no better: 0.1012 mm against
 ///   0.1005 mm over these 20 seeds; over 100 seeds +0.0023 +- 0.0011 mm paired, at least as
 ///   good on 54 of 100 (a median tie, a worse mean).
