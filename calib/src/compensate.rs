@@ -322,7 +322,11 @@ impl Target {
 }
 
 /// How far from singular the joint Jacobian was, and the damping that followed.
+///
+/// Like the outcomes below, a record to read, not to build (`#[non_exhaustive]`: fields can
+/// be added without breaking callers).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Conditioning {
     /// Smallest singular value of the task Jacobian `J` (3 x N for a position target, 6 x N
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
@@ -342,6 +346,7 @@ pub struct Conditioning {
 
 /// The outcome of [`compensate()`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Compensation<const N: usize> {
     /// The compensated joint values (rad or mm): the best iterate found.
     pub q: JointVector<N>,
@@ -385,6 +390,7 @@ impl<const N: usize> Compensation<N> {
 
 /// The outcome of [`FirstOrder::compensate`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct FirstOrderCompensation<const N: usize> {
     /// The compensated joint values (rad or mm).
     pub q: JointVector<N>,

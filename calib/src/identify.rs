@@ -376,7 +376,11 @@ pub enum Method {
 }
 
 /// One Gauss-Newton iteration.
+///
+/// A record to read, not to build: `#[non_exhaustive]`, so that fields can be added (as
+/// `accelerated` was) without breaking callers.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct IterRecord {
     /// Training RMS position error (mm) at the estimate this iteration started from.
     pub rms: f64,
