@@ -263,6 +263,37 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
     assert!(id.iterations <= 27, "{} iterations", id.iterations);
 }
 
+/// Least squares goes through the same step control as the ridge, its accelerated correction
+/// solved on the eigen-decomposition instead of the shifted triangular factor. On the reduced
+/// set it needs it only at rounding level: of the paper's setup (seeds 0..100), and of 12 and
+/// 40 poses with errors 5 to 20 times the paper's, only seed 21 of the paper's setup takes an
+/// accelerated step. There the converged third iteration's plain step (1.4e-8 mm RMS) does not
+/// decrease the objective within its rounding tolerance, and the accelerated one with damping
+/// 1e-6 (unit-scaled, like `lambda`) does (measured: 3 iterations, training RMS 0.034529 mm,
+/// validation 0.01328 mm mean).
+#[test]
+fn least_squares_takes_accelerated_steps_too() {
+    let x = experiment(21, 40, 0.02, ErrorSizes::default());
+    let id = ls(&x, &reduced(&x.nominal));
+    let h = id.history();
+    println!("{id}");
+    let accelerated: Vec<_> = h.iter().filter(|r| r.accelerated).collect();
+    assert!(!accelerated.is_empty(), "no accelerated step");
+    assert!(accelerated.iter().all(|r| r.step > 0.0));
+    // The step it took did not increase the training residual beyond rounding (the acceptance
+    // test allows 1e-12 relative on the sum of squares; the final RMS, from another pass over
+    // the poses, is 6.4e-13 above the record's).
+    let last = h.last().expect("iterations");
+    assert!(
+        id.rms <= last.rms * (1.0 + 1e-12),
+        "{} after {}",
+        id.rms,
+        last.rms
+    );
+    let v = validate(&x, &id).after.mean_abs[3];
+    assert!(v <= 0.016, "validation {v} mm");
+}
+
 /// Target of the issue, not met. Measured here (20 seeds, 5-fold CV, default grid): ridge-all
 /// 0.1040 mm against LS-reduced 0.1005 mm mean validation error (3.5 % worse); the ridge
 /// converges on all 20 seeds (before the geodesic acceleration of the step control it ended
