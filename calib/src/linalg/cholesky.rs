@@ -21,14 +21,14 @@ pub(crate) fn factor_owned<const D: usize>(
 /// triangular), written into `x` (every entry, zero above the diagonal: callers keep it in
 /// place, without copies; unspecified when `None`), and the product of the pivots of `L`,
 /// `sqrt(det(g + shift I))`; `None` unless positive definite (numerically: every pivot
-/// positive and finite).
+/// positive, finite, and with a finite reciprocal).
 ///
 /// Only the lower triangle of `g` is read. The factorisation is the square-root-free
-/// `g + shift I = U D U^T` (`U` unit lower triangular), column by column with the reciprocal
-/// pivots `1 / D_cc`; then `U^-1` by forward substitution, and `X = D^-1/2 U^-1`, so that
-/// `L = U D^1/2`. One division per row, and the square roots are off the dependency chain:
-/// each pivot waits for a division, a multiplication and a multiply-subtract, not for a square
-/// root as well, which on a 6 x 6 Gram matrix shortens the chain by about a third. A fixed-size,
+/// `g + shift I = L1 D L1^T` (`L1` unit lower triangular), column by column with the reciprocal
+/// pivots `1 / D_cc`; then `L1^-1` by forward substitution, and `X = D^-1/2 L1^-1`, so that
+/// `L = L1 D^1/2`. One division per row, and the square roots are off the dependency chain:
+/// each pivot waits for a division, two multiplications and a subtraction, not for a square
+/// root as well. A fixed-size,
 /// fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it is several
 /// times cheaper than `nalgebra::Cholesky` and an inversion (measured with callgrind), and it
 /// runs up to `max_iter` times per control cycle.
@@ -38,23 +38,23 @@ pub(crate) fn factor<const D: usize>(
     shift: f64,
     x: &mut SMatrix<f64, D, D>,
 ) -> Option<f64> {
-    // U by columns, with `w = U D` (the products the next pivots subtract) and the
+    // L1 by columns, with `w = L1 D` (the products the next pivots subtract) and the
     // reciprocal pivots.
-    let mut u = SMatrix::<f64, D, D>::zeros();
+    let mut l1 = SMatrix::<f64, D, D>::zeros();
     let mut w = SMatrix::<f64, D, D>::zeros();
     let mut scale = [0.0; D];
     let mut inv_pivots = 1.0;
     for c in 0..D {
         let mut d = g[(c, c)] + shift;
         for k in 0..c {
-            d -= w[(c, k)] * u[(c, k)];
+            d -= w[(c, k)] * l1[(c, k)];
         }
         if d.is_nan() || d <= 0.0 {
             return None;
         }
         let inv = 1.0 / d;
-        if inv <= 0.0 {
-            // An infinite pivot.
+        if !(inv > 0.0 && inv < f64::INFINITY) {
+            // An infinite pivot, or one so small (subnormal) that its reciprocal overflows.
             return None;
         }
         // 1 / L_cc: off the chain of pivots.
@@ -63,13 +63,13 @@ pub(crate) fn factor<const D: usize>(
         for r in c + 1..D {
             let mut v = g[(r, c)];
             for k in 0..c {
-                v -= w[(r, k)] * u[(c, k)];
+                v -= w[(r, k)] * l1[(c, k)];
             }
             w[(r, c)] = v;
-            u[(r, c)] = v * inv;
+            l1[(r, c)] = v * inv;
         }
     }
-    // U^-1 by forward substitution (unit diagonal), each row scaled by 1 / L_rr.
+    // L1^-1 by forward substitution (unit diagonal), each row scaled by 1 / L_rr.
     for c in 0..D {
         for r in 0..c {
             x[(r, c)] = 0.0;
@@ -77,9 +77,9 @@ pub(crate) fn factor<const D: usize>(
         x[(c, c)] = scale[c];
         let mut col = [0.0; D];
         for r in c + 1..D {
-            let mut t = u[(r, c)];
+            let mut t = l1[(r, c)];
             for k in c + 1..r {
-                t += u[(r, k)] * col[k];
+                t += l1[(r, k)] * col[k];
             }
             col[r] = -t;
             x[(r, c)] = -t * scale[r];
@@ -105,6 +105,9 @@ mod tests {
         assert!(factor_owned(&g, -10.0).is_none());
         assert!(factor_owned(&(g * f64::NAN), 0.0).is_none());
         assert!(factor_owned(&(g * f64::INFINITY), 0.0).is_none());
+        // A last pivot whose reciprocal overflows: rejected, not an infinite `X`.
+        let tiny = SMatrix::<f64, 2, 2>::new(1.0, 0.0, 0.0, 1e-310);
+        assert!(factor_owned(&tiny, 0.0).is_none());
     }
 
     /// 6 x 6 Gram matrices of seeded random Jacobians, from well to badly conditioned: `X` is
