@@ -132,7 +132,7 @@
 //! Then, for latency rather than instructions (a pose compensation ran at about 3.3
 //! instructions per cycle, the kinematics alone at 4.2: the solver's chains of square roots
 //! and divisions were waiting): the inverse Cholesky factor through the square-root-free
-//! `U D U^T` (each pivot waits for one division instead of a square root and a division; the
+//! `L1 D L1^T` (each pivot waits for one division instead of a square root and a division; the
 //! square roots of the reciprocal pivots run beside the chain), and the power iteration for
 //! `sigma_min` scaled by `1 / |u|^2`, computed beside the step's triangular products, instead of
 //! dividing the vector by the Rayleigh quotient after them (no division on the step chain).

@@ -40,7 +40,7 @@
 //! becomes linear, and the result reports it ([`Compensation::conditioning`],
 //! [`Compensation::max_damping`]). The factorisation is the inverse `X = L^-1` of the Cholesky
 //! factor `L` of `J J^T` (`J^T J` with fewer joints), computed with it (one division per row,
-//! through the square-root-free `U D U^T` so that no square root waits on the pivot chain)
+//! through the square-root-free `L1 D L1^T` so that no square root waits on the pivot chain)
 //! so that every solve is two triangular products without a division. The damping decision
 //! takes the bound `sigma^2 >= 1 / trace((J J^T)^-1) = 1 / |X|_F^2` (at least `sigma^2 / M`):
 //! when it clears `s`, no damping is needed; only otherwise is `sigma` itself estimated, by

@@ -28,10 +28,9 @@ pub(crate) fn factor_owned<const D: usize>(
 /// pivots `1 / D_cc`; then `L1^-1` by forward substitution, and `X = D^-1/2 L1^-1`, so that
 /// `L = L1 D^1/2`. One division per row, and the square roots are off the dependency chain:
 /// each pivot waits for a division, two multiplications and a subtraction, not for a square
-/// root as well. A fixed-size,
-/// fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices of compensation it is several
-/// times cheaper than `nalgebra::Cholesky` and an inversion (measured with callgrind), and it
-/// runs up to `max_iter` times per control cycle.
+/// root as well. A fixed-size, fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices
+/// of compensation it is several times cheaper than `nalgebra::Cholesky` and an inversion
+/// (measured with callgrind), and it runs up to `max_iter` times per control cycle.
 #[inline(always)]
 pub(crate) fn factor<const D: usize>(
     g: &SMatrix<f64, D, D>,
