@@ -136,27 +136,31 @@
 //! square roots of the reciprocal pivots run beside the chain), and the power iteration for
 //! `sigma_min` scaled by `1 / |u|^2`, computed beside the step's triangular products, instead of
 //! dividing the vector by the Rayleigh quotient after them (no division on the step chain).
-//! Instructions per call hardly change (`newton_pose` 12 006 -> 12 084, `newton_position`
-//! 7 021 -> 7 013). Medians, old (main before) and new bench binaries alternately, three
-//! rounds, load average about 1, `--warm-up-time 1 --measurement-time 3`, quietest round:
+//! Instructions per call hardly change (`newton_pose` 12 006 -> 12 179, `newton_position`
+//! 7 021 -> 7 069). Medians, old (main before) and new bench binaries alternately, three
+//! rounds, load average about 1, `--warm-up-time 1 --measurement-time 3` (ranges over the
+//! rounds; the unchanged joint Jacobian is the control):
 //!
 //! | bench | before | after |
 //! |---|---|---|
-//! | `newton_position` | 0.86 us | 0.80 us |
-//! | `newton_position_given_target` | 0.84 us | 0.77 us |
-//! | `newton_pose` | 1.48 us | 1.35 us |
-//! | `newton_pose_given_target` | 1.42 us | 1.31 us |
-//! | `newton_pose_any_64_random` | 2.19 us | 2.04 us |
-//! | `first_order_position` | 0.43 us | 0.36 us |
-//! | `first_order_pose` | 0.69 us | 0.63 us |
-//! | `joint_jacobian_6x6` (unchanged code) | 107 ns | 107 ns |
+//! | `newton_position` | 0.87-0.91 us | 0.77-0.78 us |
+//! | `newton_position_given_target` | 0.85-0.94 us | 0.75-0.77 us |
+//! | `newton_pose` | 1.48-1.81 us | 1.40-1.46 us |
+//! | `newton_pose_given_target` | 1.41-1.49 us | 1.30-1.39 us |
+//! | `newton_pose_any_64_random` | 2.18-2.27 us | 2.06-2.11 us |
+//! | `first_order_position` | 0.42-0.54 us | 0.35-0.38 us |
+//! | `first_order_pose` | 0.69-0.73 us | 0.63-0.67 us |
+//! | `joint_jacobian_6x6` (unchanged code) | 108-118 ns | 108-116 ns |
 //!
-//! The other rounds agree (pose 1.55 and 1.64 us before, 1.35 and 1.40 us after). Tried in
-//! the same way and dropped: two partial sums in the triangular products (shorter chains, more
-//! instructions: pose 1.43-1.44 us against 1.35-1.42 us without), and the small-angle rotation
-//! vector without its square root (no measurable change). The 1 us target: still met for
-//! position targets only; a pose compensation now runs at about 3.7 instructions per cycle,
-//! so what is left is instructions.
+//! In the quietest round (control 107.7 ns in both) a pose compensation took 1.48 us before
+//! and 1.40 us after. A build without the check for a subnormal pivot (12 084 instructions)
+//! measured 1.35-1.40 us against 1.48-1.64 us in an earlier window; the check itself is
+//! within the noise (three variants of it: 1.41-1.54 us). Tried in the same way and
+//! dropped: two partial sums in the triangular products (shorter chains, more instructions:
+//! pose 1.43-1.44 us against 1.35-1.42 us without), and the small-angle rotation vector without
+//! its square root (no measurable change). The 1 us target: still met for position targets
+//! only; a pose compensation now runs at about 3.5 instructions per cycle, so what is left is
+//! instructions.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

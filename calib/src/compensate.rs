@@ -8,12 +8,12 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.80-0.82 us, pose 1.35-1.40 us (7 010 / 12 080 instructions) |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.77-0.79 us, pose 1.31-1.32 us |
-//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.36-0.38 us, pose 0.63-0.64 us |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (7 070 / 12 180 instructions) |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.75-0.77 us, pose 1.30-1.39 us |
+//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.35-0.38 us, pose 0.63-0.67 us |
 //!
-//! (Medians of the two quieter of three runs alternating with the previous version, on a 2-core
-//! shared 2.45 GHz AMD EPYC VM, x86-64 baseline target.)
+//! (Medians, ranges over three runs alternating with the previous version, on a 2-core shared
+//! 2.45 GHz AMD EPYC VM, x86-64 baseline target.)
 //!
 //! # Newton / damped least squares
 //!
@@ -122,9 +122,9 @@
 //! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its inverse Cholesky
 //! factor, the second-order term and two solves (one when the term is below a tenth of the
 //! tolerance); a check one forward kinematics; the final `sigma` a few power-iteration steps.
-//! On the ZU18, callgrind counts about 12 080 instructions for a pose compensation through
+//! On the ZU18, callgrind counts about 12 180 instructions for a pose compensation through
 //! [`Compensator`] (including the nominal forward kinematics of the target; a joint Jacobian
-//! is about 1 300, a pose 1 050) and 7 010 for a position one; see `benches/compensate.rs`
+//! is about 1 300, a pose 1 050) and 7 070 for a position one; see `benches/compensate.rs`
 //! for times and for what was tried.
 //!
 //! For a square task (pose target, six joints) the Newton step is `J^-1 e`, and factoring `J`

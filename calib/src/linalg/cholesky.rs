@@ -48,14 +48,11 @@ pub(crate) fn factor<const D: usize>(
         for k in 0..c {
             d -= w[(c, k)] * l1[(c, k)];
         }
-        if d.is_nan() || d <= 0.0 {
+        // Not positive, NaN, infinite, or so small (subnormal) that its reciprocal overflows.
+        if !(f64::MIN_POSITIVE..f64::INFINITY).contains(&d) {
             return None;
         }
         let inv = 1.0 / d;
-        if !(inv > 0.0 && inv < f64::INFINITY) {
-            // An infinite pivot, or one so small (subnormal) that its reciprocal overflows.
-            return None;
-        }
         // 1 / L_cc: off the chain of pivots.
         scale[c] = libm::sqrt(inv);
         inv_pivots *= scale[c];
