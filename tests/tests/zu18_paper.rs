@@ -265,9 +265,10 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 
 /// Least squares goes through the same step control as the ridge, its accelerated correction
 /// solved on the eigen-decomposition instead of the shifted triangular factor. On the reduced
-/// set it needs it only at rounding level: of the paper's setup (seeds 0..100), and of 12 and
-/// 40 poses with errors 5 to 20 times the paper's, only seed 21 of the paper's setup takes an
-/// accelerated step. There the converged third iteration's plain step (1.4e-8 mm RMS) does not
+/// set it needs it only at rounding level: of seeds 0..100 of the paper's setup, of 8 to 12
+/// poses with 0.05 to 0.2 mm noise, of 40 poses with errors 5, 10 and 20 times the paper's and
+/// of 12 poses with 10 and 20 times, only seed 21 of the paper's setup takes an accelerated
+/// step. There the converged third iteration's plain step (1.4e-8 mm RMS) does not
 /// decrease the objective within its rounding tolerance, and the accelerated one with damping
 /// 1e-6 (unit-scaled, like `lambda`) does (measured: 3 iterations, training RMS 0.034529 mm,
 /// validation 0.01328 mm mean).
