@@ -215,6 +215,16 @@ fn compensate(c: &mut Criterion) {
                 black_box(&comp).compensate(black_box(&qs[i]))
             })
         });
+        // With the power-iteration estimate of `sigma_min` reported at every call.
+        let estimating = Compensator::new(&nominal, &calibrated, kind, estimated(opts))
+            .expect("valid options");
+        g.bench_function(format!("newton_{name}_estimated_sigma"), |b| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) & 63;
+                black_box(&estimating).compensate(black_box(&qs[i]))
+            })
+        });
         // The solver alone: the target (the nominal model's forward kinematics) given.
         let targets: Vec<Target> = qs.iter().map(|q| comp.target(q)).collect();
         g.bench_function(format!("newton_{name}_given_target"), |b| {
@@ -257,17 +267,29 @@ fn compensate(c: &mut Criterion) {
 
 criterion_group!(benches, compensate);
 
-/// `COMPENSATE_CALLS=<kind>:<calls>` (kind `position`, `pose` or `pose_given_target`) runs that
-/// many calls over the 64 regular configurations and exits, without criterion: for instruction
-/// counts, the difference between two call counts divided by the difference in calls.
+/// `opts` with the `sigma_min` estimate reported at every call.
+fn estimated(opts: CompensateOptions) -> CompensateOptions {
+    CompensateOptions {
+        estimate_sigma_min: true,
+        ..opts
+    }
+}
+
+/// `COMPENSATE_CALLS=<kind>:<calls>` (kind `position`, `pose` or `pose_given_target`, each
+/// optionally followed by `+estimate` for [`estimated`] options) runs that many calls over the
+/// 64 regular configurations and exits, without criterion: for instruction counts, the
+/// difference between two call counts divided by the difference in calls.
 fn count_calls(spec: &str) {
     let (kind, calls) = spec
         .split_once(':')
         .expect("COMPENSATE_CALLS=<kind>:<calls>");
     let calls: usize = calls.parse().expect("a call count");
+    let (kind, opts) = match kind.strip_suffix("+estimate") {
+        Some(kind) => (kind, estimated(CompensateOptions::default())),
+        None => (kind, CompensateOptions::default()),
+    };
     let calibrated = zu18::chain();
     let nominal = nominal();
-    let opts = CompensateOptions::default();
     let pose = Compensator::new(&nominal, &calibrated, TargetKind::Pose, opts).expect("valid");
     let regular = regular(&pose, &zu18::configurations(256));
     let target_kind = if kind == "position" {

@@ -50,8 +50,11 @@
 //! `sigma_min_matches_svd`; where the two smallest singular values are close it can stop
 //! between them: 1.8e-2 relative over the workspace test `reported_sigma_min_matches_svd`, up
 //! to 39 % for a position target in the unit test's 3000 configurations). The
-//! reported [`Conditioning`] is that of the last step's Jacobian, estimated the same way once
-//! the iteration ends; the manipulability `sqrt(det(J J^T))` is the product of the pivots.
+//! reported [`Conditioning`] is that of the last step's Jacobian: its `sigma_min` is the
+//! estimate where the damping needed it and the certified bound elsewhere
+//! ([`SigmaMinKind`]; [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min) asks
+//! for the estimate everywhere, made once the iteration ends); the manipulability
+//! `sqrt(det(J J^T))` is the product of the pivots.
 //!
 //! **Steps.** An undamped step with a fresh Jacobian is a second-order one: the Newton step
 //! `dq_N` gives the second-order term of the forward kinematics along it, which for a serial
@@ -121,7 +124,9 @@
 //! fresh Jacobian costs one [`Kinematics::joint_jacobian`] (one forward pass for
 //! [`MdhChain`](crate::MdhChain)), one `M x M` (or `N x N`) Gram matrix, its inverse Cholesky
 //! factor, the second-order term and two solves (one when the term is below a tenth of the
-//! tolerance); a check one forward kinematics; the final `sigma` a few power-iteration steps.
+//! tolerance); a check one forward kinematics; with
+//! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min), the final `sigma` a few
+//! power-iteration steps.
 //! On the ZU18, callgrind counts about 12 180 instructions for a pose compensation through
 //! [`Compensator`] (including the nominal forward kinematics of the target; a joint Jacobian
 //! is about 1 300, a pose 1 050) and 7 070 for a position one; see `benches/compensate.rs`
@@ -225,6 +230,15 @@ pub struct CompensateOptions {
     /// and the rotation rows of the Jacobian are multiplied by it. It changes the damped step
     /// and `sigma`, not the converged answer. Default 1000; must be > 0.
     pub rotation_scale_mm: f64,
+    /// Whether the reported [`Conditioning::sigma_min`] is always the power-iteration
+    /// estimate. Default `false`: a Jacobian whose certified lower bound on `sigma` clears
+    /// [`singular_threshold`](Self::singular_threshold) (no damping needed) reports that bound,
+    /// which comes with the factorisation, and only one below it (where the damping needs
+    /// `sigma`) the estimate; [`Conditioning::sigma_min_kind`] says which. `true` reports the
+    /// estimate everywhere, for logging how far a path stays from singularities: a few power
+    /// iteration steps more per call (about 1 000 instructions, 0.1 us, for a ZU18 pose
+    /// compensation).
+    pub estimate_sigma_min: bool,
 }
 
 impl Default for CompensateOptions {
@@ -236,6 +250,7 @@ impl Default for CompensateOptions {
             damping: 20.0,
             singular_threshold: 10.0,
             rotation_scale_mm: 1000.0,
+            estimate_sigma_min: false,
         }
     }
 }
@@ -331,17 +346,37 @@ pub struct Conditioning {
     /// Smallest singular value of the task Jacobian `J` (3 x N for a position target, 6 x N
     /// with rows 3-5 scaled by [`CompensateOptions::rotation_scale_mm`] for a pose target;
     /// prismatic columns scaled by the same length; columns of joints held at a limit
-    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. Estimated by power
-    /// iteration on `(J J^T)^-1` (see the [module docs](self)): never below the true value and
-    /// at most `sqrt(M)` times it (`M` = 3 or 6 task rows; up to rounding); accurate near a
-    /// singularity (within 1e-7 relative measured on the ZU18), less so where the two smallest
-    /// singular values are close (up to 39 % above measured for a position target).
+    /// removed), in mm per rad. 0 when `J J^T` is numerically singular. A certified lower
+    /// bound or an estimate, as [`sigma_min_kind`](Self::sigma_min_kind) says (see
+    /// [`CompensateOptions::estimate_sigma_min`]).
     pub sigma_min: f64,
+    /// How [`sigma_min`](Self::sigma_min) was obtained.
+    pub sigma_min_kind: SigmaMinKind,
     /// Yoshikawa's manipulability `sqrt(det(J J^T))` (`sqrt(det(J^T J))` with fewer joints
     /// than equations); 0 when numerically singular.
     pub manipulability: f64,
     /// The damping `lambda` (mm per rad) of the step; 0 for a plain Newton step.
     pub damping: f64,
+}
+
+/// How [`Conditioning::sigma_min`] was obtained, `M` being the number of task rows (3 or 6).
+///
+/// The two lie on either side of the true `sigma`, within a factor `sqrt(M)` of it (up to
+/// rounding): `bound <= sigma <= estimate`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SigmaMinKind {
+    /// The certified lower bound `1 / sqrt(trace((J J^T)^-1))` (`J^T J` with fewer joints than
+    /// equations), which comes with the factorisation: never above the true value, at least
+    /// `1 / sqrt(M)` times it. Reported when it clears
+    /// [`singular_threshold`](CompensateOptions::singular_threshold) (no damping needed),
+    /// unless [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min) is set.
+    LowerBound,
+    /// Estimated by power iteration on `(J J^T)^-1` (see the [module docs](self)): never below
+    /// the true value and at most `sqrt(M)` times it; accurate near a singularity (within 1e-7
+    /// relative measured on the ZU18), less so where the two smallest singular values are
+    /// close (up to 39 % above measured for a position target). Also the kind of an exact 0
+    /// (numerically singular).
+    Estimate,
 }
 
 /// The outcome of [`compensate()`].
@@ -662,7 +697,8 @@ where
                         .into_owned(),
                 };
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, true).map(|f| (f.solve(&j, &e), f.conditioning))
+                factor(&j, &self.options, self.options.estimate_sigma_min)
+                    .map(|f| (f.solve(&j, &e), f.conditioning))
             }
             TargetKind::Pose => {
                 let scale = self.options.rotation_scale_mm;
@@ -675,7 +711,8 @@ where
                 };
                 j.fixed_rows_mut::<3>(3).scale_mut(scale);
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, true).map(|f| (f.solve(&j, &e), f.conditioning))
+                factor(&j, &self.options, self.options.estimate_sigma_min)
+                    .map(|f| (f.solve(&j, &e), f.conditioning))
             }
         };
         // A singular Jacobian with damping off: no correction can be computed.
@@ -683,6 +720,7 @@ where
             JointVector::<N>::zeros(),
             Conditioning {
                 sigma_min: 0.0,
+                sigma_min_kind: SigmaMinKind::Estimate,
                 manipulability: 0.0,
                 damping: 0.0,
             },
@@ -812,14 +850,15 @@ fn newton<const N: usize, const M: usize>(
             if converged || iterations >= options.max_iter || !e.norm().is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
-                    conditioning = factor(&j, options, true).map(|f| f.conditioning);
+                    conditioning =
+                        factor(&j, options, options.estimate_sigma_min).map(|f| f.conditioning);
                 }
             } else {
                 let k = lin.map_or(0, |c| 1 - c);
                 let ok = slots[k].refactor(&j, options, false);
                 if let (false, true, Some(c)) = (ok, last_step_conditioning, lin) {
                     // Singular with damping off: the iteration ends with the last step's.
-                    conditioning = Some(slots[c].exact_conditioning());
+                    conditioning = Some(slots[c].final_conditioning(options));
                     last_step_conditioning = false;
                 }
                 lin = ok.then_some(k);
@@ -849,7 +888,7 @@ fn newton<const N: usize, const M: usize>(
         let mut dq = f.solve(&j, &e);
         fresh_next = true;
         if fresh {
-            // Made exact (if only bounded) once the loop ends: see `exact_conditioning`.
+            // Estimated once the loop ends if the options ask for it: see `final_conditioning`.
             conditioning = Some(f.conditioning);
             last_step_conditioning = true;
             max_damping = max_damping.max(f.conditioning.damping);
@@ -886,7 +925,7 @@ fn newton<const N: usize, const M: usize>(
         iterations += 1;
     }
     if let (true, Some(c)) = (last_step_conditioning, lin) {
-        conditioning = Some(slots[c].exact_conditioning());
+        conditioning = Some(slots[c].final_conditioning(options));
     }
     let (_, q, residual_mm, residual_rad) = best;
     let converged = residual_mm <= options.tol_mm && residual_rad <= options.tol_rad;
@@ -901,6 +940,7 @@ fn newton<const N: usize, const M: usize>(
     // None only when the Gram matrix was singular with damping off, or nothing was finite.
     let conditioning = conditioning.unwrap_or(Conditioning {
         sigma_min: 0.0,
+        sigma_min_kind: SigmaMinKind::Estimate,
         manipulability: 0.0,
         damping: 0.0,
     });
@@ -1055,10 +1095,9 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
 /// conditioning of `J`.
 struct Factor<const M: usize, const N: usize> {
     x: Gram<M, N>,
+    /// When `sigma_min` is the lower bound `1 / sqrt(trace(g^-1))`, the step is undamped and
+    /// `x` is the undamped factor.
     conditioning: Conditioning,
-    /// Whether `conditioning.sigma_min` is the power-iteration estimate; when not, it is the lower
-    /// bound `1 / sqrt(trace(g^-1))` (undamped, and `x` is the undamped factor).
-    exact: bool,
 }
 
 /// Inverse factor `X = L^-1` of `J J^T + lambda^2 I = L L^T` (at least as many joints as
@@ -1080,10 +1119,10 @@ impl<const M: usize, const N: usize> Factor<M, N> {
             },
             conditioning: Conditioning {
                 sigma_min: 0.0,
+                sigma_min_kind: SigmaMinKind::LowerBound,
                 manipulability: 0.0,
                 damping: 0.0,
             },
-            exact: false,
         }
     }
 
@@ -1094,18 +1133,18 @@ impl<const M: usize, const N: usize> Factor<M, N> {
         &mut self,
         j: &SMatrix<f64, M, N>,
         options: &CompensateOptions,
-        want_exact: bool,
+        estimate: bool,
     ) -> bool {
-        let (sigma_min, exact, manipulability, damping, ok) = match &mut self.x {
-            Gram::Row(x) => factor_gram(&gram_rows(j), options, want_exact, x),
-            Gram::Col(x) => factor_gram(&gram_cols(j), options, want_exact, x),
+        let (sigma_min, sigma_min_kind, manipulability, damping, ok) = match &mut self.x {
+            Gram::Row(x) => factor_gram(&gram_rows(j), options, estimate, x),
+            Gram::Col(x) => factor_gram(&gram_cols(j), options, estimate, x),
         };
         self.conditioning = Conditioning {
             sigma_min,
+            sigma_min_kind,
             manipulability,
             damping,
         };
-        self.exact = exact;
         ok
     }
 
@@ -1119,38 +1158,40 @@ impl<const M: usize, const N: usize> Factor<M, N> {
         }
     }
 
-    /// The conditioning with `sigma_min` estimated (see [`sigma_min`]) if it was only bounded.
-    fn exact_conditioning(&self) -> Conditioning {
+    /// The conditioning to report: with `sigma_min` estimated (see [`sigma_min`]) if it was
+    /// only bounded and the options ask for the estimate.
+    fn final_conditioning(&self, options: &CompensateOptions) -> Conditioning {
         let mut c = self.conditioning;
-        if !self.exact {
+        if options.estimate_sigma_min && c.sigma_min_kind == SigmaMinKind::LowerBound {
             c.sigma_min = match &self.x {
                 Gram::Row(x) => sigma_min(x),
                 Gram::Col(x) => sigma_min(x),
             };
+            c.sigma_min_kind = SigmaMinKind::Estimate;
         }
         c
     }
 }
 
-/// Factors the Gram matrix `g` (`D x D`, lower triangle): `(sigma, exact, manipulability,
+/// Factors the Gram matrix `g` (`D x D`, lower triangle): `(sigma, kind, manipulability,
 /// lambda, ok)`, with `x` the inverse factor of `g + lambda^2 I`; `ok` false when that is
 /// singular (damping off).
 ///
 /// `sigma_min^2 = lambda_min(g) >= 1 / trace(g^-1)`: when that bound is at least the
-/// threshold, no damping is needed and, unless `want_exact`, `sigma` is the bound (`exact`
-/// false); otherwise it is estimated by [`sigma_min`].
+/// threshold, no damping is needed and, unless `estimate`, `sigma` is the bound; otherwise it
+/// is estimated by [`sigma_min`].
 #[inline(always)]
 fn factor_gram<const D: usize>(
     g: &SMatrix<f64, D, D>,
     options: &CompensateOptions,
-    want_exact: bool,
+    estimate: bool,
     x: &mut SMatrix<f64, D, D>,
-) -> (f64, bool, f64, f64, bool) {
+) -> (f64, SigmaMinKind, f64, f64, bool) {
     let Some(manipulability) = inverse_factor_into(g, 0.0, x) else {
         // Numerically singular.
         let lambda = damping_for(0.0, options);
         let ok = lambda > 0.0 && inverse_factor_into(g, lambda * lambda, x).is_some();
-        return (0.0, true, 0.0, lambda, ok);
+        return (0.0, SigmaMinKind::Estimate, 0.0, lambda, ok);
     };
     // trace(g^-1) = |X|_F^2.
     let mut trace = 0.0;
@@ -1160,13 +1201,13 @@ fn factor_gram<const D: usize>(
         }
     }
     let bound = libm::sqrt(1.0 / trace);
-    if bound >= options.singular_threshold && !want_exact {
-        return (bound, false, manipulability, 0.0, true);
+    if bound >= options.singular_threshold && !estimate {
+        return (bound, SigmaMinKind::LowerBound, manipulability, 0.0, true);
     }
     let sigma = sigma_min(x);
     let lambda = damping_for(sigma, options);
     let ok = lambda <= 0.0 || inverse_factor_into(g, lambda * lambda, x).is_some();
-    (sigma, true, manipulability, lambda, ok)
+    (sigma, SigmaMinKind::Estimate, manipulability, lambda, ok)
 }
 
 /// Factors the Gram matrix of `j` and chooses the damping (see [`factor_gram`]); `None` when it
@@ -1175,10 +1216,10 @@ fn factor_gram<const D: usize>(
 fn factor<const M: usize, const N: usize>(
     j: &SMatrix<f64, M, N>,
     options: &CompensateOptions,
-    want_exact: bool,
+    estimate: bool,
 ) -> Option<Factor<M, N>> {
     let mut f = Factor::empty();
-    f.refactor(j, options, want_exact).then_some(f)
+    f.refactor(j, options, estimate).then_some(f)
 }
 
 /// The rotation vector (axis times angle, rad) of the rotation matrix `r`, accurate for every

@@ -89,7 +89,7 @@ pub use chain::{
 };
 pub use compensate::{
     compensate, CompensateOptions, Compensation, Compensator, Conditioning, FirstOrder,
-    FirstOrderCompensation, Target, TargetKind,
+    FirstOrderCompensation, SigmaMinKind, Target, TargetKind,
 };
 pub use error::Error;
 pub use identify::{

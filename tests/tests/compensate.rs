@@ -5,7 +5,7 @@ use calib::rng::Rng;
 use calib::{
     compensate, CompensateOptions, Compensator, Error, FirstOrder, JointJacobian, JointVector,
     Kinematics, MdhChain, MdhModel, ParamId, ParamKind, ParamVector, PoseJacobian,
-    PositionJacobian, Target, TargetKind,
+    PositionJacobian, SigmaMinKind, Target, TargetKind,
 };
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, Vector3};
 
@@ -649,13 +649,18 @@ fn compensation_runs_on_a_small_stack() {
 
 #[test]
 fn reported_sigma_min_matches_svd() {
-    // The inverse-iteration estimate against nalgebra's SVD, at regular and near-singular
-    // configurations (q5 small: the wrist).
+    // What `Conditioning::sigma_min` reports against nalgebra's SVD, at regular and
+    // near-singular configurations (q5 small: the wrist): with `estimate_sigma_min`, the
+    // power-iteration estimate everywhere; by default, the certified lower bound where it
+    // clears the threshold, and the same estimate elsewhere.
     let (nominal, calibrated) = zu18_pair(81, 1.0);
     let opts = CompensateOptions::default();
     let mut rng = Rng::seed_from_u64(82);
     let limits = nominal.joint_limits();
     let mut worst = 0.0f64;
+    // Bound / SVD value over the lower-bound reports, and how many of each kind.
+    let (mut low, mut high) = (f64::INFINITY, 0.0f64);
+    let (mut bounds, mut estimates) = (0, 0);
     for k in 0..300 {
         let mut q = random_q(&mut rng, &limits);
         if k % 3 == 0 {
@@ -667,19 +672,54 @@ fn reported_sigma_min_matches_svd() {
                 max_iter: 1,
                 ..opts
             };
-            let Ok(c) = compensate(
-                &calibrated,
-                &Target::reached_by(&nominal, &q, kind),
-                &q,
-                &one,
+            let estimated = CompensateOptions {
+                estimate_sigma_min: true,
+                ..one
+            };
+            let target = Target::reached_by(&nominal, &q, kind);
+            let (Ok(c), Ok(e)) = (
+                compensate(&calibrated, &target, &q, &one),
+                compensate(&calibrated, &target, &q, &estimated),
             ) else {
                 continue;
             };
             let exact = sigma_min_svd(&calibrated.joint_jacobian(&q).1, kind);
-            worst = worst.max((c.conditioning.sigma_min - exact).abs() / exact.max(1e-3));
+            assert_eq!(e.conditioning.sigma_min_kind, SigmaMinKind::Estimate);
+            worst = worst.max((e.conditioning.sigma_min - exact).abs() / exact.max(1e-3));
+            match c.conditioning.sigma_min_kind {
+                SigmaMinKind::LowerBound => {
+                    bounds += 1;
+                    let b = c.conditioning.sigma_min;
+                    assert!(b >= opts.singular_threshold && !c.damped(), "{c:?}");
+                    let rows = if kind == TargetKind::Pose { 6.0 } else { 3.0 };
+                    // bound <= sigma <= sqrt(M) bound, up to rounding.
+                    assert!(b <= exact * (1.0 + 1e-9), "{b} > {exact}");
+                    assert!(
+                        exact <= b * f64::sqrt(rows) * (1.0 + 1e-9),
+                        "{exact} vs {b}"
+                    );
+                    low = low.min(b / exact);
+                    high = high.max(b / exact);
+                }
+                SigmaMinKind::Estimate => {
+                    estimates += 1;
+                    // Only where the bound is below the threshold: the same estimate.
+                    assert_eq!(c.conditioning.sigma_min, e.conditioning.sigma_min);
+                }
+            }
+            if exact < opts.singular_threshold {
+                assert_eq!(c.conditioning.sigma_min_kind, SigmaMinKind::Estimate);
+            }
+            // The same step either way.
+            assert_eq!((c.q, c.max_damping), (e.q, e.max_damping));
         }
     }
     println!("sigma_min estimate vs SVD: worst relative error {worst:.1e}");
+    println!(
+        "default report: {bounds} lower bounds (bound / SVD value {low:.3}..{high:.3}), \
+         {estimates} estimates"
+    );
     // An estimate for the damping decision: a few per cent is what it needs.
     assert!(worst < 3e-2, "{worst:e}");
+    assert!(bounds > 0 && estimates > 0);
 }
