@@ -38,15 +38,15 @@ pub(crate) fn factor<const D: usize>(
     x: &mut SMatrix<f64, D, D>,
 ) -> Option<f64> {
     // L1 by columns, with `w = L1 D` (the products the next pivots subtract) and the
-    // reciprocal pivots.
-    let mut l1 = SMatrix::<f64, D, D>::zeros();
-    let mut w = SMatrix::<f64, D, D>::zeros();
+    // reciprocal pivots. Both are kept in `x` itself, which needs no other storage (nor its
+    // zeroing): `w` in the strict lower triangle, `L1` transposed in the strict upper one
+    // (`L1[(r, c)]` at `x[(c, r)]`).
     let mut scale = [0.0; D];
     let mut inv_pivots = 1.0;
     for c in 0..D {
         let mut d = g[(c, c)] + shift;
         for k in 0..c {
-            d -= w[(c, k)] * l1[(c, k)];
+            d -= x[(c, k)] * x[(k, c)];
         }
         // Not positive, NaN, infinite, or so small (subnormal) that its reciprocal overflows.
         if !(f64::MIN_POSITIVE..f64::INFINITY).contains(&d) {
@@ -59,13 +59,16 @@ pub(crate) fn factor<const D: usize>(
         for r in c + 1..D {
             let mut v = g[(r, c)];
             for k in 0..c {
-                v -= w[(r, k)] * l1[(c, k)];
+                v -= x[(r, k)] * x[(k, c)];
             }
-            w[(r, c)] = v;
-            l1[(r, c)] = v * inv;
+            x[(r, c)] = v;
+            x[(c, r)] = v * inv;
         }
     }
-    // L1^-1 by forward substitution (unit diagonal), each row scaled by 1 / L_rr.
+    // L1^-1 by forward substitution (unit diagonal), each row scaled by 1 / L_rr, column by
+    // column into the lower triangle (over `w`, no longer needed). Column `c` reads the columns
+    // of `L1` from `c` on; the upper entries it zeroes held `L1`'s row `c` left of `c`, whose
+    // columns are done.
     for c in 0..D {
         for r in 0..c {
             x[(r, c)] = 0.0;
@@ -73,9 +76,9 @@ pub(crate) fn factor<const D: usize>(
         x[(c, c)] = scale[c];
         let mut col = [0.0; D];
         for r in c + 1..D {
-            let mut t = l1[(r, c)];
+            let mut t = x[(c, r)];
             for k in c + 1..r {
-                t += l1[(r, k)] * col[k];
+                t += x[(k, r)] * col[k];
             }
             col[r] = -t;
             x[(r, c)] = -t * scale[r];
