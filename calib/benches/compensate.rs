@@ -161,6 +161,31 @@
 //! its square root (no measurable change). The 1 us target: still met for position targets
 //! only; a pose compensation now runs at about 3.5 instructions per cycle, so what is left is
 //! instructions.
+//!
+//! Then, for instructions: the power-iteration estimate of `sigma_min` that every call made
+//! once its iteration ended (for the report only: the damping decision had used the certified
+//! bound `1 / |X|_F`) is now made only when `CompensateOptions::estimate_sigma_min` asks for
+//! it; by default the report is that bound where it clears the threshold and the estimate
+//! where the damping needed it (`SigmaMinKind`). And the inverse Cholesky factor keeps its
+//! scratch matrices (`w = L1 D` and `L1`) in the two triangles of its output, instead of two
+//! zeroed 6 x 6 locals (two `memset` calls per factorisation). Instructions per call, same 64
+//! configurations (the `_estimated_sigma` benches and the `+estimate` counts time the
+//! estimate):
+//!
+//! | count | before | bound reported | + factor in place | with `estimate_sigma_min` |
+//! |---|---|---|---|---|
+//! | `newton_pose` (with the nominal FK) | 12 179 | 11 260 | 11 091 | 12 047 |
+//! | `newton_pose_given_target` | 11 248 | 10 329 | 10 160 | |
+//! | `newton_position` | 7 069 | 6 627 | 6 589 | 7 050 |
+//!
+//! Wall clock could not confirm it on the day: the host was busy (the unchanged joint Jacobian,
+//! the control, had medians of 115-215 ns against 108-116 quiet). Alternating the previous
+//! main and this build, 10 rounds of `--warm-up-time 0.5 --measurement-time 1`, the lowest and
+//! the middle of the ten medians: `newton_pose` 1.52 / 2.40 us before, 1.43 / 2.14 us after
+//! (with the estimate 1.68 / 2.50 us); `newton_position` 0.85 / 1.19 us before, 1.07 / 1.21 us
+//! after; the control 115 / 187 ns and 123 / 197 ns. The quiet medians above are the last
+//! reliable ones; by instruction count a pose compensation is now about 9 % cheaper, and the
+//! 1 us target would still need about 2 500 fewer instructions at the same rate (3.5 per cycle).
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,
@@ -216,8 +241,8 @@ fn compensate(c: &mut Criterion) {
             })
         });
         // With the power-iteration estimate of `sigma_min` reported at every call.
-        let estimating = Compensator::new(&nominal, &calibrated, kind, estimated(opts))
-            .expect("valid options");
+        let estimating =
+            Compensator::new(&nominal, &calibrated, kind, estimated(opts)).expect("valid options");
         g.bench_function(format!("newton_{name}_estimated_sigma"), |b| {
             let mut i = 0;
             b.iter(|| {

@@ -8,12 +8,15 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (7 070 / 12 180 instructions) |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 590 / 11 090 instructions; 7 070 / 12 180 when timed) |
 //! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.75-0.77 us, pose 1.30-1.39 us |
 //! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.35-0.38 us, pose 0.63-0.67 us |
 //!
 //! (Medians, ranges over three runs alternating with the previous version, on a 2-core shared
-//! 2.45 GHz AMD EPYC VM, x86-64 baseline target.)
+//! 2.45 GHz AMD EPYC VM, x86-64 baseline target. They were taken before `sigma_min` was
+//! reported as its certified bound by default and before the factorisation's scratch
+//! matrices went, which removed about 1 090 of 12 180 instructions per pose compensation and
+//! 480 of 7 070 per position one; see the bench for the noisy timings since.)
 //!
 //! # Newton / damped least squares
 //!
@@ -127,10 +130,11 @@
 //! tolerance); a check one forward kinematics; with
 //! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min), the final `sigma` a few
 //! power-iteration steps.
-//! On the ZU18, callgrind counts about 12 180 instructions for a pose compensation through
+//! On the ZU18, callgrind counts about 11 090 instructions for a pose compensation through
 //! [`Compensator`] (including the nominal forward kinematics of the target; a joint Jacobian
-//! is about 1 300, a pose 1 050) and 7 070 for a position one; see `benches/compensate.rs`
-//! for times and for what was tried.
+//! is about 1 300, a pose 1 050) and 6 590 for a position one (12 050 and 7 050 with
+//! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min)); see
+//! `benches/compensate.rs` for times and for what was tried.
 //!
 //! For a square task (pose target, six joints) the Newton step is `J^-1 e`, and factoring `J`
 //! (LU) looks cheaper than `J J^T` and its Cholesky factor. It is not, once the damping
@@ -236,8 +240,8 @@ pub struct CompensateOptions {
     /// which comes with the factorisation, and only one below it (where the damping needs
     /// `sigma`) the estimate; [`Conditioning::sigma_min_kind`] says which. `true` reports the
     /// estimate everywhere, for logging how far a path stays from singularities: a few power
-    /// iteration steps more per call (about 1 000 instructions, 0.1 us, for a ZU18 pose
-    /// compensation).
+    /// iteration steps more per call (about 960 instructions for a ZU18 pose compensation, 460
+    /// for a position one).
     pub estimate_sigma_min: bool,
 }
 
