@@ -15,8 +15,9 @@
 //! (Medians, ranges over three runs alternating with the previous version, on a 2-core shared
 //! 2.45 GHz AMD EPYC VM, x86-64 baseline target. They were taken before `sigma_min` was
 //! reported as its certified bound by default and before the factorisation's scratch
-//! matrices went, which removed about 1 090 of 12 180 instructions per pose compensation and
-//! 480 of 7 070 per position one; see the bench for the noisy timings since.)
+//! matrices went, which removed about 1 090 of 12 180 instructions per pose compensation, 480
+//! of 7 070 per position one, and 880 of 5 670 and 400 of 3 280 per first-order pose and
+//! position one; see the bench for the noisy timings since.)
 //!
 //! # Newton / damped least squares
 //!
@@ -54,7 +55,8 @@
 //! between them: 1.8e-2 relative over the workspace test `reported_sigma_min_matches_svd`, up
 //! to 39 % for a position target in the unit test's 3000 configurations). The
 //! reported [`Conditioning`] is that of the last step's Jacobian: its `sigma_min` is the
-//! estimate where the damping needed it and the certified bound elsewhere
+//! estimate where the bound fell below the threshold (the damping decision then needed
+//! `sigma`; the step may still have been undamped) and the certified bound elsewhere
 //! ([`SigmaMinKind`]; [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min) asks
 //! for the estimate everywhere, made once the iteration ends); the manipulability
 //! `sqrt(det(J J^T))` is the product of the pivots.
@@ -145,7 +147,8 @@
 //! 2000 random configurations of a perturbed ZU18 whose `sigma` is above it (the Cholesky one
 //! at none); and the power iteration on `J^-T J^-1` costs more per step than on `X^T X`.
 //! Measured: 12 351 to 13 280 instructions per pose compensation with a Gauss-Jordan path,
-//! against 12 319 for the Cholesky one.
+//! against 12 319 for the Cholesky one (when every call still estimated `sigma` for its
+//! report).
 //!
 //! The large locals are the joint Jacobian (`6 N` f64: 288 bytes for `N = 6`), the Gram matrix
 //! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
@@ -237,8 +240,9 @@ pub struct CompensateOptions {
     /// Whether the reported [`Conditioning::sigma_min`] is always the power-iteration
     /// estimate. Default `false`: a Jacobian whose certified lower bound on `sigma` clears
     /// [`singular_threshold`](Self::singular_threshold) (no damping needed) reports that bound,
-    /// which comes with the factorisation, and only one below it (where the damping needs
-    /// `sigma`) the estimate; [`Conditioning::sigma_min_kind`] says which. `true` reports the
+    /// which comes with the factorisation, and only one whose bound is below it (where the
+    /// damping decision needs `sigma`) the estimate; [`Conditioning::sigma_min_kind`] says
+    /// which. The option changes only the report, never a step. `true` reports the
     /// estimate everywhere, for logging how far a path stays from singularities: a few power
     /// iteration steps more per call (about 960 instructions for a ZU18 pose compensation, 460
     /// for a position one).
@@ -366,20 +370,24 @@ pub struct Conditioning {
 /// How [`Conditioning::sigma_min`] was obtained, `M` being the number of task rows (3 or 6).
 ///
 /// The two lie on either side of the true `sigma`, within a factor `sqrt(M)` of it (up to
-/// rounding): `bound <= sigma <= estimate`.
+/// rounding): `bound <= sigma <= estimate`, except for the estimate 0 of a numerically
+/// singular `J J^T`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum SigmaMinKind {
     /// The certified lower bound `1 / sqrt(trace((J J^T)^-1))` (`J^T J` with fewer joints than
     /// equations), which comes with the factorisation: never above the true value, at least
     /// `1 / sqrt(M)` times it. Reported when it clears
-    /// [`singular_threshold`](CompensateOptions::singular_threshold) (no damping needed),
-    /// unless [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min) is set.
+    /// [`singular_threshold`](CompensateOptions::singular_threshold) (then no damping is
+    /// needed), unless [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min) is set.
     LowerBound,
     /// Estimated by power iteration on `(J J^T)^-1` (see the [module docs](self)): never below
     /// the true value and at most `sqrt(M)` times it; accurate near a singularity (within 1e-7
     /// relative measured on the ZU18), less so where the two smallest singular values are
-    /// close (up to 39 % above measured for a position target). Also the kind of an exact 0
-    /// (numerically singular).
+    /// close (up to 39 % above measured for a position target). Reported where the bound is
+    /// below the threshold (whether or not the step was then damped), and everywhere with
+    /// [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min). Also the kind of an
+    /// exact 0 (numerically singular).
     Estimate,
 }
 
@@ -701,8 +709,8 @@ where
                         .into_owned(),
                 };
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, self.options.estimate_sigma_min)
-                    .map(|f| (f.solve(&j, &e), f.conditioning))
+                factor(&j, &self.options)
+                    .map(|f| (f.solve(&j, &e), f.final_conditioning(&self.options)))
             }
             TargetKind::Pose => {
                 let scale = self.options.rotation_scale_mm;
@@ -715,8 +723,8 @@ where
                 };
                 j.fixed_rows_mut::<3>(3).scale_mut(scale);
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options, self.options.estimate_sigma_min)
-                    .map(|f| (f.solve(&j, &e), f.conditioning))
+                factor(&j, &self.options)
+                    .map(|f| (f.solve(&j, &e), f.final_conditioning(&self.options)))
             }
         };
         // A singular Jacobian with damping off: no correction can be computed.
@@ -854,12 +862,11 @@ fn newton<const N: usize, const M: usize>(
             if converged || iterations >= options.max_iter || !e.norm().is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
-                    conditioning =
-                        factor(&j, options, options.estimate_sigma_min).map(|f| f.conditioning);
+                    conditioning = factor(&j, options).map(|f| f.final_conditioning(options));
                 }
             } else {
                 let k = lin.map_or(0, |c| 1 - c);
-                let ok = slots[k].refactor(&j, options, false);
+                let ok = slots[k].refactor(&j, options);
                 if let (false, true, Some(c)) = (ok, last_step_conditioning, lin) {
                     // Singular with damping off: the iteration ends with the last step's.
                     conditioning = Some(slots[c].final_conditioning(options));
@@ -1123,7 +1130,7 @@ impl<const M: usize, const N: usize> Factor<M, N> {
             },
             conditioning: Conditioning {
                 sigma_min: 0.0,
-                sigma_min_kind: SigmaMinKind::LowerBound,
+                sigma_min_kind: SigmaMinKind::Estimate,
                 manipulability: 0.0,
                 damping: 0.0,
             },
@@ -1133,15 +1140,10 @@ impl<const M: usize, const N: usize> Factor<M, N> {
     /// Factors the Gram matrix of `j` in place and chooses the damping (see [`factor_gram`]);
     /// `false` when it is singular and damping is off (`self` is then no factor).
     #[inline(always)]
-    fn refactor(
-        &mut self,
-        j: &SMatrix<f64, M, N>,
-        options: &CompensateOptions,
-        estimate: bool,
-    ) -> bool {
+    fn refactor(&mut self, j: &SMatrix<f64, M, N>, options: &CompensateOptions) -> bool {
         let (sigma_min, sigma_min_kind, manipulability, damping, ok) = match &mut self.x {
-            Gram::Row(x) => factor_gram(&gram_rows(j), options, estimate, x),
-            Gram::Col(x) => factor_gram(&gram_cols(j), options, estimate, x),
+            Gram::Row(x) => factor_gram(&gram_rows(j), options, x),
+            Gram::Col(x) => factor_gram(&gram_cols(j), options, x),
         };
         self.conditioning = Conditioning {
             sigma_min,
@@ -1182,13 +1184,13 @@ impl<const M: usize, const N: usize> Factor<M, N> {
 /// singular (damping off).
 ///
 /// `sigma_min^2 = lambda_min(g) >= 1 / trace(g^-1)`: when that bound is at least the
-/// threshold, no damping is needed and, unless `estimate`, `sigma` is the bound; otherwise it
-/// is estimated by [`sigma_min`].
+/// threshold, no damping is needed and `sigma` is the bound (see
+/// [`Factor::final_conditioning`] for the estimate); otherwise it is estimated by
+/// [`sigma_min`].
 #[inline(always)]
 fn factor_gram<const D: usize>(
     g: &SMatrix<f64, D, D>,
     options: &CompensateOptions,
-    estimate: bool,
     x: &mut SMatrix<f64, D, D>,
 ) -> (f64, SigmaMinKind, f64, f64, bool) {
     let Some(manipulability) = inverse_factor_into(g, 0.0, x) else {
@@ -1205,7 +1207,7 @@ fn factor_gram<const D: usize>(
         }
     }
     let bound = libm::sqrt(1.0 / trace);
-    if bound >= options.singular_threshold && !estimate {
+    if bound >= options.singular_threshold {
         return (bound, SigmaMinKind::LowerBound, manipulability, 0.0, true);
     }
     let sigma = sigma_min(x);
@@ -1220,10 +1222,9 @@ fn factor_gram<const D: usize>(
 fn factor<const M: usize, const N: usize>(
     j: &SMatrix<f64, M, N>,
     options: &CompensateOptions,
-    estimate: bool,
 ) -> Option<Factor<M, N>> {
     let mut f = Factor::empty();
-    f.refactor(j, options, estimate).then_some(f)
+    f.refactor(j, options).then_some(f)
 }
 
 /// The rotation vector (axis times angle, rad) of the rotation matrix `r`, accurate for every

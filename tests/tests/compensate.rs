@@ -3,8 +3,8 @@
 use crate::common::*;
 use calib::rng::Rng;
 use calib::{
-    compensate, CompensateOptions, Compensator, Error, FirstOrder, JointJacobian, JointVector,
-    Kinematics, MdhChain, MdhModel, ParamId, ParamKind, ParamVector, PoseJacobian,
+    compensate, CompensateOptions, Compensator, Conditioning, Error, FirstOrder, JointJacobian,
+    JointVector, Kinematics, MdhChain, MdhModel, ParamId, ParamKind, ParamVector, PoseJacobian,
     PositionJacobian, SigmaMinKind, Target, TargetKind,
 };
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, Vector3};
@@ -416,7 +416,7 @@ fn wrist_singularity_degrades_gracefully() {
     )
     .unwrap();
     let base = [0.4, 1.1, -0.9, 0.6, 0.0, -0.3];
-    println!("q5 [rad]  sigma_min [mm/rad]  damping  iterations  residual [mm]  [rad]  |dq| [deg]  (undamped |dq| [deg], residual [mm])");
+    println!("q5 [rad]  sigma_min [mm/rad] (kind)  damping  iterations  residual [mm]  [rad]  |dq| [deg]  (undamped |dq| [deg], residual [mm])");
     for q5 in [0.3, 0.1, 0.03, 1e-2, 3e-3, 1e-3, 1e-4, 0.0] {
         let mut q = JointVector::<6>::from(base);
         q[4] = q5;
@@ -432,8 +432,13 @@ fn wrist_singularity_degrades_gracefully() {
             Err(e) => e.to_string(),
         };
         println!(
-            "{q5:8.0e}  {:18.3e}  {:7.3}  {:10}  {:13.1e}  {:6.1e}  {dq:10.4}  ({u})",
-            c.conditioning.sigma_min, c.max_damping, c.iterations, c.residual_mm, c.residual_rad,
+            "{q5:8.0e}  {:11.3e} {:12}  {:7.3}  {:10}  {:13.1e}  {:6.1e}  {dq:10.4}  ({u})",
+            c.conditioning.sigma_min,
+            format!("({:?})", c.conditioning.sigma_min_kind),
+            c.max_damping,
+            c.iterations,
+            c.residual_mm,
+            c.residual_rad,
         );
         assert!(c.q.iter().all(|v| v.is_finite()) && c.residual_mm.is_finite());
         if q5 >= 0.03 {
@@ -629,17 +634,23 @@ fn compensation_runs_on_a_small_stack() {
         .stack_size(32 * 1024)
         .spawn(|| {
             let (nominal, calibrated) = zu18_pair(71, 1.0);
-            let opts = CompensateOptions::default();
             let q = JointVector::<6>::from([0.4, 1.1, -0.9, 0.6, 0.8, -0.3]);
             let mut acc = 0.0;
-            for kind in [TargetKind::Position, TargetKind::Pose] {
-                let comp = Compensator::new(&nominal, &calibrated, kind, opts).unwrap();
-                acc += comp.compensate(&q).unwrap().q[0];
-                let fo = FirstOrder::new(&nominal, &calibrated.params(), kind, opts).unwrap();
-                acc += fo.compensate(&q).unwrap().q[0];
-                let generic = Generic::new(calibrated, None);
-                let comp = Compensator::new(&nominal, &generic, kind, opts).unwrap();
-                acc += comp.compensate(&q).unwrap().q[0];
+            // With and without the power iteration for the reported sigma_min.
+            for estimate_sigma_min in [false, true] {
+                let opts = CompensateOptions {
+                    estimate_sigma_min,
+                    ..Default::default()
+                };
+                for kind in [TargetKind::Position, TargetKind::Pose] {
+                    let comp = Compensator::new(&nominal, &calibrated, kind, opts).unwrap();
+                    acc += comp.compensate(&q).unwrap().q[0];
+                    let fo = FirstOrder::new(&nominal, &calibrated.params(), kind, opts).unwrap();
+                    acc += fo.compensate(&q).unwrap().q[0];
+                    let generic = Generic::new(calibrated, None);
+                    let comp = Compensator::new(&nominal, &generic, kind, opts).unwrap();
+                    acc += comp.compensate(&q).unwrap().q[0];
+                }
             }
             acc
         })
@@ -647,79 +658,131 @@ fn compensation_runs_on_a_small_stack() {
     assert!(handle.join().unwrap().is_finite());
 }
 
+/// Tally of [`check_report`]: the worst relative error of the estimate, the range of bound /
+/// SVD value over the lower-bound reports, and how many reports of each kind.
+#[derive(Default)]
+struct ReportTally {
+    worst: f64,
+    low: f64,
+    high: f64,
+    bounds: usize,
+    estimates: usize,
+}
+
+/// Checks the default report `c` and the `estimate_sigma_min` report `e` of the same
+/// Jacobian, whose smallest singular value by SVD is `exact`, for a task of `rows` rows.
+fn check_report(
+    c: &Conditioning,
+    e: &Conditioning,
+    exact: f64,
+    rows: f64,
+    threshold: f64,
+    t: &mut ReportTally,
+) {
+    assert_eq!(e.sigma_min_kind, SigmaMinKind::Estimate);
+    // The option changes only the report's sigma_min, never the damping.
+    assert_eq!((c.manipulability, c.damping), (e.manipulability, e.damping));
+    t.worst = t.worst.max((e.sigma_min - exact).abs() / exact.max(1e-3));
+    match c.sigma_min_kind {
+        SigmaMinKind::LowerBound => {
+            t.bounds += 1;
+            let b = c.sigma_min;
+            assert!(b >= threshold && c.damping == 0.0, "{c:?}");
+            // bound <= sigma <= sqrt(M) bound, up to rounding.
+            assert!(b <= exact * (1.0 + 1e-9), "{b} > {exact}");
+            assert!(exact <= b * rows.sqrt() * (1.0 + 1e-9), "{exact} vs {b}");
+            t.low = t.low.min(b / exact);
+            t.high = t.high.max(b / exact);
+        }
+        SigmaMinKind::Estimate => {
+            t.estimates += 1;
+            // Only where the bound is below the threshold: the same estimate.
+            assert_eq!(c.sigma_min, e.sigma_min);
+        }
+        other => panic!("unexpected kind {other:?}"),
+    }
+    if exact < threshold {
+        assert_eq!(c.sigma_min_kind, SigmaMinKind::Estimate);
+    }
+}
+
 #[test]
 fn reported_sigma_min_matches_svd() {
     // What `Conditioning::sigma_min` reports against nalgebra's SVD, at regular and
-    // near-singular configurations (q5 small: the wrist): with `estimate_sigma_min`, the
-    // power-iteration estimate everywhere; by default, the certified lower bound where it
-    // clears the threshold, and the same estimate elsewhere.
+    // near-singular configurations (q5 small: the wrist), for Newton (one step: the calibrated
+    // Jacobian at q) and first-order compensation (the nominal one at q): with
+    // `estimate_sigma_min`, the power-iteration estimate everywhere; by default, the certified
+    // lower bound where it clears the threshold, and the same estimate elsewhere.
     let (nominal, calibrated) = zu18_pair(81, 1.0);
     let opts = CompensateOptions::default();
+    let one = CompensateOptions {
+        max_iter: 1,
+        ..opts
+    };
+    let estimated = CompensateOptions {
+        estimate_sigma_min: true,
+        ..one
+    };
     let mut rng = Rng::seed_from_u64(82);
     let limits = nominal.joint_limits();
-    let mut worst = 0.0f64;
-    // Bound / SVD value over the lower-bound reports, and how many of each kind.
-    let (mut low, mut high) = (f64::INFINITY, 0.0f64);
-    let (mut bounds, mut estimates) = (0, 0);
+    let mut newton = ReportTally {
+        low: f64::INFINITY,
+        ..Default::default()
+    };
+    let mut first = ReportTally {
+        low: f64::INFINITY,
+        ..Default::default()
+    };
+    let threshold = opts.singular_threshold;
     for k in 0..300 {
         let mut q = random_q(&mut rng, &limits);
         if k % 3 == 0 {
             q[4] = rng.uniform(-0.02, 0.02);
         }
         for kind in [TargetKind::Position, TargetKind::Pose] {
-            // One step from q: the conditioning reported is that of the calibrated Jacobian at q.
-            let one = CompensateOptions {
-                max_iter: 1,
-                ..opts
-            };
-            let estimated = CompensateOptions {
-                estimate_sigma_min: true,
-                ..one
-            };
+            let rows = if kind == TargetKind::Pose { 6.0 } else { 3.0 };
             let target = Target::reached_by(&nominal, &q, kind);
-            let (Ok(c), Ok(e)) = (
+            if let (Ok(c), Ok(e)) = (
                 compensate(&calibrated, &target, &q, &one),
                 compensate(&calibrated, &target, &q, &estimated),
-            ) else {
-                continue;
-            };
-            let exact = sigma_min_svd(&calibrated.joint_jacobian(&q).1, kind);
-            assert_eq!(e.conditioning.sigma_min_kind, SigmaMinKind::Estimate);
-            worst = worst.max((e.conditioning.sigma_min - exact).abs() / exact.max(1e-3));
-            match c.conditioning.sigma_min_kind {
-                SigmaMinKind::LowerBound => {
-                    bounds += 1;
-                    let b = c.conditioning.sigma_min;
-                    assert!(b >= opts.singular_threshold && !c.damped(), "{c:?}");
-                    let rows = if kind == TargetKind::Pose { 6.0 } else { 3.0 };
-                    // bound <= sigma <= sqrt(M) bound, up to rounding.
-                    assert!(b <= exact * (1.0 + 1e-9), "{b} > {exact}");
-                    assert!(
-                        exact <= b * f64::sqrt(rows) * (1.0 + 1e-9),
-                        "{exact} vs {b}"
-                    );
-                    low = low.min(b / exact);
-                    high = high.max(b / exact);
-                }
-                SigmaMinKind::Estimate => {
-                    estimates += 1;
-                    // Only where the bound is below the threshold: the same estimate.
-                    assert_eq!(c.conditioning.sigma_min, e.conditioning.sigma_min);
-                }
+            ) {
+                let exact = sigma_min_svd(&calibrated.joint_jacobian(&q).1, kind);
+                check_report(
+                    &c.conditioning,
+                    &e.conditioning,
+                    exact,
+                    rows,
+                    threshold,
+                    &mut newton,
+                );
+                // The same step either way.
+                assert_eq!((c.q, c.max_damping), (e.q, e.max_damping));
             }
-            if exact < opts.singular_threshold {
-                assert_eq!(c.conditioning.sigma_min_kind, SigmaMinKind::Estimate);
+            let x = calibrated.params();
+            let fo = FirstOrder::new(&nominal, &x, kind, one).unwrap();
+            let fe = FirstOrder::new(&nominal, &x, kind, estimated).unwrap();
+            if let (Ok(c), Ok(e)) = (fo.compensate(&q), fe.compensate(&q)) {
+                let exact = sigma_min_svd(&nominal.joint_jacobian(&q).1, kind);
+                check_report(
+                    &c.conditioning,
+                    &e.conditioning,
+                    exact,
+                    rows,
+                    threshold,
+                    &mut first,
+                );
+                assert_eq!(c.q, e.q);
             }
-            // The same step either way.
-            assert_eq!((c.q, c.max_damping), (e.q, e.max_damping));
         }
     }
-    println!("sigma_min estimate vs SVD: worst relative error {worst:.1e}");
-    println!(
-        "default report: {bounds} lower bounds (bound / SVD value {low:.3}..{high:.3}), \
-         {estimates} estimates"
-    );
-    // An estimate for the damping decision: a few per cent is what it needs.
-    assert!(worst < 3e-2, "{worst:e}");
-    assert!(bounds > 0 && estimates > 0);
+    for (name, t) in [("Newton", &newton), ("first-order", &first)] {
+        println!(
+            "{name}: sigma_min estimate vs SVD: worst relative error {:.1e}; default report: {} \
+             lower bounds (bound / SVD value {:.3}..{:.3}), {} estimates",
+            t.worst, t.bounds, t.low, t.high, t.estimates
+        );
+        // An estimate for the damping decision: a few per cent is what it needs.
+        assert!(t.worst < 3e-2, "{name}: {:e}", t.worst);
+        assert!(t.bounds > 0 && t.estimates > 0, "{name}");
+    }
 }

@@ -38,9 +38,9 @@ pub(crate) fn factor<const D: usize>(
     x: &mut SMatrix<f64, D, D>,
 ) -> Option<f64> {
     // L1 by columns, with `w = L1 D` (the products the next pivots subtract) and the
-    // reciprocal pivots. Both are kept in `x` itself, which needs no other storage (nor its
-    // zeroing): `w` in the strict lower triangle, `L1` transposed in the strict upper one
-    // (`L1[(r, c)]` at `x[(c, r)]`).
+    // reciprocal pivots. `w` and `L1` are kept in `x` itself, which needs no other storage (nor
+    // its zeroing) and whose entries on entry are never read: `w` in the strict lower triangle,
+    // `L1` transposed in the strict upper one (`L1[(r, c)]` at `x[(c, r)]`).
     let mut scale = [0.0; D];
     let mut inv_pivots = 1.0;
     for c in 0..D {
@@ -140,6 +140,11 @@ mod tests {
             // condition number in either implementation.
             let det = l.diagonal().product();
             assert!((pivots - det).abs() <= 1e-9 * det, "{n}: {pivots} {det}");
+            // `x` is also the factorisation's scratch space: what it held before is never read
+            // (bit for bit the same result from a NaN-filled `x`).
+            let mut dirty = SMatrix::<f64, 6, 6>::from_element(f64::NAN);
+            assert_eq!(factor(&g, shift, &mut dirty), Some(pivots));
+            assert_eq!(dirty, x);
         }
     }
 }
