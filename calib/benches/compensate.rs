@@ -178,9 +178,12 @@
 //! | `newton_pose_given_target` | 11 248 | 10 329 | 10 160 | |
 //! | `newton_position` | 7 069 | 6 627 | 6 589 | 7 050 |
 //!
+//! The final build (after review: the estimate, when asked for, is made beside the damping
+//! decision instead of changing it) counts `newton_pose` 11 104, `newton_pose_given_target`
+//! 10 172, `newton_position` 6 588, and with `estimate_sigma_min` 12 059 and 7 049.
 //! `FirstOrder` reports the bound in the same way: per criterion iteration (callgrind over the
-//! bench loop, `--profile-time 1`), `first_order_pose` 5 672 -> 4 789 and
-//! `first_order_position` 3 277 -> 2 873 instructions, both changes together.
+//! bench loop, `--profile-time 1`), `first_order_pose` 5 672 -> 4 792 and
+//! `first_order_position` 3 277 -> 2 914 instructions, both changes together.
 //!
 //! Wall clock could not confirm it on the day: the host was busy (the unchanged joint Jacobian,
 //! the control, had medians of 115-215 ns against 108-116 quiet). Alternating the previous

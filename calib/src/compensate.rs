@@ -8,15 +8,15 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 590 / 11 090 instructions; 7 070 / 12 180 when timed) |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 590 / 11 100 instructions; 7 070 / 12 180 when timed) |
 //! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.75-0.77 us, pose 1.30-1.39 us |
 //! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.35-0.38 us, pose 0.63-0.67 us |
 //!
 //! (Medians, ranges over three runs alternating with the previous version, on a 2-core shared
 //! 2.45 GHz AMD EPYC VM, x86-64 baseline target. They were taken before `sigma_min` was
 //! reported as its certified bound by default and before the factorisation's scratch
-//! matrices went, which removed about 1 090 of 12 180 instructions per pose compensation, 480
-//! of 7 070 per position one, and 880 of 5 670 and 400 of 3 280 per first-order pose and
+//! matrices went, which removed about 1 080 of 12 180 instructions per pose compensation, 480
+//! of 7 070 per position one, and 880 of 5 670 and 360 of 3 280 per first-order pose and
 //! position one; see the bench for the noisy timings since.)
 //!
 //! # Newton / damped least squares
@@ -132,9 +132,9 @@
 //! tolerance); a check one forward kinematics; with
 //! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min), the final `sigma` a few
 //! power-iteration steps.
-//! On the ZU18, callgrind counts about 11 090 instructions for a pose compensation through
+//! On the ZU18, callgrind counts about 11 100 instructions for a pose compensation through
 //! [`Compensator`] (including the nominal forward kinematics of the target; a joint Jacobian
-//! is about 1 300, a pose 1 050) and 6 590 for a position one (12 050 and 7 050 with
+//! is about 1 300, a pose 1 050) and 6 590 for a position one (12 060 and 7 050 with
 //! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min)); see
 //! `benches/compensate.rs` for times and for what was tried.
 //!
@@ -709,8 +709,8 @@ where
                         .into_owned(),
                 };
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options)
-                    .map(|f| (f.solve(&j, &e), f.final_conditioning(&self.options)))
+                factor(&j, &self.options, self.options.estimate_sigma_min)
+                    .map(|f| (f.solve(&j, &e), f.conditioning))
             }
             TargetKind::Pose => {
                 let scale = self.options.rotation_scale_mm;
@@ -723,8 +723,8 @@ where
                 };
                 j.fixed_rows_mut::<3>(3).scale_mut(scale);
                 self.scale_prismatic(&mut j);
-                factor(&j, &self.options)
-                    .map(|f| (f.solve(&j, &e), f.final_conditioning(&self.options)))
+                factor(&j, &self.options, self.options.estimate_sigma_min)
+                    .map(|f| (f.solve(&j, &e), f.conditioning))
             }
         };
         // A singular Jacobian with damping off: no correction can be computed.
@@ -862,11 +862,12 @@ fn newton<const N: usize, const M: usize>(
             if converged || iterations >= options.max_iter || !e.norm().is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
-                    conditioning = factor(&j, options).map(|f| f.final_conditioning(options));
+                    conditioning =
+                        factor(&j, options, options.estimate_sigma_min).map(|f| f.conditioning);
                 }
             } else {
                 let k = lin.map_or(0, |c| 1 - c);
-                let ok = slots[k].refactor(&j, options);
+                let ok = slots[k].refactor(&j, options, false);
                 if let (false, true, Some(c)) = (ok, last_step_conditioning, lin) {
                     // Singular with damping off: the iteration ends with the last step's.
                     conditioning = Some(slots[c].final_conditioning(options));
@@ -1140,10 +1141,15 @@ impl<const M: usize, const N: usize> Factor<M, N> {
     /// Factors the Gram matrix of `j` in place and chooses the damping (see [`factor_gram`]);
     /// `false` when it is singular and damping is off (`self` is then no factor).
     #[inline(always)]
-    fn refactor(&mut self, j: &SMatrix<f64, M, N>, options: &CompensateOptions) -> bool {
+    fn refactor(
+        &mut self,
+        j: &SMatrix<f64, M, N>,
+        options: &CompensateOptions,
+        estimate: bool,
+    ) -> bool {
         let (sigma_min, sigma_min_kind, manipulability, damping, ok) = match &mut self.x {
-            Gram::Row(x) => factor_gram(&gram_rows(j), options, x),
-            Gram::Col(x) => factor_gram(&gram_cols(j), options, x),
+            Gram::Row(x) => factor_gram(&gram_rows(j), options, estimate, x),
+            Gram::Col(x) => factor_gram(&gram_cols(j), options, estimate, x),
         };
         self.conditioning = Conditioning {
             sigma_min,
@@ -1184,13 +1190,14 @@ impl<const M: usize, const N: usize> Factor<M, N> {
 /// singular (damping off).
 ///
 /// `sigma_min^2 = lambda_min(g) >= 1 / trace(g^-1)`: when that bound is at least the
-/// threshold, no damping is needed and `sigma` is the bound (see
-/// [`Factor::final_conditioning`] for the estimate); otherwise it is estimated by
-/// [`sigma_min`].
+/// threshold, no damping is needed and `sigma` is the bound, or with `estimate` (for the
+/// report only) estimated by [`sigma_min`]; otherwise it is estimated, and the damping follows
+/// from the estimate.
 #[inline(always)]
 fn factor_gram<const D: usize>(
     g: &SMatrix<f64, D, D>,
     options: &CompensateOptions,
+    estimate: bool,
     x: &mut SMatrix<f64, D, D>,
 ) -> (f64, SigmaMinKind, f64, f64, bool) {
     let Some(manipulability) = inverse_factor_into(g, 0.0, x) else {
@@ -1208,7 +1215,18 @@ fn factor_gram<const D: usize>(
     }
     let bound = libm::sqrt(1.0 / trace);
     if bound >= options.singular_threshold {
-        return (bound, SigmaMinKind::LowerBound, manipulability, 0.0, true);
+        // No damping, whatever is reported.
+        return if estimate {
+            (
+                sigma_min(x),
+                SigmaMinKind::Estimate,
+                manipulability,
+                0.0,
+                true,
+            )
+        } else {
+            (bound, SigmaMinKind::LowerBound, manipulability, 0.0, true)
+        };
     }
     let sigma = sigma_min(x);
     let lambda = damping_for(sigma, options);
@@ -1222,9 +1240,10 @@ fn factor_gram<const D: usize>(
 fn factor<const M: usize, const N: usize>(
     j: &SMatrix<f64, M, N>,
     options: &CompensateOptions,
+    estimate: bool,
 ) -> Option<Factor<M, N>> {
     let mut f = Factor::empty();
-    f.refactor(j, options).then_some(f)
+    f.refactor(j, options, estimate).then_some(f)
 }
 
 /// The rotation vector (axis times angle, rad) of the rotation matrix `r`, accurate for every
