@@ -166,11 +166,11 @@
 //! once its iteration ended (for the report only: the damping decision had used the certified
 //! bound `1 / |X|_F`) is now made only when `CompensateOptions::estimate_sigma_min` asks for
 //! it; by default the report is that bound where it clears the threshold and the estimate
-//! where the damping needed it (`SigmaMinKind`). And the inverse Cholesky factor keeps its
-//! scratch matrices (`w = L1 D` and `L1`) in the two triangles of its output, instead of two
-//! zeroed 6 x 6 locals (two `memset` calls per factorisation). Instructions per call, same 64
-//! configurations (the `_estimated_sigma` benches and the `+estimate` counts time the
-//! estimate):
+//! where it does not (the damping decision then needs it; `SigmaMinKind`). And the inverse
+//! Cholesky factor keeps its scratch matrices (`w = L1 D` and `L1`) in the two triangles of
+//! its output, instead of two zeroed 6 x 6 locals (two `memset` calls per factorisation).
+//! Instructions per call, same 64 configurations (the `_estimated_sigma` benches and the
+//! `+estimate` counts time the estimate):
 //!
 //! | count | before | bound reported | + factor in place | with `estimate_sigma_min` |
 //! |---|---|---|---|---|
