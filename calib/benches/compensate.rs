@@ -193,6 +193,15 @@
 //! after; the control 115 / 187 ns and 123 / 197 ns. The quiet medians above are the last
 //! reliable ones; by instruction count a pose compensation is now about 9 % cheaper, and the
 //! 1 us target would still need about 2 500 fewer instructions at the same rate (3.5 per cycle).
+//!
+//! Where the 11 100 instructions of a pose compensation go (callgrind, line tables, 6 400
+//! calls): the kinematics about 4 700 (two joint Jacobians of about 1 320 and two poses of
+//! about 1 020: the nominal target and one check), the solver about 6 400 (the factorisation
+//! about 880 of it). A typical call linearises at `q_nom` and takes the step with its
+//! second-order correction, checks with a pose, takes a step on the same factorisation, and
+//! then linearises again only to find that it has converged: a pose alone would do there, about
+//! 300 instructions less. Left as it is: the step after a reused factorisation cannot yet tell
+//! that it will converge.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

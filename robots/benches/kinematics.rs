@@ -25,6 +25,22 @@
 //! was not measurably faster under load (1057 instead of 1334 instructions in the generated
 //! Jacobian kernel, no fused multiply-adds: Rust does not contract them), so the project keeps
 //! the baseline target. Targets (FK <= 40 ns, Jacobian <= 60 ns): not met on this machine.
+//!
+//! Why, by a pipeline model (`llvm-mca -mcpu=znver3` on the generated FK's fast path, 540
+//! instructions; callgrind for the counts): 130 cycles per call back to back, which is the
+//! measured 53 ns at 2.45 GHz; the floating-point pipes alone would need 90, so the data
+//! dependencies set the pace. They are the six `sin_cos` (about 50 cycles: reduction,
+//! polynomials, quadrant selection), then the tip term and five rigid transforms of a vector in
+//! one chain (about 9 cycles each). The 40 ns budget is 98 cycles. Tried, none faster in the
+//! model: the chain split in two halves joined by one frame product (630 instructions, 132
+//! cycles); the vector rotated instead of the segment frames (509 instructions, 154 cycles: the
+//! rotation joins the chain); a `-C target-cpu=znver3` build (408 instructions, 137 cycles);
+//! fused multiply-adds in `sin_cos` (the six alone: 61 -> 52-55 cycles, and only in such a
+//! build). The frame kernels (pose, Jacobians) leave more on the table: a six-joint frame
+//! propagation modelled alone takes 464 instructions and 101 cycles as the compiler vectorises
+//! the 3-vectors, 335 and 70 with explicit SSE2 intrinsics on an (x, y) pair and a scalar z.
+//! That needs `unsafe` `core::arch` calls, which the workspace denies; the `wide` crate's
+//! `f64x2` gave 458 and 118.
 
 #![allow(clippy::std_instead_of_core)]
 
