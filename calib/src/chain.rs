@@ -4,6 +4,7 @@ use nalgebra::{
     Isometry3, IsometryMatrix3, Matrix3, Rotation3, SMatrix, SVector, Translation3, Vector3,
 };
 
+use crate::lanes;
 use crate::model::{BetaPlacement, JointKind, MdhModel, Pose6};
 use crate::params::{ParamId, ParamKind};
 use crate::trig::{sin_cos, sin_cos_array};
@@ -298,40 +299,47 @@ impl Frame {
     #[inline(always)]
     fn rot_x(&mut self, c: f64, s: f64) {
         let (y, z) = (self.y, self.z);
-        self.y = y * c + z * s;
-        self.z = z * c - y * s;
+        self.y = lanes::lin2(&y, c, &z, s);
+        self.z = lanes::lin2_sub(&z, c, &y, s);
     }
 
     /// `self * Ry(angle)`.
     #[inline(always)]
     fn rot_y(&mut self, c: f64, s: f64) {
         let (x, z) = (self.x, self.z);
-        self.x = x * c - z * s;
-        self.z = x * s + z * c;
+        self.x = lanes::lin2_sub(&x, c, &z, s);
+        self.z = lanes::lin2(&x, s, &z, c);
     }
 
     /// `self * Rz(angle)`.
     #[inline(always)]
     fn rot_z(&mut self, c: f64, s: f64) {
         let (x, y) = (self.x, self.y);
-        self.x = x * c + y * s;
-        self.y = y * c - x * s;
+        self.x = lanes::lin2(&x, c, &y, s);
+        self.y = lanes::lin2_sub(&y, c, &x, s);
     }
 
     /// A point given in this frame, expressed in the parent frame.
     #[inline(always)]
     fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        // Two independent halves: a shorter dependency chain than a left-to-right sum.
+        // Two independent halves: a shorter dependency chain than a left-to-right sum. Left to
+        // the compiler rather than `lanes`: on the position kernel's chain of these, splitting
+        // `v` into its (x, y) pair and z costs a shuffle per link (llvm-mca: 154 instead of 126
+        // cycles per call).
         (self.o + self.x * v.x) + (self.y * v.y + self.z * v.z)
     }
 
     /// `self * other`.
     #[inline(always)]
     fn compose(&self, other: &Frame) -> Frame {
+        // (x a + y b) + z c for each column (a, b, c) of `other`.
+        let column = |v: &Vector3<f64>| {
+            lanes::scaled(&lanes::lin2(&self.x, v.x, &self.y, v.y), &self.z, v.z)
+        };
         Frame {
-            x: self.x * other.x.x + self.y * other.x.y + self.z * other.x.z,
-            y: self.x * other.y.x + self.y * other.y.y + self.z * other.y.z,
-            z: self.x * other.z.x + self.y * other.z.y + self.z * other.z.z,
+            x: column(&other.x),
+            y: column(&other.y),
+            z: column(&other.z),
             o: self.apply(&other.o),
         }
     }
@@ -601,14 +609,14 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             let l = &self.links[i];
             axes(i, Stage::Prev, &f);
             f.rot_x(l.ca, l.sa);
-            f.o += f.x * l.a;
+            f.o = lanes::scaled(&f.o, &f.x, l.a);
             if self.structure.has_beta(i) && self.structure.hayati() {
                 axes(i, Stage::Beta, &f);
                 f.rot_y(l.cb, l.sb);
             }
             f.rot_z(cos[i], sin[i]);
             axes(i, Stage::Joint, &f);
-            f.o += f.z * self.offset(i, q);
+            f.o = lanes::scaled(&f.o, &f.z, self.offset(i, q));
             if self.structure.has_beta(i) && !self.structure.hayati() {
                 axes(i, Stage::Beta, &f);
                 f.rot_y(l.cb, l.sb);
@@ -794,14 +802,14 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         let last = N - 1;
         let [k0, k1, k2] = &self.tip_terms;
         let mut v = if self.structure.prismatic(last) {
-            k0 + k1 * q[last]
+            lanes::scaled(k0, k1, q[last])
         } else {
-            (k0 + k1 * cos[last]) + k2 * sin[last]
+            lanes::scaled(&lanes::scaled(k0, k1, cos[last]), k2, sin[last])
         };
         let mut m = self.segments;
         for (j, mj) in m.iter_mut().enumerate().take(last) {
             if self.structure.prismatic(j) {
-                mj.o += mj.z * q[j];
+                mj.o = lanes::scaled(&mj.o, &mj.z, q[j]);
             } else {
                 mj.rot_z(cos[j], sin[j]);
             }

@@ -71,6 +71,7 @@ pub mod dims;
 mod error;
 pub mod eval;
 pub mod identify;
+mod lanes;
 mod linalg;
 mod model;
 pub mod params;
