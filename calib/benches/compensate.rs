@@ -196,12 +196,17 @@
 //!
 //! Where the 11 100 instructions of a pose compensation go (callgrind, line tables, 6 400
 //! calls): the kinematics about 4 700 (two joint Jacobians of about 1 320 and two poses of
-//! about 1 020: the nominal target and one check), the solver about 6 400 (the factorisation
-//! about 880 of it). A typical call linearises at `q_nom` and takes the step with its
-//! second-order correction, checks with a pose, takes a step on the same factorisation, and
-//! then linearises again only to find that it has converged: a pose alone would do there, about
-//! 300 instructions less. Left as it is: the step after a reused factorisation cannot yet tell
-//! that it will converge.
+//! about 1 020: the nominal target and the final check), the solver about 6 400 (of which the
+//! two Gram matrices about 760, the two factorisations about 880, the triangular products of
+//! the solves about 650). A typical call linearises at `q_nom` and takes the step with its
+//! second-order correction, linearises again, takes a Newton step, and checks with a pose.
+//!
+//! Frame arithmetic through calib's `lanes` module (each 3-vector operation on an SSE2 (x, y)
+//! pair and a scalar z, results the same to the bit; see `robots/benches/kinematics.rs`):
+//! this bench's generic runtime chain gains little, pose 11 100 -> 10 998 instructions, given
+//! target 10 169 -> 10 092, position 6 586 -> 6 556 (with the estimate 12 056 -> 11 954 and
+//! 7 047 -> 7 017); the macro-generated robot, whose pose and joint Jacobian lose a fifth of
+//! their instructions, more (`zu18_compensate_generated` in the robots bench).
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

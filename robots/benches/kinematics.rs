@@ -36,18 +36,46 @@
 //! cycles); the vector rotated instead of the segment frames (509 instructions, 154 cycles: the
 //! rotation joins the chain); a `-C target-cpu=znver3` build (408 instructions, 137 cycles);
 //! fused multiply-adds in `sin_cos` (the six alone: 61 -> 52-55 cycles, and only in such a
-//! build). The frame kernels (pose, Jacobians) leave more on the table: a six-joint frame
+//! build). The frame kernels (pose, Jacobians) left more on the table: a six-joint frame
 //! propagation modelled alone takes 464 instructions and 101 cycles as the compiler vectorises
-//! the 3-vectors, 335 and 70 with explicit SSE2 intrinsics on an (x, y) pair and a scalar z.
-//! That needs `unsafe` `core::arch` calls, which the workspace denies; the `wide` crate's
-//! `f64x2` gave 458 and 118.
+//! the 3-vectors, 335 and 70 with SSE2 intrinsics holding each vector as an (x, y) pair and a
+//! scalar z, 353 and 76 with the intrinsics only in the operations on plain vectors; the `wide`
+//! crate's `f64x2` gave 458 and 118.
+//!
+//! So calib's frame operations (elementary rotations, translations along an axis, frame
+//! products) now go through its `lanes` module: the last form, the one module that allows
+//! `unsafe` (SSE2 intrinsics on values, enabled at compile time on x86-64), with the same
+//! operations in the same order as before, so every result is the same to the bit (a hash of
+//! the position, pose and the three Jacobians of both robots at 2 000 configurations is
+//! unchanged). Instructions per call, callgrind, before -> after (the same bench built on both):
+//!
+//! | kernel | generated | generic |
+//! |---|---|---|
+//! | pose | 1 074 -> 858 | 1 086 -> 1 061 |
+//! | 6 x 6 joint Jacobian (what compensation calls) | 1 284 -> 1 068 | 1 342 -> 1 317 |
+//! | 3 x 32 identification Jacobian | 1 326 -> 1 286 | 1 610 -> 1 521 |
+//! | position FK | 582 -> 589 | 741 -> 751 |
+//! | pose compensation (`zu18_compensate_generated`) | 11 068 -> 10 177 | |
+//! | position compensation | 6 119 -> 5 701 | |
+//!
+//! (`KINEMATICS_CALLS`, see `count_calls`; the kinematics through `&dyn Kinematics`, so each
+//! count includes a call.)
+//!
+//! The position kernel keeps the compiler's code for its chain of `Frame::apply` (with the
+//! vector split into its pair and z, each link waits for a shuffle: 154 instead of 126 model
+//! cycles). The generic chain decides its structure at run time, and there the compiler's code
+//! was already close. Wall clock, before and after alternately on a contended host (every
+//! figure 1.5-2x the quiet ones), six runs each: generated pose compensation 1.57-2.53 us
+//! before, 1.29-2.39 us after; position 0.83-1.20 us before, 0.69-1.16 us after; the FK and
+//! the Jacobians within the noise. The counts, not these, are the evidence; the 1 us pose
+//! target stays unmet (about 10 200 instructions at 3.5 per cycle would be 1.2 us).
 
 #![allow(clippy::std_instead_of_core)]
 
 use calib::rng::Rng;
-use calib::{JointVector, Kinematics, MdhChain};
+use calib::{CompensateOptions, Compensator, JointVector, Kinematics, MdhChain, TargetKind};
 use core::hint::black_box;
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use robots::JakaZu18Paper;
 
 fn perturbed() -> calib::ParamVector<32> {
@@ -69,11 +97,41 @@ fn configurations() -> Vec<JointVector<6>> {
         .collect()
 }
 
-fn kinematics(c: &mut Criterion) {
+/// The generated and the generic robot at the same perturbed parameters.
+fn robots() -> (JakaZu18Paper, MdhChain<6, 32>) {
     let x = perturbed();
     let generated = JakaZu18Paper::with_params(&x).expect("finite parameters");
     let mut generic = MdhChain::<6, 32>::new(JakaZu18Paper::MODEL).expect("32 parameters");
     generic.set_params(&x).expect("finite parameters");
+    (generated, generic)
+}
+
+/// Pose and position compensators from the nominal to `calibrated`, and the first 64
+/// configurations where the pose compensation converges undamped.
+fn compensators<'a>(
+    nominal: &'a JakaZu18Paper,
+    calibrated: &'a JakaZu18Paper,
+) -> (
+    [Compensator<'a, JakaZu18Paper, JakaZu18Paper>; 2],
+    Vec<JointVector<6>>,
+) {
+    let opts = CompensateOptions::default();
+    let pose = Compensator::new(nominal, calibrated, TargetKind::Pose, opts).expect("valid");
+    let position =
+        Compensator::new(nominal, calibrated, TargetKind::Position, opts).expect("valid");
+    let mut rng = Rng::seed_from_u64(11);
+    let limits = JakaZu18Paper::JOINT_LIMITS;
+    let regular: Vec<JointVector<6>> = (0..1000)
+        .map(|_| JointVector::<6>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1])))
+        .filter(|q| pose.compensate(q).is_ok_and(|c| c.converged && !c.damped()))
+        .take(64)
+        .collect();
+    assert_eq!(regular.len(), 64);
+    ([pose, position], regular)
+}
+
+fn kinematics(c: &mut Criterion) {
+    let (generated, generic) = robots();
     let qs = configurations();
     let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/jaka_zu18_paper.urdf");
     let chain = k::Chain::<f64>::from_urdf_file(urdf).expect("the project's ZU18 URDF");
@@ -138,5 +196,76 @@ fn kinematics(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kinematics);
-criterion_main!(benches);
+/// Compensation (`calib::Compensator`, default options) with the macro-generated robot as both
+/// the nominal and the calibrated model, at the first 64 configurations where the pose
+/// compensation converges undamped (as in calib's own `compensate` bench, which uses the
+/// generic runtime chain).
+fn compensation(c: &mut Criterion) {
+    let nominal = JakaZu18Paper::new();
+    let calibrated = robots().0;
+    let ([pose, position], regular) = compensators(&nominal, &calibrated);
+
+    let mut g = c.benchmark_group("zu18_compensate_generated");
+    for (name, comp) in [("pose", &pose), ("position", &position)] {
+        g.bench_function(name, |b| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) & 63;
+                black_box(comp).compensate(black_box(&regular[i]))
+            })
+        });
+    }
+    g.finish();
+}
+
+/// `KINEMATICS_CALLS=<kernel>:<calls>` runs that many calls of one kernel over the 64
+/// configurations and exits, without criterion: for instruction counts under callgrind, the
+/// difference between two call counts divided by the difference in calls. Kernels `fk`,
+/// `pose`, `jacobian_3x32`, `joint_jacobian` (the generated robot; `generic_` in front for the
+/// runtime chain), `compensate_pose` and `compensate_position`.
+fn count_calls(spec: &str) {
+    let (kernel, calls) = spec
+        .split_once(':')
+        .expect("KINEMATICS_CALLS=<kernel>:<calls>");
+    let calls: usize = calls.parse().expect("a call count");
+    let (generated, generic) = robots();
+    let nominal = JakaZu18Paper::new();
+    let ([pose, position], regular) = compensators(&nominal, &generated);
+    let (model, name): (&dyn Kinematics<6, 32>, &str) = match kernel.strip_prefix("generic_") {
+        Some(name) => (&generic, name),
+        None => (&generated, kernel),
+    };
+    let qs = configurations();
+    let mut acc = 0.0;
+    for i in 0..calls {
+        let q = black_box(&qs[i & 63]);
+        acc += match (kernel, name) {
+            (_, "fk") => model.position(q).x,
+            (_, "pose") => model.pose(q).translation.vector.x,
+            (_, "jacobian_3x32") => model.position_jacobian(q).1[(0, 0)],
+            (_, "joint_jacobian") => model.joint_jacobian(q).1[(0, 0)],
+            ("compensate_pose", _) => {
+                black_box(&pose).compensate(&regular[i & 63]).expect("ok").q[0]
+            }
+            ("compensate_position", _) => {
+                black_box(&position)
+                    .compensate(&regular[i & 63])
+                    .expect("ok")
+                    .q[0]
+            }
+            _ => panic!("unknown kernel {kernel}"),
+        };
+    }
+    println!("{kernel}: {calls} calls, checksum {acc}");
+}
+
+criterion_group!(benches, kinematics, compensation);
+
+fn main() {
+    if let Ok(spec) = std::env::var("KINEMATICS_CALLS") {
+        count_calls(&spec);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
