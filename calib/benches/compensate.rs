@@ -205,8 +205,10 @@
 //! pair and a scalar z, results the same to the bit; see `robots/benches/kinematics.rs`):
 //! this bench's generic runtime chain gains little, pose 11 100 -> 10 998 instructions, given
 //! target 10 169 -> 10 092, position 6 586 -> 6 556 (with the estimate 12 056 -> 11 954 and
-//! 7 047 -> 7 017); the macro-generated robot, whose pose and joint Jacobian lose a fifth of
-//! their instructions, more (`zu18_compensate_generated` in the robots bench).
+//! 7 047 -> 7 017; the "before" figures re-measured on the old code in the same session, a few
+//! instructions from the table above); the macro-generated robot, whose pose loses a fifth of
+//! its instructions and its joint Jacobian a sixth, more (`zu18_compensate_generated` in the
+//! robots bench).
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -137,9 +137,9 @@
 //! forward kinematics of the target; a joint Jacobian is about 1 300, a pose 1 050) and 6 560
 //! for a position one (11 950 and 7 020 with
 //! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min)); with the macro-generated
-//! robot (a joint Jacobian about 1 070, a pose 860) about 10 180 and 5 700. See
-//! `benches/compensate.rs` for times and for what was tried, and `robots/benches/kinematics.rs`
-//! for the generated robot.
+//! robot (a joint Jacobian about 1 070, a pose 860) about 10 180 and 5 700, at the
+//! configurations of the workspace's `robots/benches/kinematics.rs` (not the same ones). See
+//! `benches/compensate.rs` for times and for what was tried.
 //!
 //! For a square task (pose target, six joints) the Newton step is `J^-1 e`, and factoring `J`
 //! (LU) looks cheaper than `J J^T` and its Cholesky factor. It is not, once the damping

@@ -10,7 +10,7 @@
 //!
 //! Each function performs the same IEEE operations, in the same order, as the plain expression
 //! in its documentation, so the results are the same to the bit on every target (tested against
-//! [`plain`]). Targets without SSE2 use [`plain`].
+//! [`plain`]). Other targets (32-bit x86 included) use [`plain`].
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 pub(crate) use sse2::{lin2, lin2_sub, scaled};
@@ -120,7 +120,7 @@ mod tests {
             Vector3::new(
                 rng.uniform(-1e3, 1e3),
                 rng.uniform(-1.0, 1.0),
-                rng.uniform(-1e-3, 1e3),
+                rng.uniform(-1e3, 1e-3),
             )
         };
         for _ in 0..10_000 {

@@ -63,7 +63,8 @@
 //!
 //! The position kernel keeps the compiler's code for its chain of `Frame::apply` (with the
 //! vector split into its pair and z, each link waits for a shuffle: 154 instead of 126 model
-//! cycles). The generic chain decides its structure at run time, and there the compiler's code
+//! cycles); its segment rotations and tip term do use `lanes`, 7-10 instructions more per call,
+//! and in the model 126 cycles against 130 before. The generic chain decides its structure at run time, and there the compiler's code
 //! was already close. Wall clock, before and after alternately on a contended host (every
 //! figure 1.5-2x the quiet ones), six runs each: generated pose compensation 1.57-2.53 us
 //! before, 1.29-2.39 us after; position 0.83-1.20 us before, 0.69-1.16 us after; the FK and
@@ -197,9 +198,10 @@ fn kinematics(c: &mut Criterion) {
 }
 
 /// Compensation (`calib::Compensator`, default options) with the macro-generated robot as both
-/// the nominal and the calibrated model, at the first 64 configurations where the pose
-/// compensation converges undamped (as in calib's own `compensate` bench, which uses the
-/// generic runtime chain).
+/// the nominal and the calibrated model, at the first 64 of 1000 seeded configurations where the
+/// pose compensation converges undamped (the selection rule of calib's own `compensate` bench,
+/// which uses the generic runtime chain and its own configurations, so the figures of the two
+/// benches are not for the same points).
 fn compensation(c: &mut Criterion) {
     let nominal = JakaZu18Paper::new();
     let calibrated = robots().0;
@@ -220,7 +222,7 @@ fn compensation(c: &mut Criterion) {
 
 /// `KINEMATICS_CALLS=<kernel>:<calls>` runs that many calls of one kernel over the 64
 /// configurations and exits, without criterion: for instruction counts under callgrind, the
-/// difference between two call counts divided by the difference in calls. Kernels `fk`,
+/// difference between the instruction counts of two runs divided by the difference in calls. Kernels `fk`,
 /// `pose`, `jacobian_3x32`, `joint_jacobian` (the generated robot; `generic_` in front for the
 /// runtime chain), `compensate_pose` and `compensate_position`.
 fn count_calls(spec: &str) {
