@@ -64,12 +64,13 @@
 //! The position kernel keeps the compiler's code for its chain of `Frame::apply` (with the
 //! vector split into its pair and z, each link waits for a shuffle: 154 instead of 126 model
 //! cycles); its segment rotations and tip term do use `lanes`, 7-10 instructions more per call,
-//! and in the model 126 cycles against 130 before. The generic chain decides its structure at run time, and there the compiler's code
-//! was already close. Wall clock, before and after alternately on a contended host (every
-//! figure 1.5-2x the quiet ones), six runs each: generated pose compensation 1.57-2.53 us
-//! before, 1.29-2.39 us after; position 0.83-1.20 us before, 0.69-1.16 us after; the FK and
-//! the Jacobians within the noise. The counts, not these, are the evidence; the 1 us pose
-//! target stays unmet (about 10 200 instructions at 3.5 per cycle would be 1.2 us).
+//! and in the model 126 cycles against 130 before. The generic chain decides its structure at
+//! run time, and there the compiler's code was already close. Wall clock, before and after
+//! alternately on a contended host (every figure 1.5-2x the quiet ones), six runs each:
+//! generated pose compensation 1.57-2.53 us before, 1.29-2.39 us after; position 0.83-1.20 us
+//! before, 0.69-1.16 us after; the FK and the Jacobians within the noise. The counts, not
+//! these, are the evidence; the 1 us pose target stays unmet (about 10 200 instructions at 3.5
+//! per cycle would be 1.2 us).
 
 #![allow(clippy::std_instead_of_core)]
 
@@ -222,9 +223,9 @@ fn compensation(c: &mut Criterion) {
 
 /// `KINEMATICS_CALLS=<kernel>:<calls>` runs that many calls of one kernel over the 64
 /// configurations and exits, without criterion: for instruction counts under callgrind, the
-/// difference between the instruction counts of two runs divided by the difference in calls. Kernels `fk`,
-/// `pose`, `jacobian_3x32`, `joint_jacobian` (the generated robot; `generic_` in front for the
-/// runtime chain), `compensate_pose` and `compensate_position`.
+/// difference between the instruction counts of two runs divided by the difference in calls.
+/// Kernels `fk`, `pose`, `jacobian_3x32`, `joint_jacobian` (the generated robot; `generic_` in
+/// front for the runtime chain), `compensate_pose` and `compensate_position`.
 fn count_calls(spec: &str) {
     let (kernel, calls) = spec
         .split_once(':')
