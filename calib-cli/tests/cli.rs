@@ -82,6 +82,33 @@ fn configs(n: usize, seed: u64) -> Vec<[f64; 6]> {
         .collect()
 }
 
+/// Every subcommand's definition passes clap's checks. The tests build the binary with debug
+/// assertions, under which clap checks a command when it builds it, and `--help` builds it.
+/// The subcommands are read from `calib help`, so a new one is covered without editing a list.
+/// (A test inside the binary would need a second optimised build of the whole command line, with
+/// every robot size's kernels, for this one check.)
+#[test]
+fn every_subcommand_definition_is_valid() {
+    if !cfg!(debug_assertions) {
+        eprintln!("skipped: clap checks command definitions only with debug assertions");
+        return;
+    }
+    let help = ok(&["help"]);
+    let names: Vec<&str> = help
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|name| *name != "help")
+        .collect();
+    assert!(names.len() >= 9 && names.contains(&"compensate"), "{help}");
+    for name in names {
+        let usage = ok(&[name, "--help"]);
+        assert!(usage.contains(&format!("Usage: calib {name}")), "{usage}");
+    }
+}
+
 #[test]
 fn fk_matches_the_library() {
     let q = Q.map(|v| v.to_string()).join(",");
@@ -387,6 +414,53 @@ fn evaluate_tracker_style_file() {
         assert!(before[key].as_f64().is_some(), "{key}");
     }
     assert!(ok(&["evaluate", "--model", s(&model), "--data", s(&data)]).contains("RMS |d|"));
+}
+
+/// The rest of what the reader takes (see `src/data.rs`): a UTF-8 byte-order mark, blank
+/// lines, double-quoted cells and exponents with a decimal comma in used columns. The same
+/// values spelled that way give the same result, to the bit, as the plain tracker file.
+#[test]
+fn evaluate_reads_bom_blank_lines_quotes_and_exponents() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = p(dir.path(), "plain.csv");
+    tracker_csv(&plain, &configs(8, 11), 0.5);
+    let text = std::fs::read_to_string(&plain).unwrap();
+    let mut spelled = String::from("\u{feff}");
+    for (i, line) in text.split("\r\n").filter(|l| !l.is_empty()).enumerate() {
+        if i == 0 {
+            spelled.push_str(line);
+            spelled.push_str("\r\n\r\n");
+            continue;
+        }
+        let mut cells: Vec<String> = line.split(';').map(String::from).collect();
+        // q1 as an exponent (`-1,2345e-1`: the shortest form that reads back the same value),
+        // q2 and the measured z quoted.
+        let q1: f64 = cells[1].replace(',', ".").parse().unwrap();
+        cells[1] = format!("{q1:e}").replace('.', ",");
+        assert!(cells[1].contains('e'), "{}", cells[1]);
+        for c in [2, 9] {
+            cells[c] = format!("\"{}\"", cells[c]);
+        }
+        spelled.push_str(&cells.join(";"));
+        spelled.push_str("\r\n\r\n");
+    }
+    let data = p(dir.path(), "spelled.csv");
+    std::fs::write(&data, spelled).unwrap();
+    let model = model_with_a2(dir.path(), 510.5);
+    let eval = |f: &Path| json(&["evaluate", "--model", s(&model), "--data", s(f), "--json"]);
+    let (a, b) = (eval(&plain), eval(&data));
+    assert_eq!(a["n"], 8);
+    assert_eq!(a, b);
+    // A blank line still counts: an error names the line of the file, not the row.
+    let mut bad = std::fs::read_to_string(&data).unwrap();
+    bad = bad.replacen("\"", "\"x", 1);
+    let f = p(dir.path(), "bad.csv");
+    std::fs::write(&f, bad).unwrap();
+    let e = fails(&["evaluate", "--model", s(&model), "--data", s(&f)]);
+    assert!(
+        e.contains("bad.csv: line 3, column 3 (`q2`): not a number: `x"),
+        "{e}"
+    );
 }
 
 #[test]
