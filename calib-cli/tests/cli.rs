@@ -82,11 +82,11 @@ fn configs(n: usize, seed: u64) -> Vec<[f64; 6]> {
         .collect()
 }
 
-/// Every subcommand's definition passes clap's checks. The tests build the binary with debug
-/// assertions, under which clap checks a command when it builds it, and `--help` builds it.
-/// The subcommands are read from `calib help`, so a new one is covered without editing a list.
-/// (A test inside the binary would need a second optimised build of the whole command line, with
-/// every robot size's kernels, for this one check.)
+/// Every subcommand's help, through the binary as users run it. The tests build it with debug
+/// assertions, under which clap checks a command's definition when it builds the command, and
+/// `--help` builds it (the unit test `cli_definition_is_valid` checks the whole definition at
+/// once). The subcommands are read from `calib help`, so a new one is covered without editing
+/// a list.
 #[test]
 fn every_subcommand_definition_is_valid() {
     if !cfg!(debug_assertions) {
