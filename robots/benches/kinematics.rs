@@ -71,6 +71,11 @@
 //! before, 0.69-1.16 us after; the FK and the Jacobians within the noise. The counts, not
 //! these, are the evidence; the 1 us pose target stays unmet (about 10 200 instructions at 3.5
 //! per cycle would be 1.2 us).
+//!
+//! A later quiet run confirmed it (same code, same counts; two runs, `--warm-up-time 1
+//! --measurement-time 4`, in which the generated FK took 53.9-54.9 ns as in the quiet runs
+//! above): generated pose compensation 1.19-1.24 us, position 0.64-0.66 us; generic FK
+//! 63.3-68.2 ns, `k` 324-386 ns; 3 x 32 Jacobian generated 134-136 ns, generic 132-141 ns.
 
 #![allow(clippy::std_instead_of_core)]
 
