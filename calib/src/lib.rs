@@ -81,6 +81,7 @@ pub mod rng;
 pub mod sim;
 pub mod solve;
 pub mod trig;
+mod unroll;
 #[cfg(feature = "urdf")]
 pub mod urdf;
 

@@ -5,6 +5,7 @@
 //! The identification has no Cholesky: its ridge solves go through the symmetric
 //! eigen-decomposition (every `lambda` from one factorisation) or the triangular factor.
 
+use crate::unroll::unrolled;
 use nalgebra::SMatrix;
 
 /// [`factor`] returning `X` by value (the tests').
@@ -28,9 +29,12 @@ pub(crate) fn factor_owned<const D: usize>(
 /// pivots `1 / D_cc`; then `L1^-1` by forward substitution, and `X = D^-1/2 L1^-1`, so that
 /// `L = L1 D^1/2`. One division per row, and the square roots are off the dependency chain:
 /// each pivot waits for a division, two multiplications and a subtraction, not for a square
-/// root as well. A fixed-size, fully unrollable loop: for the 3 x 3 and 6 x 6 Gram matrices
-/// of compensation it is several times cheaper than `nalgebra::Cholesky` and an inversion
-/// (measured with callgrind), and it runs up to `max_iter` times per control cycle.
+/// root as well. A fixed-size loop, written out column by column ([`unrolled`]: left to
+/// itself, LLVM kept the factorisation's column loop as a loop for `D = 6`, with its inner
+/// loops' trip counts tested at run time; written out, a ZU18 pose compensation, which
+/// factors twice, takes 9 391 instructions instead of 10 183). For the 3 x 3 and 6 x 6 Gram
+/// matrices of compensation it is several times cheaper than `nalgebra::Cholesky` and an
+/// inversion (measured with callgrind), and it runs up to `max_iter` times per control cycle.
 #[inline(always)]
 pub(crate) fn factor<const D: usize>(
     g: &SMatrix<f64, D, D>,
@@ -43,7 +47,8 @@ pub(crate) fn factor<const D: usize>(
     // `L1` transposed in the strict upper one (`L1[(r, c)]` at `x[(c, r)]`).
     let mut scale = [0.0; D];
     let mut inv_pivots = 1.0;
-    for c in 0..D {
+    // Written out: see above.
+    unrolled!(D, |c| {
         let mut d = g[(c, c)] + shift;
         for k in 0..c {
             d -= x[(c, k)] * x[(k, c)];
@@ -64,7 +69,7 @@ pub(crate) fn factor<const D: usize>(
             x[(r, c)] = v;
             x[(c, r)] = v * inv;
         }
-    }
+    });
     // L1^-1 by forward substitution (unit diagonal), each row scaled by 1 / L_rr, column by
     // column into the lower triangle (over `w`, no longer needed). Column `c` reads the columns
     // of `L1` from `c` on; the upper entries it zeroes held `L1`'s row `c` left of `c`, whose
