@@ -209,6 +209,12 @@
 //! instructions from the table above); the macro-generated robot, whose pose loses a fifth of
 //! its instructions and its joint Jacobian a sixth, more (`zu18_compensate_generated` in the
 //! robots bench).
+//!
+//! The Cholesky factor's column loop written out (`unrolled!`; LLVM had kept it as a loop for
+//! the 6 x 6 Gram matrix), the same operations in the same order (the count mode's checksums
+//! are unchanged): pose 10 998 -> 10 229 instructions, given target 10 092 -> 9 323, position
+//! 6 559 -> 6 548 (with the estimate 11 954 -> 11 185 and 7 020 -> 7 009). Not re-timed: the
+//! host was contended (see `robots/benches/kinematics.rs` for the generated robot).
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -8,7 +8,7 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 590 / 11 100 instructions; 7 070 / 12 180 when timed) |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 550 / 10 230 instructions; 7 070 / 12 180 when timed) |
 //! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.75-0.77 us, pose 1.30-1.39 us |
 //! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.35-0.38 us, pose 0.63-0.67 us |
 //!
@@ -17,7 +17,8 @@
 //! reported as its certified bound by default and before the factorisation's scratch
 //! matrices went, which removed about 1 080 of 12 180 instructions per pose compensation, 480
 //! of 7 070 per position one, and 880 of 5 670 and 360 of 3 280 per first-order pose and
-//! position one; see the bench for the noisy timings since.)
+//! position one, and before the factorisation's column loop was written out, which removed
+//! about 770 more per pose compensation; see the bench for the noisy timings since.)
 //!
 //! # Newton / damped least squares
 //!

@@ -76,11 +76,35 @@
 //! --measurement-time 4`, in which the generated FK took 53.9-54.9 ns as in the quiet runs
 //! above): generated pose compensation 1.19-1.24 us, position 0.64-0.66 us; generic FK
 //! 63.3-68.2 ns, `k` 324-386 ns; 3 x 32 Jacobian generated 134-136 ns, generic 132-141 ns.
+//!
+//! The group now also times the solve alone, `pose_given_target` and `position_given_target`
+//! (`calib::compensate` with the targets made beforehand, as a controller has them: no nominal
+//! FK per call). Then calib's Cholesky factor had its column loop written out (`unrolled!`):
+//! for the 6 x 6 Gram matrix LLVM had kept it as a loop, testing the inner loops' lengths at
+//! run time. The same operations in the same order (the count mode's checksums are unchanged).
+//! Instructions per call, this bench built on the old and the new code:
+//!
+//! | kernel | before | after |
+//! |---|---|---|
+//! | `compensate_pose` | 10 183 | 9 391 |
+//! | `compensate_pose_given_target` | 9 464 | 8 672 |
+//! | `compensate_position` | 5 710 | 5 714 |
+//! | `compensate_position_given_target` | 5 262 | 5 266 |
+//!
+//! (The 3 x 3 factor of a position target was already straight-line code.) At the rate of the
+//! quiet run above (10 177 instructions in 1.19-1.24 us) that is 1.10-1.14 us per pose
+//! compensation and 1.01-1.06 us given the target: the 1 us target is still missed, narrowly
+//! for the solve alone. The host was contended while this was measured (generated FK 57-73 ns
+//! against 54 quietly); old and new alternately, three rounds, the pose figures spread over
+//! 1.2-2.0 us in both, so no wall-clock gain is claimed from them.
 
 #![allow(clippy::std_instead_of_core)]
 
+use calib::compensate::Target;
 use calib::rng::Rng;
-use calib::{CompensateOptions, Compensator, JointVector, Kinematics, MdhChain, TargetKind};
+use calib::{
+    compensate, CompensateOptions, Compensator, JointVector, Kinematics, MdhChain, TargetKind,
+};
 use core::hint::black_box;
 use criterion::{criterion_group, Criterion};
 use robots::JakaZu18Paper;
@@ -213,6 +237,7 @@ fn compensation(c: &mut Criterion) {
     let calibrated = robots().0;
     let ([pose, position], regular) = compensators(&nominal, &calibrated);
 
+    let opts = CompensateOptions::default();
     let mut g = c.benchmark_group("zu18_compensate_generated");
     for (name, comp) in [("pose", &pose), ("position", &position)] {
         g.bench_function(name, |b| {
@@ -220,6 +245,21 @@ fn compensation(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) & 63;
                 black_box(comp).compensate(black_box(&regular[i]))
+            })
+        });
+        // The solve alone (`calib::compensate`): the target as the controller has it, not
+        // recomputed from `q_nom` by the nominal model on every call.
+        let targets: Vec<Target> = regular.iter().map(|q| comp.target(q)).collect();
+        g.bench_function(format!("{name}_given_target"), |b| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) & 63;
+                compensate(
+                    black_box(&calibrated),
+                    black_box(&targets[i]),
+                    black_box(&regular[i]),
+                    &opts,
+                )
             })
         });
     }
@@ -230,7 +270,8 @@ fn compensation(c: &mut Criterion) {
 /// configurations and exits, without criterion: for instruction counts under callgrind, the
 /// difference between the instruction counts of two runs divided by the difference in calls.
 /// Kernels `fk`, `pose`, `jacobian_3x32`, `joint_jacobian` (the generated robot; `generic_` in
-/// front for the runtime chain), `compensate_pose` and `compensate_position`.
+/// front for the runtime chain), `compensate_pose` and `compensate_position`, and the same two
+/// with `_given_target` (`calib::compensate` with the targets made beforehand).
 fn count_calls(spec: &str) {
     let (kernel, calls) = spec
         .split_once(':')
@@ -244,6 +285,14 @@ fn count_calls(spec: &str) {
         None => (&generated, kernel),
     };
     let qs = configurations();
+    // The targets of both kinds, made before the counted calls.
+    let opts = CompensateOptions::default();
+    let comp = if kernel.contains("pose") {
+        &pose
+    } else {
+        &position
+    };
+    let targets: Vec<Target> = regular.iter().map(|q| comp.target(q)).collect();
     let mut acc = 0.0;
     for i in 0..calls {
         let q = black_box(&qs[i & 63]);
@@ -258,6 +307,12 @@ fn count_calls(spec: &str) {
             ("compensate_position", _) => {
                 black_box(&position)
                     .compensate(&regular[i & 63])
+                    .expect("ok")
+                    .q[0]
+            }
+            ("compensate_pose_given_target" | "compensate_position_given_target", _) => {
+                let k = i & 63;
+                compensate(&generated, &targets[k], &regular[k], &opts)
                     .expect("ok")
                     .q[0]
             }
