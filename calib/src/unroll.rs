@@ -1,8 +1,8 @@
 //! Loops written out at compile time (see [`unrolled`]).
 
 /// Runs `$body` for `$i` in `0..$n`, written out for the first eight values so that the
-/// compiler sees straight-line code for a robot of up to eight joints, and as a loop after
-/// that. LLVM does not fully unroll such loops by itself when their bodies are large: the link
+/// compiler sees straight-line code for up to eight (joints of a robot, columns of a matrix),
+/// and as a loop after that. LLVM does not fully unroll such loops by itself when their bodies are large: the link
 /// loops of the kinematic kernels (`chain`), and the column loops of the Cholesky factor
 /// (`linalg::cholesky`), whose inner loops have a trip count that depends on the column.
 /// `$n` must be a constant (a const generic parameter). Each guard is an inline `const`

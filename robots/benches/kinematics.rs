@@ -91,12 +91,13 @@
 //! | `compensate_position` | 5 710 | 5 714 |
 //! | `compensate_position_given_target` | 5 262 | 5 266 |
 //!
-//! (The 3 x 3 factor of a position target was already straight-line code.) At the rate of the
-//! quiet run above (10 177 instructions in 1.19-1.24 us) that is 1.10-1.14 us per pose
-//! compensation and 1.01-1.06 us given the target: the 1 us target is still missed, narrowly
-//! for the solve alone. The host was contended while this was measured (generated FK 57-73 ns
-//! against 54 quietly); old and new alternately, three rounds, the pose figures spread over
-//! 1.2-2.0 us in both, so no wall-clock gain is claimed from them.
+//! (The 3 x 3 factor of a position target was already straight-line code.) Medians on the new
+//! code, three runs in a quiet window (`--warm-up-time 1 --measurement-time 3`, the generated
+//! FK 52.2-55.1 ns in the same runs): `pose` 1.13-1.16 us (1.19-1.24 us before, the quiet run
+//! above), `pose_given_target` 1.06-1.10 us, `position` 0.62-0.64 us, `position_given_target`
+//! 0.60-0.61 us. The 1 us target is still missed, by 6-10 % for the solve alone. Old and new
+//! alternately, three rounds, in a busier window (FK 54-68 ns): `pose_given_target`
+//! 1.14-1.25 us before, 1.09-1.30 us after; `pose` 1.27-1.42 us before, 1.17-1.77 us after.
 
 #![allow(clippy::std_instead_of_core)]
 
@@ -285,7 +286,7 @@ fn count_calls(spec: &str) {
         None => (&generated, kernel),
     };
     let qs = configurations();
-    // The targets of both kinds, made before the counted calls.
+    // The targets of the kernel's kind (pose or position), made before the counted calls.
     let opts = CompensateOptions::default();
     let comp = if kernel.contains("pose") {
         &pose
