@@ -452,8 +452,9 @@ fn evaluate_reads_bom_blank_lines_quotes_and_exponents() {
     assert_eq!(a["n"], 8);
     assert_eq!(a, b);
     // A blank line still counts: an error names the line of the file, not the row.
-    let mut bad = std::fs::read_to_string(&data).unwrap();
-    bad = bad.replacen("\"", "\"x", 1);
+    let bad = std::fs::read_to_string(&data)
+        .unwrap()
+        .replacen('"', "\"x", 1);
     let f = p(dir.path(), "bad.csv");
     std::fs::write(&f, bad).unwrap();
     let e = fails(&["evaluate", "--model", s(&model), "--data", s(&f)]);
