@@ -269,27 +269,24 @@ impl Default for CompensateOptions {
 
 impl CompensateOptions {
     /// Checks every field's range; [`Error::InvalidOption`] names the first one out of range.
+    ///
+    /// [`compensate()`] calls it on every call: straight-line comparisons, the names only on
+    /// the error path.
     pub fn validate(&self) -> Result<(), Error> {
-        let positive = [
-            ("tol_mm", self.tol_mm),
-            ("tol_rad", self.tol_rad),
-            ("rotation_scale_mm", self.rotation_scale_mm),
-        ];
-        for (option, value) in positive {
-            if !(value > 0.0 && value.is_finite()) {
-                return Err(Error::InvalidOption { option, value });
+        #[inline(always)]
+        fn check(option: &'static str, value: f64, zero_ok: bool) -> Result<(), Error> {
+            let in_range = if zero_ok { value >= 0.0 } else { value > 0.0 };
+            if in_range && value.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::InvalidOption { option, value })
             }
         }
-        let non_negative = [
-            ("damping", self.damping),
-            ("singular_threshold", self.singular_threshold),
-        ];
-        for (option, value) in non_negative {
-            if !(value >= 0.0 && value.is_finite()) {
-                return Err(Error::InvalidOption { option, value });
-            }
-        }
-        Ok(())
+        check("tol_mm", self.tol_mm, false)?;
+        check("tol_rad", self.tol_rad, false)?;
+        check("rotation_scale_mm", self.rotation_scale_mm, false)?;
+        check("damping", self.damping, true)?;
+        check("singular_threshold", self.singular_threshold, true)
     }
 }
 
@@ -335,15 +332,14 @@ impl Target {
         }
     }
 
+    /// Every entry finite (without early exits: a few instructions, not a loop).
     fn is_finite(&self) -> bool {
+        let all = |v: &[f64]| v.iter().fold(true, |ok, x| ok & x.is_finite());
         match self {
-            Target::Position(p) => p.iter().all(|v| v.is_finite()),
-            Target::Pose(t) => t
-                .translation
-                .vector
-                .iter()
-                .chain(t.rotation.matrix().iter())
-                .all(|v| v.is_finite()),
+            Target::Position(p) => all(p.as_slice()),
+            Target::Pose(t) => {
+                all(t.translation.vector.as_slice()) & all(t.rotation.matrix().as_slice())
+            }
         }
     }
 }
@@ -1127,11 +1123,13 @@ impl<const M: usize, const N: usize> Factor<M, N> {
     /// Storage for [`refactor`](Self::refactor), not yet a factor.
     #[inline(always)]
     fn empty() -> Self {
+        // NaN, never read before it is written (and filled with stores: zeros were a `memset`
+        // call per matrix).
         Factor {
             x: if N >= M {
-                Gram::Row(SMatrix::zeros())
+                Gram::Row(SMatrix::from_element(f64::NAN))
             } else {
-                Gram::Col(SMatrix::zeros())
+                Gram::Col(SMatrix::from_element(f64::NAN))
             },
             conditioning: Conditioning {
                 sigma_min: 0.0,
