@@ -1086,7 +1086,7 @@ fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
         u = y * inv;
     }
     if mu > 0.0 && mu.is_finite() {
-        libm::sqrt(1.0 / mu)
+        crate::lanes::sqrt(1.0 / mu)
     } else {
         0.0
     }
@@ -1099,7 +1099,7 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
         0.0
     } else {
         let ratio = sigma / s;
-        options.damping * libm::sqrt((1.0 - ratio * ratio).max(0.0))
+        options.damping * crate::lanes::sqrt((1.0 - ratio * ratio).max(0.0))
     }
 }
 
@@ -1215,7 +1215,7 @@ fn factor_gram<const D: usize>(
             trace += x[(r, c)] * x[(r, c)];
         }
     }
-    let bound = libm::sqrt(1.0 / trace);
+    let bound = crate::lanes::sqrt(1.0 / trace);
     if bound >= options.singular_threshold {
         // No damping, whatever is reported.
         return if estimate {
@@ -1450,7 +1450,7 @@ mod sigma_tests {
             estimate >= lo * (1.0 - rounding),
             "{estimate} < {lo} ({rounding:e})"
         );
-        let top = lo * libm::sqrt(D as f64) * (1.0 + rounding);
+        let top = lo * crate::lanes::sqrt(D as f64) * (1.0 + rounding);
         assert!(estimate <= top, "{estimate} > sqrt({D}) {lo}");
         if lo <= 0.1 * second {
             (estimate - lo) / lo

@@ -52,7 +52,7 @@ impl ErrorStats {
         Ok(ErrorStats {
             max,
             mean_abs: sum.map(|s| s / k),
-            rms: libm::sqrt(sq / k),
+            rms: crate::lanes::sqrt(sq / k),
             poses: samples.len(),
         })
     }

@@ -787,7 +787,7 @@ where
     }
     let mut s_max: f64 = 0.0;
     for k in 0..m {
-        scale[k] = libm::sqrt(acc[0].gram[k][k].max(0.0));
+        scale[k] = crate::lanes::sqrt(acc[0].gram[k][k].max(0.0));
         s_max = s_max.max(scale[k]);
     }
     // Columns that vanish at the nominal model (tool rotations; theta6 with the tool point on
@@ -807,7 +807,7 @@ where
         if zero[k] {
             let u = usize::from(layout[idx[k]].kind.is_angle());
             scale[k] = if cnt[u] > 0 {
-                libm::sqrt(typ[u] / cnt[u] as f64)
+                crate::lanes::sqrt(typ[u] / cnt[u] as f64)
             } else {
                 1.0
             };
@@ -887,7 +887,7 @@ where
         for a in &acc[1..n_folds] {
             total.add_scaled(a, 1.0);
         }
-        let rms = libm::sqrt(total.ee / total.weight);
+        let rms = crate::lanes::sqrt(total.ee / total.weight);
         if iterations == 0 {
             initial_rms = rms;
         }
@@ -1059,7 +1059,7 @@ where
                 probe.set_params(&probe_x)?;
                 let g = curvature_rhs(&chain, &probe, samples, &idx, live, &scale, &v);
                 let a = shifted_solve(&g, lambda + mu);
-                let norm = |w: &[f64; P]| libm::sqrt(dot(&w[..m], &w[..m]));
+                let norm = |w: &[f64; P]| crate::lanes::sqrt(dot(&w[..m], &w[..m]));
                 if 2.0 * norm(&a) <= ACCEL_RATIO * norm(&v) {
                     for k in 0..m {
                         u[k] -= 0.5 * a[k];
@@ -1104,10 +1104,11 @@ where
             chain.set_params(&x)?;
             // At rounding level (a tiny plain step that cannot decrease the objective) this is
             // convergence, otherwise a stall.
-            stalled = !(libm::sqrt(plain.1 / total.weight) <= opts.step_tol.max(1e-8 * rms));
+            stalled =
+                !(crate::lanes::sqrt(plain.1 / total.weight) <= opts.step_tol.max(1e-8 * rms));
             break;
         };
-        let step = libm::sqrt(pred / total.weight);
+        let step = crate::lanes::sqrt(pred / total.weight);
         history[iterations] = IterRecord {
             rms,
             step,
@@ -1162,7 +1163,7 @@ where
     let var = rs.variance_diag(lambda);
     let mut std_errors = ParamVector::<P>::zeros();
     for k in 0..m {
-        std_errors[idx[k]] = libm::sqrt(sigma2 * var[k]) / scale[k];
+        std_errors[idx[k]] = crate::lanes::sqrt(sigma2 * var[k]) / scale[k];
     }
     Ok(Identification {
         method,
@@ -1173,8 +1174,8 @@ where
         estimated,
         iterations,
         initial_rms,
-        rms: libm::sqrt(total.ee / total.weight),
-        sigma: libm::sqrt(sigma2 / mean_w),
+        rms: crate::lanes::sqrt(total.ee / total.weight),
+        sigma: crate::lanes::sqrt(sigma2 / mean_w),
         dof,
         lambda,
         rank,

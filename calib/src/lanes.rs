@@ -1,4 +1,5 @@
-//! 3-vector arithmetic for the frame kernels, with `x, y` in one SSE2 register and `z` alone.
+//! 3-vector arithmetic for the frame kernels, with `x, y` in one SSE2 register and `z` alone;
+//! and the crate's square root ([`sqrt`]), which must not mix instruction encodings.
 //!
 //! Left to itself, the compiler vectorises the 3-vector code of the kinematic kernels by
 //! packing components of different vectors into registers, and spends about as many
@@ -17,6 +18,23 @@ pub(crate) use sse2::{lin2, lin2_sub, scaled};
 
 #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
 pub(crate) use plain::{lin2, lin2_sub, scaled};
+
+/// The correctly rounded square root (IEEE 754), the one the crate uses everywhere:
+/// `libm::sqrt`, except in builds with AVX enabled (for example `-C target-cpu=native` on a
+/// current x86-64), where it is the compiler's `vsqrtpd`.
+///
+/// On x86-64, `libm::sqrt` is an inline-assembly `sqrtsd`, which keeps its legacy SSE encoding
+/// in a build whose other vector instructions are AVX (VEX) encoded. Mixing the two encodings
+/// is slow on the machine of the benches: with that `sqrtsd`, a `target-cpu=native` build of
+/// the ZU18 position compensation took 1.7-2.0 us against 0.63-0.72 us for the baseline build
+/// in the same runs; with `vsqrtpd`, 0.68-0.92 us (a contended host; see
+/// `robots/benches/kinematics.rs`). The result is the same to the bit (both are the IEEE
+/// square root; tested against `libm`).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+pub(crate) use sse2::sqrt;
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+pub(crate) use libm::sqrt;
 
 /// The plain expressions: the reference of the tests, and the code on targets without SSE2.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "sse2"), allow(dead_code))]
@@ -53,6 +71,8 @@ mod sse2 {
         __m128d, _mm_add_pd, _mm_cvtsd_f64, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_sub_pd,
         _mm_unpackhi_pd,
     };
+    #[cfg(target_feature = "avx")]
+    use core::arch::x86_64::{_mm_set_sd, _mm_sqrt_pd};
     use nalgebra::Vector3;
 
     /// `(v.x, v.y)` in one register.
@@ -90,6 +110,14 @@ mod sse2 {
         // SAFETY: as above.
         let p = unsafe { _mm_sub_pd(_mm_mul_pd(xy(a), splat(s)), _mm_mul_pd(xy(b), splat(t))) };
         join(p, a.z * s - b.z * t)
+    }
+
+    /// `sqrt(x)`, through the compiler's square root instruction (see [`super::sqrt`]).
+    #[cfg(target_feature = "avx")]
+    #[inline(always)]
+    pub(crate) fn sqrt(x: f64) -> f64 {
+        // SAFETY: as above.
+        unsafe { _mm_cvtsd_f64(_mm_sqrt_pd(_mm_set_sd(x))) }
     }
 
     /// `a + b * t`.
@@ -132,7 +160,14 @@ mod tests {
                 &plain::lin2_sub(&a, s, &b, t)
             ));
             assert!(same(&scaled(&a, &b, t), &plain::scaled(&a, &b, t)));
+            // Over many binades, subnormals included.
+            let x = libm::exp(st.x * 0.7);
+            assert_eq!(sqrt(x).to_bits(), libm::sqrt(x).to_bits(), "{x:e}");
         }
+        for x in [0.0, -0.0, -1.0, f64::INFINITY, f64::MIN_POSITIVE / 8.0] {
+            assert_eq!(sqrt(x).to_bits(), libm::sqrt(x).to_bits(), "{x:e}");
+        }
+        assert!(sqrt(f64::NAN).is_nan() && sqrt(-f64::INFINITY).is_nan());
         // Non-finite inputs: the same infinities, zeros and NaNs come out.
         let odd = Vector3::new(f64::INFINITY, f64::NAN, -0.0);
         let one = Vector3::new(1.0, -1.0, 0.0);

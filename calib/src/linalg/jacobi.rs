@@ -23,13 +23,13 @@ pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P]) -> [f64; 
                 let alpha = dot(&cols[p], &cols[p]);
                 let beta = dot(&cols[q], &cols[q]);
                 let gamma = dot(&cols[p], &cols[q]);
-                if gamma == 0.0 || gamma.abs() <= 1e-15 * libm::sqrt(alpha * beta) {
+                if gamma == 0.0 || gamma.abs() <= 1e-15 * crate::lanes::sqrt(alpha * beta) {
                     continue;
                 }
                 rotated = true;
                 let zeta = (beta - alpha) / (2.0 * gamma);
                 let t = zeta.signum() / (zeta.abs() + libm::hypot(1.0, zeta));
-                let c = 1.0 / libm::sqrt(1.0 + t * t);
+                let c = 1.0 / crate::lanes::sqrt(1.0 + t * t);
                 let s = c * t;
                 for i in 0..P {
                     let (ap, aq) = (cols[p][i], cols[q][i]);
@@ -42,7 +42,7 @@ pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P]) -> [f64; 
             break;
         }
     }
-    let mut sv: [f64; P] = core::array::from_fn(|j| libm::sqrt(dot(&cols[j], &cols[j])));
+    let mut sv: [f64; P] = core::array::from_fn(|j| crate::lanes::sqrt(dot(&cols[j], &cols[j])));
     sv.sort_unstable_by(|a, b| b.total_cmp(a));
     sv
 }

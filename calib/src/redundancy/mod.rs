@@ -398,11 +398,11 @@ fn rank_cut<const P: usize>(sv: &[f64; P], min_gap: f64) -> Result<(usize, f64, 
     }
     if best.1 >= min_gap {
         let k = best.0;
-        return Ok((k + 1, libm::sqrt(c(k) * c(k + 1)), best.1));
+        return Ok((k + 1, crate::lanes::sqrt(c(k) * c(k + 1)), best.1));
     }
     let last = c(P - 1) / floor;
     if last >= min_gap {
-        return Ok((P, libm::sqrt(c(P - 1) * floor), last));
+        return Ok((P, crate::lanes::sqrt(c(P - 1) * floor), last));
     }
     Err(Error::AmbiguousRank {
         largest_gap: best.1,
@@ -498,7 +498,7 @@ fn finish<const N: usize, const P: usize>(
     } else {
         kept_sv[0] / kept_sv[sel.count - 1]
     };
-    let root = libm::sqrt(configurations as f64);
+    let root = crate::lanes::sqrt(configurations as f64);
     Ok(Redundancy {
         layout,
         rank,
