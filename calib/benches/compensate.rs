@@ -215,6 +215,11 @@
 //! are unchanged): pose 10 998 -> 10 229 instructions, given target 10 092 -> 9 323, position
 //! 6 559 -> 6 548 (with the estimate 11 954 -> 11 185 and 7 020 -> 7 009). Not re-timed: the
 //! host was contended (see `robots/benches/kinematics.rs` for the generated robot).
+//!
+//! The options check and the target's finiteness test as straight-line code, and the factor
+//! slots filled with NaN stores instead of `memset` calls (same results: the count mode's
+//! checksums are unchanged): pose 10 229 -> 10 186 instructions, given target 9 323 -> 9 110
+//! (`compensate()` checks its options on every call), position 6 548 -> 6 550.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -98,6 +98,43 @@
 //! 0.60-0.61 us. The 1 us target is still missed, by 6-10 % for the solve alone. Old and new
 //! alternately, three rounds, in a busier window (FK 54-68 ns): `pose_given_target`
 //! 1.14-1.25 us before, 1.09-1.30 us after; `pose` 1.27-1.42 us before, 1.17-1.77 us after.
+//!
+//! Then `compensate()`'s options check and the target's finiteness test became straight-line
+//! code, and the factor slots are filled with NaN stores instead of `memset` calls (same
+//! results: the count mode's checksums are unchanged). Instructions per call: `compensate_pose`
+//! 9 391 -> 9 348, `compensate_pose_given_target` 8 672 -> 8 462, `compensate_position` 5 714
+//! -> 5 716, `compensate_position_given_target` 5 266 -> 5 101. Timed in four rounds alternating
+//! with the old code on a contended host: `pose_given_target` 1.05-1.57 us (1.16-1.46 us
+//! before), `pose` 1.12-1.68 us; in the two rounds whose FK took 55.7-55.8 ns,
+//! `pose_given_target` 1.05 and 1.09 us. The 1 us target is still missed (about 8 000
+//! instructions would be needed at this rate).
+//!
+//! A `-C target-cpu=native` build (AVX2 on this machine). Valgrind 3.19 cannot run it (it lacks
+//! the register form of VEX `vmovq`); 3.24 can. Instructions per call, the same code, baseline
+//! and native build:
+//!
+//! | kernel | x86-64 baseline | `target-cpu=native` |
+//! |---|---|---|
+//! | `fk` | 589 | 451 |
+//! | `pose` | 858 | 635 |
+//! | `joint_jacobian` | 1 068 | 776 |
+//! | `jacobian_3x32` | 1 286 | 925 |
+//! | `compensate_pose` | 9 348 | 7 505 |
+//! | `compensate_pose_given_target` | 8 462 | 6 844 |
+//! | `compensate_position_given_target` | 5 101 | 4 037 |
+//!
+//! The three-operand AVX encoding removes most register copies; Rust does not contract
+//! multiply-adds, so there are no FMAs. Until calib's square root went through `lanes::sqrt`,
+//! libm's inline-assembly `sqrtsd` kept its legacy SSE encoding in such a build, and the
+//! native build's `position` compensation took 1.7-2.0 us against 0.63-0.72 us for the
+//! baseline build in the same runs. Since then, five rounds alternating the two builds on the
+//! contended host (medians of each run, min / median / max over the five): FK 58.7 / 60.0 /
+//! 67.2 ns native against 55.7 / 57.8 / 69.9 baseline; 3 x 32 Jacobian 104 / 107 / 125 against
+//! 115 / 126 / 135 ns; `pose_given_target` 1.13 / 1.13 / 1.39 against 1.06 / 1.59 / 1.85 us;
+//! `position_given_target` 0.57 / 0.59 / 0.78 against 0.62 / 0.78 / 1.16 us. A fifth fewer
+//! instructions, but no clear gain in time on this host: the FK is bound by its dependency
+//! chain, and the best compensation runs are no faster. The figures above stay those of the
+//! baseline build.
 
 #![allow(clippy::std_instead_of_core)]
 
