@@ -834,6 +834,8 @@ fn newton<const N: usize, const M: usize>(
     let mut jj = SMatrix::<f64, 6, N>::zeros();
     let mut j = SMatrix::<f64, M, N>::zeros();
     let mut col = JointVector::<N>::from_element(1.0);
+    // Whether `col` is set: a joint's kind does not change, so the first linearisation tells.
+    let mut kinds_known = false;
     // Two factors: a new one is made in place in the slot not holding the current one (the
     // current one's conditioning is still needed when the new one fails).
     let mut slots = [Factor::<M, N>::empty(), Factor::<M, N>::empty()];
@@ -849,10 +851,15 @@ fn newton<const N: usize, const M: usize>(
             // motion is measured in units of `scale` mm, as rotations are; the joint step is
             // the solved one times that factor), rotation rows times `scale`, held joints'
             // columns zero. A prismatic column is recognised by its zero rotation part (a
-            // revolute one's is the unit joint axis).
+            // revolute one's is the unit joint axis), at the first linearisation.
+            if !kinds_known {
+                for c in 0..N {
+                    let prismatic = jj.fixed_view::<3, 1>(3, c).norm_squared() < 0.25;
+                    col[c] = if prismatic { scale } else { 1.0 };
+                }
+                kinds_known = true;
+            }
             for c in 0..N {
-                let prismatic = jj.fixed_view::<3, 1>(3, c).norm_squared() < 0.25;
-                col[c] = if prismatic { scale } else { 1.0 };
                 let f = if free[c] { col[c] } else { 0.0 };
                 // Row factors of the column (one multiplication per entry, vectorisable).
                 let rows: [f64; M] = core::array::from_fn(|r| if r < 3 { f } else { f * scale });
@@ -926,7 +933,13 @@ fn newton<const N: usize, const M: usize>(
             }
         }
         let mut next = q + dq.component_mul(&col);
-        for (i, l) in limits.iter().enumerate() {
+        // Whether any joint is past a limit, without a branch per joint (held joints sit on
+        // theirs, not past them); only then the joints are looked at one by one.
+        let outside = limits
+            .iter()
+            .zip(next.iter())
+            .fold(false, |o, (l, v)| o | (*v < l[0]) | (*v > l[1]));
+        for (i, l) in limits.iter().enumerate().filter(|_| outside) {
             if free[i] && (next[i] < l[0] || next[i] > l[1]) {
                 stopped.get_or_insert((i, next[i]));
                 next[i] = next[i].clamp(l[0], l[1]);
