@@ -536,9 +536,8 @@ where
                 |jj, dq, e| {
                     // e_r(q + dq) = log(exp(e_r) exp(-phi)) = e_r - phi - e_r x phi / 2 + O(3)
                     // (Baker-Campbell-Hausdorff), phi = W dq + b / 2 + O(3).
-                    let (a, b) = second_order(jj, dq);
+                    let (a, b, w_dq) = second_order(jj, dq);
                     let er = e.fixed_rows::<3>(3) / scale;
-                    let w_dq = jj.fixed_rows::<3>(3) * dq;
                     let mut c = SVector::<f64, 6>::zeros();
                     c.fixed_rows_mut::<3>(0).copy_from(&(a * 0.5));
                     c.fixed_rows_mut::<3>(3)
@@ -552,7 +551,8 @@ where
 
 /// The second-order terms of a serial chain's forward kinematics along a joint step `dq`, from
 /// its joint Jacobian `jj` at `q` alone: `p(q + dq) = p + V dq + a / 2 + O(dq^3)` and
-/// `R(q + dq) = exp(W dq + b / 2 + O(dq^3)) R` (rows 0-2 of `jj` are `V`, rows 3-5 `W`).
+/// `R(q + dq) = exp(W dq + b / 2 + O(dq^3)) R` (rows 0-2 of `jj` are `V`, rows 3-5 `W`);
+/// returned as `(a, b, W dq)`, the last a by-product (summed from the last joint to the first).
 ///
 /// Column `i` is `(v_i, w_i)` = `(z_i x (p - o_i), z_i)` for a revolute joint, `(z_i, 0)` for a
 /// prismatic one, all in the measurement frame. Joint `j` moves everything after it, so
@@ -567,7 +567,7 @@ where
 fn second_order<const N: usize>(
     jj: &SMatrix<f64, 6, N>,
     dq: &JointVector<N>,
-) -> (Vector3<f64>, Vector3<f64>) {
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
     let (mut sv, mut sw) = (Vector3::zeros(), Vector3::zeros());
     let (mut a, mut b) = (Vector3::zeros(), Vector3::zeros());
     for i in (0..N).rev() {
@@ -578,7 +578,7 @@ fn second_order<const N: usize>(
         sv += v;
         sw += w;
     }
-    (a, b)
+    (a, b, sw)
 }
 
 /// Compensation of a nominal command: the target is the nominal model's tool position or pose at
@@ -779,6 +779,13 @@ where
 
 /// `q` is finite and inside the limits.
 fn check_start<const N: usize>(q: &JointVector<N>, limits: &[[f64; 2]; N]) -> Result<(), Error> {
+    // The usual case without a branch per joint; the loop below names the first bad joint.
+    let ok = limits.iter().zip(q.iter()).fold(true, |ok, (l, v)| {
+        ok & v.is_finite() & (*v >= l[0]) & (*v <= l[1])
+    });
+    if ok {
+        return Ok(());
+    }
     for (i, l) in limits.iter().enumerate() {
         let value = q[i];
         if !value.is_finite() {
@@ -1344,7 +1351,7 @@ mod tests {
         let mut last = (0.0, 0.0);
         for (k, h) in [1e-2, 5e-3].into_iter().enumerate() {
             let dq = dir * h;
-            let (a, b) = second_order(&jj, &dq);
+            let (a, b, _) = second_order(&jj, &dq);
             let moved = chain.pose(&(q + dq));
             let dp = moved.translation.vector - pose.translation.vector;
             let second_p = dp - jj.fixed_rows::<3>(0) * dq;
