@@ -264,6 +264,14 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot, analysis: &Analysis) -> 
             ) -> (::calib::__private::nalgebra::IsometryMatrix3<f64>, ::calib::JointJacobian<#n>) {
                 ::calib::Kinematics::joint_jacobian(&self.chain, q)
             }
+            #[inline]
+            fn joint_jacobian_into(
+                &self,
+                q: &::calib::JointVector<#n>,
+                jac: &mut ::calib::JointJacobian<#n>,
+            ) -> ::calib::__private::nalgebra::IsometryMatrix3<f64> {
+                ::calib::Kinematics::joint_jacobian_into(&self.chain, q, jac)
+            }
         }
 
         const _: () = {

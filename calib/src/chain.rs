@@ -56,8 +56,9 @@ pub trait Kinematics<const N: usize, const P: usize> {
     /// Tool pose and the 6 x P pose identification Jacobian.
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>);
 
-    /// Tool pose and the 6 x N joint Jacobian `d pose / d q` (see [`JointJacobian`]), used by
-    /// [`compensate`](crate::compensate()).
+    /// Tool pose and the 6 x N joint Jacobian `d pose / d q` (see [`JointJacobian`]);
+    /// [`compensate`](crate::compensate()) uses its in-place form
+    /// [`joint_jacobian_into`](Self::joint_jacobian_into).
     ///
     /// A joint value adds to `theta_i` (revolute) or to `d_i` (prismatic), so column `i` is the
     /// `theta_i` or `d_i` column of [`pose_jacobian`](Self::pose_jacobian). The default
@@ -93,6 +94,21 @@ pub trait Kinematics<const N: usize, const P: usize> {
             }
         }
         (pose, jac)
+    }
+
+    /// [`joint_jacobian`](Self::joint_jacobian) written into `jac` (every entry), the tool pose
+    /// returned: for a caller that keeps the Jacobian in place, as compensation does, without
+    /// the copy of a returned matrix (25-50 instructions a call on the ZU18). The default
+    /// implementation calls `joint_jacobian`; [`MdhChain`] (and so every `robot!` type) writes
+    /// in place, with the same results to the bit.
+    fn joint_jacobian_into(
+        &self,
+        q: &JointVector<N>,
+        jac: &mut JointJacobian<N>,
+    ) -> IsometryMatrix3<f64> {
+        let (pose, j) = self.joint_jacobian(q);
+        *jac = j;
+        pose
     }
 }
 
@@ -827,6 +843,19 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     /// `theta_i` (revolute) or `d_i` (prismatic) column of each joint.
     #[inline]
     fn joint_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, JointJacobian<N>) {
+        let mut jac = JointJacobian::<N>::zeros();
+        let pose = self.joint_jacobian_into(q, &mut jac);
+        (pose, jac)
+    }
+
+    // Inlined into `joint_jacobian` too, whose zeroing it then makes dead (called instead, it
+    // made that kernel 1 068 -> 1 169 instructions).
+    #[inline(always)]
+    fn joint_jacobian_into(
+        &self,
+        q: &JointVector<N>,
+        jac: &mut JointJacobian<N>,
+    ) -> IsometryMatrix3<f64> {
         // Only the joint axes are needed: z and its point.
         let mut z = [Vector3::zeros(); N];
         let mut o = [Vector3::zeros(); N];
@@ -840,15 +869,15 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
             },
         );
         let tool = flange.compose(&self.tool);
-        let mut jac = JointJacobian::<N>::zeros();
+        // Every column is written.
         unrolled!(N, |i| {
             if self.structure.prismatic(i) {
                 // A prismatic joint moves the tool along z without turning it.
-                set_column(&mut jac, i, &z[i], &Vector3::zeros());
+                set_column(jac, i, &z[i], &Vector3::zeros());
             } else {
-                set_column(&mut jac, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
+                set_column(jac, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
             }
         });
-        (tool.to_isometry(), jac)
+        tool.to_isometry()
     }
 }

@@ -497,8 +497,7 @@ where
                 (e, e.norm(), 0.0)
             },
             |q, jj| {
-                let (pose, j) = calibrated.joint_jacobian(q);
-                *jj = j;
+                let pose = calibrated.joint_jacobian_into(q, jj);
                 let e = t - pose.translation.vector;
                 (e, e.norm(), 0.0)
             },
@@ -528,11 +527,7 @@ where
                 options,
                 options.tol_mm.min(options.tol_rad * scale),
                 |q| pose_residual(&calibrated.pose(q)),
-                |q, jj| {
-                    let (pose, j) = calibrated.joint_jacobian(q);
-                    *jj = j;
-                    pose_residual(&pose)
-                },
+                |q, jj| pose_residual(&calibrated.joint_jacobian_into(q, jj)),
                 |jj, dq, e| {
                     // e_r(q + dq) = log(exp(e_r) exp(-phi)) = e_r - phi - e_r x phi / 2 + O(3)
                     // (Baker-Campbell-Hausdorff), phi = W dq + b / 2 + O(3).

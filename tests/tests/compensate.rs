@@ -195,6 +195,13 @@ fn check_joint_jacobian<const N: usize, const P: usize>(model: MdhModel<N>, seed
         assert_eq!(pose, chain.pose(&q));
         let (pose_d, jd) = generic.joint_jacobian(&q);
         assert_eq!(pose_d, pose);
+        // Written in place, by the chain's kernel and by the default implementation: the same
+        // to the bit as returned.
+        let mut into = SMatrix::<f64, 6, N>::from_element(f64::NAN);
+        assert_eq!(chain.joint_jacobian_into(&q, &mut into), pose);
+        assert_eq!(into, j);
+        assert_eq!(generic.joint_jacobian_into(&q, &mut into), pose);
+        assert_eq!(into, jd);
         default_err = default_err.max((jd - j).abs().max() / scale);
         let (_, jh) = hidden.joint_jacobian(&q);
         fallback_err = fallback_err.max((jh - j).abs().max() / scale);

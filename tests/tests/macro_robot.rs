@@ -3,6 +3,7 @@
 use crate::common::*;
 use calib::rng::Rng;
 use calib::{BetaPlacement, Kinematics, MdhChain};
+use nalgebra::SMatrix;
 use robots::JakaZu18Paper;
 
 calib_macros::robot! {
@@ -55,6 +56,13 @@ fn agree<const N: usize, const P: usize>(
             let (_, g6) = generated.pose_jacobian(&q);
             let (_, r6) = generic.pose_jacobian(&q);
             worst = worst.max((g6 - r6).abs().max() / jscale);
+            // The joint Jacobian, returned and written in place: the same to the bit.
+            let (pose, jj) = generated.joint_jacobian(&q);
+            let mut into = SMatrix::<f64, 6, N>::from_element(f64::NAN);
+            assert_eq!(generated.joint_jacobian_into(&q, &mut into), pose);
+            assert_eq!(into, jj);
+            let (_, rj) = generic.joint_jacobian(&q);
+            worst = worst.max((jj - rj).abs().max() / jscale);
         }
     }
     assert!(
