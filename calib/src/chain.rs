@@ -98,9 +98,9 @@ pub trait Kinematics<const N: usize, const P: usize> {
 
     /// [`joint_jacobian`](Self::joint_jacobian) written into `jac` (every entry), the tool pose
     /// returned: for a caller that keeps the Jacobian in place, as compensation does, without
-    /// the copy of a returned matrix (25-50 instructions a call on the ZU18). The default
-    /// implementation calls `joint_jacobian`; [`MdhChain`] (and so every `robot!` type) writes
-    /// in place, with the same results to the bit.
+    /// the copy of a returned matrix. The default implementation calls `joint_jacobian`;
+    /// [`MdhChain`] (and so every `robot!` type) writes in place, with the same results to the
+    /// bit, and its `joint_jacobian` calls this one.
     fn joint_jacobian_into(
         &self,
         q: &JointVector<N>,
@@ -848,9 +848,11 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         (pose, jac)
     }
 
-    // Inlined into `joint_jacobian` too, whose zeroing it then makes dead (called instead, it
-    // made that kernel 1 068 -> 1 169 instructions).
-    #[inline(always)]
+    // A hint, not `inline(always)`: forced, the kernel was also inlined into compensation's
+    // loop for this generic chain, which then took more instructions (a ZU18 pose
+    // compensation given its target 9 013 instead of 8 774). Called, it costs the by-value
+    // `joint_jacobian` a zeroing and a copy: 1 068 -> 1 166 instructions on the ZU18.
+    #[inline]
     fn joint_jacobian_into(
         &self,
         q: &JointVector<N>,
