@@ -216,10 +216,12 @@
 //! 6 559 -> 6 548 (with the estimate 11 954 -> 11 185 and 7 020 -> 7 009). Not re-timed: the
 //! host was contended (see `robots/benches/kinematics.rs` for the generated robot).
 //!
-//! The options check and the target's finiteness test as straight-line code, and the factor
-//! slots filled with NaN stores instead of `memset` calls (same results: the count mode's
-//! checksums are unchanged): pose 10 229 -> 10 186 instructions, given target 9 323 -> 9 110
-//! (`compensate()` checks its options on every call), position 6 548 -> 6 550.
+//! The per-call overheads as straight-line code (the options check, the target's finiteness
+//! test, the start's and each step's joint-limit tests), the factor slots filled with NaN
+//! stores instead of `memset` calls, joint kinds read once per call, and the joint Jacobian
+//! written in place (`Kinematics::joint_jacobian_into`); same results (the count mode's
+//! checksums are unchanged): pose 10 229 -> 9 850 instructions, given target 9 323 -> 8 774
+//! (`compensate()` checks its options on every call), position 6 548 -> 6 325.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -8,8 +8,8 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 550 / 10 190 instructions; 7 070 / 12 180 when timed) |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.75-0.77 us, pose 1.30-1.39 us (pose now 9 110 instructions) |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 330 / 9 850 instructions; 7 070 / 12 180 when timed) |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.75-0.77 us, pose 1.30-1.39 us (pose now 8 770 instructions) |
 //! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.35-0.38 us, pose 0.63-0.67 us |
 //!
 //! (Medians, ranges over three runs alternating with the previous version, on a 2-core shared
@@ -18,9 +18,10 @@
 //! matrices went, which removed about 1 080 of 12 180 instructions per pose compensation, 480
 //! of 7 070 per position one, and 880 of 5 670 and 360 of 3 280 per first-order pose and
 //! position one, and before the factorisation's column loop was written out, which removed
-//! about 770 more per pose compensation, and before the options check and the target's
-//! finiteness test became straight-line code, about 210 of a pose compensation given its
-//! target; see the bench for the noisy timings since.)
+//! about 770 more per pose compensation, and before the per-call overheads went (the options,
+//! finiteness and limit checks as straight-line code, the joint Jacobian written in place),
+//! about 550 more of a pose compensation given its target; see the bench for the noisy
+//! timings since.)
 //!
 //! # Newton / damped least squares
 //!

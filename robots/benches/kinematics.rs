@@ -99,19 +99,33 @@
 //! alternately, three rounds, in a busier window (FK 54-68 ns): `pose_given_target`
 //! 1.14-1.25 us before, 1.09-1.30 us after; `pose` 1.27-1.42 us before, 1.17-1.77 us after.
 //!
-//! Then `compensate()`'s options check and the target's finiteness test became straight-line
-//! code, and the factor slots are filled with NaN stores instead of `memset` calls (same
-//! results: the count mode's checksums are unchanged). Instructions per call: `compensate_pose`
-//! 9 391 -> 9 348, `compensate_pose_given_target` 8 672 -> 8 462, `compensate_position` 5 714
-//! -> 5 716, `compensate_position_given_target` 5 266 -> 5 101. Timed in four rounds alternating
-//! with the old code on a contended host: `pose_given_target` 1.05-1.57 us (1.16-1.46 us
-//! before), `pose` 1.12-1.68 us; in the two rounds whose FK took 55.7-55.8 ns,
-//! `pose_given_target` 1.05 and 1.09 us. The 1 us target is still missed (about 8 000
-//! instructions would be needed at this rate).
+//! Then compensation lost its per-call overheads, with the same results (the count mode's
+//! checksums are unchanged): the options check, the target's finiteness test, the start's
+//! limit check and each step's joint-limit test as straight-line code; the factor slots filled
+//! with NaN stores instead of `memset` calls; joint kinds read once per call; `W dq` taken from
+//! the second-order sums; and the joint Jacobian written in place
+//! (`Kinematics::joint_jacobian_into`, which the by-value `joint_jacobian` now calls).
+//! Instructions per call, this bench built on the old and the new code:
+//!
+//! | kernel | before | after |
+//! |---|---|---|
+//! | `compensate_pose` | 9 391 | 8 985 |
+//! | `compensate_pose_given_target` | 8 672 | 8 099 |
+//! | `compensate_position` | 5 714 | 5 423 |
+//! | `compensate_position_given_target` | 5 266 | 4 808 |
+//! | `joint_jacobian` (by value) | 1 068 | 1 166 |
+//!
+//! Four rounds alternating with the old code, on a host contended all session (the generated FK
+//! 64-74 ns in these runs, against 52-55 ns quietly): `pose_given_target` 1.34-1.67 us after,
+//! 1.73-1.91 us before; `pose` 1.65-2.09 us after, 1.21-1.92 us before; `position_given_target`
+//! 0.71-0.82 us after, 0.70-1.10 us before. No quiet window, so no claim on the 1 us target: at
+//! the rate of the last quiet runs (8 672 instructions in 1.06-1.10 us), 8 099 would take about
+//! 0.99-1.03 us.
 //!
 //! A `-C target-cpu=native` build (AVX2 on this machine). Valgrind 3.19 cannot run it (it lacks
-//! the register form of VEX `vmovq`); 3.24 can. Instructions per call, the same code, baseline
-//! and native build:
+//! the register form of VEX `vmovq`); 3.24 can. Instructions per call, the same code (of the
+//! time after the options check, before the other changes of the last paragraph), baseline and
+//! native build:
 //!
 //! | kernel | x86-64 baseline | `target-cpu=native` |
 //! |---|---|---|
