@@ -160,7 +160,7 @@ mod tests {
                 &plain::lin2_sub(&a, s, &b, t)
             ));
             assert!(same(&scaled(&a, &b, t), &plain::scaled(&a, &b, t)));
-            // Over many binades, subnormals included.
+            // Over many binades (about 1e-304 to 1e304; a subnormal in the list below).
             let x = libm::exp(st.x * 0.7);
             assert_eq!(sqrt(x).to_bits(), libm::sqrt(x).to_bits(), "{x:e}");
         }
