@@ -222,6 +222,13 @@
 //! written in place (`Kinematics::joint_jacobian_into`); same results (the count mode's
 //! checksums are unchanged): pose 10 229 -> 9 850 instructions, given target 9 323 -> 8 774
 //! (`compensate()` checks its options on every call), position 6 548 -> 6 325.
+//!
+//! The Newton loop's scratch Jacobians filled with NaN stores instead of zeros (a `memset`
+//! call), the Gram matrix started from the first column's products; same results: pose 9 850
+//! -> 9 655, given target 8 774 -> 8 579, position 6 325 -> 6 282. Medians of two runs in a
+//! quiet window (the `robots` bench's generated FK at 51.5-52.2 ns then): `newton_position`
+//! 0.65 us, `newton_position_given_target` 0.61 us, `first_order_position` 0.30 us,
+//! `newton_pose` 1.15-1.16 us, `newton_pose_given_target` 1.06 us, `first_order_pose` 0.45 us.
 
 use calib::{
     CompensateOptions, Compensator, FirstOrder, JointVector, Kinematics, MdhChain, Target,

@@ -843,7 +843,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     /// `theta_i` (revolute) or `d_i` (prismatic) column of each joint.
     #[inline]
     fn joint_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, JointJacobian<N>) {
-        let mut jac = JointJacobian::<N>::zeros();
+        // Every entry is written: NaN stores are cheaper than zeroing (a `memset` call).
+        let mut jac = JointJacobian::<N>::from_element(f64::NAN);
         let pose = self.joint_jacobian_into(q, &mut jac);
         (pose, jac)
     }

@@ -8,20 +8,14 @@
 //!
 //! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.77-0.78 us, pose 1.40-1.46 us (now 6 330 / 9 850 instructions; 7 070 / 12 180 when timed) |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.75-0.77 us, pose 1.30-1.39 us (pose now 8 770 instructions) |
-//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.35-0.38 us, pose 0.63-0.67 us |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.65 us, pose 1.15-1.16 us (6 282 / 9 655 instructions) |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.61 us, pose 1.06 us (pose 8 579 instructions) |
+//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.30 us, pose 0.45 us |
 //!
-//! (Medians, ranges over three runs alternating with the previous version, on a 2-core shared
-//! 2.45 GHz AMD EPYC VM, x86-64 baseline target. They were taken before `sigma_min` was
-//! reported as its certified bound by default and before the factorisation's scratch
-//! matrices went, which removed about 1 080 of 12 180 instructions per pose compensation, 480
-//! of 7 070 per position one, and 880 of 5 670 and 360 of 3 280 per first-order pose and
-//! position one, and before the factorisation's column loop was written out, which removed
-//! about 770 more per pose compensation, and before the per-call overheads went (the options,
-//! finiteness and limit checks as straight-line code, the joint Jacobian written in place),
-//! about 550 more of a pose compensation given its target; see the bench for the noisy
-//! timings since.)
+//! (Medians of two runs in a quiet window, on a 2-core shared 2.45 GHz AMD EPYC VM, x86-64
+//! baseline target, with the generic runtime chain [`MdhChain`](crate::MdhChain). A robot type
+//! of the `robot!` macro is faster: its pose compensation given the target took 0.989-0.995 us
+//! in the same window, 7 916 instructions; see the `robots` crate's kinematics bench.)
 //!
 //! # Newton / damped least squares
 //!
@@ -834,8 +828,10 @@ fn newton<const N: usize, const M: usize>(
     let mut best = (f64::INFINITY, q, f64::INFINITY, f64::INFINITY);
     // The joint Jacobian of the last fresh linearisation, the task Jacobian made from it
     // (scaled, held joints zeroed), its column factors, and (`lin`: which slot) its factor.
-    let mut jj = SMatrix::<f64, 6, N>::zeros();
-    let mut j = SMatrix::<f64, M, N>::zeros();
+    // Both matrices are written whole before they are read (the first pass linearises): NaN
+    // stores, not a zeroing (`memset` calls, 113 instructions per ZU18 pose compensation).
+    let mut jj = SMatrix::<f64, 6, N>::from_element(f64::NAN);
+    let mut j = SMatrix::<f64, M, N>::from_element(f64::NAN);
     let mut col = JointVector::<N>::from_element(1.0);
     // Whether `col` is set: a joint's kind does not change, so the first linearisation tells.
     let mut kinds_known = false;
@@ -989,9 +985,19 @@ fn newton<const N: usize, const M: usize>(
 /// `J J^T` (`M x M`), lower triangle.
 #[inline(always)]
 fn gram_rows<const M: usize, const N: usize>(j: &SMatrix<f64, M, N>) -> SMatrix<f64, M, M> {
-    // Lower triangle only: the Cholesky factorisation reads no more.
+    // Lower triangle only: the Cholesky factorisation reads no more. Started from the first
+    // column's products rather than from zeros (no additions of zero).
     let mut g = SMatrix::<f64, M, M>::zeros();
-    for k in 0..N {
+    if N == 0 {
+        return g;
+    }
+    for b in 0..M {
+        let jb = j[(b, 0)];
+        for a in b..M {
+            g[(a, b)] = j[(a, 0)] * jb;
+        }
+    }
+    for k in 1..N {
         for b in 0..M {
             let jb = j[(b, k)];
             for a in b..M {

@@ -149,6 +149,28 @@
 //! instructions, but no clear gain in time on this host: the FK is bound by its dependency
 //! chain, and the best compensation runs are no faster. The figures above stay those of the
 //! baseline build.
+//!
+//! Then compensation's scratch matrices (the joint and task Jacobians of the Newton loop) were
+//! filled with NaN stores instead of zeros (a `memset` call; every entry is written before it
+//! is read), and its Gram matrix started from the first column's products instead of adding
+//! them to zeros; the by-value `joint_jacobian` fills with NaN too. Same results (the count
+//! mode's checksums are unchanged). Instructions per call, before -> after:
+//!
+//! | kernel | before | after |
+//! |---|---|---|
+//! | `compensate_pose` | 8 985 | 8 802 |
+//! | `compensate_pose_given_target` | 8 099 | 7 916 |
+//! | `compensate_position` | 5 423 | 5 410 |
+//! | `compensate_position_given_target` | 4 808 | 4 795 |
+//! | `joint_jacobian` (by value) | 1 178 | 1 149 |
+//!
+//! (1 178 is the count of the previous code in this session's build; 1 166 above was another
+//! build of it.) Timed in the quietest window yet (the generated FK 51.5-52.2 ns), three rounds
+//! alternating with the previous code, medians: `pose_given_target` 0.989-0.995 us after,
+//! 1.001-1.004 us before, so the solve alone meets the 1 us target, by about 1 %; `pose`
+//! (through `Compensator`, with the nominal FK of the target) 1.052-1.058 us after,
+//! 1.063-1.067 us before: not met; `position` 0.595-0.599 us, `position_given_target`
+//! 0.557-0.560 us after (0.597-0.601 and 0.563-0.567 before).
 
 #![allow(clippy::std_instead_of_core)]
 
