@@ -6,7 +6,9 @@
 //! - delimiter detected from the header: `;` if it has one, else a tab, else `,`;
 //! - with a `;` or tab delimiter a decimal comma is accepted (`0,365` is 0.365);
 //! - CRLF line ends, a UTF-8 byte-order mark, NUL bytes anywhere (dropped), bytes that are not
-//!   UTF-8 in columns that are not used, blank lines, and double-quoted cells;
+//!   UTF-8 in columns that are not used (such a file is read as Latin-1, one character per
+//!   byte, so that a writer of the same file gives them back), blank lines, and double-quoted
+//!   cells;
 //! - numbers in Rust/C syntax (`-2,78E-05` with a decimal comma); NaN, infinities, empty and
 //!   non-numeric cells in a used column are errors naming file, line and column.
 //!
@@ -82,10 +84,17 @@ pub(crate) struct Table {
     pub(crate) path: String,
     /// Column names.
     pub(crate) header: Vec<String>,
+    /// 1-based line number of the header (after any blank lines).
+    pub(crate) header_line: usize,
     /// `(1-based line number, cells)` of each data row.
     pub(crate) rows: Vec<(usize, Vec<String>)>,
     /// The delimiter found.
     pub(crate) delimiter: char,
+    /// Whether the header line ends in CRLF (writers of the same file keep it).
+    pub(crate) crlf: bool,
+    /// Whether the file is not UTF-8 and was read as Latin-1, one character per byte (writers
+    /// of the same file write those bytes back: see [`Table::encode`]).
+    pub(crate) latin1: bool,
 }
 
 impl Table {
@@ -99,8 +108,20 @@ impl Table {
     /// Splits the bytes of a CSV file (see the module docs for what is accepted).
     pub(crate) fn parse(name: &str, bytes: &[u8]) -> Result<Self> {
         let cleaned: Vec<u8> = bytes.iter().copied().filter(|&b| b != 0).collect();
-        let text = String::from_utf8_lossy(&cleaned);
+        // Not UTF-8 (an export in a Windows code page, say): read as Latin-1, which keeps every
+        // byte, so that `Table::encode` writes the other columns back unchanged.
+        let (text, latin1) = match String::from_utf8(cleaned) {
+            Ok(t) => (t, false),
+            Err(e) => (
+                e.into_bytes().iter().map(|&b| char::from(b)).collect(),
+                true,
+            ),
+        };
         let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        let crlf = text
+            .split('\n')
+            .find(|l| !l.trim().is_empty())
+            .is_some_and(|l| l.ends_with('\r'));
         let mut lines = text
             .split('\n')
             .enumerate()
@@ -120,14 +141,13 @@ impl Table {
             .into_iter()
             .map(|s| s.trim().to_owned())
             .collect();
-        for (k, h) in header.iter().enumerate() {
-            if let Some(j) = header[..k].iter().position(|o| o == h) {
-                return Err(CliError::new(format!(
-                    "{name}: line {hline}: columns {} and {} have the same name `{h}`",
-                    j + 1,
-                    k + 1
-                )));
-            }
+        if let Some((j, k)) = first_repeat(&header) {
+            return Err(CliError::new(format!(
+                "{name}: line {hline}: columns {} and {} have the same name `{}`",
+                j + 1,
+                k + 1,
+                header[k]
+            )));
         }
         let mut rows = Vec::new();
         for (line, l) in lines {
@@ -144,9 +164,30 @@ impl Table {
         Ok(Table {
             path: name.to_owned(),
             header,
+            header_line: hline,
             rows,
             delimiter,
+            crlf,
+            latin1,
         })
+    }
+
+    /// The bytes of `text` (lines ending in `\n`) as a file like this one: its line ends, and
+    /// its encoding (Latin-1 characters back to their bytes).
+    pub(crate) fn encode(&self, text: &str) -> Vec<u8> {
+        let text = if self.crlf {
+            text.replace('\n', "\r\n")
+        } else {
+            text.to_owned()
+        };
+        if self.latin1 {
+            // Every character came from one byte, except those the writer added (ASCII).
+            text.chars()
+                .map(|c| u8::try_from(u32::from(c)).unwrap_or(b'?'))
+                .collect()
+        } else {
+            text.into_bytes()
+        }
     }
 
     /// Index of column `name`.
@@ -154,15 +195,25 @@ impl Table {
         self.header.iter().position(|h| h == name)
     }
 
-    /// Indices of the named columns, or an error naming the first one missing.
+    /// Indices of the named columns, or an error naming the first one missing or named twice
+    /// (two joints read from one column would be written back into it).
     pub(crate) fn columns(&self, names: &[String], option: &str) -> Result<Vec<usize>> {
+        if let Some((first, k)) = first_repeat(names) {
+            return Err(CliError::new(format!(
+                "{option}: column `{}` is named twice (entries {} and {})",
+                names[k],
+                first + 1,
+                k + 1
+            )));
+        }
         names
             .iter()
             .map(|n| {
                 self.column(n).ok_or_else(|| {
                     CliError::new(format!(
-                        "{}: line 1: no column `{n}` (choose columns with {option}; the header has: {})",
+                        "{}: line {}: no column `{n}` (choose columns with {option}; the header has: {})",
                         self.path,
+                        self.header_line,
                         self.header.join(", ")
                     ))
                 })
@@ -339,7 +390,7 @@ pub(crate) fn from_table(
             } else {
                 ang
             };
-            let v = table.number(r, c)? * scale;
+            let v = scaled(&table, r, c, scale)?;
             if (v < joint.limits[0] - 1e-9 || v > joint.limits[1] + 1e-9) && outside.1.is_none() {
                 outside.1 = Some(format!(
                     "{}: line {line}, column {} (`{}`): joint {} value outside its limits",
@@ -357,7 +408,7 @@ pub(crate) fn from_table(
         if with_position {
             let mut pr = [0.0; 3];
             for (k, &c) in pcols.iter().enumerate() {
-                pr[k] = table.number(r, c)? * len;
+                pr[k] = scaled(&table, r, c, len)?;
             }
             p.push(pr);
         }
@@ -372,7 +423,10 @@ pub(crate) fn from_table(
             "{first} ({n} value(s) outside the joint limits in this file)"
         ));
     }
-    check_duplicates(&table.path, &q, &p, &lines)?;
+    if with_position {
+        // Measurements only: a trajectory may pass through the same joint values again.
+        check_duplicates(&table.path, &q, &p, &lines)?;
+    }
     Ok(Measurements {
         path: table.path.clone(),
         q,
@@ -381,18 +435,40 @@ pub(crate) fn from_table(
     })
 }
 
+/// The first name equal to an earlier one: `(earlier index, its index)`.
+fn first_repeat(names: &[String]) -> Option<(usize, usize)> {
+    names
+        .iter()
+        .enumerate()
+        .find_map(|(k, n)| names[..k].iter().position(|o| o == n).map(|j| (j, k)))
+}
+
+/// The number in row `r`, column `c`, times `scale` (to mm or rad); an error naming the cell
+/// when the product overflows (`1e306` m is no length in mm).
+fn scaled(table: &Table, r: usize, c: usize, scale: f64) -> Result<f64> {
+    let v = table.number(r, c)? * scale;
+    if v.is_finite() {
+        return Ok(v);
+    }
+    Err(CliError::new(format!(
+        "{}: line {}, column {} (`{}`): too large: infinite in mm or rad",
+        table.path,
+        table.rows[r].0,
+        c + 1,
+        table.header[c]
+    )))
+}
+
 fn check_duplicates(path: &str, q: &[Vec<f64>], p: &[[f64; 3]], lines: &[usize]) -> Result<()> {
     let key = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
     let mut seen: HashMap<Vec<u64>, usize> = HashMap::new();
     let mut repeats = (0usize, None::<String>);
     for r in 0..q.len() {
         if let Some(&first) = seen.get(&key(&q[r])) {
-            if p.is_empty() || p[first] == p[r] {
+            if p[first] == p[r] {
                 return Err(CliError::new(format!(
-                    "{path}: line {}: duplicate of line {} (same joint values{}); remove one",
-                    lines[r],
-                    lines[first],
-                    if p.is_empty() { "" } else { " and position" }
+                    "{path}: line {}: duplicate of line {} (same joint values and position); remove one",
+                    lines[r], lines[first]
                 )));
             }
             repeats.0 += 1;

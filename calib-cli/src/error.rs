@@ -4,19 +4,40 @@ use core::fmt;
 
 /// A one-line error message that says what and where (file, line, column, key).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub(crate) struct CliError(String);
+pub(crate) struct CliError {
+    msg: String,
+    /// Standard output was closed by its reader (`calib ... | head`): the command stops
+    /// without a message (see `main`).
+    closed_stdout: bool,
+}
 
 impl CliError {
     /// An error with this message (newlines are folded so that it stays one line).
     pub(crate) fn new(msg: impl Into<String>) -> Self {
         let msg: String = msg.into();
-        CliError(msg.replace(['\r', '\n'], " "))
+        CliError {
+            msg: msg.replace(['\r', '\n'], " "),
+            closed_stdout: false,
+        }
+    }
+
+    /// Standard output closed by its reader.
+    pub(crate) fn closed_stdout() -> Self {
+        CliError {
+            msg: "standard output closed".into(),
+            closed_stdout: true,
+        }
+    }
+
+    /// Whether this is [`closed_stdout`](Self::closed_stdout).
+    pub(crate) fn is_closed_stdout(&self) -> bool {
+        self.closed_stdout
     }
 }
 
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(&self.msg)
     }
 }
 

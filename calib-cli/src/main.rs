@@ -22,7 +22,8 @@
 //! ## Exit codes
 //!
 //! `0` success, `1` an error (one line on stderr: `error: FILE: line L, column C (...): what`),
-//! `2` a usage error (from the argument parser).
+//! `2` a usage error (from the argument parser). A closed standard output (`calib ... | head`)
+//! ends the command quietly with `0`.
 
 mod cmd;
 mod data;
@@ -86,6 +87,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of standard output has gone (`calib ... | head`): nothing to report.
+        Err(e) if e.is_closed_stdout() => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

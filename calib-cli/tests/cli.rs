@@ -540,6 +540,24 @@ fn evaluate_bad_inputs() {
         "{e}"
     );
 
+    // Finite in the file, infinite in mm: named at its cell.
+    let mut cells: Vec<String> = lines[3].split(';').map(String::from).collect();
+    cells[9] = "1e306".into();
+    let f = write("huge.csv", text.replacen(lines[3], &cells.join(";"), 1));
+    let e = fails(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&f),
+        "--length-unit",
+        "m",
+    ]);
+    assert!(
+        e.contains("huge.csv: line 4, column 10 (`measurement_z`): too large"),
+        "{e}"
+    );
+
     let f = write("dup.csv", format!("{text}{}\r\n", lines[2]));
     let e = eval(&f);
     assert!(e.contains("dup.csv: line 7: duplicate of line 3"), "{e}");
@@ -1108,4 +1126,236 @@ fn identify_a_seven_joint_robot() {
     // Noise-free: the 30 other poses are reached to rounding (measured: ~1e-12 mm).
     assert!(e["max_mm"].as_f64().unwrap() < 1e-9, "{e}");
     assert!(e["before"]["mean_mm"].as_f64().unwrap() > 0.3, "{e}");
+}
+
+/// The first `n` joints of the exported ZU18 model, with its tool: a smaller arm.
+fn first_joints(text: &str, n: usize) -> String {
+    let (head, rest) = text.split_once("[[joint]]").expect("joints");
+    let joints: Vec<&str> = rest.split("[[joint]]").collect();
+    let last = joints[joints.len() - 1];
+    let tool = &last[last.find("[tool]").expect("tool")..];
+    let mut out = head.to_owned();
+    for j in &joints[..n] {
+        out.push_str("[[joint]]");
+        out.push_str(j.split("[tool]").next().unwrap());
+    }
+    out.push_str(tool);
+    out
+}
+
+#[test]
+fn compensate_trajectory_edge_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    // The nominal model as its own calibration (the nominal robot named by `--robot`).
+    let (cal, text) = exported_zu18(dir.path());
+    // A trajectory that comes back to its first point: accepted (only measurements must not
+    // repeat a row).
+    let mut qs = configs(3, 5);
+    qs.push(qs[0]);
+    let traj = p(dir.path(), "traj.csv");
+    tracker_csv(&traj, &qs, 0.0);
+    let out = p(dir.path(), "out.csv");
+    let args = [
+        "compensate",
+        "--model",
+        s(&cal),
+        "--data",
+        s(&traj),
+        "--out",
+        s(&out),
+        "--robot",
+        "jaka-zu18-paper",
+        "--json",
+    ];
+    let v = json(&args);
+    assert_eq!(v["rows"], 4, "{v}");
+    // The output keeps the file's CRLF line ends.
+    let written = std::fs::read(&out).unwrap();
+    assert!(written.ends_with(b"\r\n") && !written.contains(&b'\0'));
+    // A file that is not UTF-8 (here Latin-1: `\xfc` is u-umlaut) gets its other columns back
+    // byte for byte.
+    let latin = p(dir.path(), "latin.csv");
+    let bytes = std::fs::read(&traj).unwrap();
+    let at = bytes.windows(2).position(|w| w == b"#1").unwrap();
+    let mut changed = bytes[..at].to_vec();
+    changed.extend_from_slice(b"M\xfcller");
+    changed.extend_from_slice(&bytes[at + 2..]);
+    std::fs::write(&latin, &changed).unwrap();
+    let latin_out = p(dir.path(), "latin-out.csv");
+    let mut latin_args = args;
+    latin_args[4] = s(&latin);
+    latin_args[6] = s(&latin_out);
+    json(&latin_args);
+    let written = std::fs::read(&latin_out).unwrap();
+    assert!(
+        written.windows(6).any(|w| w == b"M\xfcller"),
+        "{}",
+        String::from_utf8_lossy(&written)
+    );
+    // A joint column named twice would read two joints from it and write both back into it.
+    let e = fails(&[
+        "compensate",
+        "--model",
+        s(&cal),
+        "--data",
+        s(&traj),
+        "--out",
+        s(&p(dir.path(), "never.csv")),
+        "--robot",
+        "jaka-zu18-paper",
+        "--joints",
+        "q1,q1,q3,q4,q5,q6",
+    ]);
+    assert!(e.contains("--joints: column `q1` is named twice"), "{e}");
+    // A missing column is reported at the header's line, after blank lines.
+    let blank = p(dir.path(), "blank.csv");
+    std::fs::write(
+        &blank,
+        format!("\n\n{}", std::fs::read_to_string(&traj).unwrap()),
+    )
+    .unwrap();
+    let e = fails(&[
+        "compensate",
+        "--model",
+        s(&cal),
+        "--data",
+        s(&blank),
+        "--out",
+        s(&p(dir.path(), "never.csv")),
+        "--robot",
+        "jaka-zu18-paper",
+        "--joints",
+        "q1,q2,q3,q4,q5,qq",
+    ]);
+    assert!(e.contains("blank.csv: line 3: no column `qq`"), "{e}");
+    // A full pose needs six joints: refused on a three-joint arm, before anything is read.
+    let small = p(dir.path(), "small.toml");
+    std::fs::write(&small, first_joints(&text, 3)).unwrap();
+    let e = fails(&[
+        "compensate",
+        "--model",
+        s(&small),
+        "--data",
+        s(&traj),
+        "--out",
+        s(&p(dir.path(), "never.csv")),
+        "--robot",
+        "jaka-zu18-paper",
+        "--pose",
+    ]);
+    assert!(
+        e.contains("--pose needs 6 or more joints") && e.contains("has 3"),
+        "{e}"
+    );
+    assert!(!p(dir.path(), "never.csv").exists());
+}
+
+#[test]
+fn closed_standard_output_ends_quietly() {
+    // The reader goes away before the analysis prints its table (`calib ... | head`).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_calib"))
+        .args(["redundancy", "--robot", "jaka-zu18-paper"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run calib");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.is_empty(), "{err}");
+}
+
+#[test]
+fn outputs_keep_permissions_and_follow_links() {
+    let dir = tempfile::tempdir().unwrap();
+    let export = |path: &Path| ok(&["export", "--robot", "jaka-zu18-paper", "--mdh", s(path)]);
+    // A new file: the permissions of any newly created file, not a temporary file's 0600.
+    let new = p(dir.path(), "new.toml");
+    export(&new);
+    let reference = p(dir.path(), "reference");
+    std::fs::File::create(&reference).unwrap();
+    let mode = |path: &Path| std::fs::metadata(path).unwrap().permissions();
+    assert_eq!(mode(&new), mode(&reference));
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        // An existing file keeps its permissions.
+        let kept = p(dir.path(), "kept.toml");
+        std::fs::write(&kept, "old").unwrap();
+        std::fs::set_permissions(&kept, std::fs::Permissions::from_mode(0o640)).unwrap();
+        export(&kept);
+        assert_eq!(mode(&kept).mode() & 0o777, 0o640);
+        assert!(std::fs::read_to_string(&kept)
+            .unwrap()
+            .contains("calib-mdh"));
+        // A link is written through: it stays a link, its file gets the output.
+        let real = p(dir.path(), "real.toml");
+        std::fs::write(&real, "old").unwrap();
+        let link = p(dir.path(), "link.toml");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        export(&link);
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert!(std::fs::read_to_string(&real)
+            .unwrap()
+            .contains("calib-mdh"));
+    }
+    // A directory as an output: refused before anything is written.
+    let sub = p(dir.path(), "sub");
+    std::fs::create_dir(&sub).unwrap();
+    let first = p(dir.path(), "first.toml");
+    let e = fails(&[
+        "export",
+        "--robot",
+        "jaka-zu18-paper",
+        "--mdh",
+        s(&first),
+        "--urdf",
+        s(&sub),
+    ]);
+    assert!(e.contains("is a directory"), "{e}");
+    assert!(!first.exists());
+}
+
+#[test]
+fn simulate_needs_finite_ranges_and_redundancy_samples_continuous_joints() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, text) = exported_zu18(dir.path());
+    // Joint 1 continuous (no limits): the analysis samples one turn.
+    let continuous = p(dir.path(), "continuous.toml");
+    std::fs::write(
+        &continuous,
+        text.replacen(
+            "limits = [-360.0, 360.0]",
+            "limits = [\"-inf\", \"inf\"]",
+            1,
+        ),
+    )
+    .unwrap();
+    let v = json(&["redundancy", "--mdh", s(&continuous), "--json"]);
+    let reference = json(&["redundancy", "--robot", "jaka-zu18-paper", "--json"]);
+    assert_eq!(v["rank"], reference["rank"], "{v}");
+    assert_eq!(v["identifiable"], reference["identifiable"]);
+    // Random configurations cannot be drawn from an infinite range, or from one whose width
+    // overflows.
+    let out = p(dir.path(), "sim.csv");
+    let e = fails(&["simulate", "--mdh", s(&continuous), "--out", s(&out)]);
+    assert!(
+        e.contains("joint 1: limits") && e.contains("not a finite range"),
+        "{e}"
+    );
+    // (In radians: a range in degrees shrinks in the conversion.)
+    let huge = p(dir.path(), "huge.toml");
+    let text = text.replacen("angle = \"deg\"", "angle = \"rad\"", 1);
+    std::fs::write(
+        &huge,
+        text.replacen("limits = [-85.0, 265.0]", "limits = [-1.0e308, 1.0e308]", 1),
+    )
+    .unwrap();
+    let e = fails(&["simulate", "--mdh", s(&huge), "--out", s(&out)]);
+    assert!(e.contains("joint 2: limits"), "{e}");
+    assert!(!out.exists());
 }

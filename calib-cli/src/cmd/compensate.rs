@@ -11,6 +11,7 @@ use crate::data::{self, CsvOptions, JointUnit, Table};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
+use crate::output::outln;
 use crate::output::{print_json, warn, write_all_atomic};
 use crate::registry;
 
@@ -139,6 +140,13 @@ fn quote(c: &str, delim: char) -> String {
 /// Runs `calib compensate`.
 pub(crate) fn run(args: &Args) -> Result<()> {
     let model = RobotModel::load(&args.model)?;
+    if args.pose && model.dof() < 6 {
+        return Err(CliError::new(format!(
+            "--pose needs 6 or more joints to reach a full pose; {} has {} (without --pose the tool point is matched)",
+            args.model.display(),
+            model.dof()
+        )));
+    }
     let nominal = nominal(args, &model)?;
     let table = Table::read(&args.data)?;
     let meas = data::from_table(table.clone(), &model, &args.csv, false)?;
@@ -184,7 +192,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         }
         let _ = writeln!(text, "{}", out.join(&d));
     }
-    write_all_atomic(&[(&args.out, text.as_bytes())])?;
+    write_all_atomic(&[(&args.out, &table.encode(&text))])?;
     if let (n, Some((line, res))) = rows.unconverged {
         warn(&format!(
             "{}: line {line}: compensation did not reach the tolerance (residual {res:.3e} mm, best iterate written; near a singularity?) ({n} such row(s))",
@@ -202,7 +210,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "out": args.out.display().to_string(),
         }));
     }
-    println!(
+    outln!(
         "{} rows compensated ({} target): max residual {:.3e} mm, max {} iterations, {} damped; largest joint correction {:.3e} (rad or mm)",
         rows.q.len(),
         if args.pose { "pose" } else { "position" },
@@ -211,6 +219,6 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         rows.damped,
         max_correction
     );
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display());
     Ok(())
 }

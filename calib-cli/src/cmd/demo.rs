@@ -14,6 +14,7 @@ use plotters::prelude::*;
 use serde_json::{json, Value};
 
 use crate::error::{CliError, Result};
+use crate::output::outln;
 use crate::output::{print_json, write_all_atomic};
 
 /// Arguments of `calib demo`.
@@ -243,12 +244,12 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             .collect();
         return print_json(&json!({ "runs": list, "figures": figures }));
     }
-    println!(
+    outln!(
         "JAKA ZU18 (Table 2), preset errors +-{} mm / +-{} deg (seed {}), {} training and {} validation poses; reduced set: the {} identifiable parameters of the redundancy analysis",
         args.length_error, args.angle_error, args.seed, args.train, args.valid, red.rank
     );
     for sigma in [0.0, args.noise] {
-        println!("\n==== noise {sigma} mm per axis ====");
+        outln!("\n==== noise {sigma} mm per axis ====");
         let of = |m: &str, p: &str| {
             runs.iter()
                 .find(|r| r.method == m && r.params == p && r.noise == sigma)
@@ -262,15 +263,15 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         ] {
             match of(m, p).map(|r| &r.result) {
                 Some(Ok((e, _, _))) => cols.push((label.to_owned(), *e)),
-                Some(Err(e)) => println!("{label}: {}: {e}", status(e)),
+                Some(Err(e)) => outln!("{label}: {}: {e}", status(e)),
                 None => {}
             }
         }
         for pair in cols.chunks(2) {
             let c: Vec<(&str, &Evaluation)> = pair.iter().map(|(l, e)| (l.as_str(), e)).collect();
-            println!("{}", Table3 { columns: &c });
+            outln!("{}", Table3 { columns: &c });
         }
     }
-    println!("figures: {}", figures.join(", "));
+    outln!("figures: {}", figures.join(", "));
     Ok(())
 }

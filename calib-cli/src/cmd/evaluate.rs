@@ -14,6 +14,7 @@ use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
 use crate::output::print_json;
+use crate::output::{out, outln};
 use crate::registry;
 
 /// Arguments of `calib evaluate`.
@@ -189,27 +190,28 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         });
         return print_json(&v);
     }
-    println!("{} poses from {}", meas.len(), meas.path);
+    outln!("{} poses from {}", meas.len(), meas.path);
     if registered && before.is_some() {
-        println!("before: nominal model registered onto the measurements by a rigid fit");
+        outln!("before: nominal model registered onto the measurements by a rigid fit");
     }
-    print_table(before, after);
-    Ok(())
+    print_table(before, after)
 }
 
 /// Prints before / after in the layout of the paper's Table 3 (mm), plus the RMS.
-pub(crate) fn print_table(before: Option<ErrorStats>, after: ErrorStats) {
+pub(crate) fn print_table(before: Option<ErrorStats>, after: ErrorStats) -> Result<()> {
     match before {
-        Some(b) => print!("{}", Evaluation { before: b, after }),
+        Some(b) => out!("{}", Evaluation { before: b, after }),
         None => {
-            println!("{:<10} {:>12} {:>12}", "[mm]", "max", "mean |.|");
+            outln!("{:<10} {:>12} {:>12}", "[mm]", "max", "mean |.|");
             for (k, name) in ["dx", "dy", "dz", "|d|"].iter().enumerate() {
-                println!(
+                outln!(
                     "{name:<10} {:>12.4e} {:>12.4e}",
-                    after.max[k], after.mean_abs[k]
+                    after.max[k],
+                    after.mean_abs[k]
                 );
             }
-            println!("{:<10} {:>12.4e}", "RMS |d|", after.rms);
+            outln!("{:<10} {:>12.4e}", "RMS |d|", after.rms);
         }
     }
+    Ok(())
 }

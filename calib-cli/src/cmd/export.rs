@@ -9,6 +9,7 @@ use serde_json::json;
 
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
+use crate::output::outln;
 use crate::output::{print_json, write_all_atomic};
 use crate::registry;
 
@@ -55,7 +56,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         return print_json(&json!({ "written": written }));
     }
     for w in written {
-        println!("wrote {w}");
+        outln!("wrote {w}");
     }
     Ok(())
 }

@@ -7,6 +7,7 @@ use serde_json::json;
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
+use crate::output::outln;
 use crate::output::{print_json, warn};
 use crate::source::{Overrides, RobotSource};
 
@@ -89,23 +90,27 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "q": q,
         }));
     }
-    println!(
+    outln!(
         "robot: {} ({} joints, {} parameters)",
         model.robot.as_deref().unwrap_or("(unnamed)"),
         model.dof(),
         model.param_count()
     );
-    println!(
+    outln!(
         "position: x = {:.6} mm, y = {:.6} mm, z = {:.6} mm",
-        p.x, p.y, p.z
+        p.x,
+        p.y,
+        p.z
     );
-    println!(
+    outln!(
         "rpy (Rz Ry Rx): roll = {:.6} deg, pitch = {:.6} deg, yaw = {:.6} deg",
-        rpy[0], rpy[1], rpy[2]
+        rpy[0],
+        rpy[1],
+        rpy[2]
     );
-    println!("rotation:");
+    outln!("rotation:");
     for i in 0..3 {
-        println!(
+        outln!(
             "  {:>12.9} {:>12.9} {:>12.9}",
             r[(i, 0)],
             r[(i, 1)],

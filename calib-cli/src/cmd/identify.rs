@@ -17,6 +17,7 @@ use crate::data::{self, CsvOptions, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
+use crate::output::outln;
 use crate::output::print_json;
 use crate::source::{Overrides, RobotSource};
 
@@ -283,9 +284,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         };
         return print_json(&v);
     }
-    println!("{}", out.text);
+    outln!("{}", out.text);
     if let Some((b, a)) = validation {
-        println!(
+        outln!(
             "held-out poses: {} (not used for training){}",
             rest_rows.len(),
             if args.base == BaseArg::Identify {
@@ -294,8 +295,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 ""
             }
         );
-        crate::cmd::evaluate::print_table(Some(b), a);
+        crate::cmd::evaluate::print_table(Some(b), a)?;
     }
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display());
     Ok(())
 }

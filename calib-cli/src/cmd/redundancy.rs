@@ -1,11 +1,13 @@
 //! `calib redundancy`: which parameters the position measurements can identify.
 
 use calib::redundancy::{analyze, RedundancyOptions};
+use calib::JointKind;
 use serde_json::json;
 
 use crate::dispatch::with_robot;
 use crate::error::Result;
 use crate::model::{RedundancySection, RobotModel};
+use crate::output::outln;
 use crate::output::print_json;
 use crate::source::{Overrides, RobotSource};
 
@@ -47,7 +49,16 @@ fn analyze_n<const N: usize, const P: usize>(
     model: &RobotModel,
     opts: &RedundancyOptions,
 ) -> Result<Report> {
-    let r = analyze::<N, P>(&model.fixed::<N>()?, opts)?;
+    let mut fixed = model.fixed::<N>()?;
+    // A continuous revolute joint (no finite limits, as URDF `continuous` joints have) is
+    // sampled over one turn, which holds every configuration it can take.
+    for j in &mut fixed.joints {
+        let [lo, hi] = j.limits;
+        if j.kind == JointKind::Revolute && !(hi - lo).is_finite() {
+            j.limits = [-core::f64::consts::PI, core::f64::consts::PI];
+        }
+    }
+    let r = analyze::<N, P>(&fixed, opts)?;
     let names = |keep: bool| -> Vec<String> {
         r.layout
             .iter()
@@ -104,6 +115,6 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "singular_values": r.singular_values,
         }));
     }
-    println!("{}", r.text);
+    outln!("{}", r.text);
     Ok(())
 }

@@ -3,6 +3,7 @@
 use serde_json::json;
 
 use crate::error::Result;
+use crate::output::outln;
 use crate::output::print_json;
 use crate::registry;
 
@@ -34,12 +35,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             .collect();
         return print_json(&json!({ "robots": list }));
     }
-    println!(
+    outln!(
         "{:<16} {:>3} {:>6}  description (source)",
-        "name", "dof", "params"
+        "name",
+        "dof",
+        "params"
     );
     for (name, dof, p, d, s) in rows {
-        println!("{name:<16} {dof:>3} {p:>6}  {d} ({s})");
+        outln!("{name:<16} {dof:>3} {p:>6}  {d} ({s})");
     }
     Ok(())
 }

@@ -4,12 +4,13 @@ use core::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use calib::sim::{preset_errors, ErrorSizes, Simulator};
-use calib::{JointKind, MdhChain};
+use calib::MdhChain;
 use serde_json::json;
 
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
+use crate::output::outln;
 use crate::output::{print_json, write_all_atomic};
 use crate::source::{Overrides, RobotSource};
 
@@ -99,12 +100,17 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     if args.poses == 0 {
         return Err(CliError::new("--poses: must be at least 1"));
     }
-    if model.joints.iter().any(|j| {
-        j.kind == JointKind::Revolute && !(j.limits[0].is_finite() && j.limits[1].is_finite())
-    }) {
-        return Err(CliError::new(
-            "the model has a joint without finite limits: random configurations need them",
-        ));
+    // Random configurations are drawn inside the limits: they need a finite range.
+    if let Some(i) = model
+        .joints
+        .iter()
+        .position(|j| !(j.limits[1] - j.limits[0]).is_finite())
+    {
+        return Err(CliError::new(format!(
+            "joint {}: limits {:?} are not a finite range: random configurations need one",
+            i + 1,
+            model.joints[i].limits
+        )));
     }
     let (truth, csv) = with_robot!(&model, simulate_n(&model, args))?;
     let tpath = truth_path(&args.out);
@@ -119,7 +125,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "truth": tpath.display().to_string(),
         }));
     }
-    println!(
+    outln!(
         "wrote {} ({} poses, noise {} mm) and the true model {}",
         args.out.display(),
         args.poses,
