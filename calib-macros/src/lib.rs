@@ -8,7 +8,8 @@
 //!     /// Doc comments and attributes go on the generated type.
 //!     pub struct Name;
 //!     units: <mm | m>, <deg | rad>;        // units of every number below (required for a table)
-//!     beta: <paper | hayati>;              // where Ry(beta) goes (default: paper)
+//!     beta: <paper | hayati>;              // where Ry(beta) goes (default: paper for a table,
+//!                                          // hayati for a URDF)
 //!     table {                              // one of `table` or `urdf`
 //!         type, a, d, alpha, theta, beta, range;   // header: the columns, in any order
 //!         R,    0, 142.65, 0, 0, _, -360..360;     // one row per joint, `;` ends it
@@ -16,6 +17,19 @@
 //!     }
 //!     tool: x, y, z, rx, ry, rz;           // flange to tool point (default: zeros)
 //!     base: x, y, z, rx, ry, rz;           // optional measurement-frame-to-base transform
+//! }
+//! ```
+//!
+//! or, from a URDF (the path relative to the crate's manifest directory; cargo rebuilds when the
+//! file changes):
+//!
+//! ```text
+//! robot! {
+//!     pub struct Name;
+//!     urdf: "urdf/robot.urdf";
+//!     base_link: "world";                  // the serial chain's ends (default: the root link
+//!     tip_link: "Link_6";                  // and the leaf with the most moving joints)
+//!     beta: hayati;
 //! }
 //! ```
 //!
@@ -28,7 +42,7 @@
 //! (`alpha_{i-1}` = 0 or 180 deg). At most 7 joints.
 //!
 //! Mistakes are compile errors on the offending cell that name the joint and the column
-//! (`joint 3, column beta: ...`), all reported in one pass.
+//! (``joint 3, column `beta`: ...``), all reported in one pass.
 //!
 //! # What it generates
 //!

@@ -56,6 +56,7 @@
 //!
 //! - `std` (default): implies `alloc`; nothing in the kernels needs it.
 //! - `alloc`: heap-backed conveniences for reports.
+//! - `urdf`: the URDF import (the `urdf` module, through `urdf-rs`; implies `std`).
 //!
 //! Without default features the crate is `#![no_std]` and needs no allocator.
 

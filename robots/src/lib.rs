@@ -20,11 +20,12 @@
 //! inside the models.
 //!
 //! **Frames.** A robot that has a vendor URDF uses that URDF's base link as its base frame and
-//! its flange link as its tip, with no tool offset (JAKA: `world` to `Link_6`; UR: `base_link`
+//! its flange link as its tip, with no tool offset (JAKA: `world` to `Link_6`, named `Link_06`
+//! in the vendor's Zu 20 file and `Empty_Link6` in its Zu 30 file; UR: `base_link`
 //! to `tool0`; Panda: `panda_link0` to `panda_link8`; iiwa: `iiwa_link_0` to the flange
 //! `iiwa_link_ee_kuka`), so forward kinematics compares with ROS tools directly. The
 //! workspace tests check the flange pose against the vendor URDFs' own joint chains at 1000
-//! random configurations. JAKA's files write 90 deg as `1.5708` (3.7e-6 rad short), these
+//! random configurations. JAKA's files write 90 deg as `1.5708` (3.7e-6 rad too large), these
 //! models use exact 90 deg: against the files as they are, flange positions differ by up to
 //! 2.4 (Zu 3) to 6.7 (Zu 20) micrometres and rotations by 1.1e-5; against the same files with
 //! `1.5708` read as exact pi/2 they agree to below 1e-12 mm. The UR, Panda and iiwa files
