@@ -304,14 +304,31 @@ struct JointRow {
     theta: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     beta: Option<f64>,
+    #[serde(deserialize_with = "exactly")]
     limits: [Limit; 2],
 }
 
 #[derive(Serialize, Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 struct PoseRow {
+    #[serde(deserialize_with = "exactly")]
     xyz: [f64; 3],
+    #[serde(deserialize_with = "exactly")]
     rpy: [f64; 3],
+}
+
+/// An array of exactly `N` entries: read into `[T; N]` directly, TOML would drop the entries
+/// after the `N`th without a word.
+fn exactly<'de, D, T, const N: usize>(d: D) -> core::result::Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v = Vec::<T>::deserialize(d)?;
+    let len = v.len();
+    v.try_into().map_err(|_| {
+        serde::de::Error::invalid_length(len, &format!("an array of {N} entries").as_str())
+    })
 }
 
 #[derive(Serialize, Deserialize, Debug, Clone)]

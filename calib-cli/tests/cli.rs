@@ -289,7 +289,7 @@ fn exported_zu18(dir: &Path) -> (PathBuf, String) {
 fn model_file_errors_name_file_and_key() {
     let dir = tempfile::tempdir().unwrap();
     let (_, text) = exported_zu18(dir.path());
-    let cases: [(&str, String, &str); 7] = [
+    let cases: [(&str, String, &str); 9] = [
         (
             "nan.toml",
             text.replacen("a = 510.0", "a = nan", 1),
@@ -320,6 +320,21 @@ fn model_file_errors_name_file_and_key() {
             "syntax.toml",
             text.replacen("\n[units]\n", "\n[units\n", 1),
             ":",
+        ),
+        // An array longer than its key takes is an error, not silently cut.
+        (
+            "long-limits.toml",
+            text.replacen(
+                "limits = [-175.0, 175.0]",
+                "limits = [-175.0, 175.0, 9.0]",
+                1,
+            ),
+            "invalid length 3, expected an array of 2 entries",
+        ),
+        (
+            "long-xyz.toml",
+            text.replacen("xyz = [0.0, 0.0, 15.0]", "xyz = [0.0, 0.0, 15.0, 99.0]", 1),
+            "invalid length 4, expected an array of 3 entries",
         ),
     ];
     for (name, body, want) in cases {
