@@ -1372,5 +1372,14 @@ fn simulate_needs_finite_ranges_and_redundancy_samples_continuous_joints() {
     .unwrap();
     let e = fails(&["simulate", "--mdh", s(&huge), "--out", s(&out)]);
     assert!(e.contains("joint 2: limits"), "{e}");
+    // Preset errors whose perturbed parameters would not be finite: named, in both commands.
+    for (option, value) in [("--length-error", "1e308"), ("--angle-error", "NaN")] {
+        let robot = ["simulate", "--robot", "jaka-zu18-paper", "--out", s(&out)];
+        let e = fails(&[&robot[..], &[option, value]].concat());
+        assert!(e.contains(option) && e.contains("must be from 0 to"), "{e}");
+        let demo = ["demo", "--out", s(&out), option, value];
+        let e = fails(&demo);
+        assert!(e.contains(option), "{e}");
+    }
     assert!(!out.exists());
 }

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use calib::eval::{ErrorStats, Evaluation, Table3};
 use calib::redundancy::{analyze, RedundancyOptions};
-use calib::sim::{preset_errors, ErrorSizes, Simulator};
+use calib::sim::{preset_errors, Simulator};
 use calib::{
     adaptive_ridge, least_squares, Error, IterOptions, JointVector, Kinematics, MdhChain, ParamSet,
     RidgeOptions, Sample,
@@ -38,10 +38,10 @@ pub(crate) struct Args {
     /// Noise of the noisy runs, standard deviation per axis (mm).
     #[arg(long, default_value_t = 0.02)]
     pub(crate) noise: f64,
-    /// Preset errors on lengths: uniform within +-MM.
+    /// Preset errors on lengths: uniform within +-MM (0 to 1e6).
     #[arg(long, default_value_t = 0.5, value_name = "MM")]
     pub(crate) length_error: f64,
-    /// Preset errors on angles: uniform within +-DEG.
+    /// Preset errors on angles: uniform within +-DEG (0 to 180).
     #[arg(long, default_value_t = 0.1, value_name = "DEG")]
     pub(crate) angle_error: f64,
     /// Print one JSON object: `runs` (see the crate docs) and `figures`.
@@ -153,10 +153,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         return Err(CliError::new("--train and --valid must be at least 1"));
     }
     let nominal = MdhChain::<6, 32>::new(robots::jaka_zu18_paper())?;
-    let sizes = ErrorSizes {
-        length: args.length_error,
-        angle: args.angle_error.to_radians(),
-    };
+    let sizes = crate::cmd::simulate::error_sizes(args.length_error, args.angle_error)?;
     let truth = preset_errors(&nominal, &sizes, args.seed);
     let red = analyze::<6, 32>(nominal.model(), &RedundancyOptions::default())?;
     let reduced = ParamSet::Mask(red.kept);

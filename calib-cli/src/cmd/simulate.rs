@@ -30,10 +30,10 @@ pub(crate) struct Args {
     /// Seed of the preset errors (configurations and noise use seed + 1).
     #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
-    /// Preset errors on lengths: uniform within +-MM.
+    /// Preset errors on lengths: uniform within +-MM (0 to 1e6).
     #[arg(long, default_value_t = 0.5, value_name = "MM")]
     pub(crate) length_error: f64,
-    /// Preset errors on angles: uniform within +-DEG.
+    /// Preset errors on angles: uniform within +-DEG (0 to 180).
     #[arg(long, default_value_t = 0.1, value_name = "DEG")]
     pub(crate) angle_error: f64,
     /// Measurement file to write (columns q1..qN in rad (mm if prismatic), x, y, z in mm).
@@ -48,13 +48,10 @@ pub(crate) struct Args {
 fn simulate_n<const N: usize, const P: usize>(
     model: &RobotModel,
     args: &Args,
+    sizes: &ErrorSizes,
 ) -> Result<(RobotModel, String)> {
     let nominal = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
-    let sizes = ErrorSizes {
-        length: args.length_error,
-        angle: args.angle_error.to_radians(),
-    };
-    let truth_x = preset_errors(&nominal, &sizes, args.seed);
+    let truth_x = preset_errors(&nominal, sizes, args.seed);
     let mut sim = Simulator::new(nominal, &truth_x, args.seed.wrapping_add(1), args.noise)?;
     let mut csv = String::new();
     let header: Vec<String> = (1..=N).map(|i| format!("q{i}")).collect();
@@ -85,18 +82,30 @@ fn truth_path(out: &Path) -> PathBuf {
     out.with_file_name(format!("{stem}.true.toml"))
 }
 
+/// The preset error sizes of `--length-error MM` and `--angle-error DEG`, checked: from 0 to
+/// 1e6 mm (a kilometre) and to 180 deg, so that every perturbed parameter stays finite.
+pub(crate) fn error_sizes(length_mm: f64, angle_deg: f64) -> Result<ErrorSizes> {
+    for (v, name, max, unit) in [
+        (length_mm, "--length-error", 1e6, "mm"),
+        (angle_deg, "--angle-error", 180.0, "deg"),
+    ] {
+        if !(0.0..=max).contains(&v) {
+            return Err(CliError::new(format!(
+                "{name}: must be from 0 to {max} {unit}, got {v}"
+            )));
+        }
+    }
+    Ok(ErrorSizes {
+        length: length_mm,
+        angle: angle_deg.to_radians(),
+    })
+}
+
 /// Runs `calib simulate`.
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut model = args.source.load()?;
     args.overrides.apply(&mut model)?;
-    for (v, name) in [
-        (args.length_error, "--length-error"),
-        (args.angle_error, "--angle-error"),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(CliError::new(format!("{name}: must be >= 0, got {v}")));
-        }
-    }
+    let sizes = error_sizes(args.length_error, args.angle_error)?;
     if args.poses == 0 {
         return Err(CliError::new("--poses: must be at least 1"));
     }
@@ -112,7 +121,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             model.joints[i].limits
         )));
     }
-    let (truth, csv) = with_robot!(&model, simulate_n(&model, args))?;
+    let (truth, csv) = with_robot!(&model, simulate_n(&model, args, &sizes))?;
     let tpath = truth_path(&args.out);
     let ttext = truth.encode(&tpath)?;
     write_all_atomic(&[(&args.out, csv.as_bytes()), (&tpath, ttext.as_bytes())])?;
