@@ -595,8 +595,9 @@ impl<const P: usize> fmt::Display for Identification<P> {
 ///
 /// The rank of `set` is checked once at the nominal model ([`RANK_TOL`]); a rank-deficient set
 /// fails with [`Error::RankDeficient`] (estimate an identifiable set from the redundancy
-/// analysis, or use [`adaptive_ridge`]). Needs at least `ceil(count / 3)` poses. See the
-/// [module docs](self) for the loop and the memory used.
+/// analysis, or use [`adaptive_ridge`]). Needs at least `ceil(count / 3)` poses, and a `set`
+/// of at least one parameter ([`Error::InvalidOption`] otherwise, as in [`adaptive_ridge`]).
+/// See the [module docs](self) for the loop and the memory used.
 pub fn least_squares<K, const N: usize, const P: usize>(
     robot: &K,
     samples: &[Sample<N>],
@@ -613,7 +614,8 @@ where
 /// every iteration) of the parameters in `set`, usually [`ParamSet::All`].
 ///
 /// Works on rank-deficient sets: directions that the data do not determine stay at the nominal
-/// model. Needs at least `ridge.folds` poses. See the [module docs](self).
+/// model. Needs at least `ridge.folds` poses and a `set` of at least one parameter
+/// ([`Error::InvalidOption`] otherwise). See the [module docs](self).
 ///
 /// ```
 /// use calib::sim::{preset_errors, ErrorSizes, Simulator};
@@ -724,6 +726,13 @@ where
     let n_folds = folds.map_or(1, |f| f.folds());
     let mask = set.mask();
     let wanted = mask.iter().filter(|&&b| b).count();
+    if wanted == 0 {
+        // Nothing to estimate: the result would be the nominal model, silently.
+        return Err(Error::InvalidOption {
+            option: "parameter set (at least 1 parameter)",
+            value: 0.0,
+        });
+    }
     let need = wanted.div_ceil(3).max(1);
     if folds.is_none() && samples.len() < need {
         return Err(Error::TooFewSamples {

@@ -34,6 +34,20 @@ fn bad_input_is_an_error_not_a_panic() {
     assert_eq!(e, Error::TooFewSamples { got: 3, need: 5 });
     let e = least_squares(&x.nominal, &x.train[..5], &reduced(&x.nominal), &it).unwrap_err();
     assert_eq!(e, Error::TooFewSamples { got: 5, need: 8 });
+    // An empty parameter set would return the nominal model as if identified.
+    let none = ParamSet::Mask([false; 32]);
+    let empty = Error::InvalidOption {
+        option: "parameter set (at least 1 parameter)",
+        value: 0.0,
+    };
+    assert_eq!(
+        least_squares(&x.nominal, &x.train, &none, &it).unwrap_err(),
+        empty
+    );
+    assert_eq!(
+        adaptive_ridge(&x.nominal, &x.train, &none, &it, &ro).unwrap_err(),
+        empty
+    );
     for folds in [0, 1, 11] {
         let e = adaptive_ridge(
             &x.nominal,
