@@ -11,8 +11,7 @@ use crate::data::{self, CsvOptions, JointUnit, Table};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::outln;
-use crate::output::{print_json, warn, write_all_atomic};
+use crate::output::{outln, print_json, warn, write_all_atomic};
 use crate::registry;
 
 /// Arguments of `calib compensate`.

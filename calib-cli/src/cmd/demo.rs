@@ -14,8 +14,7 @@ use plotters::prelude::*;
 use serde_json::{json, Value};
 
 use crate::error::{CliError, Result};
-use crate::output::outln;
-use crate::output::{print_json, write_all_atomic};
+use crate::output::{outln, print_json, write_all_atomic};
 
 /// Arguments of `calib demo`.
 #[derive(Clone, Debug, clap::Args)]

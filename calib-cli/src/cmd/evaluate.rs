@@ -13,8 +13,7 @@ use crate::data::{self, CsvOptions, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::print_json;
-use crate::output::{out, outln};
+use crate::output::{out, outln, print_json};
 use crate::registry;
 
 /// Arguments of `calib evaluate`.

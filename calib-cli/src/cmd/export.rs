@@ -9,8 +9,7 @@ use serde_json::json;
 
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::outln;
-use crate::output::{print_json, write_all_atomic};
+use crate::output::{outln, print_json, write_all_atomic};
 use crate::registry;
 
 /// Arguments of `calib export`.

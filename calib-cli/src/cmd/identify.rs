@@ -17,8 +17,7 @@ use crate::data::{self, CsvOptions, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
-use crate::output::outln;
-use crate::output::print_json;
+use crate::output::{outln, print_json};
 use crate::source::{Overrides, RobotSource};
 
 /// `--method` values.

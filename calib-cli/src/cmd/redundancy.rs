@@ -7,8 +7,7 @@ use serde_json::json;
 use crate::dispatch::with_robot;
 use crate::error::Result;
 use crate::model::{RedundancySection, RobotModel};
-use crate::output::outln;
-use crate::output::print_json;
+use crate::output::{outln, print_json};
 use crate::source::{Overrides, RobotSource};
 
 /// Arguments of `calib redundancy`.

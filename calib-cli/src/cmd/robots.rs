@@ -3,8 +3,7 @@
 use serde_json::json;
 
 use crate::error::Result;
-use crate::output::outln;
-use crate::output::print_json;
+use crate::output::{outln, print_json};
 use crate::registry;
 
 /// Arguments of `calib robots`.

@@ -10,8 +10,7 @@ use serde_json::json;
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::outln;
-use crate::output::{print_json, write_all_atomic};
+use crate::output::{outln, print_json, write_all_atomic};
 use crate::source::{Overrides, RobotSource};
 
 /// Arguments of `calib simulate`.
