@@ -112,10 +112,12 @@ impl Table {
         // byte, so that `Table::encode` writes the other columns back unchanged.
         let (text, latin1) = match String::from_utf8(cleaned) {
             Ok(t) => (t, false),
-            Err(e) => (
-                e.into_bytes().iter().map(|&b| char::from(b)).collect(),
-                true,
-            ),
+            Err(e) => {
+                // A UTF-8 byte-order mark is still one (the rest has other bytes).
+                let b = e.into_bytes();
+                let b = b.strip_prefix(b"\xef\xbb\xbf").unwrap_or(&b);
+                (b.iter().map(|&b| char::from(b)).collect(), true)
+            }
         };
         let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
         let crlf = text
@@ -508,6 +510,22 @@ mod tests {
         assert_eq!(t.rows[1].0, 4);
         let e = t.number(0, 2).unwrap_err().to_string();
         assert_eq!(e, "t.csv: line 2, column 3 (`c`): not a number: `x`");
+    }
+
+    #[test]
+    fn keeps_line_ends_and_the_bytes_of_a_latin1_file() {
+        // Latin-1 (`\xb0` is the degree sign) after a UTF-8 byte-order mark.
+        let bytes = b"\xef\xbb\xbfq1 [\xb0];note\r\n1,5;M\xfcller\r\n";
+        let t = Table::parse("t.csv", bytes).unwrap();
+        assert!(t.latin1 && t.crlf);
+        assert_eq!(t.header, ["q1 [\u{b0}]", "note"]);
+        assert_eq!(t.number(0, 0).unwrap(), 1.5);
+        let text = format!("{};{}\n", t.rows[0].1[0], t.rows[0].1[1]);
+        assert_eq!(t.encode(&text), b"1,5;M\xfcller\r\n");
+        // UTF-8 with LF: written as it came.
+        let t = Table::parse("t.csv", "q1;note\n1;M\u{fc}ller\n".as_bytes()).unwrap();
+        assert!(!t.latin1 && !t.crlf);
+        assert_eq!(t.encode("M\u{fc}ller\n"), "M\u{fc}ller\n".as_bytes());
     }
 
     #[test]
