@@ -122,6 +122,14 @@ use crate::Error;
 /// `1e-9` rad costs at most 1e-6 mm at 1 m. Larger tilts need [`BetaPlacement::Hayati`].
 pub const PAPER_TILT_MAX: f64 = 1e-9;
 
+/// Smallest tilt (rad) between consecutive axes that the conversion gives a common normal.
+/// The normal's feet move away as `1 / tilt`, and so do the conversion's rounding errors. In
+/// the tests' three-joint arm (0.5 m links) they are 4e-10 mm at 1e-3 rad, 2.7e-8 mm at this
+/// 1e-4 and 8e-7 mm at 1e-5. Below 3e-6 rad the conversion breaks down. Axes within
+/// [`UrdfOptions::parallel_tolerance`] of parallel get a beta instead; the default tolerance
+/// is above this value. A pair in between is [`UrdfErrorKind::NearlyParallel`].
+pub const COMMON_NORMAL_TILT_MIN: f64 = 1e-4;
+
 /// `|z_1 . x_0|` below which axis 1 counts as perpendicular to the base x axis (no base needed).
 const BASE_DIR_EPS: f64 = 1e-14;
 /// Distance (mm) between axis 1 and the base x axis below which they count as meeting.
@@ -146,7 +154,9 @@ pub struct UrdfOptions {
     /// Angle (rad) below which two consecutive axes count as nominally parallel and the second
     /// joint gets a beta. Default `1e-3` (0.057 deg): well above rounding in files (`1.5708`
     /// for `pi / 2` is 3.7e-6), well below any real design angle. A NaN or infinite value
-    /// means the default, a negative one 0 (only exactly parallel axes).
+    /// means the default, a negative one 0 (only exactly parallel axes). Below
+    /// [`COMMON_NORMAL_TILT_MIN`], a pair tilted by more than the tolerance is an error
+    /// ([`UrdfErrorKind::NearlyParallel`]): no common normal represents it accurately.
     pub parallel_tolerance: f64,
 }
 
@@ -417,6 +427,19 @@ pub enum UrdfErrorKind {
         /// The tilt (rad).
         tilt: f64,
     },
+    /// Two consecutive axes are closer to parallel than a common normal can represent
+    /// ([`COMMON_NORMAL_TILT_MIN`]) but outside [`UrdfOptions::parallel_tolerance`]. Raise the
+    /// tolerance above the tilt, so that the second joint gets a beta.
+    NearlyParallel {
+        /// URDF name of the first joint of the pair.
+        first: String,
+        /// URDF name of the second joint.
+        second: String,
+        /// The tilt (rad).
+        tilt: f64,
+        /// The tolerance in use (rad).
+        tolerance: f64,
+    },
     /// [`UrdfChain::to_model`] was asked for another joint count than the chain has.
     WrongDof {
         /// The `N` asked for.
@@ -498,6 +521,15 @@ impl fmt::Display for UrdfErrorKind {
             } => write!(
                 f,
                 "joints `{first}` and `{second}` are nominally parallel but tilted by {tilt:e} rad; BetaPlacement::Paper cannot carry that tilt, use BetaPlacement::Hayati"
+            ),
+            UrdfErrorKind::NearlyParallel {
+                first,
+                second,
+                tilt,
+                tolerance,
+            } => write!(
+                f,
+                "joints `{first}` and `{second}` are {tilt:e} rad from parallel: too close for a common normal (at least {COMMON_NORMAL_TILT_MIN:e} rad), outside the parallel tolerance {tolerance:e} rad; raise UrdfOptions::parallel_tolerance above the tilt to give `{second}` a beta"
             ),
             UrdfErrorKind::WrongDof { expected, found } => write!(
                 f,
@@ -1095,6 +1127,14 @@ fn to_mdh(
                 }
                 (o, x)
             } else {
+                if tilt < COMMON_NORMAL_TILT_MIN {
+                    return Err(UrdfErrorKind::NearlyParallel {
+                        first: axes[i].name.clone(),
+                        second: axes[i + 1].name.clone(),
+                        tilt,
+                        tolerance: tol,
+                    });
+                }
                 // Common normal between the two lines.
                 let w0 = axes[i].p - pn;
                 let (d, e) = (zi.dot(&w0), zn.dot(&w0));

@@ -560,6 +560,33 @@ fn tilted_parallel_pair() {
         "{:?}",
         tiny.notes
     );
+    // With no parallel tolerance, a pair too close to parallel for a common normal is an error
+    // that says what to raise (it was an overflow, or a residual "internal error", before);
+    // from COMMON_NORMAL_TILT_MIN on the common normal converts exactly.
+    let strict = UrdfOptions {
+        parallel_tolerance: 0.0,
+        ..UrdfOptions::default()
+    };
+    for tilt in [1e-15, 1e-9, 1e-7, 3e-6, 5e-5] {
+        let e = err_of(&urdf(tilt), &strict);
+        assert!(
+            matches!(e.kind(), UrdfErrorKind::NearlyParallel { .. }),
+            "{tilt:e}: {e}"
+        );
+        assert!(
+            e.to_string().contains("`j2` and `j3`")
+                && e.to_string()
+                    .contains("raise UrdfOptions::parallel_tolerance"),
+            "{e}"
+        );
+    }
+    let text = urdf(calib::urdf::COMMON_NORMAL_TILT_MIN);
+    let normal = UrdfChain::from_urdf_str(&text, &strict).unwrap();
+    assert!(normal.joints[2].beta.is_none());
+    let fk = UrdfFk::new(&urdf_rs::read_from_string(&text).unwrap(), "a", "d");
+    let (pos, rot) = errors(&normal, &fk, 4, 200);
+    // Measured: 2.7e-8 mm (4e-10 mm at 1e-3 rad, 8e-7 mm at 1e-5 rad).
+    assert!(pos <= 1e-7 && rot <= 1e-12, "{pos:e} {rot:e}");
 }
 
 // ---------------------------------------------------------------------------------------------
