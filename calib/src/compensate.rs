@@ -229,14 +229,16 @@ pub struct CompensateOptions {
     /// Most steps taken (fresh-Jacobian and chord steps, see the module docs). Default 10.
     pub max_iter: usize,
     /// Largest damping `lambda` (mm per rad), reached at an exact singularity. Default 20; 0
-    /// turns damping off (a singular step then ends the iteration); must be >= 0.
+    /// turns damping off (a singular step then ends the iteration); must be >= 0 and at most
+    /// [`MAX_SCALE`].
     pub damping: f64,
     /// Smallest singular value of the (scaled) joint Jacobian (mm per rad) below which damping
-    /// starts. Default 10; must be >= 0.
+    /// starts. Default 10; must be >= 0 and at most [`MAX_SCALE`].
     pub singular_threshold: f64,
     /// Length (mm) that turns rotations into mm for pose targets: the rotation residual (rad)
     /// and the rotation rows of the Jacobian are multiplied by it. It changes the damped step
-    /// and `sigma`, not the converged answer. Default 1000; must be > 0.
+    /// and `sigma`, not the converged answer. Default 1000; must be > 0 and at most
+    /// [`MAX_SCALE`].
     pub rotation_scale_mm: f64,
     /// Whether the reported [`Conditioning::sigma_min`] is always the power-iteration
     /// estimate. Default `false`: a Jacobian whose certified lower bound on `sigma` clears
@@ -249,6 +251,11 @@ pub struct CompensateOptions {
     /// for a position one).
     pub estimate_sigma_min: bool,
 }
+
+/// Largest `rotation_scale_mm`, `damping` and `singular_threshold` that
+/// [`CompensateOptions::validate`] accepts: `1e100`. Their squares, times squared Jacobian
+/// entries, enter the Gram matrix, and above this they could overflow it.
+pub const MAX_SCALE: f64 = 1e100;
 
 impl Default for CompensateOptions {
     fn default() -> Self {
@@ -271,19 +278,30 @@ impl CompensateOptions {
     /// the error path.
     pub fn validate(&self) -> Result<(), Error> {
         #[inline(always)]
-        fn check(option: &'static str, value: f64, zero_ok: bool) -> Result<(), Error> {
+        fn check(option: &'static str, value: f64, zero_ok: bool, max: f64) -> Result<(), Error> {
             let in_range = if zero_ok { value >= 0.0 } else { value > 0.0 };
-            if in_range && value.is_finite() {
+            if in_range && value <= max {
                 Ok(())
             } else {
                 Err(Error::InvalidOption { option, value })
             }
         }
-        check("tol_mm", self.tol_mm, false)?;
-        check("tol_rad", self.tol_rad, false)?;
-        check("rotation_scale_mm", self.rotation_scale_mm, false)?;
-        check("damping", self.damping, true)?;
-        check("singular_threshold", self.singular_threshold, true)
+        check("tol_mm", self.tol_mm, false, f64::MAX)?;
+        check("tol_rad", self.tol_rad, false, f64::MAX)?;
+        // Scales whose squares enter the Gram matrix: at most `MAX_SCALE`, so they stay finite.
+        check(
+            "rotation_scale_mm",
+            self.rotation_scale_mm,
+            false,
+            MAX_SCALE,
+        )?;
+        check("damping", self.damping, true, MAX_SCALE)?;
+        check(
+            "singular_threshold",
+            self.singular_threshold,
+            true,
+            MAX_SCALE,
+        )
     }
 }
 
@@ -1446,6 +1464,28 @@ mod tests {
                 ..
             })
         ));
+        // A scale whose square would overflow the Gram matrix.
+        for o in [
+            CompensateOptions {
+                damping: 1e308,
+                ..Default::default()
+            },
+            CompensateOptions {
+                rotation_scale_mm: 1e300,
+                ..Default::default()
+            },
+            CompensateOptions {
+                singular_threshold: f64::INFINITY,
+                ..Default::default()
+            },
+        ] {
+            assert!(matches!(o.validate(), Err(Error::InvalidOption { .. })));
+        }
+        let o = CompensateOptions {
+            damping: MAX_SCALE,
+            ..Default::default()
+        };
+        assert!(o.validate().is_ok());
         assert!(CompensateOptions::default().validate().is_ok());
     }
 }
