@@ -1169,21 +1169,27 @@ fn compensate_trajectory_edge_cases() {
     qs.push(qs[0]);
     let traj = p(dir.path(), "traj.csv");
     tracker_csv(&traj, &qs, 0.0);
+    // `calib compensate --model MODEL --data DATA --out OUT --robot jaka-zu18-paper EXTRA...`
+    let args = |model: &Path, data: &Path, out: &Path, extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = ["compensate", "--model", s(model), "--data", s(data)]
+            .iter()
+            .chain(&["--out", s(out), "--robot", "jaka-zu18-paper"])
+            .map(|x| x.to_string())
+            .collect();
+        a.extend(extra.iter().map(|x| x.to_string()));
+        a
+    };
+    let run = |a: Vec<String>, ok: bool| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        if ok {
+            json(&a).to_string()
+        } else {
+            fails(&a)
+        }
+    };
     let out = p(dir.path(), "out.csv");
-    let args = [
-        "compensate",
-        "--model",
-        s(&cal),
-        "--data",
-        s(&traj),
-        "--out",
-        s(&out),
-        "--robot",
-        "jaka-zu18-paper",
-        "--json",
-    ];
-    let v = json(&args);
-    assert_eq!(v["rows"], 4, "{v}");
+    let v = run(args(&cal, &traj, &out, &["--json"]), true);
+    assert!(v.contains("\"rows\":4"), "{v}");
     // The output keeps the file's CRLF line ends.
     let written = std::fs::read(&out).unwrap();
     assert!(written.ends_with(b"\r\n") && !written.contains(&b'\0'));
@@ -1197,10 +1203,7 @@ fn compensate_trajectory_edge_cases() {
     changed.extend_from_slice(&bytes[at + 2..]);
     std::fs::write(&latin, &changed).unwrap();
     let latin_out = p(dir.path(), "latin-out.csv");
-    let mut latin_args = args;
-    latin_args[4] = s(&latin);
-    latin_args[6] = s(&latin_out);
-    json(&latin_args);
+    run(args(&cal, &latin, &latin_out, &["--json"]), true);
     let written = std::fs::read(&latin_out).unwrap();
     assert!(
         written.windows(6).any(|w| w == b"M\xfcller"),
@@ -1208,56 +1211,21 @@ fn compensate_trajectory_edge_cases() {
         String::from_utf8_lossy(&written)
     );
     // A joint column named twice would read two joints from it and write both back into it.
-    let e = fails(&[
-        "compensate",
-        "--model",
-        s(&cal),
-        "--data",
-        s(&traj),
-        "--out",
-        s(&p(dir.path(), "never.csv")),
-        "--robot",
-        "jaka-zu18-paper",
-        "--joints",
-        "q1,q1,q3,q4,q5,q6",
-    ]);
+    let never = p(dir.path(), "never.csv");
+    let twice = ["--joints", "q1,q1,q3,q4,q5,q6"];
+    let e = run(args(&cal, &traj, &never, &twice), false);
     assert!(e.contains("--joints: column `q1` is named twice"), "{e}");
     // A missing column is reported at the header's line, after blank lines.
     let blank = p(dir.path(), "blank.csv");
-    std::fs::write(
-        &blank,
-        format!("\n\n{}", std::fs::read_to_string(&traj).unwrap()),
-    )
-    .unwrap();
-    let e = fails(&[
-        "compensate",
-        "--model",
-        s(&cal),
-        "--data",
-        s(&blank),
-        "--out",
-        s(&p(dir.path(), "never.csv")),
-        "--robot",
-        "jaka-zu18-paper",
-        "--joints",
-        "q1,q2,q3,q4,q5,qq",
-    ]);
+    let body = std::fs::read_to_string(&traj).unwrap();
+    std::fs::write(&blank, format!("\n\n{body}")).unwrap();
+    let missing = ["--joints", "q1,q2,q3,q4,q5,qq"];
+    let e = run(args(&cal, &blank, &never, &missing), false);
     assert!(e.contains("blank.csv: line 3: no column `qq`"), "{e}");
     // A full pose needs six joints: refused on a three-joint arm, before anything is read.
     let small = p(dir.path(), "small.toml");
     std::fs::write(&small, first_joints(&text, 3)).unwrap();
-    let e = fails(&[
-        "compensate",
-        "--model",
-        s(&small),
-        "--data",
-        s(&traj),
-        "--out",
-        s(&p(dir.path(), "never.csv")),
-        "--robot",
-        "jaka-zu18-paper",
-        "--pose",
-    ]);
+    let e = run(args(&small, &traj, &never, &["--pose"]), false);
     assert!(
         e.contains("--pose needs 6 or more joints") && e.contains("has 3"),
         "{e}"
