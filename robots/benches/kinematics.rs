@@ -169,7 +169,7 @@
 //! alternating with the previous code, medians: `pose_given_target` 0.989-0.995 us after,
 //! 1.001-1.004 us before, so the solve alone meets the 1 us target, by about 1 %; `pose`
 //! (through `Compensator`, with the nominal FK of the target) 1.052-1.058 us after,
-//! 1.063-1.067 us before: not met; `position` 0.595-0.599 us, `position_given_target`
+//! 1.063-1.066 us before: not met; `position` 0.595-0.599 us, `position_given_target`
 //! 0.557-0.560 us after (0.597-0.601 and 0.563-0.567 before).
 
 #![allow(clippy::std_instead_of_core)]
