@@ -319,11 +319,7 @@ impl Frame {
     /// A point given in this frame, expressed in the parent frame.
     #[inline(always)]
     fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        // Two independent halves: a shorter dependency chain than a left-to-right sum. Left to
-        // the compiler rather than `lanes`: on the position kernel's chain of these, splitting
-        // `v` into its (x, y) pair and z costs a shuffle per link (llvm-mca: 154 instead of 126
-        // cycles per call).
-        (self.o + self.x * v.x) + (self.y * v.y + self.z * v.z)
+        lanes::affine(&self.o, &self.x, &self.y, &self.z, v)
     }
 
     /// `self * other`.

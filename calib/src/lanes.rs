@@ -12,12 +12,48 @@
 //! Each function performs the same IEEE operations, in the same order, as the plain expression
 //! in its documentation, so the results are the same to the bit on every target (tested against
 //! [`plain`]). Other targets (32-bit x86 included) use [`plain`].
+//!
+//! Builds with AVX2 and FMA enabled (`-C target-cpu=x86-64-v3`, or `native` on a current
+//! x86-64) use the `avx2` module instead: the same operations with each `a * b + c` fused into
+//! one multiply-add (one rounding instead of two, so results can differ from the baseline
+//! build's in the last bits; tested to the bit against `libm::fma` forms of the same
+//! expressions), and the vector `sin_cos` kernel of [`crate::trig`]. Rust never fuses on its
+//! own, so without this module such a build gains little: measured on the ZU18
+//! (`robots/benches/kinematics.rs`), the tool position takes 349 instead of 589 instructions
+//! and about 35-38 ns instead of 52-60 ns.
 
-#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "sse2",
+    not(all(target_feature = "avx2", target_feature = "fma"))
+))]
 pub(crate) use sse2::{lin2, lin2_sub, scaled};
+
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+pub(crate) use avx2::{affine, lin2, lin2_sub, scaled};
 
 #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
 pub(crate) use plain::{lin2, lin2_sub, scaled};
+
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+)))]
+pub(crate) use plain::affine;
+
+/// `sin_cos` of four and of two reduced-range arguments at once (AVX2 builds only, see
+/// [`crate::trig`]).
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+pub(crate) use avx2::sin_cos_lanes;
 
 /// The correctly rounded square root (IEEE 754), the one the crate uses everywhere:
 /// `libm::sqrt`, except in builds with AVX enabled (for example `-C target-cpu=native` on a
@@ -58,9 +94,68 @@ pub(crate) mod plain {
     pub(crate) fn scaled(a: &Vector3<f64>, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
         a + b * t
     }
+
+    /// `(o + x v.x) + (y v.y + z v.z)`: the point `v` of the frame `(x, y, z, o)` in its
+    /// parent frame. Two independent halves, a shorter dependency chain than a left-to-right
+    /// sum; left to the compiler (on the position kernel's chain of these, splitting `v` into
+    /// its `(x, y)` pair and `z` costs a shuffle per link: 154 instead of 126 cycles per call
+    /// in `llvm-mca`).
+    #[inline(always)]
+    pub(crate) fn affine(
+        o: &Vector3<f64>,
+        x: &Vector3<f64>,
+        y: &Vector3<f64>,
+        z: &Vector3<f64>,
+        v: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        (o + x * v.x) + (y * v.y + z * v.z)
+    }
+}
+
+/// The fused forms of the [`plain`] expressions, the reference of the AVX2 build's tests:
+/// each `a * b + c` there is one `libm::fma` (one rounding) here.
+#[cfg(all(
+    test,
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+pub(crate) mod fused {
+    use nalgebra::Vector3;
+
+    fn map3(f: impl Fn(usize) -> f64) -> Vector3<f64> {
+        Vector3::new(f(0), f(1), f(2))
+    }
+
+    /// `fma(a, s, b * t)`.
+    pub(crate) fn lin2(a: &Vector3<f64>, s: f64, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        map3(|i| libm::fma(a[i], s, b[i] * t))
+    }
+
+    /// `fma(a, s, -(b * t))`.
+    pub(crate) fn lin2_sub(a: &Vector3<f64>, s: f64, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        map3(|i| libm::fma(a[i], s, -(b[i] * t)))
+    }
+
+    /// `fma(b, t, a)`.
+    pub(crate) fn scaled(a: &Vector3<f64>, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        map3(|i| libm::fma(b[i], t, a[i]))
+    }
+
+    /// `fma(x, v.x, o) + fma(y, v.y, z * v.z)`.
+    pub(crate) fn affine(
+        o: &Vector3<f64>,
+        x: &Vector3<f64>,
+        y: &Vector3<f64>,
+        z: &Vector3<f64>,
+        v: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        map3(|i| libm::fma(x[i], v.x, o[i]) + libm::fma(y[i], v.y, z[i] * v.z))
+    }
 }
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[cfg_attr(all(target_feature = "avx2", target_feature = "fma"), allow(dead_code))]
 #[allow(unsafe_code)]
 mod sse2 {
     //! Every `unsafe` block here calls SSE2 intrinsics, which this module's `cfg` guarantees
@@ -129,11 +224,236 @@ mod sse2 {
     }
 }
 
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+#[allow(unsafe_code)]
+mod avx2 {
+    //! The `sin_cos` kernel of [`crate::trig`] on four lanes (`__m256d`) and two (`__m128d`),
+    //! with fused multiply-adds. Every `unsafe` block calls AVX2 / FMA intrinsics, which this
+    //! module's `cfg` guarantees are enabled at compile time; the loads and stores stay inside
+    //! the arrays they are given (checked by the loop bounds), the rest takes and returns
+    //! register values only.
+
+    use crate::trig::kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P23, S};
+    use core::arch::x86_64::*;
+    use nalgebra::Vector3;
+
+    /// `(v.x, v.y)` in one register.
+    #[inline(always)]
+    fn xy(v: &Vector3<f64>) -> __m128d {
+        // SAFETY: register values only.
+        unsafe { _mm_set_pd(v.y, v.x) }
+    }
+
+    /// `(s, s)`.
+    #[inline(always)]
+    fn splat(s: f64) -> __m128d {
+        // SAFETY: as above.
+        unsafe { _mm_set1_pd(s) }
+    }
+
+    /// The 3-vector `(p.0, p.1, z)`.
+    #[inline(always)]
+    fn join(p: __m128d, z: f64) -> Vector3<f64> {
+        // SAFETY: as above.
+        unsafe { Vector3::new(_mm_cvtsd_f64(p), _mm_cvtsd_f64(_mm_unpackhi_pd(p, p)), z) }
+    }
+
+    /// `a * b + c` with one rounding.
+    #[inline(always)]
+    fn fma1(a: f64, b: f64, c: f64) -> f64 {
+        // SAFETY: as above.
+        unsafe { _mm_cvtsd_f64(_mm_fmadd_sd(_mm_set_sd(a), _mm_set_sd(b), _mm_set_sd(c))) }
+    }
+
+    /// `a * s + b * t`, as `fma(a, s, b * t)`.
+    #[inline(always)]
+    pub(crate) fn lin2(a: &Vector3<f64>, s: f64, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        // SAFETY: as above.
+        let p = unsafe { _mm_fmadd_pd(xy(a), splat(s), _mm_mul_pd(xy(b), splat(t))) };
+        join(p, fma1(a.z, s, b.z * t))
+    }
+
+    /// `a * s - b * t`, as `fma(a, s, -(b * t))`.
+    #[inline(always)]
+    pub(crate) fn lin2_sub(a: &Vector3<f64>, s: f64, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        // SAFETY: as above.
+        let p = unsafe { _mm_fmsub_pd(xy(a), splat(s), _mm_mul_pd(xy(b), splat(t))) };
+        join(p, fma1(a.z, s, -(b.z * t)))
+    }
+
+    /// `a + b * t`, as `fma(b, t, a)`.
+    #[inline(always)]
+    pub(crate) fn scaled(a: &Vector3<f64>, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        // SAFETY: as above.
+        let p = unsafe { _mm_fmadd_pd(xy(b), splat(t), xy(a)) };
+        join(p, fma1(b.z, t, a.z))
+    }
+
+    /// `(o + x v.x) + (y v.y + z v.z)`, as `fma(x, v.x, o) + fma(y, v.y, z * v.z)`.
+    #[inline(always)]
+    pub(crate) fn affine(
+        o: &Vector3<f64>,
+        x: &Vector3<f64>,
+        y: &Vector3<f64>,
+        z: &Vector3<f64>,
+        v: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        // SAFETY: as above.
+        let p = unsafe {
+            _mm_add_pd(
+                _mm_fmadd_pd(xy(x), splat(v.x), xy(o)),
+                _mm_fmadd_pd(xy(y), splat(v.y), _mm_mul_pd(xy(z), splat(v.z))),
+            )
+        };
+        join(p, fma1(x.z, v.x, o.z) + fma1(y.z, v.y, z.z * v.z))
+    }
+
+    macro_rules! kernel {
+        ($name:ident, $t:ty, $set1:ident, $mul:ident, $add:ident, $sub:ident, $fma:ident,
+         $fnma:ident, $as_int:ident, $as_f64:ident, $and:ident, $xor:ident, $shl:ident,
+         $add_int:ident, $sub_int:ident, $set1_int:ident, $zero_int:ident) => {
+            /// sin and cos of every lane (`|x| < trig::REDUCTION_LIMIT`): the reduction by
+            /// `pi / 2` in two fused steps, fdlibm's polynomials in Estrin's scheme, the
+            /// quadrant applied on the bits (the steps of `trig::kernel`).
+            #[inline(always)]
+            fn $name(x: $t) -> ($t, $t) {
+                // SAFETY: register values only; AVX2 and FMA are enabled (module cfg).
+                unsafe {
+                    let shifted = $fma(x, $set1(FRAC_2_PI), $set1(MAGIC));
+                    let k = $sub(shifted, $set1(MAGIC));
+                    let r = $fnma(k, $set1(P23), $fnma(k, $set1(P1), x));
+                    let z = $mul(r, r);
+                    let z2 = $mul(z, z);
+                    let z4 = $mul(z2, z2);
+                    let c = |i: usize| $set1(S[i]);
+                    let ps = $add(
+                        $fma(z, c(1), c(0)),
+                        $fma(z2, $fma(z, c(3), c(2)), $mul(z4, $fma(z, c(5), c(4)))),
+                    );
+                    let sin = $fma($mul(r, z), ps, r);
+                    let hz = $mul($set1(0.5), z);
+                    let w = $sub($set1(1.0), hz);
+                    let c = |i: usize| $set1(C[i]);
+                    let pc = $add(
+                        $fma(z, c(1), c(0)),
+                        $fma(z2, $fma(z, c(3), c(2)), $mul(z4, $fma(z, c(5), c(4)))),
+                    );
+                    let cos = $add(w, $fma(z2, pc, $sub($sub($set1(1.0), w), hz)));
+                    // Odd quadrants swap sine and cosine; 2, 3 negate the sine, 1, 2 the cosine.
+                    let quadrant = $as_int(shifted);
+                    let one = $set1_int(1);
+                    let two = $set1_int(2);
+                    let swap = $sub_int($zero_int(), $and(quadrant, one));
+                    let (sb, cb) = ($as_int(sin), $as_int(cos));
+                    let t = $and($xor(sb, cb), swap);
+                    let sin = $xor($xor(sb, t), $shl::<62>($and(quadrant, two)));
+                    let cos = $xor($xor(cb, t), $shl::<62>($and($add_int(quadrant, one), two)));
+                    ($as_f64(sin), $as_f64(cos))
+                }
+            }
+        };
+    }
+
+    kernel!(
+        four,
+        __m256d,
+        _mm256_set1_pd,
+        _mm256_mul_pd,
+        _mm256_add_pd,
+        _mm256_sub_pd,
+        _mm256_fmadd_pd,
+        _mm256_fnmadd_pd,
+        _mm256_castpd_si256,
+        _mm256_castsi256_pd,
+        _mm256_and_si256,
+        _mm256_xor_si256,
+        _mm256_slli_epi64,
+        _mm256_add_epi64,
+        _mm256_sub_epi64,
+        _mm256_set1_epi64x,
+        _mm256_setzero_si256
+    );
+    kernel!(
+        two,
+        __m128d,
+        _mm_set1_pd,
+        _mm_mul_pd,
+        _mm_add_pd,
+        _mm_sub_pd,
+        _mm_fmadd_pd,
+        _mm_fnmadd_pd,
+        _mm_castpd_si128,
+        _mm_castsi128_pd,
+        _mm_and_si128,
+        _mm_xor_si128,
+        _mm_slli_epi64,
+        _mm_add_epi64,
+        _mm_sub_epi64,
+        _mm_set1_epi64x,
+        _mm_setzero_si128
+    );
+
+    /// Sines and cosines of `x`, every entry in the fast reduction's range: four lanes at a
+    /// time, then two, then the last one in a two-lane register.
+    #[inline(always)]
+    pub(crate) fn sin_cos_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+        let mut sin = [0.0; N];
+        let mut cos = [0.0; N];
+        let (xp, sp, cp) = (x.as_ptr(), sin.as_mut_ptr(), cos.as_mut_ptr());
+        let mut i = 0;
+        while i + 4 <= N {
+            // SAFETY: i + 4 <= N, so the four entries from i are inside the three arrays.
+            unsafe {
+                let (s, c) = four(_mm256_loadu_pd(xp.add(i)));
+                _mm256_storeu_pd(sp.add(i), s);
+                _mm256_storeu_pd(cp.add(i), c);
+            }
+            i += 4;
+        }
+        if i + 2 <= N {
+            // SAFETY: i + 2 <= N.
+            unsafe {
+                let (s, c) = two(_mm_loadu_pd(xp.add(i)));
+                _mm_storeu_pd(sp.add(i), s);
+                _mm_storeu_pd(cp.add(i), c);
+            }
+            i += 2;
+        }
+        if i < N {
+            // SAFETY: i < N: one entry, moved by value.
+            unsafe {
+                let (s, c) = two(_mm_set_sd(x[i]));
+                sin[i] = _mm_cvtsd_f64(s);
+                cos[i] = _mm_cvtsd_f64(c);
+            }
+        }
+        (sin, cos)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rng::Rng;
     use nalgebra::Vector3;
+
+    // The reference: the plain expressions, or their fused forms in AVX2 builds.
+    #[cfg(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma"
+    ))]
+    use super::fused as reference;
+    #[cfg(not(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma"
+    )))]
+    use super::plain as reference;
 
     fn same(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
         a.iter()
@@ -142,7 +462,7 @@ mod tests {
     }
 
     #[test]
-    fn bit_identical_to_the_plain_expressions() {
+    fn bit_identical_to_the_reference_expressions() {
         let mut rng = Rng::seed_from_u64(11);
         let mut v = || {
             Vector3::new(
@@ -154,12 +474,17 @@ mod tests {
         for _ in 0..10_000 {
             let (a, b, st) = (v(), v(), v());
             let (s, t) = (st.x, st.y);
-            assert!(same(&lin2(&a, s, &b, t), &plain::lin2(&a, s, &b, t)));
+            assert!(same(&lin2(&a, s, &b, t), &reference::lin2(&a, s, &b, t)));
             assert!(same(
                 &lin2_sub(&a, s, &b, t),
-                &plain::lin2_sub(&a, s, &b, t)
+                &reference::lin2_sub(&a, s, &b, t)
             ));
-            assert!(same(&scaled(&a, &b, t), &plain::scaled(&a, &b, t)));
+            assert!(same(&scaled(&a, &b, t), &reference::scaled(&a, &b, t)));
+            let (o, w) = (v(), v());
+            assert!(same(
+                &affine(&o, &a, &b, &st, &w),
+                &reference::affine(&o, &a, &b, &st, &w)
+            ));
             // Over many binades (about 1e-304 to 1e304; a subnormal in the list below).
             let x = libm::exp(st.x * 0.7);
             assert_eq!(sqrt(x).to_bits(), libm::sqrt(x).to_bits(), "{x:e}");
@@ -183,15 +508,15 @@ mod tests {
         for (s, t) in [(2.0, -0.0), (-0.0, f64::INFINITY), (f64::NAN, 1.0)] {
             assert_eq!(
                 class(lin2(&odd, s, &one, t)),
-                class(plain::lin2(&odd, s, &one, t))
+                class(reference::lin2(&odd, s, &one, t))
             );
             assert_eq!(
                 class(lin2_sub(&one, s, &odd, t)),
-                class(plain::lin2_sub(&one, s, &odd, t))
+                class(reference::lin2_sub(&one, s, &odd, t))
             );
             assert_eq!(
                 class(scaled(&odd, &one, t)),
-                class(plain::scaled(&odd, &one, t))
+                class(reference::scaled(&odd, &one, t))
             );
         }
     }

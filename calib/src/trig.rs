@@ -9,31 +9,66 @@
 //! 200 000 seeded samples of the test (both are faithful approximations, each within about 1 ulp
 //! of the exact value, so the test bounds their difference by 2 ulp); larger, infinite and NaN
 //! arguments are passed to `libm` unchanged.
+//!
+//! Builds with AVX2 and FMA enabled (`-C target-cpu=x86-64-v3`, or `native` on a current
+//! x86-64) evaluate the same reduction and polynomials four lanes at a time with fused
+//! multiply-adds (the `lanes` module), the reduction's last two parts of `pi / 2` folded into
+//! one fused step. Their results can differ from the baseline build's in the last bit; the same
+//! test bounds both against `libm` (worst over its samples: 1.00 ulp in the AVX2 build, 1.04
+//! in the baseline one). With the fused 3-vector operations of `lanes`, this path takes the
+//! ZU18's tool position from 52-60 ns to 35-38 ns (`robots/benches/kinematics.rs`).
 
 // The constants are fdlibm's published values, kept digit for digit.
 #![allow(clippy::excessive_precision)]
 
-/// `2 / pi`.
-const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
-/// `pi / 2` split in three parts (Cody-Waite); the first two have 33 significant bits, so
-/// `k * P1` and `k * P2` are exact for `|k| < 2^20`.
-const P1: f64 = 1.570_796_326_734_125_614_17e0;
-const P2: f64 = 6.077_100_506_303_965_976_60e-11;
-const P3: f64 = 2.022_266_248_711_166_455_80e-21;
+/// The kernel's constants, shared with the vector kernel of the `lanes` module.
+pub(crate) mod kernel_constants {
+    /// `2 / pi`.
+    pub(crate) const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
+    /// `1.5 * 2^52`: adding it rounds to an integer held in the low mantissa bits.
+    pub(crate) const MAGIC: f64 = 6_755_399_441_055_744.0;
+    /// `pi / 2` split in three parts (Cody-Waite); the first two have 33 significant bits, so
+    /// `k * P1` and `k * P2` are exact for `|k| < 2^20`.
+    pub(crate) const P1: f64 = 1.570_796_326_734_125_614_17e0;
+    pub(crate) const P2: f64 = 6.077_100_506_303_965_976_60e-11;
+    pub(crate) const P3: f64 = 2.022_266_248_711_166_455_80e-21;
+    /// `P2 + P3` rounded, the second part of the fused two-step reduction (its rounding error,
+    /// below `7e-27`, times `|k| < 6.4e4` stays under `5e-22` rad).
+    #[cfg_attr(
+        not(all(
+            target_arch = "x86_64",
+            target_feature = "avx2",
+            target_feature = "fma"
+        )),
+        allow(dead_code)
+    )]
+    pub(crate) const P23: f64 = P2 + P3;
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-
-const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    /// Sine coefficients `S1..S6` (of `r^3 .. r^13`).
+    pub(crate) const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-1,
+        8.333_333_333_322_489_461_24e-3,
+        -1.984_126_982_985_794_931_34e-4,
+        2.755_731_370_707_006_767_89e-6,
+        -2.505_076_025_340_686_341_95e-8,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    /// Cosine coefficients `C1..C6` (of `r^4 .. r^14`).
+    pub(crate) const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-2,
+        -1.388_888_888_887_410_957_49e-3,
+        2.480_158_728_947_672_941_78e-5,
+        -2.755_731_435_139_066_330_35e-7,
+        2.087_572_321_298_174_827_90e-9,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+}
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+)))]
+use kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P2, P3, S};
 
 /// Sine and cosine of `x` (radians), `(sin x, cos x)`.
 #[inline]
@@ -50,46 +85,72 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// compiler can evaluate several entries at once in vector registers.
 #[inline(always)]
 pub fn sin_cos_array<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
-    let mut sin = [0.0; N];
-    let mut cos = [0.0; N];
-    if x.iter().all(|v| v.abs() < REDUCTION_LIMIT) {
-        // Stage by stage over the whole array: each loop is a plain element-wise operation
-        // that the compiler turns into vector instructions.
-        const MAGIC: f64 = 6_755_399_441_055_744.0;
-        let mut r = [0.0; N];
-        let mut quadrant = [0u64; N];
-        for i in 0..N {
-            let shifted = x[i] * FRAC_2_PI + MAGIC;
-            quadrant[i] = shifted.to_bits();
-            let k = shifted - MAGIC;
-            r[i] = ((x[i] - k * P1) - k * P2) - k * P3;
-        }
-        for i in 0..N {
-            let (s, c) = polynomials(r[i]);
-            (sin[i], cos[i]) = select_quadrant(s, c, quadrant[i]);
-        }
-    } else {
+    if !x.iter().all(|v| v.abs() < REDUCTION_LIMIT) {
+        let mut sin = [0.0; N];
+        let mut cos = [0.0; N];
         for i in 0..N {
             (sin[i], cos[i]) = sin_cos(x[i]);
         }
+        return (sin, cos);
     }
-    (sin, cos)
+    reduced_range(x)
 }
 
 /// Arguments below this magnitude take the fast reduction.
 const REDUCTION_LIMIT: f64 = 1.0e5;
 
-/// Branch-free reduction and polynomials for `|x| < REDUCTION_LIMIT`.
+/// `sin_cos` of one argument `|x| < REDUCTION_LIMIT`.
 #[inline(always)]
 fn kernel(x: f64) -> (f64, f64) {
-    // Round x * 2/pi to the nearest integer k with the 1.5 * 2^52 trick: the sum's low
-    // mantissa bits hold k in two's complement, so the quadrant needs no float-to-int cast.
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
-    let shifted = x * FRAC_2_PI + MAGIC;
-    let k = shifted - MAGIC;
-    let r = ((x - k * P1) - k * P2) - k * P3;
-    let (s, c) = polynomials(r);
-    select_quadrant(s, c, shifted.to_bits())
+    let ([s], [c]) = reduced_range(&[x]);
+    (s, c)
+}
+
+/// `sin_cos` of every entry, all below `REDUCTION_LIMIT` in magnitude; branch-free.
+///
+/// In builds with AVX2 and FMA (`-C target-cpu=x86-64-v3` or `native` on a current x86-64),
+/// the vector kernel of the `lanes` module: the same steps on four lanes at a time, with
+/// fused multiply-adds (their single rounding makes some results differ from the other
+/// builds' in the last bit; both are tested against `libm`).
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+#[inline(always)]
+fn reduced_range<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    crate::lanes::sin_cos_lanes(x)
+}
+
+/// `sin_cos` of every entry, all below `REDUCTION_LIMIT` in magnitude; branch-free.
+///
+/// Stage by stage over the whole array: each loop is a plain element-wise operation that the
+/// compiler turns into vector instructions.
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+)))]
+#[inline(always)]
+fn reduced_range<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut sin = [0.0; N];
+    let mut cos = [0.0; N];
+    let mut r = [0.0; N];
+    let mut quadrant = [0u64; N];
+    for i in 0..N {
+        // Round x * 2/pi to the nearest integer k with the 1.5 * 2^52 trick: the sum's low
+        // mantissa bits hold k in two's complement, so the quadrant needs no float-to-int
+        // cast.
+        let shifted = x[i] * FRAC_2_PI + MAGIC;
+        quadrant[i] = shifted.to_bits();
+        let k = shifted - MAGIC;
+        r[i] = ((x[i] - k * P1) - k * P2) - k * P3;
+    }
+    for i in 0..N {
+        let (s, c) = polynomials(r[i]);
+        (sin[i], cos[i]) = select_quadrant(s, c, quadrant[i]);
+    }
+    (sin, cos)
 }
 
 /// sin and cos of the reduced argument `|r| <= pi/4`.
@@ -98,22 +159,32 @@ fn kernel(x: f64) -> (f64, f64) {
 /// `z^4`) instead of Horner's: the same terms, but about half the dependency chain, which is
 /// what limits forward kinematics. The reordering only changes the rounding of the tail terms,
 /// which are below `r^3 / 6`, so the result keeps its accuracy (see the tests).
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+)))]
 #[inline(always)]
 fn polynomials(r: f64) -> (f64, f64) {
     let z = r * r;
     let z2 = z * z;
     let z4 = z2 * z2;
-    let ps = (S1 + z * S2) + z2 * (S3 + z * S4) + z4 * (S5 + z * S6);
+    let ps = (S[0] + z * S[1]) + z2 * (S[2] + z * S[3]) + z4 * (S[4] + z * S[5]);
     let s = r + r * z * ps;
     let hz = 0.5 * z;
     let w = 1.0 - hz;
-    let pc = (C1 + z * C2) + z2 * (C3 + z * C4) + z4 * (C5 + z * C6);
+    let pc = (C[0] + z * C[1]) + z2 * (C[2] + z * C[3]) + z4 * (C[4] + z * C[5]);
     let c = w + (((1.0 - w) - hz) + z2 * pc);
     (s, c)
 }
 
 /// Odd quadrants swap sine and cosine; quadrants 2, 3 negate the sine, 1, 2 the cosine.
 /// Done on the bits so that it stays exact and branch-free.
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+)))]
 #[inline(always)]
 fn select_quadrant(s: f64, c: f64, quadrant: u64) -> (f64, f64) {
     let swap = 0u64.wrapping_sub(quadrant & 1);
