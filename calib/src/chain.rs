@@ -4,7 +4,7 @@ use nalgebra::{
     Isometry3, IsometryMatrix3, Matrix3, Rotation3, SMatrix, SVector, Translation3, Vector3,
 };
 
-use crate::lanes;
+use crate::lanes::{self, Vec3};
 use crate::model::{BetaPlacement, JointKind, MdhModel, Pose6};
 use crate::params::{ParamId, ParamKind};
 use crate::trig::{sin_cos, sin_cos_array};
@@ -257,13 +257,14 @@ impl<
     }
 }
 
-/// A rigid transform as rotation columns and origin.
+/// A rigid transform as rotation columns and origin, each column a [`lanes::Vec3`]: nalgebra's
+/// `Vector3` (the default), or the 4-lane register of the AVX2 build's identification Jacobians.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Frame {
-    x: Vector3<f64>,
-    y: Vector3<f64>,
-    z: Vector3<f64>,
-    o: Vector3<f64>,
+struct Frame<V = Vector3<f64>> {
+    x: V,
+    y: V,
+    z: V,
+    o: V,
 }
 
 impl Frame {
@@ -291,37 +292,52 @@ impl Frame {
         f.rot_x(cr, sr);
         (f, [w_rx, w_ry, Vector3::z()])
     }
+}
+
+impl<V: Vec3> Frame<V> {
+    /// The same frame with its columns held as `V`.
+    #[inline(always)]
+    fn held_as(f: &Frame) -> Self {
+        Frame {
+            x: V::from_vector(&f.x),
+            y: V::from_vector(&f.y),
+            z: V::from_vector(&f.z),
+            o: V::from_vector(&f.o),
+        }
+    }
 
     /// `self * Rx(angle)` given cos and sin.
     #[inline(always)]
     fn rot_x(&mut self, c: f64, s: f64) {
         let (y, z) = (self.y, self.z);
-        self.y = lanes::lin2(&y, c, &z, s);
-        self.z = lanes::lin2_sub(&z, c, &y, s);
+        self.y = V::lin2(&y, c, &z, s);
+        self.z = V::lin2_sub(&z, c, &y, s);
     }
 
     /// `self * Ry(angle)`.
     #[inline(always)]
     fn rot_y(&mut self, c: f64, s: f64) {
         let (x, z) = (self.x, self.z);
-        self.x = lanes::lin2_sub(&x, c, &z, s);
-        self.z = lanes::lin2(&x, s, &z, c);
+        self.x = V::lin2_sub(&x, c, &z, s);
+        self.z = V::lin2(&x, s, &z, c);
     }
 
     /// `self * Rz(angle)`.
     #[inline(always)]
     fn rot_z(&mut self, c: f64, s: f64) {
         let (x, y) = (self.x, self.y);
-        self.x = lanes::lin2(&x, c, &y, s);
-        self.y = lanes::lin2_sub(&y, c, &x, s);
+        self.x = V::lin2(&x, c, &y, s);
+        self.y = V::lin2_sub(&y, c, &x, s);
     }
 
     /// A point given in this frame, expressed in the parent frame.
     #[inline(always)]
-    fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        lanes::affine(&self.o, &self.x, &self.y, &self.z, v)
+    fn apply(&self, v: &Vector3<f64>) -> V {
+        V::affine(&self.o, &self.x, &self.y, &self.z, v)
     }
+}
 
+impl Frame {
     /// `self * other`.
     #[inline(always)]
     fn compose(&self, other: &Frame) -> Frame {
@@ -590,26 +606,26 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// it calls `axes(i, stage, frame)` at the perturbation axes of its parameters (see
     /// [`Stage`]) and `link_end(i, frame)` with the frame after the whole link.
     #[inline(always)]
-    fn forward(
+    fn forward<V: Vec3>(
         &self,
         q: &JointVector<N>,
-        mut link_end: impl FnMut(usize, &Frame),
-        mut axes: impl FnMut(usize, Stage, &Frame),
-    ) -> Frame {
+        mut link_end: impl FnMut(usize, &Frame<V>),
+        mut axes: impl FnMut(usize, Stage, &Frame<V>),
+    ) -> Frame<V> {
         let (sin, cos) = self.joint_trig(q);
-        let mut f = self.base;
+        let mut f = Frame::<V>::held_as(&self.base);
         unrolled!(N, |i| {
             let l = &self.links[i];
             axes(i, Stage::Prev, &f);
             f.rot_x(l.ca, l.sa);
-            f.o = lanes::scaled(&f.o, &f.x, l.a);
+            f.o = V::scaled(&f.o, &f.x, l.a);
             if self.structure.has_beta(i) && self.structure.hayati() {
                 axes(i, Stage::Beta, &f);
                 f.rot_y(l.cb, l.sb);
             }
             f.rot_z(cos[i], sin[i]);
             axes(i, Stage::Joint, &f);
-            f.o = lanes::scaled(&f.o, &f.z, self.offset(i, q));
+            f.o = V::scaled(&f.o, &f.z, self.offset(i, q));
             if self.structure.has_beta(i) && !self.structure.hayati() {
                 axes(i, Stage::Beta, &f);
                 f.rot_y(l.cb, l.sb);
@@ -623,7 +639,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// frame, and the tool frame, at `q`.
     pub fn frames(&self, q: &JointVector<N>) -> ([IsometryMatrix3<f64>; N], IsometryMatrix3<f64>) {
         let mut out = [IsometryMatrix3::identity(); N];
-        let flange = self.forward(q, |i, f| out[i] = f.to_isometry(), |_, _, _| {});
+        let flange = self.forward::<Vector3<f64>>(q, |i, f| out[i] = f.to_isometry(), |_, _, _| {});
         (out, flange.compose(&self.tool).to_isometry())
     }
 
@@ -646,16 +662,20 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// rotation columns replaces it by `w x (p - o)` (reading `w` back from the `a` / `d`
     /// column, or from a short array for beta). One cross product per column, no copy of the
     /// link axes, no second run of the chain. Then the tool and base columns.
+    ///
+    /// `V` holds the frame's 3-vectors: [`lanes::Fast3`], one 4-lane register in AVX2 builds
+    /// (`Vector3` elsewhere), for both the position and the pose Jacobian, so that their
+    /// position rows stay the same to the bit.
     #[inline(always)]
-    fn jacobian_into<const R: usize>(
+    fn jacobian_into<V: Vec3, const R: usize>(
         &self,
         q: &JointVector<N>,
         jac: &mut SMatrix<f64, R, P>,
     ) -> (Frame, Vector3<f64>) {
         let st = self.structure;
         let zero = Vector3::zeros();
-        let mut beta_axes = [zero; N];
-        let flange = self.forward(
+        let mut beta_axes = [V::from_vector(&zero); N];
+        let flange = self.forward::<V>(
             q,
             |_, _| {},
             |i, stage, f| {
@@ -663,15 +683,15 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 match stage {
                     Stage::Prev => {
                         set_column(jac, k, &f.x, &zero);
-                        set_column(jac, k + 2, &f.o, &f.x);
+                        set_column(jac, k + 2, &f.o, &f.x.to_vector());
                     }
                     Stage::Joint => {
                         set_column(jac, k + 1, &f.z, &zero);
-                        set_column(jac, k + 3, &f.o, &f.z);
+                        set_column(jac, k + 3, &f.o, &f.z.to_vector());
                     }
                     Stage::Beta => {
                         beta_axes[i] = f.y;
-                        set_column(jac, k + 4, &f.o, &f.y);
+                        set_column(jac, k + 4, &f.o, &f.y.to_vector());
                     }
                 }
             },
@@ -680,15 +700,21 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         unrolled!(N, |i| {
             let k = st.param_start(i);
             for (axis, c) in [(k, k + 2), (k + 1, k + 3)] {
-                let w = Vector3::new(jac[(0, axis)], jac[(1, axis)], jac[(2, axis)]);
-                let o = Vector3::new(jac[(0, c)], jac[(1, c)], jac[(2, c)]);
-                set_lin(jac, c, &w.cross(&(p - o)));
+                let (w, o) = (V::get_lin(jac, axis), V::get_lin(jac, c));
+                V::set_lin(jac, c, &V::cross_sub(&w, &p, &o));
             }
             if st.has_beta(i) {
-                let o = Vector3::new(jac[(0, k + 4)], jac[(1, k + 4)], jac[(2, k + 4)]);
-                set_lin(jac, k + 4, &beta_axes[i].cross(&(p - o)));
+                let o = V::get_lin(jac, k + 4);
+                V::set_lin(jac, k + 4, &V::cross_sub(&beta_axes[i], &p, &o));
             }
         });
+        let flange = Frame {
+            x: flange.x.to_vector(),
+            y: flange.y.to_vector(),
+            z: flange.z.to_vector(),
+            o: flange.o.to_vector(),
+        };
+        let p = p.to_vector();
         self.tool_base_columns(jac, &flange, &p);
         (flange, p)
     }
@@ -728,32 +754,18 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
 
 /// Writes a Jacobian column: the linear part always, the angular part when `R` is 6.
 #[inline(always)]
-fn set_column<const R: usize, const P: usize>(
+fn set_column<V: Vec3, const R: usize, const P: usize>(
     jac: &mut SMatrix<f64, R, P>,
     c: usize,
-    lin: &Vector3<f64>,
+    lin: &V,
     ang: &Vector3<f64>,
 ) {
-    jac[(0, c)] = lin.x;
-    jac[(1, c)] = lin.y;
-    jac[(2, c)] = lin.z;
+    V::set_lin(jac, c, lin);
     if R == 6 {
         jac[(3, c)] = ang.x;
         jac[(4, c)] = ang.y;
         jac[(5, c)] = ang.z;
     }
-}
-
-/// Writes the linear (position) rows of a Jacobian column.
-#[inline(always)]
-fn set_lin<const R: usize, const P: usize>(
-    jac: &mut SMatrix<f64, R, P>,
-    c: usize,
-    lin: &Vector3<f64>,
-) {
-    jac[(0, c)] = lin.x;
-    jac[(1, c)] = lin.y;
-    jac[(2, c)] = lin.z;
 }
 
 impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhChain<N, P, S> {
@@ -814,7 +826,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     }
 
     fn pose(&self, q: &JointVector<N>) -> IsometryMatrix3<f64> {
-        self.forward(q, |_, _| {}, |_, _, _| {})
+        self.forward::<Vector3<f64>>(q, |_, _| {}, |_, _, _| {})
             .compose(&self.tool)
             .to_isometry()
     }
@@ -822,13 +834,13 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>) {
         // Built in place in the return value (no copy of the matrix on the way out).
         let mut out = (Vector3::zeros(), PositionJacobian::<P>::zeros());
-        out.0 = self.jacobian_into(q, &mut out.1).1;
+        out.0 = self.jacobian_into::<lanes::Fast3, 3>(q, &mut out.1).1;
         out
     }
 
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>) {
         let mut out = (IsometryMatrix3::identity(), PoseJacobian::<P>::zeros());
-        let (flange, p) = self.jacobian_into(q, &mut out.1);
+        let (flange, p) = self.jacobian_into::<lanes::Fast3, 6>(q, &mut out.1);
         let mut tool = flange.compose(&self.tool);
         tool.o = p;
         out.0 = tool.to_isometry();
@@ -858,7 +870,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         // Only the joint axes are needed: z and its point.
         let mut z = [Vector3::zeros(); N];
         let mut o = [Vector3::zeros(); N];
-        let flange = self.forward(
+        let flange = self.forward::<Vector3<f64>>(
             q,
             |_, _| {},
             |i, stage, f| {

@@ -17,10 +17,14 @@
 //! x86-64) use the `avx2` module instead: the same operations with each `a * b + c` fused into
 //! one multiply-add (one rounding instead of two, so results can differ from the baseline
 //! build's in the last bits; tested to the bit against `libm::fma` forms of the same
-//! expressions), and the vector `sin_cos` kernel of [`crate::trig`]. Rust never fuses on its
-//! own, so without this module such a build gains little: measured on the ZU18
-//! (`robots/benches/kinematics.rs`), the tool position takes 349 instead of 589 instructions
-//! and about 35-38 ns instead of 52-60 ns.
+//! expressions), the vector `sin_cos` kernel of [`crate::trig`], and [`Fast3`], one 4-lane
+//! register per 3-vector for the identification Jacobians. Rust never fuses on its own, so
+//! without this module such a build gains little. Measured on the ZU18
+//! (`robots/benches/kinematics.rs`): the tool position in 349 instead of 589 instructions
+//! (33.8-34.4 ns instead of 51.8-52.7 ns), the 3 x 32 Jacobian in 563 instead of 1 286
+//! (67.9-70.1 ns instead of 106.6-107.6 ns).
+
+use nalgebra::{SMatrix, Vector3};
 
 #[cfg(all(
     target_arch = "x86_64",
@@ -54,6 +58,90 @@ pub(crate) use plain::affine;
     target_feature = "fma"
 ))]
 pub(crate) use avx2::sin_cos_lanes;
+
+/// A 3-vector as the frame kernels of `chain` hold it: the operations they need, on
+/// nalgebra's `Vector3` (through the functions of this module) or, in AVX2 builds, on one
+/// 4-lane register (`Lanes4`, the fourth lane unused).
+pub(crate) trait Vec3: Copy {
+    /// The vector held this way.
+    fn from_vector(v: &Vector3<f64>) -> Self;
+    /// Back to a `Vector3`.
+    fn to_vector(&self) -> Vector3<f64>;
+    /// [`lin2`]: `a * s + b * t`.
+    fn lin2(a: &Self, s: f64, b: &Self, t: f64) -> Self;
+    /// [`lin2_sub`]: `a * s - b * t`.
+    fn lin2_sub(a: &Self, s: f64, b: &Self, t: f64) -> Self;
+    /// [`scaled`]: `a + b * t`.
+    fn scaled(a: &Self, b: &Self, t: f64) -> Self;
+    /// [`affine`]: the point `v` of the frame `(x, y, z, o)` in its parent frame.
+    fn affine(o: &Self, x: &Self, y: &Self, z: &Self, v: &Vector3<f64>) -> Self;
+    /// `w x (p - o)`: the velocity of the point `p` for a unit rotation about the axis `w`
+    /// through `o`.
+    fn cross_sub(w: &Self, p: &Self, o: &Self) -> Self;
+    /// Rows 0-2 of column `c` of `m`.
+    fn get_lin<const R: usize, const P: usize>(m: &SMatrix<f64, R, P>, c: usize) -> Self;
+    /// Writes `v` into rows 0-2 of column `c` of `m`.
+    fn set_lin<const R: usize, const P: usize>(m: &mut SMatrix<f64, R, P>, c: usize, v: &Self);
+}
+
+impl Vec3 for Vector3<f64> {
+    #[inline(always)]
+    fn from_vector(v: &Vector3<f64>) -> Self {
+        *v
+    }
+    #[inline(always)]
+    fn to_vector(&self) -> Vector3<f64> {
+        *self
+    }
+    #[inline(always)]
+    fn lin2(a: &Self, s: f64, b: &Self, t: f64) -> Self {
+        lin2(a, s, b, t)
+    }
+    #[inline(always)]
+    fn lin2_sub(a: &Self, s: f64, b: &Self, t: f64) -> Self {
+        lin2_sub(a, s, b, t)
+    }
+    #[inline(always)]
+    fn scaled(a: &Self, b: &Self, t: f64) -> Self {
+        scaled(a, b, t)
+    }
+    #[inline(always)]
+    fn affine(o: &Self, x: &Self, y: &Self, z: &Self, v: &Vector3<f64>) -> Self {
+        affine(o, x, y, z, v)
+    }
+    #[inline(always)]
+    fn cross_sub(w: &Self, p: &Self, o: &Self) -> Self {
+        w.cross(&(p - o))
+    }
+    #[inline(always)]
+    fn get_lin<const R: usize, const P: usize>(m: &SMatrix<f64, R, P>, c: usize) -> Self {
+        Vector3::new(m[(0, c)], m[(1, c)], m[(2, c)])
+    }
+    #[inline(always)]
+    fn set_lin<const R: usize, const P: usize>(m: &mut SMatrix<f64, R, P>, c: usize, v: &Self) {
+        m[(0, c)] = v.x;
+        m[(1, c)] = v.y;
+        m[(2, c)] = v.z;
+    }
+}
+
+/// How the identification Jacobians hold their 3-vectors: one 4-lane register in AVX2 builds
+/// (the ZU18's 3 x 32 Jacobian in 563 instead of 842 instructions there), `Vector3` elsewhere.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+pub(crate) type Fast3 = avx2::Lanes4;
+
+/// How the identification Jacobians hold their 3-vectors: one 4-lane register in AVX2
+/// builds, `Vector3` elsewhere.
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+)))]
+pub(crate) type Fast3 = Vector3<f64>;
 
 /// The correctly rounded square root (IEEE 754), the one the crate uses everywhere:
 /// `libm::sqrt`, except in builds with AVX enabled (for example `-C target-cpu=native` on a
@@ -142,6 +230,15 @@ pub(crate) mod fused {
         map3(|i| libm::fma(b[i], t, a[i]))
     }
 
+    /// `w x (p - o)`, each component `fma(a, b, -(c * d))`.
+    pub(crate) fn cross_sub(w: &Vector3<f64>, p: &Vector3<f64>, o: &Vector3<f64>) -> Vector3<f64> {
+        let d = p - o;
+        map3(|i| {
+            let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+            libm::fma(w[j], d[k], -(w[k] * d[j]))
+        })
+    }
+
     /// `fma(x, v.x, o) + fma(y, v.y, z * v.z)`.
     pub(crate) fn affine(
         o: &Vector3<f64>,
@@ -172,21 +269,21 @@ mod sse2 {
 
     /// `(v.x, v.y)` in one register.
     #[inline(always)]
-    fn xy(v: &Vector3<f64>) -> __m128d {
+    pub(super) fn xy(v: &Vector3<f64>) -> __m128d {
         // SAFETY: SSE2 is enabled (module cfg); values only.
         unsafe { _mm_set_pd(v.y, v.x) }
     }
 
     /// `(s, s)`.
     #[inline(always)]
-    fn splat(s: f64) -> __m128d {
+    pub(super) fn splat(s: f64) -> __m128d {
         // SAFETY: as above.
         unsafe { _mm_set1_pd(s) }
     }
 
     /// The 3-vector `(p.0, p.1, z)`.
     #[inline(always)]
-    fn join(p: __m128d, z: f64) -> Vector3<f64> {
+    pub(super) fn join(p: __m128d, z: f64) -> Vector3<f64> {
         // SAFETY: as above.
         unsafe { Vector3::new(_mm_cvtsd_f64(p), _mm_cvtsd_f64(_mm_unpackhi_pd(p, p)), z) }
     }
@@ -239,33 +336,14 @@ mod avx2 {
 
     use crate::trig::kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P23, S};
     use core::arch::x86_64::*;
-    use nalgebra::Vector3;
-
-    /// `(v.x, v.y)` in one register.
-    #[inline(always)]
-    fn xy(v: &Vector3<f64>) -> __m128d {
-        // SAFETY: register values only.
-        unsafe { _mm_set_pd(v.y, v.x) }
-    }
-
-    /// `(s, s)`.
-    #[inline(always)]
-    fn splat(s: f64) -> __m128d {
-        // SAFETY: as above.
-        unsafe { _mm_set1_pd(s) }
-    }
-
-    /// The 3-vector `(p.0, p.1, z)`.
-    #[inline(always)]
-    fn join(p: __m128d, z: f64) -> Vector3<f64> {
-        // SAFETY: as above.
-        unsafe { Vector3::new(_mm_cvtsd_f64(p), _mm_cvtsd_f64(_mm_unpackhi_pd(p, p)), z) }
-    }
+    // The (x, y) pair and scalar z of a `Vector3`, as in the SSE2 module.
+    use super::sse2::{join, splat, xy};
+    use nalgebra::{SMatrix, Vector3};
 
     /// `a * b + c` with one rounding.
     #[inline(always)]
     fn fma1(a: f64, b: f64, c: f64) -> f64 {
-        // SAFETY: as above.
+        // SAFETY: register values only.
         unsafe { _mm_cvtsd_f64(_mm_fmadd_sd(_mm_set_sd(a), _mm_set_sd(b), _mm_set_sd(c))) }
     }
 
@@ -397,6 +475,102 @@ mod avx2 {
         _mm_setzero_si128
     );
 
+    /// A 3-vector in one register, `(x, y, z, 0)`: the frame kernels' [`super::Vec3`] in the
+    /// AVX2 build's identification Jacobians. Every operation is one instruction per term (the
+    /// fused forms of the plain expressions, like this module's functions on `Vector3`).
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct Lanes4(__m256d);
+
+    impl Lanes4 {
+        /// `(s, s, s, s)`.
+        #[inline(always)]
+        fn splat(s: f64) -> __m256d {
+            // SAFETY: register values only.
+            unsafe { _mm256_set1_pd(s) }
+        }
+
+        /// `(v.y, v.z, v.x, _)`.
+        #[inline(always)]
+        fn yzx(v: __m256d) -> __m256d {
+            // SAFETY: as above.
+            unsafe { _mm256_permute4x64_pd::<0b11_00_10_01>(v) }
+        }
+    }
+
+    impl super::Vec3 for Lanes4 {
+        #[inline(always)]
+        fn from_vector(v: &Vector3<f64>) -> Self {
+            // SAFETY: as above.
+            Lanes4(unsafe { _mm256_set_pd(0.0, v.z, v.y, v.x) })
+        }
+        #[inline(always)]
+        fn to_vector(&self) -> Vector3<f64> {
+            // SAFETY: as above.
+            unsafe {
+                let lo = _mm256_castpd256_pd128(self.0);
+                let hi = _mm256_extractf128_pd::<1>(self.0);
+                Vector3::new(
+                    _mm_cvtsd_f64(lo),
+                    _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo)),
+                    _mm_cvtsd_f64(hi),
+                )
+            }
+        }
+        #[inline(always)]
+        fn lin2(a: &Self, s: f64, b: &Self, t: f64) -> Self {
+            // SAFETY: as above.
+            Lanes4(unsafe {
+                _mm256_fmadd_pd(a.0, Self::splat(s), _mm256_mul_pd(b.0, Self::splat(t)))
+            })
+        }
+        #[inline(always)]
+        fn lin2_sub(a: &Self, s: f64, b: &Self, t: f64) -> Self {
+            // SAFETY: as above.
+            Lanes4(unsafe {
+                _mm256_fmsub_pd(a.0, Self::splat(s), _mm256_mul_pd(b.0, Self::splat(t)))
+            })
+        }
+        #[inline(always)]
+        fn scaled(a: &Self, b: &Self, t: f64) -> Self {
+            // SAFETY: as above.
+            Lanes4(unsafe { _mm256_fmadd_pd(b.0, Self::splat(t), a.0) })
+        }
+        #[inline(always)]
+        fn affine(o: &Self, x: &Self, y: &Self, z: &Self, v: &Vector3<f64>) -> Self {
+            // SAFETY: as above.
+            Lanes4(unsafe {
+                _mm256_add_pd(
+                    _mm256_fmadd_pd(x.0, Self::splat(v.x), o.0),
+                    _mm256_fmadd_pd(y.0, Self::splat(v.y), _mm256_mul_pd(z.0, Self::splat(v.z))),
+                )
+            })
+        }
+        #[inline(always)]
+        fn cross_sub(w: &Self, p: &Self, o: &Self) -> Self {
+            // w x d = (w * d.yzx - w.yzx * d).yzx, d = p - o: three permutes, not four.
+            // SAFETY: as above.
+            Lanes4(unsafe {
+                let d = _mm256_sub_pd(p.0, o.0);
+                Self::yzx(_mm256_fmsub_pd(
+                    w.0,
+                    Self::yzx(d),
+                    _mm256_mul_pd(Self::yzx(w.0), d),
+                ))
+            })
+        }
+        #[inline(always)]
+        fn get_lin<const R: usize, const P: usize>(m: &SMatrix<f64, R, P>, c: usize) -> Self {
+            Self::from_vector(&Vector3::new(m[(0, c)], m[(1, c)], m[(2, c)]))
+        }
+        #[inline(always)]
+        fn set_lin<const R: usize, const P: usize>(m: &mut SMatrix<f64, R, P>, c: usize, v: &Self) {
+            let v = v.to_vector();
+            m[(0, c)] = v.x;
+            m[(1, c)] = v.y;
+            m[(2, c)] = v.z;
+        }
+    }
+
     /// Sines and cosines of `x`, every entry in the fast reduction's range: four lanes at a
     /// time, then two, then the last one in a two-lane register.
     #[inline(always)]
@@ -438,6 +612,74 @@ mod avx2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every operation of [`Fast3`], the position Jacobian's 3-vector, gives the bits of its
+    /// reference: `Vector3`'s own in baseline builds (where it is `Vector3`), the fused forms
+    /// in AVX2 builds (one 4-lane register); and columns go in and out of a matrix unchanged.
+    #[test]
+    fn fast3_matches_its_reference() {
+        let mut rng = Rng::seed_from_u64(12);
+        let mut v = || {
+            Vector3::new(
+                rng.uniform(-1e3, 1e3),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1e3, 1e3),
+            )
+        };
+        let f = |v: &Vector3<f64>| Fast3::from_vector(v);
+        let mut m = SMatrix::<f64, 6, 4>::zeros();
+        for _ in 0..10_000 {
+            let (a, b, c, d, e) = (v(), v(), v(), v(), v());
+            let (s, t) = (e.x, e.y);
+            assert!(same(&f(&a).to_vector(), &a));
+            assert!(same(
+                &Fast3::lin2(&f(&a), s, &f(&b), t).to_vector(),
+                &reference::lin2(&a, s, &b, t)
+            ));
+            assert!(same(
+                &Fast3::lin2_sub(&f(&a), s, &f(&b), t).to_vector(),
+                &reference::lin2_sub(&a, s, &b, t)
+            ));
+            assert!(same(
+                &Fast3::scaled(&f(&a), &f(&b), t).to_vector(),
+                &reference::scaled(&a, &b, t)
+            ));
+            assert!(same(
+                &Fast3::affine(&f(&a), &f(&b), &f(&c), &f(&d), &e).to_vector(),
+                &reference::affine(&a, &b, &c, &d, &e)
+            ));
+            #[cfg(all(
+                target_arch = "x86_64",
+                target_feature = "avx2",
+                target_feature = "fma"
+            ))]
+            let cross = fused::cross_sub(&a, &b, &c);
+            #[cfg(not(all(
+                target_arch = "x86_64",
+                target_feature = "avx2",
+                target_feature = "fma"
+            )))]
+            let cross = a.cross(&(b - c));
+            assert!(same(
+                &Fast3::cross_sub(&f(&a), &f(&b), &f(&c)).to_vector(),
+                &cross
+            ));
+            // Rows 0-2 of column 2 of a 6-row matrix; the other rows stay as they were.
+            m[(3, 2)] = s;
+            Fast3::set_lin(&mut m, 2, &f(&a));
+            assert!(same(&Fast3::get_lin(&m, 2).to_vector(), &a));
+            assert_eq!(m[(3, 2)], s);
+            assert_eq!(
+                m.column(1)
+                    .iter()
+                    .chain(m.column(3).iter())
+                    .filter(|x| **x != 0.0)
+                    .count(),
+                0
+            );
+        }
+    }
+
     use crate::rng::Rng;
     use nalgebra::Vector3;
 

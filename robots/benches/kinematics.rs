@@ -171,6 +171,33 @@
 //! (through `Compensator`, with the nominal FK of the target) 1.052-1.058 us after,
 //! 1.063-1.066 us before: not met; `position` 0.595-0.599 us, `position_given_target`
 //! 0.557-0.560 us after (0.597-0.601 and 0.563-0.567 before).
+//!
+//! Then builds with AVX2 and FMA got kernels of their own in calib's `lanes` module (built
+//! with `RUSTFLAGS="-C target-cpu=x86-64-v3"`, or `native` on such a machine; the baseline
+//! build's code and checksums are unchanged): `sin_cos` four lanes at a time with fused
+//! multiply-adds, the 3-vector operations fused, and the identification Jacobians holding each
+//! 3-vector in one 4-lane register (`lanes::Fast3`). Instructions per call, the same code built
+//! both ways (Valgrind 3.19 runs this build):
+//!
+//! | kernel | x86-64 baseline | x86-64-v3 |
+//! |---|---|---|
+//! | `fk` | 589 | 349 |
+//! | `pose` | 858 | 482 |
+//! | `jacobian_3x32` | 1 286 | 563 |
+//! | `joint_jacobian` | 1 149 | 716 |
+//! | `compensate_pose` | 8 802 | 6 439 |
+//! | `compensate_pose_given_target` | 7 916 | 5 931 |
+//! | `compensate_position` | 5 410 | 3 710 |
+//! | `compensate_position_given_target` | 4 795 | 3 336 |
+//! | `generic_fk` | 751 | 506 |
+//! | `generic_jacobian_3x32` | 1 525 | 1 011 |
+//!
+//! Medians, the two builds alternately (`--warm-up-time 1 --measurement-time 3`), in the
+//! quietest of this session's windows (the baseline FK 51.8-52.7 ns, as in the quiet runs
+//! above): generated FK 33.8-34.4 ns in the x86-64-v3 build, which meets the 40 ns target;
+//! 3 x 32 Jacobian 67.9-70.1 ns, against 106.6-107.6 ns for the baseline build: the 60 ns
+//! target is not met. In busier windows (baseline FK 55-61 ns): FK 36-44 ns, Jacobian
+//! 75-83 ns, generic FK 62-69 ns, generic Jacobian 115-129 ns, `k` 323-390 ns.
 
 #![allow(clippy::std_instead_of_core)]
 

@@ -271,7 +271,9 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
 /// step. There the converged third iteration's plain step (1.4e-8 mm RMS) does not
 /// decrease the objective within its rounding tolerance, and the accelerated one with damping
 /// 1e-6 (unit-scaled, like `lambda`) does (measured: 3 iterations, training RMS 0.034529 mm,
-/// validation 0.01328 mm mean).
+/// validation 0.01328 mm mean). In an AVX2 build (`-C target-cpu=x86-64-v3`), whose fused
+/// multiply-adds round differently, this seed converges without the accelerated step, so CI
+/// runs this test in the baseline build only.
 #[test]
 fn least_squares_takes_accelerated_steps_too() {
     let x = experiment(21, 40, 0.02, ErrorSizes::default());
