@@ -328,11 +328,12 @@ mod sse2 {
 ))]
 #[allow(unsafe_code)]
 mod avx2 {
-    //! The `sin_cos` kernel of [`crate::trig`] on four lanes (`__m256d`) and two (`__m128d`),
-    //! with fused multiply-adds. Every `unsafe` block calls AVX2 / FMA intrinsics, which this
-    //! module's `cfg` guarantees are enabled at compile time; the loads and stores stay inside
-    //! the arrays they are given (checked by the loop bounds), the rest takes and returns
-    //! register values only.
+    //! The AVX2 build's kernels, with fused multiply-adds: the `Vector3` operations of the
+    //! SSE2 module, [`Lanes4`] (a 3-vector in one `__m256d`), and the `sin_cos` kernel of
+    //! [`crate::trig`] on four lanes (`__m256d`) and two (`__m128d`). Every `unsafe` block
+    //! calls AVX2 / FMA intrinsics, which this module's `cfg` guarantees are enabled at
+    //! compile time; the loads and stores of `sin_cos_lanes` stay inside the arrays they are
+    //! given (checked by the loop bounds), the rest takes and returns register values only.
 
     use crate::trig::kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P23, S};
     use core::arch::x86_64::*;
