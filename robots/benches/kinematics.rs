@@ -197,7 +197,11 @@
 //! above): generated FK 33.8-34.4 ns in the x86-64-v3 build, which meets the 40 ns target;
 //! 3 x 32 Jacobian 67.9-70.1 ns, against 106.6-107.6 ns for the baseline build: the 60 ns
 //! target is not met. In busier windows (baseline FK 55-61 ns): FK 36-44 ns, Jacobian
-//! 75-83 ns, generic FK 62-69 ns, generic Jacobian 115-129 ns, `k` 323-390 ns.
+//! 75-83 ns, generic FK 62-69 ns, generic Jacobian 115-129 ns, `k` 323-390 ns. On the final
+//! code, three rounds (baseline FK 51.9-53.3 ns): FK 34.0-38.9 ns, Jacobian 68.2-72.2 ns;
+//! compensation in the x86-64-v3 build against the baseline one: `pose` 1.00-1.04 us
+//! (1.07-1.33), `pose_given_target` 0.92-0.99 us (1.01-1.03), `position` 0.525-0.529 us
+//! (0.62-0.63), `position_given_target` 0.47-0.54 us (0.55-0.61).
 
 #![allow(clippy::std_instead_of_core)]
 
