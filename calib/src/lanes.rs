@@ -613,10 +613,26 @@ mod avx2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::Rng;
 
-    /// Every operation of [`Fast3`], the position Jacobian's 3-vector, gives the bits of its
-    /// reference: `Vector3`'s own in baseline builds (where it is `Vector3`), the fused forms
-    /// in AVX2 builds (one 4-lane register); and columns go in and out of a matrix unchanged.
+    // The reference: the plain expressions, or their fused forms in AVX2 builds.
+    #[cfg(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma"
+    ))]
+    use super::fused as reference;
+    #[cfg(not(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma"
+    )))]
+    use super::plain as reference;
+
+    /// Every operation of [`Fast3`], the identification Jacobians' 3-vector, gives the bits of
+    /// its reference: `Vector3`'s own in baseline builds (where it is `Vector3`), the fused
+    /// forms in AVX2 builds (one 4-lane register); and columns go in and out of a matrix
+    /// unchanged.
     #[test]
     fn fast3_matches_its_reference() {
         let mut rng = Rng::seed_from_u64(12);
@@ -680,23 +696,6 @@ mod tests {
             );
         }
     }
-
-    use crate::rng::Rng;
-    use nalgebra::Vector3;
-
-    // The reference: the plain expressions, or their fused forms in AVX2 builds.
-    #[cfg(all(
-        target_arch = "x86_64",
-        target_feature = "avx2",
-        target_feature = "fma"
-    ))]
-    use super::fused as reference;
-    #[cfg(not(all(
-        target_arch = "x86_64",
-        target_feature = "avx2",
-        target_feature = "fma"
-    )))]
-    use super::plain as reference;
 
     fn same(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
         a.iter()
