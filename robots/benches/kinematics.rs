@@ -177,7 +177,7 @@
 //! build's code and checksums are unchanged): `sin_cos` four lanes at a time with fused
 //! multiply-adds, the 3-vector operations fused, and the identification Jacobians holding each
 //! 3-vector in one 4-lane register (`lanes::Fast3`). Instructions per call, the same code built
-//! both ways (Valgrind 3.19 runs this build):
+//! both ways (Valgrind 3.19 runs this build, unlike the older native build above):
 //!
 //! | kernel | x86-64 baseline | x86-64-v3 |
 //! |---|---|---|
