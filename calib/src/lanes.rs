@@ -393,11 +393,12 @@ mod avx2 {
 
     macro_rules! kernel {
         ($name:ident, $t:ty, $set1:ident, $mul:ident, $add:ident, $sub:ident, $fma:ident,
-         $fnma:ident, $as_int:ident, $as_f64:ident, $and:ident, $xor:ident, $shl:ident,
-         $add_int:ident, $sub_int:ident, $set1_int:ident, $zero_int:ident) => {
+         $fnma:ident, $as_int:ident, $as_f64:ident, $and:ident, $xor_f64:ident, $blend:ident,
+         $shl:ident, $add_int:ident, $set1_int:ident) => {
             /// sin and cos of every lane (`|x| < trig::REDUCTION_LIMIT`): the reduction by
-            /// `pi / 2` in two fused steps, fdlibm's polynomials in Estrin's scheme, the
-            /// quadrant applied on the bits (the steps of `trig::kernel`).
+            /// `pi / 2` in two fused steps, fdlibm's polynomials in Estrin's scheme (summed in
+            /// the order of `trig::polynomials`, each step fused), the quadrant applied by a
+            /// blend and a sign flip (what `trig::select_quadrant` does on the bits).
             #[inline(always)]
             fn $name(x: $t) -> ($t, $t) {
                 // SAFETY: register values only; AVX2 and FMA are enabled (module cfg).
@@ -409,29 +410,33 @@ mod avx2 {
                     let z2 = $mul(z, z);
                     let z4 = $mul(z2, z2);
                     let c = |i: usize| $set1(S[i]);
-                    let ps = $add(
-                        $fma(z, c(1), c(0)),
-                        $fma(z2, $fma(z, c(3), c(2)), $mul(z4, $fma(z, c(5), c(4)))),
+                    let ps = $fma(
+                        z4,
+                        $fma(z, c(5), c(4)),
+                        $fma(z2, $fma(z, c(3), c(2)), $fma(z, c(1), c(0))),
                     );
                     let sin = $fma($mul(r, z), ps, r);
                     let hz = $mul($set1(0.5), z);
                     let w = $sub($set1(1.0), hz);
                     let c = |i: usize| $set1(C[i]);
-                    let pc = $add(
-                        $fma(z, c(1), c(0)),
-                        $fma(z2, $fma(z, c(3), c(2)), $mul(z4, $fma(z, c(5), c(4)))),
+                    let pc = $fma(
+                        z4,
+                        $fma(z, c(5), c(4)),
+                        $fma(z2, $fma(z, c(3), c(2)), $fma(z, c(1), c(0))),
                     );
                     let cos = $add(w, $fma(z2, pc, $sub($sub($set1(1.0), w), hz)));
                     // Odd quadrants swap sine and cosine; 2, 3 negate the sine, 1, 2 the cosine.
+                    // The masks come from the quadrant alone, so they are ready before the
+                    // polynomials: a blend and a sign flip follow them, two steps of one cycle.
                     let quadrant = $as_int(shifted);
-                    let one = $set1_int(1);
                     let two = $set1_int(2);
-                    let swap = $sub_int($zero_int(), $and(quadrant, one));
-                    let (sb, cb) = ($as_int(sin), $as_int(cos));
-                    let t = $and($xor(sb, cb), swap);
-                    let sin = $xor($xor(sb, t), $shl::<62>($and(quadrant, two)));
-                    let cos = $xor($xor(cb, t), $shl::<62>($and($add_int(quadrant, one), two)));
-                    ($as_f64(sin), $as_f64(cos))
+                    let swap = $as_f64($shl::<63>(quadrant));
+                    let sin_sign = $as_f64($shl::<62>($and(quadrant, two)));
+                    let cos_sign = $as_f64($shl::<62>($and($add_int(quadrant, $set1_int(1)), two)));
+                    (
+                        $xor_f64($blend(sin, cos, swap), sin_sign),
+                        $xor_f64($blend(cos, sin, swap), cos_sign),
+                    )
                 }
             }
         };
@@ -449,12 +454,11 @@ mod avx2 {
         _mm256_castpd_si256,
         _mm256_castsi256_pd,
         _mm256_and_si256,
-        _mm256_xor_si256,
+        _mm256_xor_pd,
+        _mm256_blendv_pd,
         _mm256_slli_epi64,
         _mm256_add_epi64,
-        _mm256_sub_epi64,
-        _mm256_set1_epi64x,
-        _mm256_setzero_si256
+        _mm256_set1_epi64x
     );
     kernel!(
         two,
@@ -468,12 +472,11 @@ mod avx2 {
         _mm_castpd_si128,
         _mm_castsi128_pd,
         _mm_and_si128,
-        _mm_xor_si128,
+        _mm_xor_pd,
+        _mm_blendv_pd,
         _mm_slli_epi64,
         _mm_add_epi64,
-        _mm_sub_epi64,
-        _mm_set1_epi64x,
-        _mm_setzero_si128
+        _mm_set1_epi64x
     );
 
     /// A 3-vector in one register, `(x, y, z, 0)`: the frame kernels' [`super::Vec3`] in the
