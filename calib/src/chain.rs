@@ -330,6 +330,22 @@ impl<V: Vec3> Frame<V> {
         self.y = V::lin2_sub(&y, c, &x, s);
     }
 
+    /// The pair of axes `(u, v)` turned by an angle, `(u c + v s, v c - u s)`, given `c`, `s`
+    /// and `ns = -s`, as the chain of the frame kernels does it: `v_first` says `v` is ready
+    /// before `u`, otherwise `u` is. With fused multiply-adds, each new axis is one product of
+    /// the axis ready first, computed while the other is still on its way, and one
+    /// multiply-add of the other: a rotation then adds 4 cycles to the chain on Zen 3 instead
+    /// of 7. Without them (two products and a sum), the results are those of
+    /// [`rot_x`](Self::rot_x) and its siblings to the bit, whichever axis is first.
+    #[inline(always)]
+    fn turn(u: &V, v: &V, c: f64, s: f64, ns: f64, v_first: bool) -> (V, V) {
+        if v_first {
+            (V::lin2(u, c, v, s), V::lin2(u, ns, v, c))
+        } else {
+            (V::lin2(v, s, u, c), V::lin2_sub(v, c, u, s))
+        }
+    }
+
     /// A point given in this frame, expressed in the parent frame.
     #[inline(always)]
     fn apply(&self, v: &Vector3<f64>) -> V {
@@ -366,9 +382,10 @@ impl Frame {
 struct Link {
     a: f64,
     d: f64,
-    theta: f64,
     ca: f64,
     sa: f64,
+    /// `-sa`, for the frame kernels' chain ([`Frame::turn`]).
+    nsa: f64,
     /// cos/sin of theta (the constant rotation of a prismatic joint; for a revolute joint,
     /// the part of its rotation folded into the position kernel's segments).
     ct: f64,
@@ -376,6 +393,8 @@ struct Link {
     /// cos/sin of beta (1, 0 when the joint has none).
     cb: f64,
     sb: f64,
+    /// `-sb`.
+    nsb: f64,
 }
 
 /// Where [`MdhChain::forward`] is in a link when it reports an axis: the frame's axis there
@@ -424,6 +443,9 @@ pub struct MdhChain<const N: usize, const P: usize, S: Structure<N> = RuntimeStr
     model: MdhModel<N>,
     layout: [ParamId; P],
     links: [Link; N],
+    /// The constant joint angle `theta` of every link, side by side so that the frame kernels
+    /// add the joint values to them as vectors.
+    theta: [f64; N],
     tool: Frame,
     /// Roll, pitch, yaw axes of the tool rotation, in the flange frame.
     tool_axes: [Vector3<f64>; 3],
@@ -480,14 +502,16 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             links: [Link {
                 a: 0.0,
                 d: 0.0,
-                theta: 0.0,
                 ca: 1.0,
                 sa: 0.0,
+                nsa: -0.0,
                 ct: 1.0,
                 st: 0.0,
                 cb: 1.0,
                 sb: 0.0,
+                nsb: -0.0,
             }; N],
+            theta: [0.0; N],
             tool: Frame::IDENTITY,
             tool_axes: [Vector3::zeros(); 3],
             base: Frame::IDENTITY,
@@ -510,6 +534,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// once here, so that the position kernel applies one rotation and one rigid transform per
     /// joint.
     fn refresh(&mut self) {
+        self.theta = core::array::from_fn(|j| self.model.joints[j].theta);
         for (link, j) in self.links.iter_mut().zip(&self.model.joints) {
             let (sa, ca) = sin_cos(j.alpha);
             let (st, ct) = sin_cos(j.theta);
@@ -517,13 +542,14 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             *link = Link {
                 a: j.a,
                 d: j.d,
-                theta: j.theta,
                 ca,
                 sa,
+                nsa: -sa,
                 ct,
                 st,
                 cb,
                 sb,
+                nsb: -sb,
             };
         }
         (self.tool, self.tool_axes) = Frame::from_pose6(&self.model.tool);
@@ -581,11 +607,11 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     #[inline(always)]
     fn joint_trig(&self, q: &JointVector<N>) -> ([f64; N], [f64; N]) {
         let mut angles = [0.0; N];
-        for (j, l) in self.links.iter().enumerate() {
+        for (j, theta) in self.theta.iter().enumerate() {
             angles[j] = if self.structure.prismatic(j) {
-                l.theta
+                *theta
             } else {
-                l.theta + q[j]
+                theta + q[j]
             };
         }
         sin_cos_array(&angles)
@@ -613,17 +639,30 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         mut axes: impl FnMut(usize, Stage, &Frame<V>),
     ) -> Frame<V> {
         let (sin, cos) = self.joint_trig(q);
-        let mut f = Frame::<V>::held_as(&self.base);
+        // Without a base, the base frame is the identity: as a constant, the first link's
+        // rotation folds (`refresh` sets it so).
+        let mut f = Frame::<V>::held_as(if self.structure.has_base() {
+            &self.base
+        } else {
+            &Frame::IDENTITY
+        });
         unrolled!(N, |i| {
             let l = &self.links[i];
             axes(i, Stage::Prev, &f);
-            f.rot_x(l.ca, l.sa);
+            // Which axes come last out of the previous link: x and y of its joint rotation
+            // (z was ready one step earlier), or x and z of a beta rotation after it.
+            let beta_before = i > 0 && self.structure.has_beta(i - 1) && !self.structure.hayati();
+            (f.y, f.z) = Frame::turn(&f.y, &f.z, l.ca, l.sa, l.nsa, !beta_before);
             f.o = V::scaled(&f.o, &f.x, l.a);
             if self.structure.has_beta(i) && self.structure.hayati() {
                 axes(i, Stage::Beta, &f);
-                f.rot_y(l.cb, l.sb);
+                // z comes out of Rx last; then x and z out of Ry.
+                (f.z, f.x) = Frame::turn(&f.z, &f.x, l.cb, l.sb, l.nsb, true);
+                (f.x, f.y) = Frame::turn(&f.x, &f.y, cos[i], sin[i], -sin[i], true);
+            } else {
+                // y comes out of Rx last.
+                (f.x, f.y) = Frame::turn(&f.x, &f.y, cos[i], sin[i], -sin[i], false);
             }
-            f.rot_z(cos[i], sin[i]);
             axes(i, Stage::Joint, &f);
             f.o = V::scaled(&f.o, &f.z, self.offset(i, q));
             if self.structure.has_beta(i) && !self.structure.hayati() {
@@ -655,13 +694,14 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// The identification Jacobian (`R` = 3 or 6 rows) written into `jac`, returning the
     /// flange frame.
     ///
-    /// One forward pass from the base writes every joint column as soon as its axis is known:
-    /// `a` and `d` columns are the axes themselves; a rotation column (`alpha`, `theta`,
-    /// `beta`) is `w x (p - o)` for its axis `w` through the point `o`, and the tool point `p`
-    /// is known only at the end, so the pass writes `o` in its place and a last pass over the
-    /// rotation columns replaces it by `w x (p - o)` (reading `w` back from the `a` / `d`
-    /// column, or from a short array for beta). One cross product per column, no copy of the
-    /// link axes, no second run of the chain. Then the tool and base columns.
+    /// One forward pass from the base writes the `a` and `d` columns (the axes themselves) as
+    /// soon as their axes are known, and keeps the rotation axes and their points in short
+    /// arrays (the point of beta in its column). A rotation column (`alpha`, `theta`, `beta`)
+    /// is `w x (p - o)` for its axis `w` through the point `o`, and the tool point `p` is
+    /// known only at the end, so a last pass over the links writes them. The `alpha` axis
+    /// passes through the joint's point too (the frames differ by `a` along it), so `alpha`
+    /// and `theta` share `p - o` and its permutation. One cross product per column, no second
+    /// run of the chain. Then the tool and base columns.
     ///
     /// `V` holds the frame's 3-vectors: [`lanes::Fast3`], one 4-lane register in AVX2 builds
     /// (`Vector3` elsewhere), for both the position and the pose Jacobian, so that their
@@ -674,7 +714,11 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     ) -> (Frame, Vector3<f64>) {
         let st = self.structure;
         let zero = Vector3::zeros();
-        let mut beta_axes = [V::from_vector(&zero); N];
+        let held_zero = V::from_vector(&zero);
+        // Per link: the point of theta, and the axes of alpha and theta.
+        let mut o = [held_zero; N];
+        let mut w = [[held_zero; 2]; N];
+        let mut beta_axes = [held_zero; N];
         let flange = self.forward::<V>(
             q,
             |_, _| {},
@@ -683,11 +727,11 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 match stage {
                     Stage::Prev => {
                         set_column(jac, k, &f.x, &zero);
-                        set_column(jac, k + 2, &f.o, &f.x.to_vector());
+                        w[i][0] = f.x;
                     }
                     Stage::Joint => {
                         set_column(jac, k + 1, &f.z, &zero);
-                        set_column(jac, k + 3, &f.o, &f.z.to_vector());
+                        (w[i][1], o[i]) = (f.z, f.o);
                     }
                     Stage::Beta => {
                         beta_axes[i] = f.y;
@@ -699,10 +743,10 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         let p = flange.apply(&self.tool.o);
         unrolled!(N, |i| {
             let k = st.param_start(i);
-            for (axis, c) in [(k, k + 2), (k + 1, k + 3)] {
-                let (w, o) = (V::get_lin(jac, axis), V::get_lin(jac, c));
-                V::set_lin(jac, c, &V::cross_sub(&w, &p, &o));
-            }
+            let [x, z] = &w[i];
+            // The alpha axis passes through the joint's point too.
+            set_column(jac, k + 2, &V::cross_sub(x, &p, &o[i]), &x.to_vector());
+            set_column(jac, k + 3, &V::cross_sub(z, &p, &o[i]), &z.to_vector());
             if st.has_beta(i) {
                 let o = V::get_lin(jac, k + 4);
                 V::set_lin(jac, k + 4, &V::cross_sub(&beta_axes[i], &p, &o));
