@@ -20,9 +20,9 @@
 //! expressions), the vector `sin_cos` kernel of [`crate::trig`], and [`Fast3`], one 4-lane
 //! register per 3-vector for the identification Jacobians. Rust never fuses on its own, so
 //! without this module such a build gains little. Measured on the ZU18
-//! (`robots/benches/kinematics.rs`): the tool position in 349 instead of 589 instructions
-//! (33.8-34.4 ns instead of 51.8-52.7 ns), the 3 x 32 Jacobian in 563 instead of 1 286
-//! (67.9-70.1 ns instead of 106.6-107.6 ns).
+//! (`robots/benches/kinematics.rs`): the tool position in 347 instead of 589 instructions
+//! (33.8-34.4 ns instead of 51.8-52.7 ns, quietly), the 3 x 32 Jacobian in 502 instead of
+//! 1 213 (61.5 ns at best on a contended host, where the baseline build took 105 ns).
 
 use nalgebra::{SMatrix, Vector3};
 

@@ -202,6 +202,54 @@
 //! compensation in the x86-64-v3 build against the baseline one: `pose` 1.00-1.04 us
 //! (1.07-1.33), `pose_given_target` 0.92-0.99 us (1.01-1.03), `position` 0.525-0.529 us
 //! (0.62-0.63), `position_given_target` 0.47-0.54 us (0.55-0.61).
+//!
+//! Two timing experiments on that code (wrong results, for timing only) showed where the
+//! Jacobian's time goes in the x86-64-v3 build: without the six `sin_cos` (the angles taken as
+//! their own sines and cosines) it took 49 ns instead of 68-70, so their latency at the start
+//! of each call overlaps nothing; with the frame chain cut after every other link, 61 ns. Then
+//! the chain went through `Frame::turn`: each new axis of a rotation is a product of the axis
+//! that comes out of the previous step first and one multiply-add of the other, so that in the
+//! AVX2 build a rotation adds one multiply-add (4 cycles) to the chain instead of a product and
+//! a multiply-add (7). The baseline build computes the same two products and sum, in another
+//! order of the sum, so its results are the same to the bit (the count mode's checksums are
+//! unchanged). With it: the AVX2 `sin_cos` kernel sums its polynomials in the scalar kernel's
+//! order, each step fused (one step less on its chain), and selects its quadrant by a blend
+//! and a sign flip (worst difference from libm unchanged, 1.00 ulp); a chain without a base
+//! starts from the identity as a constant; the constant thetas sit side by side; and the
+//! identification Jacobian gives `alpha` the joint's point, the same column rounded otherwise
+//! (`alpha` and `theta` then share `p - o` and its permutation), keeping its rotation axes and
+//! points in arrays instead of reading them back from the matrix. Instructions per call, the
+//! old and the new code, each built both ways:
+//!
+//! | kernel | baseline before | after | x86-64-v3 before | after |
+//! |---|---|---|---|---|
+//! | `fk` | 589 | 589 | 349 | 347 |
+//! | `pose` | 858 | 854 | 482 | 471 |
+//! | `jacobian_3x32` | 1 286 | 1 213 | 563 | 502 |
+//! | `joint_jacobian` | 1 137 | 1 137 | 716 | 705 |
+//! | `compensate_pose` | 8 802 | 8 769 | 6 439 | 6 392 |
+//! | `compensate_pose_given_target` | 7 916 | 7 887 | 5 931 | 5 896 |
+//! | `compensate_position` | 5 410 | 5 386 | 3 710 | 3 684 |
+//! | `compensate_position_given_target` | 4 795 | 4 771 | 3 336 | 3 312 |
+//! | `generic_fk` | 751 | 751 | 506 | 512 |
+//! | `generic_jacobian_3x32` | 1 525 | 1 630 | 999 | 922 |
+//!
+//! The generic chain's Jacobian in the baseline build takes 7 % more: its structure is known
+//! only at run time, and there the arrays cost more than the read-back did (in time it did
+//! not stand out of the noise: 124-150 ns after, 122-240 ns before, in the rounds below).
+//! Medians, old and new code alternately, eight rounds on a contended host (the old code's
+//! x86-64-v3 FK 34.6-48.8 ns in them, against 33.8-34.4 ns quietly): x86-64-v3 generated FK
+//! 32.7-44.7 ns, 3 x 32 Jacobian 61.5-95.8 ns (old 69.6-93.4), baseline generated Jacobian
+//! 105-151 ns (old 109-160); in the x86-64-v3 build's best
+//! rounds 61.5 and 61.8 ns against 73.7 and 69.6 ns; six more pairs of short runs of the
+//! Jacobian alone: 62.3-76.4 ns against 68.8-79.3 ns. The 60 ns target is not met in any run
+//! (a median of 0.9 of the old code's time in the same rounds; at the old code's quietest
+//! 67.9 ns that would be about 61 ns). Tried and dropped: every link's frame turned by its segment as one
+//! 3 x 3 product (fewer steps on the chain, but 674 instructions and 97 ns); `Rx Rz` of each
+//! link as one step of three-term sums (616 instructions, no faster); the columns written by
+//! overlapping 4-lane stores in ascending order (the compiler then built the matrix on the
+//! stack and copied it out: 570 instructions, 80 ns); the `sin_cos` constants loaded as
+//! 4-lane vectors instead of broadcast (529 instructions, no faster).
 
 #![allow(clippy::std_instead_of_core)]
 
