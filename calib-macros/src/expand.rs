@@ -251,11 +251,27 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot, analysis: &Analysis) -> 
                 ::calib::Kinematics::position_jacobian(&self.chain, q)
             }
             #[inline]
+            fn position_jacobian_into(
+                &self,
+                q: &::calib::JointVector<#n>,
+                jac: &mut ::calib::PositionJacobian<#p>,
+            ) -> ::calib::__private::nalgebra::Vector3<f64> {
+                ::calib::Kinematics::position_jacobian_into(&self.chain, q, jac)
+            }
+            #[inline]
             fn pose_jacobian(
                 &self,
                 q: &::calib::JointVector<#n>,
             ) -> (::calib::__private::nalgebra::IsometryMatrix3<f64>, ::calib::PoseJacobian<#p>) {
                 ::calib::Kinematics::pose_jacobian(&self.chain, q)
+            }
+            #[inline]
+            fn pose_jacobian_into(
+                &self,
+                q: &::calib::JointVector<#n>,
+                jac: &mut ::calib::PoseJacobian<#p>,
+            ) -> ::calib::__private::nalgebra::IsometryMatrix3<f64> {
+                ::calib::Kinematics::pose_jacobian_into(&self.chain, q, jac)
             }
             #[inline]
             fn joint_jacobian(

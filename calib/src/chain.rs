@@ -55,6 +55,50 @@ pub trait Kinematics<const N: usize, const P: usize> {
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>);
     /// Tool pose and the 6 x P pose identification Jacobian.
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>);
+    /// [`position_jacobian`](Self::position_jacobian) written into `jac` (every entry), the
+    /// tool point returned: for a caller that keeps its Jacobian in place (an identification
+    /// loop, a controller's buffer), without the copy of a returned matrix. The default
+    /// implementation calls `position_jacobian`; [`MdhChain`] (and so every `robot!` type)
+    /// writes in place, with the same results to the bit.
+    ///
+    /// ```
+    /// use calib::{Kinematics, MdhChain, MdhJoint, MdhModel, PositionJacobian, Pose6};
+    /// use nalgebra::SVector;
+    ///
+    /// let model = MdhModel::new(
+    ///     [
+    ///         MdhJoint::revolute_deg(0.0, 0.0, 0.0, 0.0, None, [-180.0, 180.0]),
+    ///         MdhJoint::revolute_deg(300.0, 0.0, 0.0, 0.0, None, [-180.0, 180.0]),
+    ///     ],
+    ///     Pose6::translation(200.0, 0.0, 0.0),
+    /// );
+    /// let chain = MdhChain::<2, 14>::new(model)?;
+    /// let q = SVector::from([0.3, -0.7]);
+    /// let mut jac = PositionJacobian::<14>::zeros();
+    /// let p = chain.position_jacobian_into(&q, &mut jac);
+    /// assert_eq!((p, jac), chain.position_jacobian(&q));
+    /// # Ok::<(), calib::Error>(())
+    /// ```
+    fn position_jacobian_into(
+        &self,
+        q: &JointVector<N>,
+        jac: &mut PositionJacobian<P>,
+    ) -> Vector3<f64> {
+        let (p, j) = self.position_jacobian(q);
+        *jac = j;
+        p
+    }
+    /// [`pose_jacobian`](Self::pose_jacobian) written into `jac` (every entry), the tool pose
+    /// returned; see [`position_jacobian_into`](Self::position_jacobian_into).
+    fn pose_jacobian_into(
+        &self,
+        q: &JointVector<N>,
+        jac: &mut PoseJacobian<P>,
+    ) -> IsometryMatrix3<f64> {
+        let (pose, j) = self.pose_jacobian(q);
+        *jac = j;
+        pose
+    }
 
     /// Tool pose and the 6 x N joint Jacobian `d pose / d q` (see [`JointJacobian`]);
     /// [`compensate`](crate::compensate()) uses its in-place form
@@ -89,7 +133,7 @@ pub trait Kinematics<const N: usize, const P: usize> {
                         r[(0, 2)] - r[(2, 0)],
                         r[(1, 0)] - r[(0, 1)],
                     ) / (4.0 * H);
-                    set_column(&mut jac, i, &lin, &ang);
+                    set_column::<_, 6, N, false>(&mut jac, i, &lin, &ang);
                 }
             }
         }
@@ -351,20 +395,22 @@ impl<V: Vec3> Frame<V> {
     fn apply(&self, v: &Vector3<f64>) -> V {
         V::affine(&self.o, &self.x, &self.y, &self.z, v)
     }
+
+    /// A direction given in this frame, expressed in the parent frame.
+    #[inline(always)]
+    fn apply_rotation(&self, v: &Vector3<f64>) -> V {
+        V::scaled(&V::lin2(&self.x, v.x, &self.y, v.y), &self.z, v.z)
+    }
 }
 
 impl Frame {
     /// `self * other`.
     #[inline(always)]
     fn compose(&self, other: &Frame) -> Frame {
-        // (x a + y b) + z c for each column (a, b, c) of `other`.
-        let column = |v: &Vector3<f64>| {
-            lanes::scaled(&lanes::lin2(&self.x, v.x, &self.y, v.y), &self.z, v.z)
-        };
         Frame {
-            x: column(&other.x),
-            y: column(&other.y),
-            z: column(&other.z),
+            x: self.apply_rotation(&other.x),
+            y: self.apply_rotation(&other.y),
+            z: self.apply_rotation(&other.z),
             o: self.apply(&other.o),
         }
     }
@@ -682,6 +728,14 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         (out, flange.compose(&self.tool).to_isometry())
     }
 
+    /// The tool pose from the flange frame and tool point that `jacobian_into` returns.
+    #[inline(always)]
+    fn tool_pose(&self, (flange, p): (Frame, Vector3<f64>)) -> IsometryMatrix3<f64> {
+        let mut tool = flange.compose(&self.tool);
+        tool.o = p;
+        tool.to_isometry()
+    }
+
     /// Tool pose as an `Isometry3` (quaternion rotation). See also [`Kinematics::pose`].
     pub fn pose_quat(&self, q: &JointVector<N>) -> Isometry3<f64> {
         let m = self.pose(q);
@@ -692,120 +746,153 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     }
 
     /// The identification Jacobian (`R` = 3 or 6 rows) written into `jac`, returning the
-    /// flange frame.
+    /// flange frame and the tool point.
     ///
-    /// One forward pass from the base writes the `a` and `d` columns (the axes themselves) as
-    /// soon as their axes are known, and keeps the rotation axes and their points in short
-    /// arrays (the point of beta in its column). A rotation column (`alpha`, `theta`, `beta`)
-    /// is `w x (p - o)` for its axis `w` through the point `o`, and the tool point `p` is
-    /// known only at the end, so a last pass over the links writes them. The `alpha` axis
-    /// passes through the joint's point too (the frames differ by `a` along it), so `alpha`
-    /// and `theta` share `p - o` and its permutation. One cross product per column, no second
-    /// run of the chain. Then the tool and base columns.
+    /// One forward pass from the base keeps each link's axes and points in short arrays: the
+    /// `a` and `d` columns are the axes themselves, and a rotation column (`alpha`, `theta`,
+    /// `beta`) is `w x (p - o)` for its axis `w` through the point `o`. The tool point `p` is
+    /// known only at the end, so a last pass over the links writes the rotation columns. The
+    /// `alpha` axis passes through the joint's point too (the frames differ by `a` along it),
+    /// so `alpha` and `theta` share `p - o` and its permutation. One cross product per column,
+    /// no second run of the chain. Then the tool and base columns.
     ///
     /// `V` holds the frame's 3-vectors: [`lanes::Fast3`], one 4-lane register in AVX2 builds
     /// (`Vector3` elsewhere), for both the position and the pose Jacobian, so that their
-    /// position rows stay the same to the bit.
+    /// position rows stay the same to the bit. With `IN_PLACE` (AVX2 builds, see
+    /// [`jacobian_in_place`](Self::jacobian_in_place)), `jac` is the caller's matrix and each
+    /// column goes out as one 4-lane store whose fourth lane the next column then overwrites
+    /// ([`Vec3::set_lin_over`]), every column in the last pass, in ascending order. Otherwise
+    /// the `a` and `d` columns go out during the forward pass and every write is a whole
+    /// entry: the compiler then keeps a matrix of the caller's own stack frame (the by-value
+    /// methods' result) in registers and writes it out once.
     #[inline(always)]
-    fn jacobian_into<V: Vec3, const R: usize>(
+    fn jacobian_into<V: Vec3, const R: usize, const IN_PLACE: bool>(
         &self,
         q: &JointVector<N>,
         jac: &mut SMatrix<f64, R, P>,
     ) -> (Frame, Vector3<f64>) {
         let st = self.structure;
-        let zero = Vector3::zeros();
-        let held_zero = V::from_vector(&zero);
-        // Per link: the point of theta, and the axes of alpha and theta.
-        let mut o = [held_zero; N];
+        let held_zero = V::from_vector(&Vector3::zeros());
+        // Per link: the axes of alpha and theta, the point of theta, the axis and point of
+        // beta.
         let mut w = [[held_zero; 2]; N];
-        let mut beta_axes = [held_zero; N];
+        let mut o = [held_zero; N];
+        let mut beta = [[held_zero; 2]; N];
+        let column = |jac: &mut SMatrix<f64, R, P>, c: usize, lin: &V, ang: &V| {
+            set_column::<V, R, P, IN_PLACE>(jac, c, lin, ang);
+        };
+        // The axis columns `a` and `d` go out as soon as their axes are known, unless every
+        // column is one 4-lane store into the caller's matrix (`IN_PLACE`): then all in
+        // ascending order, after the forward pass.
         let flange = self.forward::<V>(
             q,
             |_, _| {},
-            |i, stage, f| {
-                let k = st.param_start(i);
-                match stage {
-                    Stage::Prev => {
-                        set_column(jac, k, &f.x, &zero);
-                        w[i][0] = f.x;
-                    }
-                    Stage::Joint => {
-                        set_column(jac, k + 1, &f.z, &zero);
-                        (w[i][1], o[i]) = (f.z, f.o);
-                    }
-                    Stage::Beta => {
-                        beta_axes[i] = f.y;
-                        set_column(jac, k + 4, &f.o, &f.y.to_vector());
+            |i, stage, f| match stage {
+                Stage::Prev => {
+                    w[i][0] = f.x;
+                    if !IN_PLACE {
+                        column(jac, st.param_start(i), &f.x, &held_zero);
                     }
                 }
+                Stage::Joint => {
+                    (w[i][1], o[i]) = (f.z, f.o);
+                    if !IN_PLACE {
+                        column(jac, st.param_start(i) + 1, &f.z, &held_zero);
+                    }
+                }
+                Stage::Beta => beta[i] = [f.y, f.o],
             },
         );
         let p = flange.apply(&self.tool.o);
         unrolled!(N, |i| {
             let k = st.param_start(i);
             let [x, z] = &w[i];
+            if IN_PLACE {
+                column(jac, k, x, &held_zero);
+                column(jac, k + 1, z, &held_zero);
+            }
             // The alpha axis passes through the joint's point too.
-            set_column(jac, k + 2, &V::cross_sub(x, &p, &o[i]), &x.to_vector());
-            set_column(jac, k + 3, &V::cross_sub(z, &p, &o[i]), &z.to_vector());
+            column(jac, k + 2, &V::cross_sub(x, &p, &o[i]), x);
+            column(jac, k + 3, &V::cross_sub(z, &p, &o[i]), z);
             if st.has_beta(i) {
-                let o = V::get_lin(jac, k + 4);
-                V::set_lin(jac, k + 4, &V::cross_sub(&beta_axes[i], &p, &o));
+                let [y, o] = &beta[i];
+                column(jac, k + 4, &V::cross_sub(y, &p, o), y);
             }
         });
+        let k = st.param_start(N);
+        column(jac, k, &flange.x, &held_zero);
+        column(jac, k + 1, &flange.y, &held_zero);
+        column(jac, k + 2, &flange.z, &held_zero);
+        for (c, w) in self.tool_axes.iter().enumerate() {
+            // The tool rotation turns the tool frame about the tool point: no position effect.
+            let w = if R == 6 {
+                flange.apply_rotation(w)
+            } else {
+                held_zero
+            };
+            column(jac, k + 3 + c, &held_zero, &w);
+        }
+        if st.has_base() {
+            let k = k + 6;
+            let base_o = V::from_vector(&self.base.o);
+            for (c, e) in [Vector3::x(), Vector3::y(), Vector3::z()]
+                .iter()
+                .enumerate()
+            {
+                column(jac, k + c, &V::from_vector(e), &held_zero);
+            }
+            for (c, w) in self.base_axes.iter().enumerate() {
+                let w = V::from_vector(w);
+                column(jac, k + 3 + c, &V::cross_sub(&w, &p, &base_o), &w);
+            }
+        }
         let flange = Frame {
             x: flange.x.to_vector(),
             y: flange.y.to_vector(),
             z: flange.z.to_vector(),
             o: flange.o.to_vector(),
         };
-        let p = p.to_vector();
-        self.tool_base_columns(jac, &flange, &p);
-        (flange, p)
+        (flange, p.to_vector())
     }
 
-    /// Columns of the tool and base parameters.
+    /// [`jacobian_into`](Self::jacobian_into) into the caller's matrix: in place, by 4-lane
+    /// column stores, where [`lanes::Fast3`] has them (AVX2 builds). Elsewhere entry by
+    /// entry into a matrix of its own, which the compiler keeps in registers, then copied:
+    /// written entry by entry into the caller's matrix, the kernel spilled more registers and
+    /// ran slower (`robots/benches/kinematics.rs` has the figures).
     #[inline(always)]
-    fn tool_base_columns<const R: usize>(
+    fn jacobian_in_place<const R: usize>(
         &self,
+        q: &JointVector<N>,
         jac: &mut SMatrix<f64, R, P>,
-        flange: &Frame,
-        p: &Vector3<f64>,
-    ) {
-        let k = self.structure.param_start(N);
-        let zero = Vector3::zeros();
-        set_column(jac, k, &flange.x, &zero);
-        set_column(jac, k + 1, &flange.y, &zero);
-        set_column(jac, k + 2, &flange.z, &zero);
-        for (c, w) in self.tool_axes.iter().enumerate() {
-            // The tool rotation turns the tool frame about the tool point: no position effect.
-            let w = flange.x * w.x + flange.y * w.y + flange.z * w.z;
-            set_column(jac, k + 3 + c, &zero, &w);
-        }
-        if self.structure.has_base() {
-            let k = k + 6;
-            for (c, e) in [Vector3::x(), Vector3::y(), Vector3::z()]
-                .iter()
-                .enumerate()
-            {
-                set_column(jac, k + c, e, &zero);
-            }
-            for (c, w) in self.base_axes.iter().enumerate() {
-                set_column(jac, k + 3 + c, &w.cross(&(p - self.base.o)), w);
-            }
+    ) -> (Frame, Vector3<f64>) {
+        if <lanes::Fast3 as Vec3>::WIDE_STORE {
+            self.jacobian_into::<lanes::Fast3, R, true>(q, jac)
+        } else {
+            let mut own = SMatrix::<f64, R, P>::zeros();
+            let out = self.jacobian_into::<lanes::Fast3, R, false>(q, &mut own);
+            *jac = own;
+            out
         }
     }
 }
 
-/// Writes a Jacobian column: the linear part always, the angular part when `R` is 6.
+/// Writes a Jacobian column: the linear part always, the angular part when `R` is 6. With
+/// `OVER`, the linear part by [`Vec3::set_lin_over`]: the entry after it is written later.
 #[inline(always)]
-fn set_column<V: Vec3, const R: usize, const P: usize>(
+fn set_column<V: Vec3, const R: usize, const P: usize, const OVER: bool>(
     jac: &mut SMatrix<f64, R, P>,
     c: usize,
     lin: &V,
-    ang: &Vector3<f64>,
+    ang: &V,
 ) {
-    V::set_lin(jac, c, lin);
+    if OVER {
+        V::set_lin_over(jac, c, lin);
+    } else {
+        V::set_lin(jac, c, lin);
+    }
     if R == 6 {
+        let ang = ang.to_vector();
         jac[(3, c)] = ang.x;
         jac[(4, c)] = ang.y;
         jac[(5, c)] = ang.z;
@@ -876,19 +963,37 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     }
 
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>) {
-        // Built in place in the return value (no copy of the matrix on the way out).
+        // Built in the return value, entry by entry: the compiler then keeps the matrix in
+        // registers and writes it out once. The in-place form's 4-lane stores across columns
+        // would make it build the matrix on the stack and copy it out (the ZU18's 3 x 32
+        // Jacobian took 80 ns instead of 60 in the AVX2 build).
         let mut out = (Vector3::zeros(), PositionJacobian::<P>::zeros());
-        out.0 = self.jacobian_into::<lanes::Fast3, 3>(q, &mut out.1).1;
+        out.0 = self
+            .jacobian_into::<lanes::Fast3, 3, false>(q, &mut out.1)
+            .1;
         out
+    }
+
+    fn position_jacobian_into(
+        &self,
+        q: &JointVector<N>,
+        jac: &mut PositionJacobian<P>,
+    ) -> Vector3<f64> {
+        self.jacobian_in_place(q, jac).1
     }
 
     fn pose_jacobian(&self, q: &JointVector<N>) -> (IsometryMatrix3<f64>, PoseJacobian<P>) {
         let mut out = (IsometryMatrix3::identity(), PoseJacobian::<P>::zeros());
-        let (flange, p) = self.jacobian_into::<lanes::Fast3, 6>(q, &mut out.1);
-        let mut tool = flange.compose(&self.tool);
-        tool.o = p;
-        out.0 = tool.to_isometry();
+        out.0 = self.tool_pose(self.jacobian_into::<lanes::Fast3, 6, false>(q, &mut out.1));
         out
+    }
+
+    fn pose_jacobian_into(
+        &self,
+        q: &JointVector<N>,
+        jac: &mut PoseJacobian<P>,
+    ) -> IsometryMatrix3<f64> {
+        self.tool_pose(self.jacobian_in_place(q, jac))
     }
 
     /// The same forward pass as [`pose_jacobian`](Kinematics::pose_jacobian), keeping only the
@@ -928,9 +1033,9 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         unrolled!(N, |i| {
             if self.structure.prismatic(i) {
                 // A prismatic joint moves the tool along z without turning it.
-                set_column(jac, i, &z[i], &Vector3::zeros());
+                set_column::<_, 6, N, false>(jac, i, &z[i], &Vector3::zeros());
             } else {
-                set_column(jac, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
+                set_column::<_, 6, N, false>(jac, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
             }
         });
         tool.to_isometry()

@@ -22,7 +22,8 @@
 //! without this module such a build gains little. Measured on the ZU18
 //! (`robots/benches/kinematics.rs`): the tool position in 347 instead of 589 instructions
 //! (33.8-34.4 ns instead of 51.8-52.7 ns, quietly), the 3 x 32 Jacobian in 502 instead of
-//! 1 213 (61.5 ns at best on a contended host, where the baseline build took 105 ns).
+//! 1 213 (61.5 ns at best on a contended host, where the baseline build took 105 ns), and in
+//! 466 written in place (`Vec3::set_lin_over`: 54.9-59.7 ns).
 
 use nalgebra::{SMatrix, Vector3};
 
@@ -63,6 +64,9 @@ pub(crate) use avx2::sin_cos_lanes;
 /// nalgebra's `Vector3` (through the functions of this module) or, in AVX2 builds, on one
 /// 4-lane register (`Lanes4`, the fourth lane unused).
 pub(crate) trait Vec3: Copy {
+    /// [`set_lin_over`](Vec3::set_lin_over) is one store of four lanes, not
+    /// [`set_lin`](Vec3::set_lin): worth writing a matrix's columns in ascending order for.
+    const WIDE_STORE: bool = false;
     /// The vector held this way.
     fn from_vector(v: &Vector3<f64>) -> Self;
     /// Back to a `Vector3`.
@@ -78,10 +82,18 @@ pub(crate) trait Vec3: Copy {
     /// `w x (p - o)`: the velocity of the point `p` for a unit rotation about the axis `w`
     /// through `o`.
     fn cross_sub(w: &Self, p: &Self, o: &Self) -> Self;
-    /// Rows 0-2 of column `c` of `m`.
-    fn get_lin<const R: usize, const P: usize>(m: &SMatrix<f64, R, P>, c: usize) -> Self;
     /// Writes `v` into rows 0-2 of column `c` of `m`.
     fn set_lin<const R: usize, const P: usize>(m: &mut SMatrix<f64, R, P>, c: usize, v: &Self);
+    /// Writes `v` into rows 0-2 of column `c` of `m` like [`set_lin`](Vec3::set_lin), and may
+    /// also overwrite the entry that follows them in memory (row 3 of the column when `R` is
+    /// 6, else the first row of column `c + 1`): the caller writes that entry afterwards.
+    fn set_lin_over<const R: usize, const P: usize>(
+        m: &mut SMatrix<f64, R, P>,
+        c: usize,
+        v: &Self,
+    ) {
+        Self::set_lin(m, c, v);
+    }
 }
 
 impl Vec3 for Vector3<f64> {
@@ -112,10 +124,6 @@ impl Vec3 for Vector3<f64> {
     #[inline(always)]
     fn cross_sub(w: &Self, p: &Self, o: &Self) -> Self {
         w.cross(&(p - o))
-    }
-    #[inline(always)]
-    fn get_lin<const R: usize, const P: usize>(m: &SMatrix<f64, R, P>, c: usize) -> Self {
-        Vector3::new(m[(0, c)], m[(1, c)], m[(2, c)])
     }
     #[inline(always)]
     fn set_lin<const R: usize, const P: usize>(m: &mut SMatrix<f64, R, P>, c: usize, v: &Self) {
@@ -333,7 +341,9 @@ mod avx2 {
     //! [`crate::trig`] on four lanes (`__m256d`) and two (`__m128d`). Every `unsafe` block
     //! calls AVX2 / FMA intrinsics, which this module's `cfg` guarantees are enabled at
     //! compile time; the loads and stores of `sin_cos_lanes` stay inside the arrays they are
-    //! given (checked by the loop bounds), the rest takes and returns register values only.
+    //! given (checked by the loop bounds), and the 4-lane column store of
+    //! `Lanes4::set_lin_over` inside its matrix (checked against its size); the rest takes and
+    //! returns register values only.
 
     use crate::trig::kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P23, S};
     use core::arch::x86_64::*;
@@ -502,6 +512,7 @@ mod avx2 {
     }
 
     impl super::Vec3 for Lanes4 {
+        const WIDE_STORE: bool = true;
         #[inline(always)]
         fn from_vector(v: &Vector3<f64>) -> Self {
             // SAFETY: as above.
@@ -563,15 +574,26 @@ mod avx2 {
             })
         }
         #[inline(always)]
-        fn get_lin<const R: usize, const P: usize>(m: &SMatrix<f64, R, P>, c: usize) -> Self {
-            Self::from_vector(&Vector3::new(m[(0, c)], m[(1, c)], m[(2, c)]))
-        }
-        #[inline(always)]
         fn set_lin<const R: usize, const P: usize>(m: &mut SMatrix<f64, R, P>, c: usize, v: &Self) {
             let v = v.to_vector();
             m[(0, c)] = v.x;
             m[(1, c)] = v.y;
             m[(2, c)] = v.z;
+        }
+        #[inline(always)]
+        fn set_lin_over<const R: usize, const P: usize>(
+            m: &mut SMatrix<f64, R, P>,
+            c: usize,
+            v: &Self,
+        ) {
+            let start = c * R;
+            if R >= 3 && start + 4 <= R * P {
+                // SAFETY: entries `start .. start + 4` are inside the matrix's `R * P`
+                // contiguous (column-major) entries, checked just above.
+                unsafe { _mm256_storeu_pd(m.as_mut_slice().as_mut_ptr().add(start), v.0) }
+            } else {
+                Self::set_lin(m, c, v);
+            }
         }
     }
 
@@ -687,7 +709,7 @@ mod tests {
             // Rows 0-2 of column 2 of a 6-row matrix; the other rows stay as they were.
             m[(3, 2)] = s;
             Fast3::set_lin(&mut m, 2, &f(&a));
-            assert!(same(&Fast3::get_lin(&m, 2).to_vector(), &a));
+            assert!(same(&m.fixed_view::<3, 1>(0, 2).into(), &a));
             assert_eq!(m[(3, 2)], s);
             assert_eq!(
                 m.column(1)
@@ -698,6 +720,38 @@ mod tests {
                 0
             );
         }
+    }
+
+    /// [`Vec3::set_lin_over`] writes rows 0-2 of its column and touches at most the entry
+    /// after them (row 3 of a 6-row column, the next column's first row of a 3-row matrix),
+    /// never past the matrix: the last column of a 3-row matrix is written entry by entry.
+    #[test]
+    fn set_lin_over_touches_only_the_next_entry() {
+        let v = Vector3::new(1.5, -2.5, 3.5);
+        let fresh = |r: usize, c: usize| (10 * r + c) as f64 + 0.25;
+        let mut m3 = SMatrix::<f64, 3, 4>::from_fn(fresh);
+        for c in 0..4 {
+            Fast3::set_lin_over(&mut m3, c, &Fast3::from_vector(&v));
+            assert!(same(&m3.fixed_view::<3, 1>(0, c).into(), &v));
+            // Entries before the column are as the earlier writes left them, and everything
+            // after the next entry is untouched.
+            for k in (3 * c + 4)..12 {
+                assert_eq!(m3.as_slice()[k], fresh(k % 3, k / 3), "entry {k}");
+            }
+            // What the caller writes next puts the clobbered entry back.
+            if c < 3 {
+                m3[(0, c + 1)] = fresh(0, c + 1);
+            }
+        }
+        let mut m6 = SMatrix::<f64, 6, 2>::from_fn(fresh);
+        for c in 0..2 {
+            Fast3::set_lin_over(&mut m6, c, &Fast3::from_vector(&v));
+            assert!(same(&m6.fixed_view::<3, 1>(0, c).into(), &v));
+            for r in 4..6 {
+                assert_eq!(m6[(r, c)], fresh(r, c));
+            }
+        }
+        assert_eq!(m6[(0, 1)], v.x);
     }
 
     fn same(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {

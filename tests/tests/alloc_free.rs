@@ -57,7 +57,11 @@ fn kinematics_and_jacobians_allocate_nothing() {
     let (n, acc) = allocations_in(|| {
         chain.set_params(&x).unwrap();
         let mut acc = 0.0;
+        let mut j3 = calib::PositionJacobian::<38>::zeros();
+        let mut j6 = calib::PoseJacobian::<38>::zeros();
         for q in &qs {
+            acc += chain.position_jacobian_into(q, &mut j3).x + j3[(1, 4)];
+            acc += chain.pose_jacobian_into(q, &mut j6).translation.x + j6[(5, 4)];
             acc += chain.position(q).x;
             acc += chain.pose(q).translation.x;
             acc += chain.pose_quat(q).translation.x;

@@ -202,6 +202,15 @@ fn check_joint_jacobian<const N: usize, const P: usize>(model: MdhModel<N>, seed
         assert_eq!(into, j);
         assert_eq!(generic.joint_jacobian_into(&q, &mut into), pose);
         assert_eq!(into, jd);
+        // The identification Jacobians' default in-place forms: the returned ones, copied.
+        let mut j3 = SMatrix::<f64, 3, P>::from_element(f64::NAN);
+        let (p3, r3) = chain.position_jacobian(&q);
+        assert_eq!(generic.position_jacobian_into(&q, &mut j3), p3);
+        assert_eq!(j3, r3);
+        let mut j6 = SMatrix::<f64, 6, P>::from_element(f64::NAN);
+        let (p6, r6) = chain.pose_jacobian(&q);
+        assert_eq!(generic.pose_jacobian_into(&q, &mut j6), p6);
+        assert_eq!(j6, r6);
         default_err = default_err.max((jd - j).abs().max() / scale);
         let (_, jh) = hidden.joint_jacobian(&q);
         fallback_err = fallback_err.max((jh - j).abs().max() / scale);

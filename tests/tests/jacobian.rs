@@ -3,7 +3,7 @@
 use crate::common::*;
 use calib::rng::Rng;
 use calib::{BetaPlacement, Kinematics, MdhChain, MdhModel, ParamKind};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Small rotation vector `w` with `Ra = exp([w]x) Rb`: the axial part of `Ra Rb^T`, which is
 /// `sin|w| w / |w|`, exact to third order in `|w|` (`acos` of the trace is not accurate here).
@@ -31,6 +31,13 @@ fn check_jacobian<const N: usize, const P: usize>(model: MdhModel<N>, seed: u64)
             let q = random_q(&mut rng, &limits);
             let (p, jac) = chain.position_jacobian(&q);
             let (pose, jpose) = chain.pose_jacobian(&q);
+            // The in-place forms write every entry (over NaN), with the same bits.
+            let mut jac_in = SMatrix::<f64, 3, P>::from_element(f64::NAN);
+            assert_eq!(chain.position_jacobian_into(&q, &mut jac_in), p);
+            assert_eq!(jac_in, jac);
+            let mut jpose_in = SMatrix::<f64, 6, P>::from_element(f64::NAN);
+            assert_eq!(chain.pose_jacobian_into(&q, &mut jpose_in), pose);
+            assert_eq!(jpose_in, jpose);
             assert!((p - chain.position(&q)).norm() < 1e-9);
             assert!((pose.translation.vector - p).norm() < 1e-9);
             let mut probe = chain;

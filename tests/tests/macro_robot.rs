@@ -53,9 +53,16 @@ fn agree<const N: usize, const P: usize>(
             }
             let jscale = j2.abs().max().max(1.0);
             worst = worst.max((j1 - j2).abs().max() / jscale);
-            let (_, g6) = generated.pose_jacobian(&q);
+            let (g6_pose, g6) = generated.pose_jacobian(&q);
             let (_, r6) = generic.pose_jacobian(&q);
             worst = worst.max((g6 - r6).abs().max() / jscale);
+            // The identification Jacobians written in place: the same to the bit.
+            let mut j3 = SMatrix::<f64, 3, P>::from_element(f64::NAN);
+            assert_eq!(generated.position_jacobian_into(&q, &mut j3), p1);
+            assert_eq!(j3, j1);
+            let mut j6 = SMatrix::<f64, 6, P>::from_element(f64::NAN);
+            assert_eq!(generated.pose_jacobian_into(&q, &mut j6), g6_pose);
+            assert_eq!(j6, g6);
             // The joint Jacobian, returned and written in place: the same to the bit.
             let (pose, jj) = generated.joint_jacobian(&q);
             let mut into = SMatrix::<f64, 6, N>::from_element(f64::NAN);
