@@ -250,6 +250,35 @@
 //! overlapping 4-lane stores in ascending order (the compiler then built the matrix on the
 //! stack and copied it out: 570 instructions, 80 ns); the `sin_cos` constants loaded as
 //! 4-lane vectors instead of broadcast (529 instructions, no faster).
+//!
+//! That copy comes from the by-value result, which the compiler keeps in registers only while
+//! every write is a whole entry. So the identification Jacobians got in-place forms,
+//! `Kinematics::position_jacobian_into` and `pose_jacobian_into` (the caller's matrix, kept
+//! from call to call: `generated_3x32_in_place` here, kernel `jacobian_3x32_in_place` in the
+//! count mode). In the AVX2 build each column of the caller's matrix goes out as one 4-lane
+//! store whose fourth lane the next column overwrites, all columns in ascending order after
+//! the forward pass. The baseline build writes a matrix of its own entry by entry and copies
+//! it (writing the caller's entry by entry spilled more registers). Same results to the bit
+//! as the by-value forms (tested). Instructions per call, old code (by value only) and new:
+//!
+//! | kernel | baseline before | after | x86-64-v3 before | after |
+//! |---|---|---|---|---|
+//! | `jacobian_3x32` (by value) | 1 213 | 1 183 | 502 | 506 |
+//! | `jacobian_3x32_in_place` | | 1 224 | | 466 |
+//! | `generic_jacobian_3x32` (by value) | 1 630 | 1 624 | 922 | 917 |
+//! | `generic_jacobian_3x32_in_place` | | 1 626 | | 709 |
+//! | `fk` | 589 | 588 | 347 | 346 |
+//! | `pose` | 854 | 858 | 471 | 470 |
+//! | `joint_jacobian` | 1 137 | 1 124 | 705 | 704 |
+//! | `compensate_pose_given_target` | 7 887 | 7 892 | 5 896 | 5 896 |
+//!
+//! Medians, old and new code alternately, four rounds of the two groups in the x86-64-v3 build
+//! (load 1.0-1.5 from other tenants): generated FK 32.6-33.8 ns (old 32.5-33.3), `k` 301-322
+//! ns (8.9-9.7 times the generated FK), generic FK 57.8-61.5 ns; 3 x 32 Jacobian in place
+//! **54.9-59.7 ns**, which meets the 60 ns target in every round, by value 60.7-64.7 ns (old
+//! 60.3-63.5), generic 88.5-112 ns (old 89.1-90.2). Baseline build, five rounds: by value
+//! 100.4-103.7 ns (old 98.5-100.5), in place 106-110 ns: there the in-place form is slower,
+//! by its copy.
 
 #![allow(clippy::std_instead_of_core)]
 
@@ -358,6 +387,17 @@ fn kinematics(c: &mut Criterion) {
             black_box(&out);
         })
     });
+    g.bench_function("generated_3x32_in_place", |b| {
+        let mut i = 0;
+        // The caller's matrix, kept from call to call (`position_jacobian_into`).
+        let mut jac = calib::PositionJacobian::<32>::zeros();
+        b.iter(|| {
+            i = (i + 1) & 63;
+            let p = black_box(&generated).position_jacobian_into(black_box(&qs[i]), &mut jac);
+            black_box(&jac);
+            black_box(p);
+        })
+    });
     g.bench_function("generic_3x32", |b| {
         let mut i = 0;
         b.iter(|| {
@@ -422,9 +462,10 @@ fn compensation(c: &mut Criterion) {
 /// `KINEMATICS_CALLS=<kernel>:<calls>` runs that many calls of one kernel over the 64
 /// configurations and exits, without criterion: for instruction counts under callgrind, the
 /// difference between the instruction counts of two runs divided by the difference in calls.
-/// Kernels `fk`, `pose`, `jacobian_3x32`, `joint_jacobian` (the generated robot; `generic_` in
-/// front for the runtime chain), `compensate_pose` and `compensate_position`, and the same two
-/// with `_given_target` (`calib::compensate` with the targets made beforehand).
+/// Kernels `fk`, `pose`, `jacobian_3x32`, `jacobian_3x32_in_place` (`position_jacobian_into`),
+/// `joint_jacobian` (the generated robot; `generic_` in front for the runtime chain),
+/// `compensate_pose` and `compensate_position`, and the same two with `_given_target`
+/// (`calib::compensate` with the targets made beforehand).
 fn count_calls(spec: &str) {
     let (kernel, calls) = spec
         .split_once(':')
@@ -447,12 +488,16 @@ fn count_calls(spec: &str) {
     };
     let targets: Vec<Target> = regular.iter().map(|q| comp.target(q)).collect();
     let mut acc = 0.0;
+    let mut jac = calib::PositionJacobian::<32>::zeros();
     for i in 0..calls {
         let q = black_box(&qs[i & 63]);
         acc += match (kernel, name) {
             (_, "fk") => model.position(q).x,
             (_, "pose") => model.pose(q).translation.vector.x,
             (_, "jacobian_3x32") => model.position_jacobian(q).1[(0, 0)],
+            (_, "jacobian_3x32_in_place") => {
+                model.position_jacobian_into(q, &mut jac).x + black_box(&jac)[(0, 1)]
+            }
             (_, "joint_jacobian") => model.joint_jacobian(q).1[(0, 0)],
             ("compensate_pose", _) => {
                 black_box(&pose).compensate(&regular[i & 63]).expect("ok").q[0]
