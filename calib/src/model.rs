@@ -353,6 +353,26 @@ pub struct MdhTable<'a, const N: usize> {
     model: &'a MdhModel<N>,
 }
 
+/// An angle (rad) printed in degrees: six decimals, or four when it is within `1e-4` rad of a
+/// multiple of 90 deg without being on it (a vendor's `1.5708` prints `90.0002`, not
+/// `90.000210`), so that the rounding shows without false precision. Width and alignment
+/// flags apply.
+pub(crate) struct Deg(pub(crate) f64);
+
+impl fmt::Display for Deg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let quarter = core::f64::consts::FRAC_PI_2;
+        let off = libm::fabs(self.0 - libm::round(self.0 / quarter) * quarter);
+        let digits = if off > 1e-12 && off <= 1e-4 { 4 } else { 6 };
+        let d = self.0.to_degrees();
+        match (f.width(), f.align()) {
+            (Some(w), Some(fmt::Alignment::Left)) => write!(f, "{d:<w$.digits$}"),
+            (Some(w), _) => write!(f, "{d:>w$.digits$}"),
+            (None, _) => write!(f, "{d:.digits$}"),
+        }
+    }
+}
+
 impl<const N: usize> fmt::Display for MdhTable<'_, N> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let m = self.model;
@@ -367,16 +387,16 @@ impl<const N: usize> fmt::Display for MdhTable<'_, N> {
             };
             write!(
                 f,
-                "{:>5}  {:<4} {:>14.6} {:>13.6} {:>18.6} {:>14.6} ",
+                "{:>5}  {:<4} {:>14.6} {:>13.6} {:>18} {:>14} ",
                 i + 1,
                 kind,
                 j.a,
                 j.d,
-                j.alpha.to_degrees(),
-                j.theta.to_degrees()
+                Deg(j.alpha),
+                Deg(j.theta)
             )?;
             match j.beta {
-                Some(b) => write!(f, "{:>14.6}", b.to_degrees())?,
+                Some(b) => write!(f, "{:>14}", Deg(b))?,
                 None => write!(f, "{:>14}", "-")?,
             }
             writeln!(

@@ -944,3 +944,55 @@ fn mutated_geometry_stays_exact() {
     );
     assert!(exact > 100);
 }
+
+/// The vendor Zu 7 writes pi/2 as `1.5708`: the redundancy rules take such angles as the right
+/// angles they stand for, the report says so, and rules and numbers agree (before, the rounding
+/// made the report cry "DISAGREE ... no rule covers it" for `a5` and `alpha5`).
+#[test]
+fn vendor_rounding_is_taken_as_the_right_angle_and_reported() {
+    use calib::redundancy::{analyze, RedundancyOptions};
+    let Some(dir) = shared_urdf() else { return };
+    let chain = load(&dir, "jaka_zu7.urdf", None, BetaPlacement::Paper);
+    assert_eq!(chain.param_count(), 32);
+    let model = chain.to_model::<6>().unwrap();
+    let r = analyze::<6, 32>(&model, &RedundancyOptions::default()).unwrap();
+    let text = r.to_string();
+    println!("{text}");
+    assert!(r.rules_agree(), "{text}");
+    assert!(!text.contains("DISAGREE"), "{text}");
+    let rounded: Vec<String> = r
+        .layout
+        .iter()
+        .zip(&r.rounded)
+        .filter(|(_, x)| x.is_some())
+        .map(|(id, _)| id.to_string())
+        .collect();
+    assert!(!rounded.is_empty());
+    for (id, x) in r.layout.iter().zip(&r.rounded) {
+        if let Some((v, target)) = x {
+            assert!(
+                (v - target).abs() < 1e-5 && (v - target).abs() > 0.0,
+                "{id}"
+            );
+            assert!(
+                text.contains(&format!("vendor rounding: {id} = ")),
+                "{id}: {text}"
+            );
+        }
+    }
+    // Tables print such an angle to four decimals, so the rounding shows without false digits.
+    let table = model.table().to_string();
+    assert!(
+        table.contains("90.0002") && !table.contains("90.000210"),
+        "{table}"
+    );
+    // The exact model: same rank, nothing rounded.
+    let mut exact = model;
+    for j in exact.joints.iter_mut() {
+        let q = core::f64::consts::FRAC_PI_2;
+        j.alpha = (j.alpha / q).round() * q;
+    }
+    let e = analyze::<6, 32>(&exact, &RedundancyOptions::default()).unwrap();
+    assert_eq!(e.rank, r.rank);
+    assert!(e.rounded.iter().all(Option::is_none));
+}

@@ -113,7 +113,7 @@ use crate::rng::Rng;
 use crate::Error;
 
 use crate::linalg::jacobi::singular_values;
-use select::{select, Triangular};
+pub(crate) use select::{select, Selection, Triangular};
 
 /// Settings of the redundancy analysis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -123,7 +123,10 @@ pub struct RedundancyOptions {
     pub configurations: usize,
     /// Seed of the configuration sampler.
     pub seed: u64,
-    /// Tolerance on nominal angles in rule conditions (rad, default `1e-6`).
+    /// Tolerance on nominal angles in rule conditions (rad, default `1e-4`, 0.0057 deg): an
+    /// angle this close to 0, +-90 or 180 deg counts as that value. Vendors round `pi / 2` to
+    /// `1.5708` (`3.7e-6` rad off); four decimals are at most `5e-5` off. The report lists
+    /// every angle so treated ([`Redundancy::rounded`]).
     pub angle_tol: f64,
     /// Tolerance on nominal lengths in rule conditions (mm, default `1e-6`).
     pub length_tol: f64,
@@ -137,7 +140,7 @@ impl Default for RedundancyOptions {
         RedundancyOptions {
             configurations: 200,
             seed: 0x5eed_0003,
-            angle_tol: 1e-6,
+            angle_tol: 1e-4,
             length_tol: 1e-6,
             min_gap: 1e6,
         }
@@ -212,6 +215,10 @@ pub struct Redundancy<const P: usize> {
     /// `false` when the preference-ordered selection did not give `rank` columns and the
     /// largest-residual pivoting chose them instead.
     pub preference_honoured: bool,
+    /// Nominal angles within [`RedundancyOptions::angle_tol`] of a multiple of 90 deg, but not
+    /// on it (vendor rounding such as `1.5708`): `(nominal value, the value the rules took)`,
+    /// in rad, per parameter in layout order.
+    pub rounded: [Option<(f64, f64)>; P],
 }
 
 impl<const P: usize> Redundancy<P> {
@@ -379,7 +386,10 @@ fn push<const N: usize, const P: usize>(
 }
 
 /// Rank cut: `(rank, threshold, gap)`.
-fn rank_cut<const P: usize>(sv: &[f64; P], min_gap: f64) -> Result<(usize, f64, f64), Error> {
+pub(crate) fn rank_cut<const P: usize>(
+    sv: &[f64; P],
+    min_gap: f64,
+) -> Result<(usize, f64, f64), Error> {
     let s1 = sv.first().copied().unwrap_or(0.0);
     if P == 0 || s1 <= 0.0 || !s1.is_finite() {
         return Err(Error::AmbiguousRank {
@@ -416,15 +426,31 @@ const ZERO_COLUMN: f64 = 1e-11;
 /// Dependency coefficients whose unit-scaled size is below this are not printed.
 const PRINT_COEF: f64 = 1e-9;
 
-fn finish<const N: usize, const P: usize>(
-    model: &MdhModel<N>,
-    chain: &MdhChain<N, P>,
+/// The numerical half of the analysis, on the stacked factor of any set of rows.
+pub(crate) struct Numerical<const P: usize> {
+    /// Column norms of the stacked rows (rounding-level columns clamped to 0).
+    pub(crate) norms: [f64; P],
+    /// The factor's columns scaled to unit norm (zero columns stay zero), column-major.
+    pub(crate) cols: [[f64; P]; P],
+    /// Singular values of `cols`, descending.
+    pub(crate) sv: [f64; P],
+    pub(crate) rank: usize,
+    pub(crate) threshold: f64,
+    pub(crate) gap: f64,
+    /// The identifiable set picked in the preference order.
+    pub(crate) sel: Selection<P>,
+    pub(crate) preference_honoured: bool,
+}
+
+/// Rank and selection of the rows stacked in `tri`: unit-scaled columns, the gap-based rank
+/// cut, and the preference-ordered pick (base, joints in chain order, tool; the parameters
+/// marked in `last` after all others).
+pub(crate) fn numerical<const P: usize>(
     tri: &Triangular<P>,
-    configurations: usize,
-    options: &RedundancyOptions,
-) -> Result<Redundancy<P>, Error> {
-    let layout = *chain.layout();
-    let rule_hits = rules::apply(model, &layout, tolerances(options));
+    layout: &[ParamId; P],
+    last: &[bool; P],
+    min_gap: f64,
+) -> Result<Numerical<P>, Error> {
     let mut norms = tri.column_norms();
     // A column that is zero up to rounding (theta_N with the tool point on the last axis
     // comes out near 1e-13 mm/rad) would become a random unit vector once scaled: clamp it
@@ -438,9 +464,7 @@ fn finish<const N: usize, const P: usize>(
     }
     let cols = tri.scaled_columns(&norms);
     let sv = singular_values(cols);
-    let (rank, threshold, gap) = rank_cut(&sv, options.min_gap)?;
-
-    // Preference order: base, joints in chain order, tool; rule-named parameters last.
+    let (rank, threshold, gap) = rank_cut(&sv, min_gap)?;
     let mut order = [0usize; P];
     let mut n = 0;
     for pass in 0..2 {
@@ -454,7 +478,7 @@ fn finish<const N: usize, const P: usize>(
                 } else {
                     2
                 };
-                if g == group && rule_hits[k].is_some() == named {
+                if g == group && last[k] == named {
                     order[n] = k;
                     n += 1;
                 }
@@ -462,6 +486,38 @@ fn finish<const N: usize, const P: usize>(
         }
     }
     let (sel, preference_honoured) = select(&cols, &order, threshold, rank);
+    Ok(Numerical {
+        norms,
+        cols,
+        sv,
+        rank,
+        threshold,
+        gap,
+        sel,
+        preference_honoured,
+    })
+}
+
+fn finish<const N: usize, const P: usize>(
+    model: &MdhModel<N>,
+    chain: &MdhChain<N, P>,
+    tri: &Triangular<P>,
+    configurations: usize,
+    options: &RedundancyOptions,
+) -> Result<Redundancy<P>, Error> {
+    let layout = *chain.layout();
+    let rule_hits = rules::apply(model, &layout, tolerances(options));
+    let named: [bool; P] = core::array::from_fn(|k| rule_hits[k].is_some());
+    let Numerical {
+        norms,
+        cols,
+        sv,
+        rank,
+        threshold,
+        gap,
+        sel,
+        preference_honoured,
+    } = numerical(tri, &layout, &named, options.min_gap)?;
 
     let mut redundant: [Option<Redundant<P>>; P] = [None; P];
     for (j, slot) in redundant.iter_mut().enumerate() {
@@ -499,6 +555,15 @@ fn finish<const N: usize, const P: usize>(
         kept_sv[0] / kept_sv[sel.count - 1]
     };
     let root = crate::lanes::sqrt(configurations as f64);
+    let x = chain.params();
+    let quarter = core::f64::consts::FRAC_PI_2;
+    let rounded = core::array::from_fn(|k| {
+        let v = x[k];
+        let target = libm::round(v / quarter) * quarter;
+        let off = libm::fabs(v - target);
+        (layout[k].kind.is_angle() && off > 1e-12 && off <= options.angle_tol)
+            .then_some((v, target))
+    });
     Ok(Redundancy {
         layout,
         rank,
@@ -512,6 +577,7 @@ fn finish<const N: usize, const P: usize>(
         condition_number,
         configurations,
         preference_honoured,
+        rounded,
     })
 }
 
@@ -571,6 +637,19 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
                 "; preference order not honoured (largest-residual pivoting)"
             }
         )?;
+        for (id, (v, target)) in self
+            .layout
+            .iter()
+            .zip(&self.rounded)
+            .filter_map(|(id, r)| r.map(|r| (id, r)))
+        {
+            writeln!(
+                f,
+                "vendor rounding: {id} = {} deg treated as {} deg by the rules",
+                crate::model::Deg(v),
+                crate::model::Deg(target)
+            )?;
+        }
         writeln!(
             f,
             "{:>3}  {:<9} {:<10} {:<27} reason / dependency",
