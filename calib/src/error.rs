@@ -237,6 +237,51 @@ pub enum Error {
         /// Smallest singular value relative to the largest.
         smallest: f64,
     },
+    /// Identification refused before fitting: the training RMS position error at the
+    /// nominal model, `rms` mm, is above `fraction` of the robot's `reach` (mm; see
+    /// [`crate::guard`]). Geometric errors move a tool by millimetres: the data do not
+    /// belong to this robot as set up (units, joint columns, measurement frame).
+    ImplausibleInitialError {
+        /// Training RMS position error at the nominal model (mm).
+        rms: f64,
+        /// The robot's reach bound (mm).
+        reach: f64,
+        /// The accepted fraction of the reach.
+        fraction: f64,
+    },
+    /// The identified model is refused: parameter `param` deviates from its nominal value by
+    /// `deviation` (mm or rad), beyond the plausibility `bound` (same unit) of
+    /// [`Guards`](crate::guard::Guards). The worst parameter relative to its bound is named.
+    ImplausibleDeviation {
+        /// The parameter.
+        param: crate::ParamId,
+        /// `identified - nominal` (mm or rad).
+        deviation: f64,
+        /// The bound (mm or rad).
+        bound: f64,
+    },
+    /// Fewer equations (`3` per pose) than the estimated parameters' structural rank: the
+    /// data cannot determine the model. Measure at least `ceil(rank / 3)` poses (many more in
+    /// practice), or accept it knowingly
+    /// ([`Guards::allow_underdetermined`](crate::guard::Guards::allow_underdetermined)).
+    Underdetermined {
+        /// Equations given (3 per pose).
+        equations: usize,
+        /// Rank of the estimated parameters over the workspace.
+        rank: usize,
+    },
+    /// The training poses determine fewer directions (`rank`) than the estimated parameters
+    /// have over the workspace (`identifiable`): identical or too similar poses. The
+    /// parameters the data cannot determine are listed. Measure more varied poses, or accept
+    /// it knowingly ([`Guards::allow_underdetermined`](crate::guard::Guards::allow_underdetermined)).
+    DataRankDeficient {
+        /// Rank of the training data's Jacobian (see [`crate::guard::DATA_RANK_TOL`]).
+        rank: usize,
+        /// Structural rank of the estimated parameters.
+        identifiable: usize,
+        /// The identifiable parameters these poses do not determine.
+        undetermined: crate::guard::ParamList,
+    },
 }
 
 impl fmt::Display for Error {
@@ -367,8 +412,79 @@ impl fmt::Display for Error {
                 f,
                 "redundancy analysis: no clear gap in the singular values (largest ratio {largest_gap:.3e}, smallest/largest {smallest:.3e}); the rank is ambiguous"
             ),
+            Error::ImplausibleInitialError {
+                rms,
+                reach,
+                fraction,
+            } => write!(
+                f,
+                "implausible data: the training RMS position error at the nominal model is {rms:.1} mm, \
+                 more than {:.0} % of the robot's reach ({reach:.0} mm); geometric errors are millimetres. \
+                 Likely causes: positions in metres read as millimetres (or the reverse), joint values in \
+                 degrees read as radians, swapped joint columns, or measurements in another frame than the \
+                 robot base (register the base first)",
+                fraction * 100.0
+            ),
+            Error::ImplausibleDeviation {
+                param,
+                deviation,
+                bound,
+            } => write!(
+                f,
+                "implausible result: {param} deviates from nominal by {:.4} {unit}, beyond the bound of {:.4} {unit}; \
+                 likely causes: positions in metres read as millimetres, joint values in degrees read as \
+                 radians, or swapped joint columns (raise the bound only if such an error is real)",
+                param.to_display_unit(deviation),
+                param.to_display_unit(bound),
+                unit = param.display_unit()
+            ),
+            Error::Underdetermined { equations, rank } => write!(
+                f,
+                "underdetermined: {} give {equations} equations for {rank} identifiable parameters; \
+                 measure at least {} poses (many more in practice)",
+                Plural(equations / 3, "pose", "poses"),
+                rank.div_ceil(3)
+            ),
+            Error::DataRankDeficient {
+                rank,
+                identifiable,
+                undetermined,
+            } => write!(
+                f,
+                "the poses determine only {rank} of {identifiable} identifiable directions (identical or too similar poses?); \
+                 they cannot determine {}: {undetermined}",
+                Plural(undetermined.total(), "parameter", "parameters"),
+            ),
         }
     }
 }
 
 impl core::error::Error for Error {}
+
+impl Error {
+    /// `true` for the refusals of the guard rails ([`crate::guard`]): data or a result that
+    /// do not fit the robot (units, joint columns, too few or too similar poses).
+    pub fn is_guard(&self) -> bool {
+        matches!(
+            self,
+            Error::ImplausibleInitialError { .. }
+                | Error::ImplausibleDeviation { .. }
+                | Error::Underdetermined { .. }
+                | Error::DataRankDeficient { .. }
+        )
+    }
+}
+
+/// `count` followed by the singular or plural noun.
+pub(crate) struct Plural(
+    pub(crate) usize,
+    pub(crate) &'static str,
+    pub(crate) &'static str,
+);
+
+impl fmt::Display for Plural {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let noun = if self.0 == 1 { self.1 } else { self.2 };
+        write!(f, "{} {noun}", self.0)
+    }
+}

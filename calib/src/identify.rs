@@ -109,6 +109,7 @@ use core::fmt;
 
 use nalgebra::Vector3;
 
+use crate::guard::{self, Determinacy, Guards};
 use crate::linalg::dot;
 use crate::solve::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid,
@@ -301,6 +302,9 @@ pub struct IterOptions {
     /// Fail with [`Error::Diverged`] when the training RMS exceeds this multiple of its value at
     /// the nominal model. Default 100.
     pub divergence: f64,
+    /// Plausibility bounds and the data checks ([`crate::guard`]): a result outside them is an
+    /// error, never a model. Default [`Guards::default`].
+    pub guards: Guards,
 }
 
 impl Default for IterOptions {
@@ -311,6 +315,7 @@ impl Default for IterOptions {
             step_rel: 1e-3,
             residual_tol: 1e-10,
             divergence: 100.0,
+            guards: Guards::default(),
         }
     }
 }
@@ -338,7 +343,7 @@ impl IterOptions {
                 value: self.divergence,
             });
         }
-        Ok(())
+        self.guards.validate()
     }
 }
 
@@ -421,10 +426,15 @@ pub struct IdentifiedParam {
     pub value: f64,
     /// `value - nominal`.
     pub deviation: f64,
-    /// Standard error of `value` (see [`Identification::std_errors`]); 0 when not estimated.
+    /// Standard error of `value` (see [`Identification::std_errors`]); 0 when not estimated,
+    /// NaN when `redundant` or `undetermined`.
     pub std_error: f64,
     /// Whether the parameter was estimated (otherwise it stayed at its nominal value).
     pub estimated: bool,
+    /// See [`Identification::redundant`].
+    pub redundant: bool,
+    /// See [`Identification::undetermined`].
+    pub undetermined: bool,
 }
 
 /// The result of an identification: parameters, their standard errors and the diagnostics.
@@ -442,11 +452,24 @@ pub struct Identification<const P: usize> {
     /// `sigma^2` and the normal matrix at the final estimate: least squares,
     /// `sigma sqrt(diag(G^-1))`; ridge, `sigma sqrt(diag((G + lambda I)^-1 G (G + lambda I)^-1))`,
     /// the spread of the ridge estimate under measurement noise **around its biased mean**: it
-    /// does not include the regularisation bias, and it is 0 along directions that the data do
-    /// not determine (they are set by the prior). 0 for parameters not estimated.
+    /// does not include the regularisation bias. 0 for parameters not estimated; NaN for the
+    /// [`redundant`](Self::redundant) and [`undetermined`](Self::undetermined) ones, whose
+    /// estimates are shares of a combination or the prior.
     pub std_errors: ParamVector<P>,
     /// `true` for each estimated parameter.
     pub estimated: [bool; P],
+    /// `true` for each estimated parameter that position measurements cannot determine one by
+    /// one, over the whole workspace: a redundant parameter of the structural analysis, or a
+    /// kept one it combines with (the ZU18's `d2, d3, d4`, of which only the sum is
+    /// identifiable). Its estimate is a share of that combination: its standard error is NaN.
+    /// Empty (all `false`) for least squares on an identifiable set, and with
+    /// [`Guards::analyse`] off. See [`crate::guard`].
+    pub redundant: [bool; P],
+    /// `true` for each estimated parameter that is identifiable over the workspace but that
+    /// these training poses do not determine; it stays at its prior (nominal) value, with a
+    /// NaN standard error. Only ever set with [`Guards::allow_underdetermined`]: otherwise such
+    /// data are an [`Error::DataRankDeficient`].
+    pub undetermined: [bool; P],
     /// Gauss-Newton iterations done (steps applied).
     pub iterations: usize,
     /// Training RMS position error at the nominal model (mm).
@@ -500,6 +523,8 @@ impl<const P: usize> Identification<P> {
             deviation: self.params[k] - self.nominal[k],
             std_error: self.std_errors[k],
             estimated: self.estimated[k],
+            redundant: self.redundant[k],
+            undetermined: self.undetermined[k],
         })
     }
 
@@ -564,16 +589,22 @@ impl<const P: usize> fmt::Display for Identification<P> {
         for p in self.parameters() {
             let u = |v: f64| p.id.to_display_unit(v);
             if p.estimated {
-                writeln!(
+                write!(
                     f,
-                    "{:>9} {:>4} {:>14.6} {:>14.6} {:>13.6} {:>12.2e}",
+                    "{:>9} {:>4} {:>14.6} {:>14.6} {:>13.6} ",
                     p.id,
                     p.id.display_unit(),
                     u(p.nominal),
                     u(p.value),
                     u(p.deviation),
-                    u(p.std_error)
                 )?;
+                if p.redundant {
+                    writeln!(f, "{:>12}", "redundant")?;
+                } else if p.undetermined {
+                    writeln!(f, "{:>12}", "undetermined")?;
+                } else {
+                    writeln!(f, "{:>12.2e}", u(p.std_error))?;
+                }
             } else {
                 writeln!(
                     f,
@@ -586,6 +617,23 @@ impl<const P: usize> fmt::Display for Identification<P> {
                     "-"
                 )?;
             }
+        }
+        let list = |mask: &[bool; P]| crate::guard::ParamList::of(&self.layout, mask);
+        if self.redundant.contains(&true) {
+            write!(
+                f,
+                "\nredundant: {} cannot be determined one by one from positions (only combinations of \
+                 them are, or they have no effect): their values are shares of a combination, not \
+                 identified values",
+                list(&self.redundant)
+            )?;
+        }
+        if self.undetermined.contains(&true) {
+            write!(
+                f,
+                "\nundetermined: these poses do not determine {}; kept at the prior (nominal)",
+                list(&self.undetermined)
+            )?;
         }
         Ok(())
     }
@@ -743,6 +791,9 @@ where
     if samples.is_empty() {
         return Err(Error::TooFewSamples { got: 0, need: 1 });
     }
+    // The guard rails before fitting (their stack is released before the loop's).
+    guard::check_initial(robot, samples, &opts.guards)?;
+    let determinacy = guard::determinacy(robot, samples, &mask, &opts.guards)?;
 
     let nominal = robot.params();
     let layout = *robot.layout();
@@ -1141,6 +1192,12 @@ where
         iterations += 1;
     }
 
+    let Determinacy {
+        redundant,
+        undetermined,
+    } = determinacy;
+    guard::check_deviation(&layout, &nominal, &x, &redundant, &opts.guards)?;
+
     // Statistics at the final estimate.
     let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
     // On the live columns; the others are null directions (standard error 0).
@@ -1172,7 +1229,11 @@ where
     let var = rs.variance_diag(lambda);
     let mut std_errors = ParamVector::<P>::zeros();
     for k in 0..m {
-        std_errors[idx[k]] = crate::lanes::sqrt(sigma2 * var[k]) / scale[k];
+        std_errors[idx[k]] = if redundant[idx[k]] || undetermined[idx[k]] {
+            f64::NAN
+        } else {
+            crate::lanes::sqrt(sigma2 * var[k]) / scale[k]
+        };
     }
     Ok(Identification {
         method,
@@ -1181,6 +1242,8 @@ where
         params: x,
         std_errors,
         estimated,
+        redundant,
+        undetermined,
         iterations,
         initial_rms,
         rms: crate::lanes::sqrt(total.ee / total.weight),

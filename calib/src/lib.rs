@@ -71,6 +71,7 @@ pub mod compensate;
 pub mod dims;
 mod error;
 pub mod eval;
+pub mod guard;
 pub mod identify;
 mod lanes;
 mod linalg;
@@ -95,6 +96,7 @@ pub use compensate::{
     FirstOrderCompensation, SigmaMinKind, Target, TargetKind,
 };
 pub use error::Error;
+pub use guard::Guards;
 pub use identify::{
     adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
     Sample,

@@ -198,9 +198,16 @@ fn report_is_complete() {
         id.parameter(k).unwrap()
     };
     assert!(p("a2").std_error > 0.0 && p("a2").std_error < 0.05);
-    assert_eq!(p("rx_t").std_error, 0.0);
+    assert!(!p("a2").redundant && !p("a2").undetermined);
+    // No standard error where positions cannot determine a parameter by itself: the tool
+    // rotations (no effect), and d2, d3, d4, of which only the sum is identifiable.
+    for name in ["rx_t", "d2", "d3", "d4", "z_t", "d6"] {
+        assert!(p(name).redundant && p(name).std_error.is_nan(), "{name}");
+    }
     assert_eq!(p("rx_t").deviation, 0.0);
+    assert!(!id.undetermined.contains(&true));
     let text = id.to_string();
+    assert!(text.contains("redundant: "), "{text}");
     assert!(text.contains("adaptive ridge") && text.contains("alpha1") && text.contains("deg"));
     println!("{text}");
 }

@@ -1,0 +1,485 @@
+//! Guard rails of the identification: checks that keep a user's mistake (a unit mix-up,
+//! swapped joint columns, too few or repeated poses) from coming back as a calibrated model.
+//!
+//! The adaptive ridge always finds *some* model, so [`least_squares`](crate::least_squares)
+//! and [`adaptive_ridge`](crate::adaptive_ridge) check, with the bounds of [`Guards`]:
+//!
+//! 1. **Before fitting, the size of the initial error.** The training RMS position error at
+//!    the starting (nominal) model must be at most
+//!    [`max_initial_rms_fraction`](Guards::max_initial_rms_fraction) of the robot's reach
+//!    (default 10 %; the reach is the larger of the sum of the link lengths and tool offsets,
+//!    and of the largest distance of a nominal training position from the base origin).
+//!    Geometric errors move a tool by millimetres; hundreds of millimetres mean metres read as
+//!    millimetres, degrees read as radians, swapped joint columns, or measurements in another
+//!    frame than the robot base (register the base first: [`crate::rigid`]).
+//!    Otherwise [`Error::ImplausibleInitialError`].
+//! 2. **Before fitting, what the data can determine.** The rank of the estimated parameters
+//!    over the robot's whole workspace (the structural rank: the numerical method of
+//!    [`crate::redundancy`] on [`STRUCTURE_CONFIGURATIONS`] configurations sampled inside the
+//!    joint limits, seeded) is compared with the poses given:
+//!    - fewer equations than identifiable parameters (`3 poses < rank`) is
+//!      [`Error::Underdetermined`];
+//!    - a data rank below the structural rank (identical or too similar poses) is
+//!      [`Error::DataRankDeficient`], naming the parameters the data cannot determine. The
+//!      data's rank counts the singular values of its unit-scaled Jacobian above
+//!      [`DATA_RANK_TOL`] of the largest (the square root of the least-squares
+//!      [`RANK_TOL`](crate::identify::RANK_TOL) on eigenvalues).
+//!
+//!    With [`allow_underdetermined`](Guards::allow_underdetermined) both are accepted: the
+//!    ridge keeps what the data cannot determine at its prior (the nominal model), and
+//!    [`Identification::undetermined`](crate::Identification::undetermined) lists them.
+//! 3. **After fitting, the size of every deviation** from the nominal model: at most
+//!    [`max_deviation_mm`](Guards::max_deviation_mm) for lengths (default 20 mm) and
+//!    [`max_deviation_rad`](Guards::max_deviation_rad) for angles (default 3 deg). Otherwise
+//!    [`Error::ImplausibleDeviation`], naming the worst parameter relative to its bound. The
+//!    redundant parameters (below) are not bounded: the ridge moves them along directions
+//!    that position data do not see, or see only at second order (on the paper's ZU18 with
+//!    all 32 parameters, `alpha5` moved by 4.7 deg on seed 26 and 7.5 deg on seed 67 of the
+//!    100-seed test, with the positions fitted to the noise floor); they are marked instead.
+//!
+//! The same analysis marks the estimated parameters that no position measurement can
+//! determine one by one ([`Identification::redundant`](crate::Identification::redundant)):
+//! the redundant parameters of the structural analysis and the kept ones they combine with
+//! (the ZU18's `d2, d3, d4`: only their sum is identifiable). Their estimates are shares of
+//! a combination, so they get no standard error (NaN).
+//!
+//! # Why these defaults
+//!
+//! Machining and assembly errors of a serial arm are tenths of a millimetre and hundredths of
+//! a degree. Measured with the command line's identification (largest `|deviation|` of the
+//! parameters the bound applies to):
+//! - the real UR10 laser-tracker fit (base + MDH + beta + tool, 300 Series B poses): 1.35 mm
+//!   (`a2`) and 0.088 deg (`alpha3`), 15 and 34 times below the bounds; the redundant ones,
+//!   not bounded, moved up to 14.9 mm (`base_y`) and 7.9 mm (`d6` with `z_t`, one direction);
+//! - the paper's ZU18 (preset errors +-0.5 mm / +-0.1 deg, 40 poses, 0.02 mm noise, seeds 1 to
+//!   5): adaptive ridge 0.48 mm and 0.097 deg; least squares on the reduced set 1.28 mm and
+//!   0.23 deg (its kept parameters absorb the errors of the removed ones).
+//!
+//! A metre-for-millimetre mix-up moves lengths by hundreds of millimetres (`a2` by -509 mm on
+//! that ZU18), a degree-for-radian one angles by tens of degrees. The initial error of a
+//! correct set-up is a few millimetres: 2.9 mm on the UR10 after the rigid fit (0.16 % of its
+//! 1792 mm reach), 1.6-2.1 mm on the paper's ZU18 (0.1 % of 1495 mm). Unit mix-ups on that ZU18
+//! gave 47-49 % (positions in metres, with and without the rigid fit) and 60-65 % (joint
+//! values in degrees).
+//!
+//! # Cost
+//!
+//! The structural analysis is `STRUCTURE_CONFIGURATIONS` Jacobians, their rows folded into a
+//! `P x P` triangular factor, and a `P x P` singular value decomposition; the data check
+//! folds the training rows the same way. Everything is on the stack (about `5 P^2` doubles).
+//! [`Guards::OFF`] skips all checks.
+
+// `!(x <= b)` rejects NaN as well, on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use core::fmt;
+
+use crate::identify::Sample;
+use crate::params::{ParamId, ParamKind};
+use crate::redundancy::{numerical, select, Triangular};
+use crate::rng::Rng;
+use crate::{Error, JointVector, Kinematics, ParamVector};
+
+/// Configurations sampled inside the joint limits for the structural rank (three rows each:
+/// 192 rows, six times the 32 parameters of a 6-axis arm with tool; the rank needs `P / 3`).
+pub const STRUCTURE_CONFIGURATIONS: usize = 64;
+
+/// Relative threshold of the data's rank: singular values of the unit-scaled training
+/// Jacobian above `1e-5` of the largest count (eigenvalues of the Gram matrix above `1e-10`,
+/// the least-squares rank check's tolerance).
+pub const DATA_RANK_TOL: f64 = 1e-5;
+
+/// A dependency coefficient (unit-scaled columns) above this ties a kept parameter to a
+/// redundant one in [`Identification::redundant`](crate::Identification::redundant); below,
+/// it is rounding.
+const GROUP_COEF: f64 = 1e-6;
+
+/// Sampling range of a joint whose limits are infinite (a continuous joint): one turn.
+const CONTINUOUS_RANGE: f64 = core::f64::consts::PI;
+
+/// The bounds of the guard rails (see the [module docs](self)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Guards {
+    /// Largest accepted `|identified - nominal|` of a length parameter (mm). Default 20.
+    pub max_deviation_mm: f64,
+    /// Largest accepted `|identified - nominal|` of an angle parameter (rad). Default 3 deg.
+    pub max_deviation_rad: f64,
+    /// Largest accepted training RMS at the nominal model, as a fraction of the robot's reach.
+    /// Default 0.1.
+    pub max_initial_rms_fraction: f64,
+    /// Accept data that cannot determine every identifiable parameter (fewer equations than
+    /// the structural rank, or a lower data rank). Default `false`.
+    pub allow_underdetermined: bool,
+    /// Run the structural and data rank analysis. Default `true`; `false` also leaves
+    /// [`Identification::redundant`](crate::Identification::redundant) and `undetermined`
+    /// empty.
+    pub analyse: bool,
+}
+
+impl Default for Guards {
+    fn default() -> Self {
+        Guards {
+            max_deviation_mm: 20.0,
+            max_deviation_rad: 3.0 * core::f64::consts::PI / 180.0,
+            max_initial_rms_fraction: 0.1,
+            allow_underdetermined: false,
+            analyse: true,
+        }
+    }
+}
+
+impl Guards {
+    /// No checks at all: infinite bounds, no rank analysis.
+    pub const OFF: Guards = Guards {
+        max_deviation_mm: f64::INFINITY,
+        max_deviation_rad: f64::INFINITY,
+        max_initial_rms_fraction: f64::INFINITY,
+        allow_underdetermined: true,
+        analyse: false,
+    };
+
+    pub(crate) fn validate(&self) -> Result<(), Error> {
+        for (v, option) in [
+            (self.max_deviation_mm, "guards.max_deviation_mm (> 0)"),
+            (self.max_deviation_rad, "guards.max_deviation_rad (> 0)"),
+            (
+                self.max_initial_rms_fraction,
+                "guards.max_initial_rms_fraction (> 0)",
+            ),
+        ] {
+            if !(v > 0.0) {
+                return Err(Error::InvalidOption { option, value: v });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Up to [`ParamList::CAPACITY`] parameter names and the total count: the list an error
+/// carries without allocating.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParamList {
+    ids: [ParamId; ParamList::CAPACITY],
+    len: u8,
+    total: u16,
+}
+
+impl ParamList {
+    /// Names kept; the others are counted.
+    pub const CAPACITY: usize = 6;
+
+    pub(crate) fn of<const P: usize>(layout: &[ParamId; P], mask: &[bool; P]) -> Self {
+        let mut out = ParamList {
+            ids: [ParamId::global(ParamKind::ToolX); Self::CAPACITY],
+            len: 0,
+            total: 0,
+        };
+        for (id, _) in layout.iter().zip(mask).filter(|(_, m)| **m) {
+            if (out.len as usize) < Self::CAPACITY {
+                out.ids[out.len as usize] = *id;
+                out.len += 1;
+            }
+            out.total = out.total.saturating_add(1);
+        }
+        out
+    }
+
+    /// The names kept (the first [`CAPACITY`](Self::CAPACITY), layout order).
+    pub fn ids(&self) -> &[ParamId] {
+        &self.ids[..self.len as usize]
+    }
+
+    /// Number of parameters in the list, named or not.
+    pub fn total(&self) -> usize {
+        self.total as usize
+    }
+}
+
+impl fmt::Display for ParamList {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, id) in self.ids().iter().enumerate() {
+            if k > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{id}")?;
+        }
+        let more = self.total() - self.ids().len();
+        if more > 0 {
+            write!(f, " and {more} more")?;
+        }
+        Ok(())
+    }
+}
+
+/// What the structural and data analyses found for the estimated set.
+pub(crate) struct Determinacy<const P: usize> {
+    /// Estimated parameters not determined one by one (see the module docs).
+    pub(crate) redundant: [bool; P],
+    /// Estimated, identifiable over the workspace, not determined by these poses.
+    pub(crate) undetermined: [bool; P],
+}
+
+impl<const P: usize> Determinacy<P> {
+    pub(crate) const NONE: Determinacy<P> = Determinacy {
+        redundant: [false; P],
+        undetermined: [false; P],
+    };
+}
+
+/// The reach bound of the module docs (mm).
+fn reach<K: Kinematics<N, P>, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+) -> f64 {
+    let layout = robot.layout();
+    let x = robot.params();
+    let mut lengths = 0.0;
+    let mut base = [0.0; 3];
+    for (k, id) in layout.iter().enumerate() {
+        match id.kind {
+            ParamKind::A
+            | ParamKind::D
+            | ParamKind::ToolX
+            | ParamKind::ToolY
+            | ParamKind::ToolZ => {
+                lengths += libm::fabs(x[k]);
+            }
+            ParamKind::BaseX => base[0] = x[k],
+            ParamKind::BaseY => base[1] = x[k],
+            ParamKind::BaseZ => base[2] = x[k],
+            _ => {}
+        }
+    }
+    let origin = nalgebra::Vector3::from(base);
+    samples
+        .iter()
+        .map(|s| (robot.position(&s.q) - origin).norm())
+        .fold(lengths, f64::max)
+}
+
+/// Check 1 of the module docs.
+pub(crate) fn check_initial<K: Kinematics<N, P>, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    guards: &Guards,
+) -> Result<(), Error> {
+    if guards.max_initial_rms_fraction == f64::INFINITY {
+        return Ok(());
+    }
+    let (mut ee, mut w) = (0.0, 0.0);
+    for s in samples {
+        ee += s.weight * (s.position - robot.position(&s.q)).norm_squared();
+        w += s.weight;
+    }
+    let rms = crate::lanes::sqrt(ee / w);
+    let reach = reach(robot, samples);
+    if !(rms <= guards.max_initial_rms_fraction * reach) {
+        return Err(Error::ImplausibleInitialError {
+            rms,
+            reach,
+            fraction: guards.max_initial_rms_fraction,
+        });
+    }
+    Ok(())
+}
+
+/// Check 3 of the module docs, on the parameters not marked in `redundant`.
+pub(crate) fn check_deviation<const P: usize>(
+    layout: &[ParamId; P],
+    nominal: &ParamVector<P>,
+    x: &ParamVector<P>,
+    redundant: &[bool; P],
+    guards: &Guards,
+) -> Result<(), Error> {
+    let mut worst: Option<(usize, f64, f64)> = None;
+    for k in (0..P).filter(|&k| !redundant[k]) {
+        let bound = if layout[k].kind.is_angle() {
+            guards.max_deviation_rad
+        } else {
+            guards.max_deviation_mm
+        };
+        let dev = x[k] - nominal[k];
+        let ratio = libm::fabs(dev) / bound;
+        if !(ratio <= 1.0) && worst.is_none_or(|(_, r, _)| !(ratio <= r)) {
+            worst = Some((k, ratio, bound));
+        }
+    }
+    match worst {
+        Some((k, _, bound)) => Err(Error::ImplausibleDeviation {
+            param: layout[k],
+            deviation: x[k] - nominal[k],
+            bound,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Pushes the three rows of the Jacobian at `q`, restricted to the estimated columns.
+fn push<K: Kinematics<N, P>, const N: usize, const P: usize>(
+    robot: &K,
+    q: &JointVector<N>,
+    mask: &[bool; P],
+    tri: &mut Triangular<P>,
+) {
+    let (_, jac) = robot.position_jacobian(q);
+    for row in 0..3 {
+        tri.push_row(core::array::from_fn(|c| {
+            if mask[c] {
+                jac[(row, c)]
+            } else {
+                0.0
+            }
+        }));
+    }
+}
+
+/// Check 2 of the module docs, and the marks of the estimated parameters. Not inlined: its
+/// stack (about `5 P^2` doubles) is released before the identification loop's.
+#[inline(never)]
+pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    mask: &[bool; P],
+    guards: &Guards,
+) -> Result<Determinacy<P>, Error> {
+    if !guards.analyse {
+        return Ok(Determinacy::NONE);
+    }
+    let layout = robot.layout();
+    // Structural: the workspace, sampled inside the limits (one turn for a continuous joint).
+    let limits = robot.joint_limits().map(|[lo, hi]| {
+        if lo.is_finite() && hi.is_finite() {
+            [lo, hi]
+        } else {
+            [-CONTINUOUS_RANGE, CONTINUOUS_RANGE]
+        }
+    });
+    let mut rng = Rng::seed_from_u64(0x5eed_0004);
+    let mut tri = Triangular::<P>::new();
+    for _ in 0..STRUCTURE_CONFIGURATIONS.max(P) {
+        let q = JointVector::<N>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]));
+        push(robot, &q, mask, &mut tri);
+    }
+    // Not estimated columns are zero: they go last and are never picked.
+    let not_estimated = mask.map(|m| !m);
+    let structure = numerical(&tri, layout, &not_estimated, 1e6)?;
+    let rank = structure.rank;
+
+    let mut redundant = [false; P];
+    for j in 0..P {
+        if !mask[j] || structure.sel.kept[j] {
+            continue;
+        }
+        redundant[j] = true;
+        if structure.norms[j] > 0.0 {
+            let c = structure.sel.dependency(j);
+            for k in 0..P {
+                if structure.sel.kept[k] && libm::fabs(c[k]) > GROUP_COEF {
+                    redundant[k] = true;
+                }
+            }
+        }
+    }
+
+    let equations = samples.len().saturating_mul(3);
+    if equations < rank && !guards.allow_underdetermined {
+        return Err(Error::Underdetermined { equations, rank });
+    }
+
+    // The data: its rows, the same column scaling, rank at DATA_RANK_TOL.
+    let mut tri = Triangular::<P>::new();
+    for s in samples {
+        push(robot, &s.q, mask, &mut tri);
+    }
+    let mut norms = tri.column_norms();
+    let largest = norms.iter().copied().fold(0.0, f64::max);
+    for n in norms.iter_mut() {
+        if !(*n > 1e-11 * largest) {
+            *n = 0.0;
+        }
+    }
+    let cols = tri.scaled_columns(&norms);
+    let sv = crate::linalg::jacobi::singular_values(cols);
+    let tau = DATA_RANK_TOL * sv[0];
+    let data_rank = sv.iter().filter(|&&s| s > tau).count();
+    let mut undetermined = [false; P];
+    if data_rank < rank {
+        // The structurally identifiable columns first, in the structural pick's order.
+        let mut order = [0usize; P];
+        let mut n = 0;
+        for &k in &structure.sel.pivots[..structure.sel.count] {
+            order[n] = k;
+            n += 1;
+        }
+        for k in 0..P {
+            if !structure.sel.kept[k] {
+                order[n] = k;
+                n += 1;
+            }
+        }
+        let (sel, _) = select(&cols, &order, tau, data_rank);
+        for k in 0..P {
+            undetermined[k] = structure.sel.kept[k] && !sel.kept[k];
+        }
+        if !guards.allow_underdetermined {
+            return Err(Error::DataRankDeficient {
+                rank: data_rank,
+                identifiable: rank,
+                undetermined: ParamList::of(layout, &undetermined),
+            });
+        }
+    }
+    Ok(Determinacy {
+        redundant,
+        undetermined,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate alloc;
+    use super::*;
+    use alloc::string::ToString;
+
+    #[test]
+    fn param_list_names_the_first_and_counts_the_rest() {
+        let layout = crate::model::zu18_for_tests().layout::<32>().unwrap();
+        let mut mask = [false; 32];
+        assert_eq!(ParamList::of(&layout, &mask).to_string(), "");
+        mask[0] = true;
+        mask[5] = true;
+        assert_eq!(ParamList::of(&layout, &mask).to_string(), "a0, d2");
+        let all = ParamList::of(&layout, &[true; 32]);
+        assert_eq!(all.total(), 32);
+        assert_eq!(all.ids().len(), ParamList::CAPACITY);
+        assert!(all.to_string().ends_with(", d2 and 26 more"), "{all}");
+    }
+
+    #[test]
+    fn deviation_check_names_the_worst_parameter_relative_to_its_bound() {
+        let layout = crate::model::zu18_for_tests().layout::<32>().unwrap();
+        let nominal = ParamVector::<32>::zeros();
+        let mut x = nominal;
+        let g = Guards::default();
+        assert!(check_deviation(&layout, &nominal, &x, &[false; 32], &g).is_ok());
+        x[0] = 25.0; // a0: 25 mm, 1.25 x its bound
+        x[2] = 0.1; // alpha0: 5.7 deg, 1.9 x its bound
+        match check_deviation(&layout, &nominal, &x, &[false; 32], &g) {
+            Err(Error::ImplausibleDeviation { param, .. }) => assert_eq!(param, layout[2]),
+            other => panic!("{other:?}"),
+        }
+        x[2] = f64::NAN;
+        match check_deviation(&layout, &nominal, &x, &[false; 32], &g) {
+            Err(Error::ImplausibleDeviation { param, .. }) => assert_eq!(param, layout[2]),
+            other => panic!("{other:?}"),
+        }
+        assert!(check_deviation(&layout, &nominal, &x, &[false; 32], &Guards::OFF).is_err());
+        // Redundant parameters are not bounded: only a combination of them is determined.
+        let mut redundant = [false; 32];
+        redundant[2] = true;
+        match check_deviation(&layout, &nominal, &x, &redundant, &g) {
+            Err(Error::ImplausibleDeviation { param, .. }) => assert_eq!(param, layout[0]),
+            other => panic!("{other:?}"),
+        }
+    }
+}
