@@ -421,8 +421,13 @@ pub(crate) fn from_table(
         return Err(CliError::new(format!("{}: no data rows", table.path)));
     }
     if let (n, Some(first)) = outside {
+        let hint = (opts.joint_unit == JointUnit::Rad)
+            .then(|| crate::hints::joint_unit(model, &q, "--joint-unit deg"))
+            .flatten()
+            .map(|h| format!("; {h}"))
+            .unwrap_or_default();
         warn(&format!(
-            "{first} ({n} value(s) outside the joint limits in this file)"
+            "{first} ({n} value(s) outside the joint limits in this file){hint}"
         ));
     }
     if with_position {

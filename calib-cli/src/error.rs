@@ -9,6 +9,8 @@ pub(crate) struct CliError {
     /// Standard output was closed by its reader (`calib ... | head`): the command stops
     /// without a message (see `main`).
     closed_stdout: bool,
+    /// A refusal of calib's guard rails ([`calib::Error::is_guard`]).
+    guard: bool,
 }
 
 impl CliError {
@@ -18,6 +20,7 @@ impl CliError {
         CliError {
             msg: msg.replace(['\r', '\n'], " "),
             closed_stdout: false,
+            guard: false,
         }
     }
 
@@ -26,12 +29,19 @@ impl CliError {
         CliError {
             msg: "standard output closed".into(),
             closed_stdout: true,
+            guard: false,
         }
     }
 
     /// Whether this is [`closed_stdout`](Self::closed_stdout).
     pub(crate) fn is_closed_stdout(&self) -> bool {
         self.closed_stdout
+    }
+
+    /// Whether this is a refusal of the guard rails: data or a result that do not fit the
+    /// robot.
+    pub(crate) fn is_guard(&self) -> bool {
+        self.guard
     }
 }
 
@@ -45,7 +55,10 @@ impl core::error::Error for CliError {}
 
 impl From<calib::Error> for CliError {
     fn from(e: calib::Error) -> Self {
-        CliError::new(e.to_string())
+        CliError {
+            guard: e.is_guard(),
+            ..CliError::new(e.to_string())
+        }
     }
 }
 

@@ -29,6 +29,7 @@ mod cmd;
 mod data;
 mod dispatch;
 mod error;
+mod hints;
 mod model;
 mod output;
 mod registry;

@@ -363,6 +363,15 @@ pub(crate) struct IdentificationSection {
     /// Standard error of each estimated parameter (mm or deg), by name.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub(crate) standard_errors: BTreeMap<String, f64>,
+    /// Estimated parameters that positions cannot determine one by one (redundant, or a kept
+    /// parameter a redundant one combines with): their values are shares of a combination,
+    /// with no standard error.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) redundant: Vec<String>,
+    /// Parameters the training poses did not determine (kept at nominal; only with
+    /// `--allow-underdetermined`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) undetermined: Vec<String>,
     /// Redundancy analysis of the nominal model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) redundancy: Option<RedundancySection>,

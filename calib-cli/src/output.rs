@@ -127,6 +127,11 @@ macro_rules! outln {
 
 pub(crate) use {out, outln};
 
+/// `count` followed by the singular or plural noun.
+pub(crate) fn plural(count: usize, one: &str, many: &str) -> String {
+    format!("{count} {}", if count == 1 { one } else { many })
+}
+
 /// Prints a warning on stderr.
 pub(crate) fn warn(msg: &str) {
     eprintln!("warning: {msg}");

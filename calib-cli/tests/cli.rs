@@ -1351,3 +1351,196 @@ fn simulate_needs_finite_ranges_and_redundancy_samples_continuous_joints() {
     }
     assert!(!out.exists());
 }
+
+/// A ZU18 measurement file (`q1..q6,x,y,z`) of the true robot `truth`, with joint values
+/// multiplied by `q_scale` and positions by `p_scale` as they are written (a unit mistake).
+fn csv_with_units(path: &Path, configs: &[[f64; 6]], q_scale: f64, p_scale: f64) {
+    let mut out = String::from("q1,q2,q3,q4,q5,q6,x,y,z\n");
+    for q in configs {
+        let p = zu18_position(q);
+        let mut cells: Vec<String> = q.iter().map(|v| format!("{:.15}", v * q_scale)).collect();
+        cells.extend(p.iter().map(|v| format!("{:.12}", v * p_scale)));
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    std::fs::write(path, out).unwrap();
+}
+
+fn identify_args<'a>(data: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(data),
+        "--out",
+        s(out),
+    ];
+    args.extend(extra);
+    args
+}
+
+/// The unit mistakes of a new user: each is refused with the likely cause and the option that
+/// reads the file right, and no model file is written.
+#[test]
+fn unit_mistakes_are_refused_with_a_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(dir.path(), "m.toml");
+    let poses = configs(40, 11);
+    // Positions in metres, read as millimetres.
+    let metres = p(dir.path(), "metres.csv");
+    csv_with_units(&metres, &poses, 1.0, 1e-3);
+    let e = fails(&identify_args(&metres, &out, &[]));
+    assert!(
+        e.contains("implausible data") && e.contains("did you mean `--length-unit m`?"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    // The same with the base registered: the rigid fit cannot scale, the error stays.
+    let e = fails(&identify_args(&metres, &out, &["--base", "identify"]));
+    assert!(e.contains("`--length-unit m`"), "{e}");
+    // Read right, it calibrates.
+    let v = json(&identify_args(
+        &metres,
+        &out,
+        &["--length-unit", "m", "--json"],
+    ));
+    assert!(v["train_rms_mm"].as_f64().unwrap() < 1e-6, "{v}");
+    std::fs::remove_file(&out).unwrap();
+    // Joint values in degrees, read as radians.
+    let degrees = p(dir.path(), "degrees.csv");
+    csv_with_units(&degrees, &poses, 180.0 / std::f64::consts::PI, 1.0);
+    let out_cmd = calib(&identify_args(&degrees, &out, &[]));
+    let err = String::from_utf8_lossy(&out_cmd.stderr);
+    assert_eq!(out_cmd.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("outside the joint limits") && err.contains("`--joint-unit deg`"),
+        "the limit warning hints: {err}"
+    );
+    let e = err.lines().find(|l| l.starts_with("error: ")).unwrap();
+    assert!(
+        e.contains("implausible data") && e.contains("did you mean `--joint-unit deg`?"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    ok(&identify_args(&degrees, &out, &["--joint-unit", "deg"]));
+    // fk without --deg.
+    let out_cmd = calib(&[
+        "fk",
+        "--robot",
+        "jaka-zu18-paper",
+        "--q",
+        "0,90,-30,45,120,-60",
+    ]);
+    assert!(out_cmd.status.success());
+    let err = String::from_utf8_lossy(&out_cmd.stderr);
+    assert!(
+        err.contains("outside its limits") && err.contains("did you mean `--deg`?"),
+        "{err}"
+    );
+}
+
+/// Poses that cannot determine the model: too few, or all the same. Refused by ridge as by
+/// least squares, unless the user accepts it, and then the output lists what stayed nominal.
+#[test]
+fn underdetermined_data_are_refused_or_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(dir.path(), "m.toml");
+    // 5 poses: 15 equations for 22 identifiable parameters.
+    let few = p(dir.path(), "few.csv");
+    csv_with_units(&few, &configs(5, 12), 1.0, 1.0);
+    let e = fails(&identify_args(&few, &out, &[]));
+    assert!(
+        e.contains("underdetermined: 5 poses give 15 equations for 22 identifiable parameters")
+            && e.contains("--allow-underdetermined"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    // Least squares has always needed 3 poses >= estimated parameters.
+    let e = fails(&identify_args(&few, &out, &["--method", "ls"]));
+    assert!(e.contains("5 poses given, at least 8 needed"), "{e}");
+    assert!(!out.exists());
+    let v = json(&identify_args(
+        &few,
+        &out,
+        &["--allow-underdetermined", "--json"],
+    ));
+    let undetermined = v["undetermined"].as_array().unwrap();
+    assert_eq!(undetermined.len(), 7, "{v}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let section = text.split("[identification]\n").nth(1).unwrap();
+    assert!(
+        section
+            .split("\n[")
+            .next()
+            .unwrap()
+            .contains("undetermined = ["),
+        "{text}"
+    );
+    // 40 measurements at one configuration (the positions differ by up to 0.04 mm).
+    let same = p(dir.path(), "same.csv");
+    let q = configs(1, 13)[0];
+    let p0 = zu18_position(&q);
+    let mut csv = String::from("q1,q2,q3,q4,q5,q6,x,y,z\n");
+    for k in 0..40 {
+        let mut cells: Vec<String> = q.iter().map(|v| format!("{v:.15}")).collect();
+        cells.extend(p0.iter().map(|v| format!("{:.12}", v + 0.001 * k as f64)));
+        csv.push_str(&cells.join(","));
+        csv.push('\n');
+    }
+    std::fs::write(&same, csv).unwrap();
+    std::fs::remove_file(&out).unwrap();
+    let e = fails(&identify_args(&same, &out, &[]));
+    assert!(
+        e.contains("the poses determine only 3 of 22 identifiable directions")
+            && e.contains("cannot determine 19 parameters"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}
+
+/// Redundant parameters are reported as such: no standard error, listed in the JSON and the
+/// model file.
+#[test]
+fn redundant_parameters_are_not_reported_as_identified() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(dir.path(), "m.toml");
+    let data = p(dir.path(), "d.csv");
+    csv_with_units(&data, &configs(40, 14), 1.0, 1.0);
+    let text = ok(&identify_args(&data, &out, &[]));
+    let row = |name: &str| {
+        text.lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("{name} row: {text}"))
+            .to_owned()
+    };
+    for name in ["d2", "d3", "d4", "rx_t"] {
+        assert!(row(name).ends_with("redundant"), "{}", row(name));
+    }
+    assert!(!row("a2").contains("redundant"), "{}", row("a2"));
+    assert!(text.contains("redundant: "), "{text}");
+    let v = json(&identify_args(&data, &out, &["--json"]));
+    let redundant: Vec<&str> = v["redundant"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
+    assert!(
+        redundant.contains(&"d3") && !redundant.contains(&"a2"),
+        "{v}"
+    );
+    let model = std::fs::read_to_string(&out).unwrap();
+    let section = model.split("[identification]\n").nth(1).unwrap();
+    let section = section.split("\n[").next().unwrap();
+    assert!(section.contains("redundant = ["), "{model}");
+    let errors = model
+        .split("[identification.standard_errors]")
+        .nth(1)
+        .unwrap();
+    let errors = errors.split("\n[").next().unwrap();
+    assert!(
+        errors.contains("a2 =") && !errors.contains("d3 ="),
+        "{errors}"
+    );
+}

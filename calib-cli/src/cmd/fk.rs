@@ -67,9 +67,16 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         if args.deg && j.kind == JointKind::Revolute {
             *v = v.to_radians();
         }
+    }
+    let hint = (!args.deg)
+        .then(|| crate::hints::joint_unit(&model, std::slice::from_ref(&q), "--deg"))
+        .flatten()
+        .map(|h| format!("; {h}"))
+        .unwrap_or_default();
+    for (i, (v, j)) in q.iter().zip(&model.joints).enumerate() {
         if *v < j.limits[0] || *v > j.limits[1] {
             warn(&format!(
-                "--q: joint {} ({}) value outside its limits",
+                "--q: joint {} ({}) value outside its limits{hint}",
                 i + 1,
                 model.joint_label(i)
             ));

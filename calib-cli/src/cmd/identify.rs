@@ -6,18 +6,18 @@ use std::path::PathBuf;
 use calib::redundancy::RedundancyOptions;
 use calib::rng::Rng;
 use calib::{
-    adaptive_ridge, least_squares, Identification, IterOptions, Kinematics, MdhChain, Method,
-    ParamSet, RidgeOptions,
+    adaptive_ridge, least_squares, Guards, Identification, IterOptions, Kinematics, MdhChain,
+    Method, ParamSet, RidgeOptions,
 };
 use serde_json::{json, Value};
 
 use crate::cmd::evaluate::{register, samples, stats, stats_json};
 use crate::cmd::redundancy;
-use crate::data::{self, CsvOptions, Measurements};
+use crate::data::{self, CsvOptions, JointUnit, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
-use crate::output::{outln, print_json};
+use crate::output::{outln, plural, print_json, warn};
 use crate::source::{Overrides, RobotSource};
 
 /// `--method` values.
@@ -82,6 +82,21 @@ pub(crate) struct Args {
     /// Write the calibrated model here (TOML, or JSON if it ends in .json).
     #[arg(long, value_name = "MODEL")]
     pub(crate) out: PathBuf,
+    /// Largest accepted deviation of an identified length from nominal (mm): a larger one is
+    /// an error (a unit mistake or swapped columns), never a model.
+    #[arg(long, value_name = "MM", default_value_t = 20.0)]
+    pub(crate) max_deviation_mm: f64,
+    /// Largest accepted deviation of an identified angle from nominal (deg).
+    #[arg(long, value_name = "DEG", default_value_t = 3.0)]
+    pub(crate) max_deviation_deg: f64,
+    /// Largest accepted training RMS of the starting model, as a fraction of the robot's reach.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.1)]
+    pub(crate) max_initial_error: f64,
+    /// Accept poses that cannot determine every identifiable parameter (fewer equations than
+    /// the rank, or identical / too similar poses): the ridge keeps those parameters at
+    /// nominal and the output lists them as `undetermined`.
+    #[arg(long)]
+    pub(crate) allow_underdetermined: bool,
     /// Print one JSON object (see the crate docs for the keys).
     #[arg(long)]
     pub(crate) json: bool,
@@ -90,6 +105,7 @@ pub(crate) struct Args {
 /// What one identification produced, without const sizes.
 struct Outcome {
     calibrated: RobotModel,
+    undetermined: Vec<String>,
     text: String,
     json: Value,
     section: IdentificationSection,
@@ -101,6 +117,7 @@ struct Job<'a> {
     reduced: Option<Vec<String>>,
     folds: usize,
     seed: u64,
+    guards: Guards,
     q: &'a [Vec<f64>],
     p: &'a [[f64; 3]],
 }
@@ -115,7 +132,10 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
             ParamSet::only(chain.layout(), &names)?
         }
     };
-    let iter = IterOptions::default();
+    let iter = IterOptions {
+        guards: job.guards,
+        ..IterOptions::default()
+    };
     let id: Identification<P> = match job.method {
         MethodArg::Ls => least_squares(&chain, &train, &set, &iter)?,
         MethodArg::RidgeCv => {
@@ -134,9 +154,20 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
     calibrated.tool = m.tool;
     calibrated.base = m.base;
     let mut std_errors = BTreeMap::new();
-    for p in id.parameters().filter(|p| p.estimated) {
+    let names = |f: fn(&calib::identify::IdentifiedParam) -> bool| -> Vec<String> {
+        id.parameters()
+            .filter(|p| f(p))
+            .map(|p| p.id.to_string())
+            .collect()
+    };
+    for p in id
+        .parameters()
+        .filter(|p| p.estimated && !p.redundant && !p.undetermined)
+    {
         std_errors.insert(p.id.to_string(), p.id.to_display_unit(p.std_error));
     }
+    let redundant = names(|p| p.redundant);
+    let undetermined = names(|p| p.undetermined);
     let cv = (id.method == Method::AdaptiveRidge).then(|| CvSection {
         folds: job.folds,
         lambda_per_iteration: id.history().iter().map(|h| h.lambda).collect(),
@@ -155,6 +186,8 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         train_rms_mm: id.rms,
         seed: None,
         standard_errors: std_errors,
+        redundant: redundant.clone(),
+        undetermined: undetermined.clone(),
         redundancy: None,
         cv,
     };
@@ -169,9 +202,12 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         "rank": id.rank,
         "train_poses": id.poses,
         "stalled": id.stalled,
+        "redundant": redundant,
+        "undetermined": undetermined,
     });
     Ok(Outcome {
         calibrated,
+        undetermined,
         text: id.to_string(),
         json,
         section,
@@ -231,17 +267,54 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     });
     let red = redundancy::report(&start, &RedundancyOptions::default())?;
     let reduced = (params == ParamsArg::Reduced).then(|| red.section.identifiable.clone());
+    let guards = Guards {
+        max_deviation_mm: args.max_deviation_mm,
+        max_deviation_rad: args.max_deviation_deg.to_radians(),
+        max_initial_rms_fraction: args.max_initial_error,
+        allow_underdetermined: args.allow_underdetermined,
+        ..Guards::default()
+    };
     let job = Job {
         model: &start,
         method: args.method,
         reduced,
         folds: args.folds,
         seed: args.seed,
+        guards,
         q: &tq,
         p: &tp,
     };
-    let mut out = with_robot!(&start, identify_n(&job))
-        .map_err(|e| CliError::new(format!("{}: identification failed: {e}", meas.path)))?;
+    let length_hint = crate::hints::length_unit(&nominal, &train_meas.p);
+    if let Some(h) = &length_hint {
+        warn(&format!("{}: {h}", meas.path));
+    }
+    let mut out = with_robot!(&start, identify_n(&job)).map_err(|e| {
+        // A refused fit says which option would have read the data right, where one would.
+        let mut msg = format!("{}: identification failed: {e}", meas.path);
+        if e.is_guard() {
+            let joint = (args.csv.joint_unit == JointUnit::Rad)
+                .then(|| crate::hints::joint_unit(&nominal, &tq, "--joint-unit deg"))
+                .flatten();
+            for h in [joint, length_hint.clone()].into_iter().flatten() {
+                msg.push_str("; ");
+                msg.push_str(&h);
+            }
+            msg.push_str(&format!(
+                " (bounds: --max-deviation-mm {}, --max-deviation-deg {}, --max-initial-error {}; \
+                 --allow-underdetermined accepts poses that do not determine every parameter)",
+                args.max_deviation_mm, args.max_deviation_deg, args.max_initial_error
+            ));
+        }
+        CliError::new(msg)
+    })?;
+    if !out.undetermined.is_empty() {
+        warn(&format!(
+            "{}: these poses do not determine {} (kept at nominal, listed as undetermined): {}",
+            meas.path,
+            plural(out.undetermined.len(), "parameter", "parameters"),
+            out.undetermined.join(", ")
+        ));
+    }
     out.section.data = meas.path.clone();
     out.section.seed = args.train.map(|_| args.seed);
     out.section.redundancy = Some(red.section.clone());
