@@ -1,9 +1,14 @@
 //! The meaning of the input: units, columns, angle ranges, beta only on parallel axes, the
-//! number of joints. Every mistake becomes a `syn::Error` on the offending token, naming the
-//! joint and the column, and all of them are reported together.
+//! number of joints, and the plausibility of the numbers in their units. Every mistake becomes a
+//! `syn::Error` on the offending token, naming the joint and the column, and all of them are
+//! reported together.
 
+use core::f64::consts::{FRAC_PI_2, PI};
+
+use calib::urdf::UrdfChain;
 use calib::{BetaPlacement, JointKind, MdhJoint, Pose6};
 use proc_macro2::Span;
+use syn::Ident;
 
 use crate::model::{Cell, Item, Number, RobotInput, Table};
 use crate::parse::KEYS;
@@ -13,6 +18,18 @@ pub(crate) const MAX_DOF: usize = calib::dims::MAX_DISPATCH_DOF;
 
 /// Tolerance (deg) for "alpha is 0 or 180": beta needs a nominally parallel pair of axes.
 const PARALLEL_TOL_DEG: f64 = 1e-9;
+
+/// Longest plausible length (mm), 20 m: several times the reach of the largest serial arms, while
+/// any length over 20 mm written in mm under `units: m` exceeds it.
+const MAX_LENGTH_MM: f64 = 20_000.0;
+
+/// How close a number under `deg` may come to pi/2 or pi (in absolute value) before it is taken
+/// for radians: 1.5708 and 3.1416 are what pi/2 and pi look like, not plausible nominal degrees.
+const RADIAN_LIKE_TOL: f64 = 1e-3;
+
+/// Largest plausible joint limit (rad) under `rad`, 4 pi (two turns each way, twice the common
+/// +-360 deg), while a limit of 13 or more written in degrees exceeds it.
+const MAX_LIMIT_RAD: f64 = 4.0 * PI;
 
 /// A checked robot description, in calib's units (mm, rad).
 pub(crate) struct Robot {
@@ -60,6 +77,17 @@ struct Units {
     length_name: &'static str,
 }
 
+impl Units {
+    /// The likely mistake behind an implausibly long length in these units.
+    fn length_cause(self) -> &'static str {
+        if self.length_name == "m" {
+            "millimetres written under `units: m`?"
+        } else {
+            "a smaller unit than millimetres, or a typo?"
+        }
+    }
+}
+
 /// Checks the input and builds the robot, or returns every error found.
 pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Robot, syn::Error> {
     let mut errors = Errors::default();
@@ -74,12 +102,15 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
     }
     let find = |name: &str| input.items.iter().find(|i| *i.key() == name);
 
+    // Whether both units are known: the plausibility of numbers in an unknown unit is not checked.
+    let mut units_known = true;
     let units = match find("units") {
         Some(Item::Units { length, angle, .. }) => {
             let (l, ln) = match length.to_string().as_str() {
                 "mm" => (1.0, "mm"),
                 "m" => (1000.0, "m"),
                 other => {
+                    units_known = false;
                     errors.push(
                         length.span(),
                         format!("unknown length unit `{other}`: expected `mm` or `m`"),
@@ -91,6 +122,7 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
                 "deg" => (core::f64::consts::PI / 180.0, "deg"),
                 "rad" => (1.0, "rad"),
                 other => {
+                    units_known = false;
                     errors.push(
                         angle.span(),
                         format!("unknown angle unit `{other}`: expected `deg` or `rad`"),
@@ -106,6 +138,19 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
             })
         }
         _ => None,
+    };
+
+    // The plausibility checks: on the file's numbers (URDF), and on the numbers written here
+    // when their units are given and known.
+    let allow = match find("allow") {
+        Some(Item::Allow { checks, .. }) => checks.as_slice(),
+        _ => &[],
+    };
+    let guard = Guard::new(allow, &mut errors);
+    let written = if units.is_some() && units_known {
+        guard
+    } else {
+        Guard::OFF
     };
 
     // Where beta goes; when not given: the paper's placement for a table, Hayati's for a URDF.
@@ -139,6 +184,21 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
             return None;
         }
         let u = units?;
+        for (n, entry) in values.iter().zip(["x", "y", "z", "rx", "ry", "rz"]) {
+            let place = format!("`{key}`, `{entry}`");
+            if entry.starts_with('r') {
+                written.degrees(&place, *n, u, errors);
+            } else {
+                written.length(
+                    n.span,
+                    &place,
+                    n.value * u.length,
+                    &format!("{} {}", n.value, u.length_name),
+                    u.length_cause(),
+                    errors,
+                );
+            }
+        }
         let v: Vec<f64> = values.iter().map(|n| n.value).collect();
         Some(Pose6 {
             xyz: [v[0] * u.length, v[1] * u.length, v[2] * u.length],
@@ -178,6 +238,7 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
                     length_name: "mm",
                     angle_name: "rad",
                 }),
+                written,
                 &mut errors,
             );
             let n = joints.len();
@@ -217,6 +278,7 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
                 },
                 placement.unwrap_or(BetaPlacement::Hayati),
                 tool,
+                guard,
                 &mut errors,
             )
         }
@@ -251,7 +313,7 @@ const COLUMNS: [(&str, bool); 7] = [
     ("range", true),
 ];
 
-fn check_table(t: &Table, u: Units, errors: &mut Errors) -> Vec<MdhJoint> {
+fn check_table(t: &Table, u: Units, guard: Guard, errors: &mut Errors) -> Vec<MdhJoint> {
     // Header: known, unique, complete.
     let mut col: [Option<usize>; 7] = [None; 7];
     for (i, h) in t.header.iter().enumerate() {
@@ -318,9 +380,17 @@ fn check_table(t: &Table, u: Units, errors: &mut Errors) -> Vec<MdhJoint> {
             match cell(k) {
                 Some(Cell::Number(n)) => {
                     if angle {
-                        check_angle(joint, name, *n, u, errors);
+                        check_angle(joint, name, *n, u, guard, errors);
                         n.value * u.angle
                     } else {
+                        guard.length(
+                            n.span,
+                            &format!("joint {joint}, column `{name}`"),
+                            n.value * u.length,
+                            &format!("{} {}", n.value, u.length_name),
+                            u.length_cause(),
+                            errors,
+                        );
                         n.value * u.length
                     }
                 }
@@ -341,7 +411,7 @@ fn check_table(t: &Table, u: Units, errors: &mut Errors) -> Vec<MdhJoint> {
         let beta = match cell(5) {
             None | Some(Cell::Absent(_)) => None,
             Some(Cell::Number(n)) => {
-                check_angle(joint, "beta", *n, u, errors);
+                check_angle(joint, "beta", *n, u, guard, errors);
                 // Beta models the tilt between nominally parallel axes i-1 and i.
                 let alpha_deg = alpha.to_degrees();
                 let off = (alpha_deg.rem_euclid(180.0)).min(180.0 - alpha_deg.rem_euclid(180.0));
@@ -374,6 +444,16 @@ fn check_table(t: &Table, u: Units, errors: &mut Errors) -> Vec<MdhJoint> {
                             lo.value, hi.value
                         ),
                     );
+                }
+                if kind == JointKind::Revolute {
+                    let place = format!("joint {joint}, column `range`");
+                    for n in [lo, hi] {
+                        guard.degrees(&place, *n, u, errors);
+                        if u.angle_name == "rad" {
+                            let cause = format!("written under `units: {}, rad`", u.length_name);
+                            guard.limit(n.span, &place, n.value, &cause, errors);
+                        }
+                    }
                 }
                 let scale = match kind {
                     JointKind::Revolute => u.angle,
@@ -409,8 +489,9 @@ fn check_table(t: &Table, u: Units, errors: &mut Errors) -> Vec<MdhJoint> {
     joints
 }
 
-/// Nominal angles must lie in one turn around zero: [-180, 180] deg or [-pi, pi] rad.
-fn check_angle(joint: usize, column: &str, n: Number, u: Units, errors: &mut Errors) {
+/// Nominal angles must lie in one turn around zero: [-180, 180] deg or [-pi, pi] rad, and under
+/// `deg` not look like radians.
+fn check_angle(joint: usize, column: &str, n: Number, u: Units, guard: Guard, errors: &mut Errors) {
     let limit = if u.angle_name == "deg" {
         180.0
     } else {
@@ -430,6 +511,175 @@ fn check_angle(joint: usize, column: &str, n: Number, u: Units, errors: &mut Err
             ),
         );
     }
+    guard.degrees(&format!("joint {joint}, column `{column}`"), n, u, errors);
+}
+
+/// The `allow:` names of the plausibility checks, in the order of [`Guard`]'s fields.
+const ALLOW_NAMES: [&str; 3] = ["long_lengths", "radian_like_angles", "degree_like_limits"];
+
+/// Which plausibility checks of the numbers run; `allow: <name>, ...;` turns each off.
+#[derive(Clone, Copy)]
+pub(crate) struct Guard {
+    /// Lengths beyond [`MAX_LENGTH_MM`] (`long_lengths`).
+    lengths: bool,
+    /// Angles under `deg` near pi/2 or pi (`radian_like_angles`).
+    radian_like: bool,
+    /// Joint limits under `rad` beyond [`MAX_LIMIT_RAD`] (`degree_like_limits`).
+    limits: bool,
+}
+
+impl Guard {
+    /// No check: for numbers whose unit is unknown (its own error is reported).
+    const OFF: Guard = Guard {
+        lengths: false,
+        radian_like: false,
+        limits: false,
+    };
+
+    /// Every check, but those named in `allow`; an unknown name is an error.
+    fn new(allow: &[Ident], errors: &mut Errors) -> Guard {
+        let mut on = [true; 3];
+        for name in allow {
+            match ALLOW_NAMES.iter().position(|n| name == n) {
+                Some(k) => on[k] = false,
+                None => errors.push(
+                    name.span(),
+                    format!(
+                        "unknown check `{name}` in `allow`: expected one of `{}`",
+                        ALLOW_NAMES.join("`, `")
+                    ),
+                ),
+            }
+        }
+        Guard {
+            lengths: on[0],
+            radian_like: on[1],
+            limits: on[2],
+        }
+    }
+
+    /// A length of `mm` millimetres, shown to the user as `shown`; `cause` is the likely mistake.
+    fn length(
+        self,
+        span: Span,
+        place: &str,
+        mm: f64,
+        shown: &str,
+        cause: &str,
+        errors: &mut Errors,
+    ) {
+        if self.lengths && mm.abs() > MAX_LENGTH_MM {
+            errors.push(
+                span,
+                format!(
+                    "{place}: {shown} is beyond the {} m bound on lengths, likely a unit mistake ({cause}); add `allow: long_lengths;` if it is meant",
+                    MAX_LENGTH_MM / 1000.0
+                ),
+            );
+        }
+    }
+
+    /// A number written under `units: <length>, deg`.
+    fn degrees(self, place: &str, n: Number, u: Units, errors: &mut Errors) {
+        if !self.radian_like || u.angle_name != "deg" {
+            return;
+        }
+        let near = |x: f64| (n.value.abs() - x).abs() <= RADIAN_LIKE_TOL;
+        let (name, deg) = if near(FRAC_PI_2) {
+            ("pi/2", 90)
+        } else if near(PI) {
+            ("pi", 180)
+        } else {
+            return;
+        };
+        let sign = if n.value < 0.0 { "-" } else { "" };
+        errors.push(
+            n.span,
+            format!(
+                "{place}: {} is within {RADIAN_LIKE_TOL} of {sign}{name}, which looks like radians written under `units: {}, deg`; write degrees ({sign}{name} rad = {sign}{deg} deg), or add `allow: radian_like_angles;` if {} deg is meant",
+                n.value, u.length_name, n.value
+            ),
+        );
+    }
+
+    /// A revolute joint limit of `rad` radians; `cause` says where degrees would come from.
+    fn limit(self, span: Span, place: &str, rad: f64, cause: &str, errors: &mut Errors) {
+        // An infinite limit is an unlimited (URDF `continuous`) joint.
+        if self.limits && rad.is_finite() && rad.abs() > MAX_LIMIT_RAD {
+            errors.push(
+                span,
+                format!(
+                    "{place}: limit {} is beyond 4 pi ({:.3}, two turns), which looks like degrees {cause}; write radians, or add `allow: degree_like_limits;` if it is meant",
+                    shown(rad),
+                    MAX_LIMIT_RAD
+                ),
+            );
+        }
+    }
+}
+
+/// A computed value for a message: at most 6 decimals, without trailing zeros.
+fn shown(x: f64) -> String {
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// The plausibility of a URDF's converted chain, in the file's units (m, rad); errors go on
+/// `span` (the path literal) and name the URDF joint.
+pub(crate) fn check_urdf_chain(
+    chain: &UrdfChain,
+    rel: &str,
+    span: Span,
+    guard: Guard,
+    errors: &mut Errors,
+) {
+    let cause = "millimetres in the file, whose lengths are metres? or nearly parallel axes whose common normal lies far away?";
+    let length = |place: &str, mm: f64, errors: &mut Errors| {
+        let place = format!("URDF `{rel}`, {place}");
+        guard.length(
+            span,
+            &place,
+            mm,
+            &format!("{} m", shown(mm / 1000.0)),
+            cause,
+            errors,
+        );
+    };
+    for (i, (j, name)) in chain.joints.iter().zip(&chain.joint_names).enumerate() {
+        let row = i + 1;
+        length(&format!("joint `{name}` (MDH row {row}), `a`"), j.a, errors);
+        length(&format!("joint `{name}` (MDH row {row}), `d`"), j.d, errors);
+        if j.kind == JointKind::Revolute {
+            for lim in j.limits {
+                guard.limit(
+                    span,
+                    &format!("URDF `{rel}`, joint `{name}`"),
+                    lim,
+                    "in the file, whose angles are radians",
+                    errors,
+                );
+            }
+        }
+    }
+    let frames = [
+        (
+            Some(&chain.tool),
+            format!("the tool (tip link `{}`)", chain.tip_link),
+        ),
+        (chain.base.as_ref(), "the base transform".to_string()),
+    ];
+    for (pose, what) in frames {
+        if let Some(p) = pose {
+            for (axis, mm) in ["x", "y", "z"].iter().zip(p.xyz) {
+                length(&format!("{what}, `{axis}`"), mm, errors);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -438,7 +688,16 @@ mod tests {
     use syn::parse_quote;
 
     fn errors_of(input: RobotInput) -> String {
-        match check(&input, None) {
+        errors_of_check(check(&input, None))
+    }
+
+    /// The errors of an input whose `urdf` path is relative to `dir`.
+    fn errors_of_in(input: RobotInput, dir: &str) -> String {
+        errors_of_check(check(&input, Some(dir)))
+    }
+
+    fn errors_of_check(checked: Result<Robot, syn::Error>) -> String {
+        match checked {
             Ok(_) => String::new(),
             Err(e) => e
                 .into_iter()
@@ -492,6 +751,261 @@ mod tests {
             "{e}"
         );
         assert!(e.contains("joint 3: this row has 6 cells"), "{e}");
+    }
+
+    #[test]
+    fn lengths_beyond_20_m_are_errors_unless_allowed() {
+        let e = errors_of(parse_quote! {
+            struct Mm;
+            units: m, deg;
+            table {
+                a, d, alpha, theta, range;
+                0, 142.65, 0, 0, -170..170;
+                20, -510, 90, 0, -170..170;
+            }
+            tool: 0, 0, 20.5, 0, 0, 0;
+            base: -25, 0, 0, 0, 0, 0;
+        });
+        assert!(
+            e.contains("joint 1, column `d`: 142.65 m is beyond the 20 m bound on lengths, likely a unit mistake (millimetres written under `units: m`?); add `allow: long_lengths;` if it is meant"),
+            "{e}"
+        );
+        assert!(e.contains("joint 2, column `d`: -510 m is beyond"), "{e}");
+        assert!(e.contains("`tool`, `z`: 20.5 m is beyond"), "{e}");
+        assert!(e.contains("`base`, `x`: -25 m is beyond"), "{e}");
+        // 20 m itself is within the bound.
+        assert!(!e.contains("column `a`"), "{e}");
+        assert_eq!(e.lines().count(), 4, "{e}");
+
+        let e = errors_of(parse_quote! {
+            struct Typo;
+            units: mm, deg;
+            table {
+                a, d, alpha, theta, range;
+                40000, 0, 0, 0, -170..170;
+            }
+        });
+        assert!(
+            e.contains("joint 1, column `a`: 40000 mm is beyond the 20 m bound on lengths, likely a unit mistake (a smaller unit than millimetres, or a typo?)"),
+            "{e}"
+        );
+
+        let input: RobotInput = parse_quote! {
+            struct Long;
+            units: m, deg;
+            allow: long_lengths;
+            table {
+                a, d, alpha, theta, range;
+                0, 142.65, 0, 0, -170..170;
+            }
+            tool: 0, 0, 25, 0, 0, 0;
+        };
+        let r = check(&input, None).map_err(|e| e.to_string()).unwrap();
+        assert_eq!(r.joints[0].d, 142_650.0);
+        assert_eq!(r.tool.xyz[2], 25_000.0);
+    }
+
+    #[test]
+    fn radian_like_angles_under_deg_are_errors_unless_allowed() {
+        let e = errors_of(parse_quote! {
+            struct Rad;
+            units: mm, deg;
+            table {
+                a, d, alpha, theta, beta, range;
+                0, 100, 0, -3.1416, _, -170..170;
+                0, 0, 1.5708, 0, _, -1.5708..1.5708;
+                0, 0, 0, 0, 3.1405, -170..170;
+                0, 0, 0, 0, 3.1427, -170..170;
+            }
+            tool: 0, 0, 15, 0, 0, 1.57;
+        });
+        assert!(
+            e.contains("joint 2, column `alpha`: 1.5708 is within 0.001 of pi/2, which looks like radians written under `units: mm, deg`; write degrees (pi/2 rad = 90 deg), or add `allow: radian_like_angles;` if 1.5708 deg is meant"),
+            "{e}"
+        );
+        assert!(
+            e.contains("joint 1, column `theta`: -3.1416 is within 0.001 of -pi, which looks like radians written under `units: mm, deg`; write degrees (-pi rad = -180 deg)"),
+            "{e}"
+        );
+        assert!(
+            e.contains("joint 2, column `range`: -1.5708 is within 0.001 of -pi/2"),
+            "{e}"
+        );
+        assert!(
+            e.contains("joint 2, column `range`: 1.5708 is within 0.001 of pi/2"),
+            "{e}"
+        );
+        assert!(
+            e.contains("`tool`, `rz`: 1.57 is within 0.001 of pi/2"),
+            "{e}"
+        );
+        // 3.1405 and 3.1427 are just beyond 1e-3 of pi.
+        assert!(!e.contains("column `beta`"), "{e}");
+        assert_eq!(e.lines().count(), 5, "{e}");
+
+        // The same numbers under `rad` are radians indeed.
+        let e = errors_of(parse_quote! {
+            struct Rad;
+            units: mm, rad;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 1.5708, -3.1415, -1.5708..1.5708;
+            }
+        });
+        assert_eq!(e, "");
+
+        let input: RobotInput = parse_quote! {
+            struct Small;
+            units: mm, deg;
+            allow: radian_like_angles;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 1.5708, 0, -170..170;
+            }
+        };
+        let r = check(&input, None).map_err(|e| e.to_string()).unwrap();
+        #[allow(clippy::approx_constant)] // 1.5708 deg, as written
+        let written = 1.5708_f64;
+        assert_eq!(r.joints[0].alpha, written.to_radians());
+    }
+
+    #[test]
+    fn limits_beyond_4_pi_under_rad_are_errors_unless_allowed() {
+        let e = errors_of(parse_quote! {
+            struct Deg;
+            units: mm, rad;
+            table {
+                type, a, d, alpha, theta, range;
+                R, 0, 100, 0, 0, -360..360;
+                R, 0, 0, 0, 0, -12.5..12.5;
+                P, 0, 0, 0, 0, 0..400;
+            }
+        });
+        assert!(
+            e.contains("joint 1, column `range`: limit -360 is beyond 4 pi (12.566, two turns), which looks like degrees written under `units: mm, rad`; write radians, or add `allow: degree_like_limits;` if it is meant"),
+            "{e}"
+        );
+        assert!(
+            e.contains("joint 1, column `range`: limit 360 is beyond"),
+            "{e}"
+        );
+        // 12.5 rad is within two turns; a prismatic range is a length.
+        assert_eq!(e.lines().count(), 2, "{e}");
+
+        let input: RobotInput = parse_quote! {
+            struct Turns;
+            units: mm, rad;
+            allow: degree_like_limits;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 0, 0, -20..20;
+            }
+        };
+        let r = check(&input, None).map_err(|e| e.to_string()).unwrap();
+        assert_eq!(r.joints[0].limits, [-20.0, 20.0]);
+    }
+
+    #[test]
+    fn allow_names_are_checked() {
+        let e = errors_of(parse_quote! {
+            struct A;
+            units: mm, deg;
+            allow: long_lengths, big_angles,;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 0, 0, -170..170;
+            }
+        });
+        assert_eq!(
+            e,
+            "unknown check `big_angles` in `allow`: expected one of `long_lengths`, `radian_like_angles`, `degree_like_limits`"
+        );
+    }
+
+    #[test]
+    fn numbers_in_unknown_or_missing_units_are_not_judged() {
+        let e = errors_of(parse_quote! {
+            struct A;
+            units: cm, grad;
+            table {
+                a, d, alpha, theta, range;
+                0, 100000, 1.5708, 0, -360..360;
+            }
+        });
+        assert_eq!(e.lines().count(), 2, "{e}");
+        let e = errors_of(parse_quote! {
+            struct A;
+            table {
+                a, d, alpha, theta, range;
+                0, 100000, 1.5708, 0, -360..360;
+            }
+        });
+        assert!(e.starts_with("missing `units"), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+
+    /// The workspace's fixture directory, as the manifest directory a `urdf` path is relative to.
+    const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures");
+
+    #[test]
+    fn urdf_lengths_in_mm_are_errors_unless_allowed() {
+        let e = errors_of_in(
+            parse_quote! {
+                struct Mm;
+                urdf: "arm_in_millimetres.urdf";
+            },
+            FIXTURES,
+        );
+        assert!(
+            e.contains("URDF `arm_in_millimetres.urdf`, joint `joint1` (MDH row 1), `d`: 142.65 m is beyond the 20 m bound on lengths, likely a unit mistake (millimetres in the file, whose lengths are metres? or nearly parallel axes whose common normal lies far away?); add `allow: long_lengths;` if it is meant"),
+            "{e}"
+        );
+        assert!(
+            e.contains("joint `joint2` (MDH row 2), `a`: 510 m is beyond"),
+            "{e}"
+        );
+        assert!(
+            e.contains("the tool (tip link `tool0`), `z`: 100 m is beyond"),
+            "{e}"
+        );
+        assert_eq!(e.lines().count(), 3, "{e}");
+
+        let input: RobotInput = parse_quote! {
+            struct Mm;
+            urdf: "arm_in_millimetres.urdf";
+            allow: long_lengths;
+        };
+        let r = check(&input, Some(FIXTURES))
+            .map_err(|e| e.to_string())
+            .unwrap();
+        assert_eq!(r.joints[0].d, 142_650.0);
+    }
+
+    #[test]
+    fn urdf_limits_in_degrees_are_errors_unless_allowed() {
+        let e = errors_of_in(
+            parse_quote! {
+                struct Deg;
+                urdf: "arm_limits_in_degrees.urdf";
+            },
+            FIXTURES,
+        );
+        assert!(
+            e.contains("URDF `arm_limits_in_degrees.urdf`, joint `joint1`: limit -360 is beyond 4 pi (12.566, two turns), which looks like degrees in the file, whose angles are radians; write radians, or add `allow: degree_like_limits;` if it is meant"),
+            "{e}"
+        );
+        assert!(e.contains("joint `joint2`: limit 120 is beyond"), "{e}");
+        assert_eq!(e.lines().count(), 4, "{e}");
+
+        let input: RobotInput = parse_quote! {
+            struct Deg;
+            urdf: "arm_limits_in_degrees.urdf";
+            allow: degree_like_limits;
+        };
+        let r = check(&input, Some(FIXTURES))
+            .map_err(|e| e.to_string())
+            .unwrap();
+        assert_eq!(r.joints[0].limits, [-360.0, 360.0]);
     }
 
     #[test]

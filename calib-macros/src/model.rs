@@ -26,6 +26,8 @@ pub(crate) enum Item {
     Transform { key: Ident, values: Vec<Number> },
     /// `urdf: "file.urdf";`, `base_link: "name";`, `tip_link: "name";`
     Str { key: Ident, value: LitStr },
+    /// `allow: long_lengths, radian_like_angles;`: unit plausibility checks turned off.
+    Allow { key: Ident, checks: Vec<Ident> },
     /// `table { header; rows... }`
     Table(Table),
 }
@@ -36,7 +38,8 @@ impl Item {
             Item::Units { key, .. }
             | Item::Beta { key, .. }
             | Item::Transform { key, .. }
-            | Item::Str { key, .. } => key,
+            | Item::Str { key, .. }
+            | Item::Allow { key, .. } => key,
             Item::Table(t) => &t.key,
         }
     }

@@ -32,7 +32,7 @@ impl Parse for RobotInput {
 
 /// Keys a statement may start with (for the error message on an unknown one).
 pub(crate) const KEYS: &str =
-    "`units`, `beta`, `table`, `tool`, `base`, `urdf`, `base_link`, `tip_link`";
+    "`units`, `beta`, `table`, `tool`, `base`, `urdf`, `base_link`, `tip_link`, `allow`";
 
 fn parse_item(input: ParseStream<'_>) -> syn::Result<Item> {
     let key = Ident::parse_any(input)?;
@@ -67,6 +67,17 @@ fn parse_item(input: ParseStream<'_>) -> syn::Result<Item> {
             key,
             value: input.parse()?,
         },
+        "allow" => {
+            let mut checks = vec![Ident::parse_any(input)?];
+            while input.peek(Token![,]) {
+                input.parse::<Token![,]>()?;
+                if input.peek(Token![;]) {
+                    break;
+                }
+                checks.push(Ident::parse_any(input)?);
+            }
+            Item::Allow { key, checks }
+        }
         _ => {
             return Err(syn::Error::new(
                 key.span(),

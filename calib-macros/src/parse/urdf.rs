@@ -7,7 +7,7 @@ use calib::urdf::{UrdfChain, UrdfErrorKind, UrdfOptions};
 use calib::{BetaPlacement, Pose6};
 use syn::LitStr;
 
-use crate::check::{Errors, Robot};
+use crate::check::{check_urdf_chain, Errors, Guard, Robot};
 
 /// The link names given with the URDF, with their literals (for error spans).
 pub(crate) struct Links<'a> {
@@ -15,14 +15,15 @@ pub(crate) struct Links<'a> {
     pub(crate) tip: Option<&'a LitStr>,
 }
 
-/// Loads and converts the URDF named by `path`; `tool` (if given) is appended after the tip
-/// link's frame.
+/// Loads and converts the URDF named by `path`, and checks the plausibility of its numbers with
+/// `guard`; `tool` (if given) is appended after the tip link's frame.
 pub(crate) fn load(
     path: &LitStr,
     manifest_dir: Option<&str>,
     links: Links<'_>,
     placement: BetaPlacement,
     tool: Option<Pose6>,
+    guard: Guard,
     errors: &mut Errors,
 ) -> Option<Robot> {
     let rel = path.value();
@@ -58,6 +59,7 @@ pub(crate) fn load(
             return None;
         }
     };
+    check_urdf_chain(&chain, &rel, path.span(), guard, errors);
     let tool = match tool {
         Some(extra) => compose(&chain.tool, &extra),
         None => chain.tool,
