@@ -17,6 +17,8 @@
 //!     }
 //!     tool: x, y, z, rx, ry, rz;           // flange to tool point (default: zeros)
 //!     base: x, y, z, rx, ry, rz;           // optional measurement-frame-to-base transform
+//!     allow: long_lengths, radian_like_angles, degree_like_limits;
+//!                                          // optional: plausibility checks turned off
 //! }
 //! ```
 //!
@@ -30,6 +32,7 @@
 //!     base_link: "world";                  // the serial chain's ends (default: the root link
 //!     tip_link: "Link_6";                  // and the leaf with the most moving joints)
 //!     beta: hayati;
+//!     allow: long_lengths, degree_like_limits;   // optional, as for a table
 //! }
 //! ```
 //!
@@ -43,6 +46,30 @@
 //!
 //! Mistakes are compile errors on the offending cell that name the joint and the column
 //! (``joint 3, column `beta`: ...``), all reported in one pass.
+//!
+//! # Plausibility of the numbers
+//!
+//! Numbers that are valid but implausible in their unit are compile errors too: they are far
+//! more often a unit mistake than a robot, and a model built on them would be calibrated all the
+//! same. Each error says which unit mistake it suspects; each check is turned off by its name in
+//! `allow: name, ...;`:
+//!
+//! - **Lengths** (`long_lengths`): a length beyond 20 m in absolute value: `a`, `d`, and x, y, z
+//!   of `tool` and `base`; for a URDF, the converted `a`, `d`, tool and base. The largest serial
+//!   arms reach about 4 m, while every length over 20 mm written in mm under `units: m` (or
+//!   in a URDF, whose lengths are metres) is beyond it.
+//! - **Radians under `deg`** (`radian_like_angles`): under `units: ..., deg`, an angle within
+//!   1e-3 of pi/2 or pi in absolute value (`1.5708`, `-3.1416`): `alpha`, `theta`, `beta`, the
+//!   limits of a revolute joint's `range`, and rx, ry, rz of `tool` and `base`. Such numbers are
+//!   not plausible nominal degrees; they are what pi/2 and pi look like.
+//! - **Degrees under `rad`** (`degree_like_limits`): under `units: ..., rad`, and in a URDF, a
+//!   revolute joint limit beyond 4 pi (two turns) in absolute value. Joints turn a turn or two
+//!   each way at most (+-2 pi is common), while every limit of 13 deg or more written in degrees
+//!   is beyond it.
+//!
+//! Prismatic `range` limits are travels, not link lengths, and are not bounded; a URDF's unlimited
+//! `continuous` joints are not either. For a URDF the error is on the path and names the URDF
+//! joint. Numbers whose unit is missing or unknown are not judged (that error comes first).
 //!
 //! # What it generates
 //!
