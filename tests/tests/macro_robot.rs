@@ -199,3 +199,63 @@ fn zu18_from_urdf_matches_generic_path_and_table() {
         assert!((table.position(&q) - urdf.position(&q)).norm() < 1e-9);
     }
 }
+
+// Each unit plausibility check of `robot!`, turned off by its `allow:` name: the numbers are
+// kept as written (the failing cases are `tests/ui/length_in_mm_under_m.rs`,
+// `radians_under_deg.rs`, `degree_limits_under_rad.rs` and `urdf_lengths_in_mm.rs`).
+
+calib_macros::robot! {
+    /// A 25 m gantry-like reach, meant.
+    struct LongArm;
+    units: m, deg;
+    allow: long_lengths;
+    table {
+        a,  d,   alpha, theta, range;
+        0,  0.5, 0,     0,     -170..170;
+        25, 0,   90,    0,     -170..170;
+    }
+    tool: 0, 0, 21, 0, 0, 0;
+}
+
+calib_macros::robot! {
+    /// An axis tilted by 1.5708 deg, meant.
+    struct SmallTilt;
+    units: mm, deg;
+    allow: radian_like_angles;
+    table {
+        a,   d,   alpha,  theta, range;
+        0,   300, 0,      0,     -170..170;
+        200, 0,   1.5708, 0,     -170..170;
+    }
+}
+
+calib_macros::robot! {
+    /// A multi-turn joint of +-20 rad, meant.
+    struct MultiTurn;
+    units: mm, rad;
+    allow: degree_like_limits;
+    table {
+        a,   d,   alpha,              theta, range;
+        0,   300, 0,                  0,     -20..20;
+        200, 0,   1.5707963267948966, 0,     -2..2;
+    }
+}
+
+calib_macros::robot! {
+    /// A URDF written in millimetres, meant as metres (the path is relative to this crate).
+    struct MillimetreUrdf;
+    urdf: "fixtures/arm_in_millimetres.urdf";
+    allow: long_lengths;
+}
+
+#[test]
+fn allow_keeps_implausible_numbers_as_written() {
+    assert_eq!(LongArm::MODEL.joints[1].a, 25_000.0);
+    assert_eq!(LongArm::MODEL.tool.xyz[2], 21_000.0);
+    #[allow(clippy::approx_constant)] // 1.5708 deg, as written
+    let written = 1.5708_f64;
+    assert_eq!(SmallTilt::MODEL.joints[1].alpha, written.to_radians());
+    assert_eq!(MultiTurn::JOINT_LIMITS[0], [-20.0, 20.0]);
+    assert_eq!(MillimetreUrdf::MODEL.joints[0].d, 142_650.0);
+    assert_eq!(MillimetreUrdf::MODEL.joints[1].a, 510_000.0);
+}
