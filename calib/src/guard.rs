@@ -69,14 +69,14 @@
 //! folds the training rows the same way. Everything is on the stack (about `5 P^2` doubles).
 //! [`Guards::OFF`] skips all checks.
 
-// `!(x <= b)` rejects NaN as well, on purpose.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// `!(x <= b)` rejects NaN as well, on purpose; index loops mirror the masks.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 use core::fmt;
 
 use crate::identify::Sample;
 use crate::params::{ParamId, ParamKind};
-use crate::redundancy::{numerical, select, Triangular};
+use crate::redundancy::{numerical, select, unit_columns, Triangular};
 use crate::rng::Rng;
 use crate::{Error, JointVector, Kinematics, ParamVector};
 
@@ -391,15 +391,7 @@ pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
     for s in samples {
         push(robot, &s.q, mask, &mut tri);
     }
-    let mut norms = tri.column_norms();
-    let largest = norms.iter().copied().fold(0.0, f64::max);
-    for n in norms.iter_mut() {
-        if !(*n > 1e-11 * largest) {
-            *n = 0.0;
-        }
-    }
-    let cols = tri.scaled_columns(&norms);
-    let sv = crate::linalg::jacobi::singular_values(cols);
+    let (_, cols, sv) = unit_columns(&tri);
     let tau = DATA_RANK_TOL * sv[0];
     let data_rank = sv.iter().filter(|&&s| s > tau).count();
     let mut undetermined = [false; P];

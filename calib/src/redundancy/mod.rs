@@ -426,6 +426,28 @@ const ZERO_COLUMN: f64 = 1e-11;
 /// Dependency coefficients whose unit-scaled size is below this are not printed.
 const PRINT_COEF: f64 = 1e-9;
 
+/// The column norms of the rows stacked in `tri`, its columns scaled to unit norm, and their
+/// singular values (descending).
+///
+/// A column that is zero up to rounding (theta_N with the tool point on the last axis comes out
+/// near 1e-13 mm/rad) would become a random unit vector once scaled: it is clamped to an exact
+/// zero. The largest column (a proximal theta, ~reach mm/rad) sets the scale; genuine columns
+/// are at least ~1e-4 of it (mm/mm against reach mm/rad).
+pub(crate) fn unit_columns<const P: usize>(
+    tri: &Triangular<P>,
+) -> ([f64; P], [[f64; P]; P], [f64; P]) {
+    let mut norms = tri.column_norms();
+    let largest = norms.iter().copied().fold(0.0, f64::max);
+    for n in norms.iter_mut() {
+        if *n <= ZERO_COLUMN * largest {
+            *n = 0.0;
+        }
+    }
+    let cols = tri.scaled_columns(&norms);
+    let sv = singular_values(cols);
+    (norms, cols, sv)
+}
+
 /// The numerical half of the analysis, on the stacked factor of any set of rows.
 pub(crate) struct Numerical<const P: usize> {
     /// Column norms of the stacked rows (rounding-level columns clamped to 0).
@@ -451,19 +473,7 @@ pub(crate) fn numerical<const P: usize>(
     last: &[bool; P],
     min_gap: f64,
 ) -> Result<Numerical<P>, Error> {
-    let mut norms = tri.column_norms();
-    // A column that is zero up to rounding (theta_N with the tool point on the last axis
-    // comes out near 1e-13 mm/rad) would become a random unit vector once scaled: clamp it
-    // to an exact zero. The largest column (a proximal theta, ~reach mm/rad) sets the scale;
-    // genuine columns are at least ~1e-4 of it (mm/mm against reach mm/rad).
-    let largest = norms.iter().copied().fold(0.0, f64::max);
-    for n in norms.iter_mut() {
-        if *n <= ZERO_COLUMN * largest {
-            *n = 0.0;
-        }
-    }
-    let cols = tri.scaled_columns(&norms);
-    let sv = singular_values(cols);
+    let (norms, cols, sv) = unit_columns(tri);
     let (rank, threshold, gap) = rank_cut(&sv, min_gap)?;
     let mut order = [0usize; P];
     let mut n = 0;
