@@ -645,7 +645,8 @@ impl<const P: usize> fmt::Display for Identification<P> {
 /// fails with [`Error::RankDeficient`] (estimate an identifiable set from the redundancy
 /// analysis, or use [`adaptive_ridge`]). Needs at least `ceil(count / 3)` poses, and a `set`
 /// of at least one parameter ([`Error::InvalidOption`] otherwise, as in [`adaptive_ridge`]).
-/// See the [module docs](self) for the loop and the memory used.
+/// Implausible data and results are refused by the guard rails of [`IterOptions::guards`]
+/// ([`crate::guard`]). See the [module docs](self) for the loop and the memory used.
 pub fn least_squares<K, const N: usize, const P: usize>(
     robot: &K,
     samples: &[Sample<N>],
@@ -655,7 +656,8 @@ pub fn least_squares<K, const N: usize, const P: usize>(
 where
     K: Kinematics<N, P> + Clone,
 {
-    run(robot, samples, set, opts, None)
+    let prepared = prepare(robot, samples, set, opts, None)?;
+    run(robot, samples, opts, None, prepared)
 }
 
 /// Adaptive-ridge identification (Gauss-Newton, `lambda` chosen by k-fold cross-validation at
@@ -663,7 +665,10 @@ where
 ///
 /// Works on rank-deficient sets: directions that the data do not determine stay at the nominal
 /// model. Needs at least `ridge.folds` poses and a `set` of at least one parameter
-/// ([`Error::InvalidOption`] otherwise). See the [module docs](self).
+/// ([`Error::InvalidOption`] otherwise). The guard rails of [`IterOptions::guards`]
+/// ([`crate::guard`]) refuse implausible data and results, and poses that cannot determine the
+/// identifiable parameters; [`Identification::redundant`] marks what positions cannot determine
+/// one by one. See the [module docs](self).
 ///
 /// ```
 /// use calib::sim::{preset_errors, ErrorSizes, Simulator};
@@ -695,7 +700,8 @@ pub fn adaptive_ridge<K, const N: usize, const P: usize>(
 where
     K: Kinematics<N, P> + Clone,
 {
-    run(robot, samples, set, opts, Some(ridge))
+    let prepared = prepare(robot, samples, set, opts, Some(ridge))?;
+    run(robot, samples, opts, Some(ridge), prepared)
 }
 
 /// Accumulates the scaled, compacted normal equations of every pose into its fold, on the
@@ -750,15 +756,26 @@ where
     tail_zero
 }
 
-fn run<K, const N: usize, const P: usize>(
+/// What [`prepare`] checked and found, for [`run`].
+struct Prepared<const P: usize> {
+    folds: Option<FoldAssignment>,
+    mask: [bool; P],
+    determinacy: Determinacy<P>,
+}
+
+/// The checks of the inputs and the guard rails before fitting. Not inlined, and called before
+/// [`run`]: the guards' analysis (about `5 P^2` doubles of stack) is released before the loop's
+/// state is allocated, so it does not add to the peak.
+#[inline(never)]
+fn prepare<K, const N: usize, const P: usize>(
     robot: &K,
     samples: &[Sample<N>],
     set: &ParamSet<P>,
     opts: &IterOptions,
     ridge: Option<&RidgeOptions>,
-) -> Result<Identification<P>, Error>
+) -> Result<Prepared<P>, Error>
 where
-    K: Kinematics<N, P> + Clone,
+    K: Kinematics<N, P>,
 {
     opts.validate()?;
     if let Some(index) = samples.iter().position(|s| !s.is_valid()) {
@@ -771,7 +788,6 @@ where
         }
         None => None,
     };
-    let n_folds = folds.map_or(1, |f| f.folds());
     let mask = set.mask();
     let wanted = mask.iter().filter(|&&b| b).count();
     if wanted == 0 {
@@ -791,9 +807,34 @@ where
     if samples.is_empty() {
         return Err(Error::TooFewSamples { got: 0, need: 1 });
     }
-    // The guard rails before fitting (their stack is released before the loop's).
     guard::check_initial(robot, samples, &opts.guards)?;
     let determinacy = guard::determinacy(robot, samples, &mask, &opts.guards)?;
+    Ok(Prepared {
+        folds,
+        mask,
+        determinacy,
+    })
+}
+
+/// The identification loop on inputs [`prepare`] checked. Not inlined either, so that its
+/// state and the guards' analysis never share a frame.
+#[inline(never)]
+fn run<K, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    opts: &IterOptions,
+    ridge: Option<&RidgeOptions>,
+    prepared: Prepared<P>,
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    let Prepared {
+        folds,
+        mask,
+        determinacy,
+    } = prepared;
+    let n_folds = folds.map_or(1, |f| f.folds());
 
     let nominal = robot.params();
     let layout = *robot.layout();
