@@ -7,8 +7,8 @@ use crate::zu18_paper::{experiment, reduced, validate};
 use calib::sim::{preset_errors, ErrorSizes, Simulator};
 use calib::solve::LambdaGrid;
 use calib::{
-    adaptive_ridge, least_squares, Error, IterOptions, JointVector, Kinematics, MdhChain, ParamSet,
-    RidgeOptions, Sample,
+    adaptive_ridge, least_squares, Error, Guards, IterOptions, JointVector, Kinematics, MdhChain,
+    ParamSet, RidgeOptions, Sample,
 };
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -341,4 +341,120 @@ fn minimum_norm_ls_that_redecides_rank_diverges_with_noise() {
         "the naive method did not diverge: {naive} mm"
     );
     assert!(e_ls.after.mean_abs[3] < 0.03 && e_ridge.after.mean_abs[3] < 0.03);
+}
+
+/// The guard rails of `calib::guard` in the library: each mistake of the CLI tests, through
+/// `adaptive_ridge` and `least_squares` directly.
+#[test]
+fn guard_rails_refuse_implausible_data_and_results() {
+    let x = experiment(8, 40, 0.02, ErrorSizes::default());
+    let (it, ro, all) = (
+        IterOptions::default(),
+        RidgeOptions::default(),
+        ParamSet::All,
+    );
+    // Positions in metres.
+    let metres: Vec<Sample<6>> = x
+        .train
+        .iter()
+        .map(|s| Sample::new(s.q, s.position / 1000.0))
+        .collect();
+    match adaptive_ridge(&x.nominal, &metres, &all, &it, &ro) {
+        Err(Error::ImplausibleInitialError { rms, reach, .. }) => {
+            assert!(rms > 0.3 * reach && rms < reach, "{rms} {reach}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // With the initial check off, the deviation check still refuses the result.
+    let loose = IterOptions {
+        guards: Guards {
+            max_initial_rms_fraction: f64::INFINITY,
+            ..Guards::default()
+        },
+        ..it
+    };
+    let e = adaptive_ridge(&x.nominal, &metres, &all, &loose, &ro).unwrap_err();
+    assert!(
+        matches!(e, Error::ImplausibleDeviation { bound, .. } if bound == 20.0),
+        "{e}"
+    );
+    assert!(e.to_string().contains("metres read as millimetres"), "{e}");
+    // Without any guard the ridge returns the wrong model: what the guards are for.
+    let off = IterOptions {
+        guards: Guards::OFF,
+        ..it
+    };
+    let id = adaptive_ridge(&x.nominal, &metres, &all, &off, &ro).unwrap();
+    assert!(id.deviation().amax() > 100.0);
+    assert!(!id.redundant.contains(&true));
+    // 5 poses: 15 equations for 22 identifiable parameters.
+    let e = adaptive_ridge(&x.nominal, &x.train[..5], &all, &it, &ro).unwrap_err();
+    assert_eq!(
+        e,
+        Error::Underdetermined {
+            equations: 15,
+            rank: 22
+        }
+    );
+    assert!(e
+        .to_string()
+        .starts_with("underdetermined: 5 poses give 15 equations"));
+    // Accepted knowingly: 7 identifiable parameters stay at the prior and are listed.
+    let allow = IterOptions {
+        guards: Guards {
+            allow_underdetermined: true,
+            ..Guards::default()
+        },
+        ..it
+    };
+    let id = adaptive_ridge(&x.nominal, &x.train[..5], &all, &allow, &ro).unwrap();
+    assert_eq!(id.undetermined.iter().filter(|u| **u).count(), 7);
+    for p in id.parameters().filter(|p| p.undetermined) {
+        assert!(p.std_error.is_nan(), "{:?}", p.id);
+    }
+    assert!(id
+        .to_string()
+        .contains("undetermined: these poses do not determine"));
+    // 40 measurements at one configuration: rank 3, for ridge and least squares alike.
+    let same: Vec<Sample<6>> = (0..40)
+        .map(|k| {
+            Sample::new(
+                x.train[0].q,
+                x.train[0].position.add_scalar(1e-3 * k as f64),
+            )
+        })
+        .collect();
+    for e in [
+        adaptive_ridge(&x.nominal, &same, &all, &it, &ro).unwrap_err(),
+        least_squares(&x.nominal, &same, &reduced(&x.nominal), &it).unwrap_err(),
+    ] {
+        match e {
+            Error::DataRankDeficient {
+                rank,
+                identifiable,
+                undetermined,
+            } => {
+                assert_eq!((rank, identifiable, undetermined.total()), (3, 22, 19));
+                assert_eq!(undetermined.ids().len(), 6);
+                assert!(e.to_string().contains("and 13 more"), "{e}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    // The happy path is untouched: the same data, read right, identify as before.
+    let id = adaptive_ridge(&x.nominal, &x.train, &all, &it, &ro).unwrap();
+    let off = adaptive_ridge(&x.nominal, &x.train, &all, &off, &ro).unwrap();
+    assert_eq!(id.params, off.params);
+    // Invalid bounds are option errors.
+    let bad = IterOptions {
+        guards: Guards {
+            max_deviation_mm: 0.0,
+            ..Guards::default()
+        },
+        ..it
+    };
+    assert!(matches!(
+        adaptive_ridge(&x.nominal, &x.train, &all, &bad, &ro),
+        Err(Error::InvalidOption { .. })
+    ));
 }
