@@ -46,7 +46,7 @@ fn spread(p: &[[f64; 3]]) -> f64 {
         return 0.0;
     }
     let n = p.len() as f64;
-    let c: [f64; 3] = std::array::from_fn(|k| p.iter().map(|x| x[k]).sum::<f64>() / n);
+    let c: [f64; 3] = core::array::from_fn(|k| p.iter().map(|x| x[k]).sum::<f64>() / n);
     let ss: f64 = p
         .iter()
         .map(|x| (0..3).map(|k| (x[k] - c[k]).powi(2)).sum::<f64>())
@@ -60,7 +60,7 @@ fn spread(p: &[[f64; 3]]) -> f64 {
 /// of the reach: between 1/30 and 3 times it (the UR10 and ZU18 sets: about 1/4).
 pub(crate) fn length_unit(model: &RobotModel, p: &[[f64; 3]]) -> Option<String> {
     let (s, r) = (spread(p), reach(model));
-    if p.len() < 2 || !(s > 0.0) || !(r > 0.0) {
+    if p.len() < 2 || s.is_nan() || s <= 0.0 || r.is_nan() || r <= 0.0 {
         return None;
     }
     let plausible = |s: f64| s >= r / 30.0 && s <= 3.0 * r;

@@ -1409,7 +1409,7 @@ fn unit_mistakes_are_refused_with_a_hint() {
     std::fs::remove_file(&out).unwrap();
     // Joint values in degrees, read as radians.
     let degrees = p(dir.path(), "degrees.csv");
-    csv_with_units(&degrees, &poses, 180.0 / std::f64::consts::PI, 1.0);
+    csv_with_units(&degrees, &poses, 180.0 / core::f64::consts::PI, 1.0);
     let out_cmd = calib(&identify_args(&degrees, &out, &[]));
     let err = String::from_utf8_lossy(&out_cmd.stderr);
     assert_eq!(out_cmd.status.code(), Some(1), "{err}");

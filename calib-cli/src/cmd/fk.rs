@@ -69,7 +69,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         }
     }
     let hint = (!args.deg)
-        .then(|| crate::hints::joint_unit(&model, std::slice::from_ref(&q), "--deg"))
+        .then(|| crate::hints::joint_unit(&model, core::slice::from_ref(&q), "--deg"))
         .flatten()
         .map(|h| format!("; {h}"))
         .unwrap_or_default();

@@ -156,7 +156,7 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
     let mut std_errors = BTreeMap::new();
     let names = |f: fn(&calib::identify::IdentifiedParam) -> bool| -> Vec<String> {
         id.parameters()
-            .filter(|p| f(p))
+            .filter(&f)
             .map(|p| p.id.to_string())
             .collect()
     };
