@@ -65,9 +65,11 @@
 //! # Cost
 //!
 //! The structural analysis is `STRUCTURE_CONFIGURATIONS` Jacobians, their rows folded into a
-//! `P x P` triangular factor, and a `P x P` singular value decomposition; the data check
-//! folds the training rows the same way. Everything is on the stack (about `5 P^2` doubles).
-//! [`Guards::OFF`] skips all checks.
+//! `P x P` triangular factor, and a `P x P` singular value decomposition, on the stack (about
+//! `5 P^2` doubles, released before the identification loop starts). The data check reuses the
+//! unit-scaled Gram matrix at the nominal model that the identification forms anyway, and one
+//! eigen-decomposition of it (least squares already made it for its rank check). The figures
+//! are in the `ridge` bench's results. [`Guards::OFF`] skips all checks.
 
 // `!(x <= b)` rejects NaN as well, on purpose; index loops mirror the masks.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
@@ -76,7 +78,8 @@ use core::fmt;
 
 use crate::identify::Sample;
 use crate::params::{ParamId, ParamKind};
-use crate::redundancy::{numerical, select, unit_columns, Triangular};
+use crate::linalg::SymEigen;
+use crate::redundancy::{numerical, select, Triangular};
 use crate::rng::Rng;
 use crate::{Error, JointVector, Kinematics, ParamVector};
 
@@ -211,19 +214,18 @@ impl fmt::Display for ParamList {
     }
 }
 
-/// What the structural and data analyses found for the estimated set.
+/// What the structural analysis found for the estimated set.
 pub(crate) struct Determinacy<const P: usize> {
+    /// Whether the analysis ran ([`Guards::analyse`]).
+    analysed: bool,
+    /// Rank of the estimated set over the workspace.
+    rank: usize,
+    /// The structurally identifiable columns, in the order they were picked (first `rank`).
+    pivots: [usize; P],
+    /// The structurally identifiable set.
+    kept: [bool; P],
     /// Estimated parameters not determined one by one (see the module docs).
     pub(crate) redundant: [bool; P],
-    /// Estimated, identifiable over the workspace, not determined by these poses.
-    pub(crate) undetermined: [bool; P],
-}
-
-impl<const P: usize> Determinacy<P> {
-    pub(crate) const NONE: Determinacy<P> = Determinacy {
-        redundant: [false; P],
-        undetermined: [false; P],
-    };
 }
 
 /// The reach bound of the module docs (mm).
@@ -333,17 +335,24 @@ fn push<K: Kinematics<N, P>, const N: usize, const P: usize>(
     }
 }
 
-/// Check 2 of the module docs, and the marks of the estimated parameters. Not inlined: its
+/// The structural half of check 2 of the module docs (with the count of equations), and the
+/// marks of the estimated parameters. Not inlined: its
 /// stack (about `5 P^2` doubles) is released before the identification loop's.
 #[inline(never)]
 pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
     robot: &K,
-    samples: &[Sample<N>],
+    poses: usize,
     mask: &[bool; P],
     guards: &Guards,
 ) -> Result<Determinacy<P>, Error> {
     if !guards.analyse {
-        return Ok(Determinacy::NONE);
+        return Ok(Determinacy {
+            analysed: false,
+            rank: 0,
+            pivots: [0; P],
+            kept: [false; P],
+            redundant: [false; P],
+        });
     }
     let layout = robot.layout();
     // Structural: the workspace, sampled inside the limits (one turn for a continuous joint).
@@ -381,50 +390,70 @@ pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
         }
     }
 
-    let equations = samples.len().saturating_mul(3);
+    let equations = poses.saturating_mul(3);
     if equations < rank && !guards.allow_underdetermined {
         return Err(Error::Underdetermined { equations, rank });
     }
+    Ok(Determinacy {
+        analysed: true,
+        rank,
+        pivots: structure.sel.pivots,
+        kept: structure.sel.kept,
+        redundant,
+    })
+}
 
-    // The data: its rows, the same column scaling, rank at DATA_RANK_TOL.
-    let mut tri = Triangular::<P>::new();
-    for s in samples {
-        push(robot, &s.q, mask, &mut tri);
-    }
-    let (_, cols, sv) = unit_columns(&tri);
-    let tau = DATA_RANK_TOL * sv[0];
-    let data_rank = sv.iter().filter(|&&s| s > tau).count();
+/// The second half of check 2: the estimated parameters that are identifiable over the
+/// workspace but that the training poses do not determine, from the eigen-decomposition `eig`
+/// of the poses' unit-scaled Gram matrix at the nominal model (compact order: entry `a` is
+/// parameter `idx[a]`, `m` of them). Its rank counts the eigenvalues above
+/// `DATA_RANK_TOL^2 w_max`; the parameters are picked in the structural pick's order by the
+/// same Gram-Schmidt on the factor `Lambda^(1/2) V^T`. An error unless
+/// [`Guards::allow_underdetermined`].
+pub(crate) fn undetermined<const P: usize>(
+    determinacy: &Determinacy<P>,
+    eig: &SymEigen<P>,
+    (idx, m): (&[usize; P], usize),
+    layout: &[ParamId; P],
+    guards: &Guards,
+) -> Result<[bool; P], Error> {
     let mut undetermined = [false; P];
-    if data_rank < rank {
-        // The structurally identifiable columns first, in the structural pick's order.
-        let mut order = [0usize; P];
-        let mut n = 0;
-        for &k in &structure.sel.pivots[..structure.sel.count] {
+    if !determinacy.analysed {
+        return Ok(undetermined);
+    }
+    let tol = DATA_RANK_TOL * DATA_RANK_TOL * eig.max_value();
+    let data_rank = eig.values[..m].iter().filter(|&&w| w > tol).count();
+    if data_rank >= determinacy.rank {
+        return Ok(undetermined);
+    }
+    let mut cols = [[0.0; P]; P];
+    for a in 0..m {
+        for k in 0..m {
+            cols[idx[a]][k] = crate::lanes::sqrt(eig.values[k].max(0.0)) * eig.vectors[k][a];
+        }
+    }
+    // The structurally identifiable columns first, in the structural pick's order.
+    let mut order = [0usize; P];
+    order[..determinacy.rank].copy_from_slice(&determinacy.pivots[..determinacy.rank]);
+    let mut n = determinacy.rank;
+    for k in 0..P {
+        if !determinacy.kept[k] {
             order[n] = k;
             n += 1;
         }
-        for k in 0..P {
-            if !structure.sel.kept[k] {
-                order[n] = k;
-                n += 1;
-            }
-        }
-        let (sel, _) = select(&cols, &order, tau, data_rank);
-        for k in 0..P {
-            undetermined[k] = structure.sel.kept[k] && !sel.kept[k];
-        }
-        if !guards.allow_underdetermined {
-            return Err(Error::DataRankDeficient {
-                rank: data_rank,
-                identifiable: rank,
-                undetermined: ParamList::of(layout, &undetermined),
-            });
-        }
     }
-    Ok(Determinacy {
-        redundant,
-        undetermined,
-    })
+    let (sel, _) = select(&cols, &order, crate::lanes::sqrt(tol), data_rank);
+    for k in 0..P {
+        undetermined[k] = determinacy.kept[k] && !sel.kept[k];
+    }
+    if !guards.allow_underdetermined {
+        return Err(Error::DataRankDeficient {
+            rank: data_rank,
+            identifiable: determinacy.rank,
+            undetermined: ParamList::of(layout, &undetermined),
+        });
+    }
+    Ok(undetermined)
 }
 
 #[cfg(test)]

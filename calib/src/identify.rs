@@ -808,7 +808,7 @@ where
         return Err(Error::TooFewSamples { got: 0, need: 1 });
     }
     guard::check_initial(robot, samples, &opts.guards)?;
-    let determinacy = guard::determinacy(robot, samples, &mask, &opts.guards)?;
+    let determinacy = guard::determinacy(robot, samples.len(), &mask, &opts.guards)?;
     Ok(Prepared {
         folds,
         mask,
@@ -919,8 +919,10 @@ where
     } else {
         Method::LeastSquares
     };
-    if method == Method::LeastSquares {
-        // Rank of the estimated set, decided once, here.
+    let mut undetermined = [false; P];
+    if method == Method::LeastSquares || opts.guards.analyse {
+        // Rank of the estimated set on these poses, decided once, here: least squares needs it
+        // full, and the guards compare it with the rank over the workspace.
         let mut g = acc[0].gram;
         for a in 0..m {
             for b in 0..m {
@@ -932,9 +934,10 @@ where
             }
         }
         let eig = SymEigen::new(&g, m)?;
+        undetermined = guard::undetermined(&determinacy, &eig, (&idx, m), &layout, &opts.guards)?;
         let tol = RANK_TOL * eig.max_value();
         let rank = eig.values[..m].iter().filter(|&&w| w > tol).count();
-        if rank < m {
+        if method == Method::LeastSquares && rank < m {
             return Err(Error::RankDeficient { rank, expected: m });
         }
     }
@@ -1233,10 +1236,7 @@ where
         iterations += 1;
     }
 
-    let Determinacy {
-        redundant,
-        undetermined,
-    } = determinacy;
+    let redundant = determinacy.redundant;
     guard::check_deviation(&layout, &nominal, &x, &redundant, &opts.guards)?;
 
     // Statistics at the final estimate.
