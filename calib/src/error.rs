@@ -2,11 +2,15 @@
 
 use core::fmt;
 
+use crate::identify::SampleField;
+use crate::params::{LayoutNames, ParamName};
+
 /// Everything that can go wrong in `calib`.
 ///
-/// Every variant is a small `Copy` struct of numbers, so errors can be returned from `no_std`
-/// real-time code without allocation. `Display` writes a one-line message that says what and
-/// where (joint, parameter index).
+/// Every variant is a small `Copy` struct of numbers (a bad parameter name and the model's
+/// names are held inline too), so errors can be returned from `no_std` real-time code without
+/// allocation. `Display` writes a one-line message that says what and where (joint, parameter
+/// name, sample field).
 #[non_exhaustive]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Error {
@@ -117,10 +121,15 @@ pub enum Error {
         value: f64,
     },
     /// Sample `index` (0-based, in the caller's slice) has a NaN or infinite joint value or
-    /// position, or a weight that is not finite and positive. Remove or repair it.
+    /// position, or a weight that is not finite and positive: `field` is the first such field
+    /// and `value` its value. Remove or repair the sample.
     InvalidSample {
         /// 0-based index into the sample slice.
         index: usize,
+        /// The first invalid field.
+        field: SampleField,
+        /// Its value.
+        value: f64,
     },
     /// Fewer samples (poses) than the method needs: `got` poses, `need` at least. Least
     /// squares needs `3 poses >= estimated parameters`; cross-validation needs at least one
@@ -179,17 +188,30 @@ pub enum Error {
         /// Matrix size.
         size: usize,
     },
-    /// Entry `position` (0-based) of a list of parameter names is not a parameter name
+    /// Entry `position` (0-based) of a list of parameter names, `name`, is not a parameter name
     /// (`"a0"`, `"theta6"`, `"z_t"`, ... as printed by [`ParamId`](crate::ParamId)).
+    ///
+    /// `Display` lists the names of `layout`, the model's. Use one of them.
     UnknownParamName {
         /// 0-based position in the list.
         position: usize,
+        /// The entry (cut if long).
+        name: ParamName,
+        /// The names the model has.
+        layout: LayoutNames,
     },
-    /// Entry `position` (0-based) of a list of parameter names is a valid name that the model's
-    /// layout does not have (for example `beta2` on a joint without beta).
+    /// Entry `position` (0-based) of a list of parameter names, `name`, is a valid name that the
+    /// model's layout does not have (for example `beta2` on a joint without beta, or `theta7`
+    /// on a six-joint arm).
+    ///
+    /// `Display` lists the names of `layout`, the model's. Use one of them.
     ParamNotInModel {
         /// 0-based position in the list.
         position: usize,
+        /// The entry (cut if long).
+        name: ParamName,
+        /// The names the model has.
+        layout: LayoutNames,
     },
     /// Redundancy analysis: fewer configurations than the `P` parameters need
     /// (`3 * got < P`, three position rows per configuration).
@@ -239,19 +261,30 @@ pub enum Error {
     },
 }
 
+/// `n` and a noun in the singular or plural that `n` needs ("1 pose", "3 poses").
+struct Count(usize, &'static str, &'static str);
+
+impl fmt::Display for Count {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Count(n, one, many) = *self;
+        write!(f, "{n} {}", if n == 1 { one } else { many })
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Error::ParamCountMismatch { expected, got } => write!(
                 f,
-                "parameter count mismatch: the model has {expected} parameters, the type was built for {got}"
+                "parameter count mismatch: the model has {}, the type was built for {got}",
+                Count(expected, "parameter", "parameters")
             ),
             Error::NonFiniteJoint { joint } => {
                 write!(f, "joint {joint}: a nominal MDH value is NaN or infinite")
             }
             Error::InvalidLimits { joint, lower, upper } => write!(
                 f,
-                "joint {joint}: invalid joint limits [{lower}, {upper}] (lower must be <= upper, both finite)"
+                "joint {joint}: invalid joint limits [{lower}, {upper}] (lower must be <= upper, neither NaN)"
             ),
             Error::NonFiniteTransform { base } => write!(
                 f,
@@ -295,23 +328,37 @@ impl fmt::Display for Error {
                 residual_rad,
             } => write!(
                 f,
-                "compensation did not converge after {iterations} iterations: residual {residual_mm:e} mm, {residual_rad:e} rad"
+                "compensation did not converge after {}: residual {residual_mm:e} mm, {residual_rad:e} rad",
+                Count(iterations, "iteration", "iterations")
             ),
             Error::InvalidOption { option, value } => {
                 write!(f, "invalid option {option}: {value}")
             }
-            Error::InvalidSample { index } => write!(
-                f,
-                "sample {index}: NaN or infinite joint value or position, or a weight that is not finite and positive"
-            ),
-            Error::TooFewSamples { got, need } => {
-                write!(f, "too few samples: {got} poses given, at least {need} needed")
+            Error::InvalidSample {
+                index,
+                field,
+                value,
+            } => {
+                let rule = match field {
+                    SampleField::Joint(_) => "joint values must be finite",
+                    SampleField::Position(_) => "positions must be finite",
+                    SampleField::Weight => "weights must be finite and positive",
+                };
+                write!(f, "samples[{index}]: {field} is {value}; {rule}")
             }
+            Error::TooFewSamples { got, need } => write!(
+                f,
+                "too few samples: {} given, at least {need} needed",
+                Count(got, "pose", "poses")
+            ),
             Error::RankDeficient { rank, expected } => write!(
                 f,
-                "least squares: the {expected} estimated parameters have rank {rank} at the nominal model \
-                 ({} redundant or unobservable); remove them using the redundancy analysis, or use the adaptive ridge",
-                expected - rank.min(expected)
+                "least squares: the {} {} rank {rank} at the nominal model \
+                 ({} redundant or unobservable); remove {} using the redundancy analysis, or use the adaptive ridge",
+                Count(expected, "estimated parameter", "estimated parameters"),
+                if expected == 1 { "has" } else { "have" },
+                expected - rank.min(expected),
+                if expected - rank.min(expected) == 1 { "it" } else { "them" }
             ),
             Error::NotConverged {
                 iterations,
@@ -319,7 +366,8 @@ impl fmt::Display for Error {
                 residual,
             } => write!(
                 f,
-                "identification did not converge in {iterations} iterations (last step {step:e} mm RMS, training RMS {residual:e} mm)"
+                "identification did not converge in {} (last step {step:e} mm RMS, training RMS {residual:e} mm)",
+                Count(iterations, "iteration", "iterations")
             ),
             Error::Diverged {
                 iteration,
@@ -337,21 +385,35 @@ impl fmt::Display for Error {
                 f,
                 "eigen-decomposition of a {size}x{size} matrix did not converge (non-finite input?)"
             ),
-            Error::UnknownParamName { position } => {
-                write!(f, "parameter name {position} of the list is not a parameter name")
-            }
-            Error::ParamNotInModel { position } => write!(
+            Error::UnknownParamName {
+                position,
+                name,
+                layout,
+            } => write!(
                 f,
-                "parameter name {position} of the list is not in the model's parameter layout"
+                "names[{position}] = `{name}` is not a parameter name (names look like a0, d1, alpha0, theta1, beta1, x_t, rx_t, base_x); \
+                 this model has {layout}"
+            ),
+            Error::ParamNotInModel {
+                position,
+                name,
+                layout,
+            } => write!(
+                f,
+                "names[{position}] = `{name}` is not in this model's parameter layout; it has {layout}"
             ),
             Error::TooFewConfigurations { got, need } => write!(
                 f,
-                "redundancy analysis: {got} configurations give {} position rows, fewer than the parameters need (at least {need} configurations)",
-                got.saturating_mul(3)
+                "redundancy analysis: {} {} {}, fewer than the parameters need (at least {})",
+                Count(got, "configuration", "configurations"),
+                if got == 1 { "gives" } else { "give" },
+                Count(got.saturating_mul(3), "position row", "position rows"),
+                Count(need, "configuration", "configurations")
             ),
             Error::DegenerateConfigurations { distinct, need } => write!(
                 f,
-                "redundancy analysis: only {distinct} distinct configurations, at least {need} needed (are all configurations equal?)"
+                "redundancy analysis: only {}, at least {need} needed (are all configurations equal?)",
+                Count(distinct, "distinct configuration", "distinct configurations")
             ),
             Error::UnboundedJointLimits { joint } => write!(
                 f,
@@ -372,3 +434,215 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
+
+#[cfg(all(test, feature = "alloc"))]
+mod tests {
+    extern crate alloc;
+    use alloc::string::{String, ToString};
+
+    use super::*;
+    use crate::params::{ParamId, ParamKind};
+    use crate::{Kinematics, MdhChain, MdhJoint, MdhModel, ParamSet, Pose6, Sample};
+    use nalgebra::{SVector, Vector3};
+
+    /// The ZU18 layout: six joints, beta on joints 3 and 4, no base.
+    fn zu18() -> MdhChain<6, 32> {
+        let r = |a, d, alpha, beta| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [-360.0, 360.0]);
+        let model = MdhModel::new(
+            [
+                r(0.0, 142.65, 0.0, None),
+                r(0.0, -181.65, 90.0, None),
+                r(510.0, 0.0, 0.0, Some(0.0)),
+                r(400.0, 27.65, 0.0, Some(0.0)),
+                r(0.0, 115.0, 90.0, None),
+                r(0.0, 103.5, -90.0, None),
+            ],
+            Pose6::translation(0.0, 0.0, 15.0),
+        );
+        MdhChain::new(model).unwrap()
+    }
+
+    const ZU18_NAMES: &str = "a0-a5, d1-d6, alpha0-alpha5, theta1-theta6, beta3, beta4, \
+                              x_t, y_t, z_t, rx_t, ry_t, rz_t";
+
+    #[test]
+    fn a_name_not_in_the_model_is_named_with_the_valid_names() {
+        let chain = zu18();
+        let e = ParamSet::excluding(chain.layout(), &["d3", "theta7"]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            String::from("names[1] = `theta7` is not in this model's parameter layout; it has ")
+                + ZU18_NAMES
+        );
+        let e = ParamSet::only(chain.layout(), &["beta2"]).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("names[0] = `beta2` is not in this model's parameter layout;"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_unparseable_name_is_named_with_what_names_look_like() {
+        let chain = zu18();
+        let e = ParamSet::excluding(chain.layout(), &["d3", "q7"]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            String::from(
+                "names[1] = `q7` is not a parameter name (names look like a0, d1, alpha0, theta1, \
+                 beta1, x_t, rx_t, base_x); this model has "
+            ) + ZU18_NAMES
+        );
+        // A long name is cut at a character boundary and marked.
+        let e = ParamSet::only(
+            chain.layout(),
+            &["x\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}"],
+        )
+        .unwrap_err();
+        let Error::UnknownParamName { name, .. } = e else {
+            panic!("{e:?}");
+        };
+        assert_eq!(name.as_str(), "x\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}");
+        assert!(name.is_truncated());
+        assert!(
+            e.to_string()
+                .contains("`x\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}\u{e4}...`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn layout_names_list_any_layout() {
+        let id = |s| ParamId::parse(s).unwrap();
+        // Two joints: no ranges; a base; a layout that is not an MDH chain's.
+        let two = [
+            "a0", "d1", "alpha0", "theta1", "a1", "d2", "alpha1", "theta2", "beta2", "base_x",
+            "base_rz",
+        ]
+        .map(id);
+        let names = LayoutNames::from_layout(&two);
+        assert_eq!(
+            names.to_string(),
+            "a0, a1, d1, d2, alpha0, alpha1, theta1, theta2, beta2, base_x, base_rz"
+        );
+        assert!(names.contains(id("beta2")) && !names.contains(id("beta1")));
+        assert!(!names.contains(id("x_t")));
+        let toy = LayoutNames::from_layout(&["a0", "d1", "x_t"].map(id));
+        assert_eq!(toy.to_string(), "a0, d1, x_t");
+        assert_eq!(LayoutNames::from_layout(&[]).to_string(), "none");
+        // Joints beyond the kept range are mentioned, not listed.
+        let far = [ParamId::joint(ParamKind::D, 40), id("d2")];
+        assert_eq!(
+            LayoutNames::from_layout(&far).to_string(),
+            "d2, entries of joints above 32"
+        );
+    }
+
+    #[test]
+    fn an_invalid_sample_names_its_field_and_value() {
+        let q = SVector::<f64, 6>::from([0.1, 0.2, f64::NAN, 0.4, 0.5, 0.6]);
+        let s = Sample::new(q, Vector3::new(1.0, 2.0, 3.0));
+        assert_eq!(
+            s.invalid(4).to_string(),
+            "samples[4]: joint 3 is NaN; joint values must be finite"
+        );
+        let q = SVector::<f64, 6>::zeros();
+        let s = Sample::new(q, Vector3::new(1.0, f64::INFINITY, 3.0));
+        assert_eq!(
+            s.invalid(0).to_string(),
+            "samples[0]: position y is inf; positions must be finite"
+        );
+        let s = Sample::new(q, Vector3::zeros()).with_weight(-2.5);
+        assert_eq!(s.invalid_field(), Some((SampleField::Weight, -2.5)));
+        assert_eq!(
+            s.invalid(7).to_string(),
+            "samples[7]: weight is -2.5; weights must be finite and positive"
+        );
+        assert_eq!(Sample::new(q, Vector3::zeros()).invalid_field(), None);
+    }
+
+    #[test]
+    fn counts_are_singular_or_plural() {
+        let cases = [
+            (
+                Error::TooFewSamples { got: 1, need: 8 },
+                "too few samples: 1 pose given, at least 8 needed",
+            ),
+            (
+                Error::TooFewSamples { got: 5, need: 8 },
+                "too few samples: 5 poses given, at least 8 needed",
+            ),
+            (
+                Error::NotConverged {
+                    iterations: 1,
+                    step: 1.0,
+                    residual: 2.0,
+                },
+                "identification did not converge in 1 iteration (last step 1e0 mm RMS, training RMS 2e0 mm)",
+            ),
+            (
+                Error::CompensationNotConverged {
+                    iterations: 1,
+                    residual_mm: 1.0,
+                    residual_rad: 0.0,
+                },
+                "compensation did not converge after 1 iteration: residual 1e0 mm, 0e0 rad",
+            ),
+            (
+                Error::RankDeficient {
+                    rank: 0,
+                    expected: 1,
+                },
+                "least squares: the 1 estimated parameter has rank 0 at the nominal model (1 redundant or \
+                 unobservable); remove it using the redundancy analysis, or use the adaptive ridge",
+            ),
+            (
+                Error::RankDeficient {
+                    rank: 22,
+                    expected: 32,
+                },
+                "least squares: the 32 estimated parameters have rank 22 at the nominal model (10 redundant \
+                 or unobservable); remove them using the redundancy analysis, or use the adaptive ridge",
+            ),
+            (
+                Error::TooFewConfigurations { got: 1, need: 11 },
+                "redundancy analysis: 1 configuration gives 3 position rows, fewer than the parameters \
+                 need (at least 11 configurations)",
+            ),
+            (
+                Error::TooFewConfigurations { got: 2, need: 1 },
+                "redundancy analysis: 2 configurations give 6 position rows, fewer than the parameters \
+                 need (at least 1 configuration)",
+            ),
+            (
+                Error::DegenerateConfigurations {
+                    distinct: 1,
+                    need: 11,
+                },
+                "redundancy analysis: only 1 distinct configuration, at least 11 needed (are all \
+                 configurations equal?)",
+            ),
+            (
+                Error::ParamCountMismatch {
+                    expected: 32,
+                    got: 1,
+                },
+                "parameter count mismatch: the model has 32 parameters, the type was built for 1",
+            ),
+        ];
+        for (e, text) in cases {
+            assert_eq!(e.to_string(), text);
+        }
+    }
+
+    #[test]
+    fn errors_stay_small_and_copy() {
+        fn copy<T: Copy>() {}
+        copy::<Error>();
+        assert!(
+            core::mem::size_of::<Error>() <= 56,
+            "{}",
+            core::mem::size_of::<Error>()
+        );
+    }
+}

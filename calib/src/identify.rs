@@ -195,10 +195,61 @@ impl<const N: usize> Sample<N> {
     }
 
     fn is_valid(&self) -> bool {
-        self.q.iter().all(|v| v.is_finite())
-            && self.position.iter().all(|v| v.is_finite())
-            && self.weight.is_finite()
-            && self.weight > 0.0
+        self.invalid_field().is_none()
+    }
+
+    /// The first field that makes this sample invalid, and its value (`None` when valid).
+    pub fn invalid_field(&self) -> Option<(SampleField, f64)> {
+        if let Some((j, &v)) = self.q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Some((SampleField::Joint(j + 1), v));
+        }
+        if let Some((a, &v)) = self
+            .position
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !v.is_finite())
+        {
+            return Some((SampleField::Position(a), v));
+        }
+        (!(self.weight.is_finite() && self.weight > 0.0))
+            .then_some((SampleField::Weight, self.weight))
+    }
+
+    /// [`Error::InvalidSample`] for this invalid sample at `index` of the caller's slice,
+    /// naming its first invalid field.
+    pub(crate) fn invalid(&self, index: usize) -> Error {
+        let (field, value) = self
+            .invalid_field()
+            .unwrap_or((SampleField::Weight, self.weight));
+        Error::InvalidSample {
+            index,
+            field,
+            value,
+        }
+    }
+}
+
+/// A field of a [`Sample`], as named by [`Error::InvalidSample`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SampleField {
+    /// Joint value `q_j` of joint `j` (1-based).
+    Joint(usize),
+    /// Coordinate of the measured position: 0 = x, 1 = y, 2 = z.
+    Position(usize),
+    /// The weight.
+    Weight,
+}
+
+impl fmt::Display for SampleField {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            SampleField::Joint(j) => write!(f, "joint {j}"),
+            SampleField::Position(a) => {
+                let axis = ["x", "y", "z"].get(a).copied().unwrap_or("?");
+                write!(f, "position {axis}")
+            }
+            SampleField::Weight => f.write_str("weight"),
+        }
     }
 }
 
@@ -240,8 +291,8 @@ impl<const P: usize> ParamSet<P> {
     /// # Ok::<(), calib::Error>(())
     /// ```
     ///
-    /// Fails with [`Error::UnknownParamName`] or [`Error::ParamNotInModel`] naming the
-    /// position of the bad entry in `names`.
+    /// Fails with [`Error::UnknownParamName`] or [`Error::ParamNotInModel`], which name the
+    /// bad entry of `names` and its position, and list the layout's names.
     pub fn excluding(layout: &[ParamId; P], names: &[&str]) -> Result<Self, Error> {
         let mut mask = [true; P];
         for (position, name) in names.iter().enumerate() {
@@ -260,16 +311,28 @@ impl<const P: usize> ParamSet<P> {
     }
 }
 
+/// The index of `name` in `layout`; the errors name it and carry the layout's names.
 fn find<const P: usize>(
     layout: &[ParamId; P],
     name: &str,
     position: usize,
 ) -> Result<usize, Error> {
-    let id = ParamId::parse(name).ok_or(Error::UnknownParamName { position })?;
+    // The names are gathered only on the error path.
+    let Some(id) = ParamId::parse(name) else {
+        return Err(Error::UnknownParamName {
+            position,
+            name: crate::params::ParamName::new(name),
+            layout: crate::params::LayoutNames::from_layout(layout),
+        });
+    };
     layout
         .iter()
         .position(|l| *l == id)
-        .ok_or(Error::ParamNotInModel { position })
+        .ok_or_else(|| Error::ParamNotInModel {
+            position,
+            name: crate::params::ParamName::new(name),
+            layout: crate::params::LayoutNames::from_layout(layout),
+        })
 }
 
 /// Stopping rules of the Gauss-Newton loop.
@@ -714,7 +777,7 @@ where
 {
     opts.validate()?;
     if let Some(index) = samples.iter().position(|s| !s.is_valid()) {
-        return Err(Error::InvalidSample { index });
+        return Err(samples[index].invalid(index));
     }
     let folds = match ridge {
         Some(r) => {

@@ -280,6 +280,180 @@ impl fmt::Write for NameBuf {
     }
 }
 
+/// A parameter name as a caller gave it, kept by value for an error message: at most
+/// [`ParamName::CAPACITY`] bytes, a longer name cut at a character boundary and shown with
+/// `...` after it (errors are `Copy` and allocate nothing).
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ParamName {
+    bytes: [u8; ParamName::CAPACITY],
+    len: u8,
+    truncated: bool,
+}
+
+impl ParamName {
+    /// Bytes kept: every valid name (the longest, `alpha254`, has 8) and most typing mistakes.
+    pub const CAPACITY: usize = 14;
+
+    /// `name`, cut to [`CAPACITY`](Self::CAPACITY) bytes at a character boundary.
+    pub fn new(name: &str) -> Self {
+        let mut len = name.len().min(Self::CAPACITY);
+        while !name.is_char_boundary(len) {
+            len -= 1;
+        }
+        let mut bytes = [0; Self::CAPACITY];
+        bytes[..len].copy_from_slice(&name.as_bytes()[..len]);
+        ParamName {
+            bytes,
+            len: len as u8,
+            truncated: len < name.len(),
+        }
+    }
+
+    /// The name kept (without the `...` of a cut one).
+    pub fn as_str(&self) -> &str {
+        // `new` cut at a character boundary.
+        core::str::from_utf8(&self.bytes[..usize::from(self.len)]).unwrap_or("?")
+    }
+
+    /// Whether the name given was longer than [`CAPACITY`](Self::CAPACITY) and was cut.
+    pub fn is_truncated(&self) -> bool {
+        self.truncated
+    }
+}
+
+impl fmt::Display for ParamName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())?;
+        if self.truncated {
+            f.write_str("...")?;
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Debug for ParamName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "ParamName({:?}", self.as_str())?;
+        if self.truncated {
+            f.write_str(" truncated")?;
+        }
+        f.write_str(")")
+    }
+}
+
+/// The names of a parameter layout, kept by value for an error message: for each joint kind
+/// (`a`, `d`, `alpha`, `theta`, `beta`) the joints 1 to [`MAX_JOINTS`](Self::MAX_JOINTS) that
+/// have it, and which tool and base entries exist. Any layout is kept exactly up to that joint;
+/// `Display` lists the names, runs of three or more consecutive joints as `first-last`
+/// (`a0-a5, d1-d6, ..., beta3, beta4, x_t, ...`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct LayoutNames {
+    /// Per joint kind in [`JOINT_KINDS`] order, bit `i - 1` for joint `i`.
+    joints: [u32; 5],
+    /// Bit `k` for [`ParamKind::TOOL`]`[k]`, bit `6 + k` for [`ParamKind::BASE`]`[k]`.
+    global: u16,
+    /// Whether the layout has entries of joints above [`MAX_JOINTS`](Self::MAX_JOINTS).
+    beyond: bool,
+}
+
+/// The joint kinds in the order a joint's entries come in the layout.
+const JOINT_KINDS: [ParamKind; 5] = [
+    ParamKind::A,
+    ParamKind::D,
+    ParamKind::Alpha,
+    ParamKind::Theta,
+    ParamKind::Beta,
+];
+
+impl LayoutNames {
+    /// Highest joint number whose entries are kept (robots have far fewer joints).
+    pub const MAX_JOINTS: u8 = 32;
+
+    /// The names of `layout`.
+    pub fn from_layout(layout: &[ParamId]) -> Self {
+        let mut names = LayoutNames::default();
+        for id in layout {
+            if let Some(k) = JOINT_KINDS.iter().position(|&k| k == id.kind) {
+                match id.joint {
+                    0 => {}
+                    j if j <= Self::MAX_JOINTS => names.joints[k] |= 1 << (j - 1),
+                    _ => names.beyond = true,
+                }
+            } else if let Some(k) = ParamKind::TOOL.iter().position(|&k| k == id.kind) {
+                names.global |= 1 << k;
+            } else if let Some(k) = ParamKind::BASE.iter().position(|&k| k == id.kind) {
+                names.global |= 1 << (6 + k);
+            }
+        }
+        names
+    }
+
+    /// Whether `id` is one of the names (`false` for joints above
+    /// [`MAX_JOINTS`](Self::MAX_JOINTS)).
+    pub fn contains(&self, id: ParamId) -> bool {
+        if let Some(k) = JOINT_KINDS.iter().position(|&k| k == id.kind) {
+            (1..=Self::MAX_JOINTS).contains(&id.joint)
+                && self.joints[k] & (1 << (id.joint - 1)) != 0
+        } else if let Some(k) = ParamKind::TOOL.iter().position(|&k| k == id.kind) {
+            self.global & (1 << k) != 0
+        } else {
+            let k = ParamKind::BASE.iter().position(|&k| k == id.kind);
+            k.is_some_and(|k| self.global & (1 << (6 + k)) != 0)
+        }
+    }
+}
+
+impl fmt::Display for LayoutNames {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut first = true;
+        let mut sep = |f: &mut fmt::Formatter<'_>| {
+            let s = if first { "" } else { ", " };
+            first = false;
+            f.write_str(s)
+        };
+        for (k, &kind) in JOINT_KINDS.iter().enumerate() {
+            let bits = self.joints[k];
+            let id = |j: u32| ParamId::joint(kind, j as u8);
+            let mut j = 1;
+            while j <= u32::from(Self::MAX_JOINTS) {
+                if bits & (1 << (j - 1)) == 0 {
+                    j += 1;
+                    continue;
+                }
+                // The run of joints j..=last.
+                let mut last = j;
+                while last < u32::from(Self::MAX_JOINTS) && bits & (1 << last) != 0 {
+                    last += 1;
+                }
+                if last - j >= 2 {
+                    sep(f)?;
+                    write!(f, "{}-{}", id(j), id(last))?;
+                } else {
+                    for i in j..=last {
+                        sep(f)?;
+                        write!(f, "{}", id(i))?;
+                    }
+                }
+                j = last + 1;
+            }
+        }
+        for (k, &kind) in ParamKind::TOOL.iter().chain(&ParamKind::BASE).enumerate() {
+            if self.global & (1 << k) != 0 {
+                sep(f)?;
+                write!(f, "{}", ParamId::global(kind))?;
+            }
+        }
+        if self.beyond {
+            sep(f)?;
+            write!(f, "entries of joints above {}", Self::MAX_JOINTS)?;
+        }
+        if first {
+            f.write_str("none")?;
+        }
+        Ok(())
+    }
+}
+
 #[cfg(all(test, feature = "alloc"))]
 mod tests {
     extern crate alloc;

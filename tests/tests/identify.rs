@@ -4,6 +4,7 @@
 use crate::alloc_free::allocations_in;
 use crate::common::with_prismatic;
 use crate::zu18_paper::{experiment, reduced, validate};
+use calib::identify::SampleField;
 use calib::sim::{preset_errors, ErrorSizes, Simulator};
 use calib::solve::LambdaGrid;
 use calib::{
@@ -20,15 +21,24 @@ fn bad_input_is_an_error_not_a_panic() {
     let all = ParamSet::All;
     let mut bad = x.train.clone();
     bad[3].q[2] = f64::NAN;
+    let e = adaptive_ridge(&x.nominal, &bad, &all, &it, &ro).unwrap_err();
+    assert!(
+        matches!(e, Error::InvalidSample { index: 3, field: SampleField::Joint(3), value } if value.is_nan()),
+        "{e:?}"
+    );
     assert_eq!(
-        adaptive_ridge(&x.nominal, &bad, &all, &it, &ro).unwrap_err(),
-        Error::InvalidSample { index: 3 }
+        e.to_string(),
+        "samples[3]: joint 3 is NaN; joint values must be finite"
     );
     let mut bad = x.train.clone();
     bad[7].weight = 0.0;
     assert_eq!(
         least_squares(&x.nominal, &bad, &reduced(&x.nominal), &it).unwrap_err(),
-        Error::InvalidSample { index: 7 }
+        Error::InvalidSample {
+            index: 7,
+            field: SampleField::Weight,
+            value: 0.0
+        }
     );
     let e = adaptive_ridge(&x.nominal, &x.train[..3], &all, &it, &ro).unwrap_err();
     assert_eq!(e, Error::TooFewSamples { got: 3, need: 5 });
@@ -94,17 +104,24 @@ fn bad_input_is_an_error_not_a_panic() {
     );
     assert!(matches!(e, Err(Error::InvalidOption { .. })));
     let layout = x.nominal.layout();
-    assert_eq!(
-        ParamSet::excluding(layout, &["d3", "q7"]).unwrap_err(),
-        Error::UnknownParamName { position: 1 }
+    let e = ParamSet::excluding(layout, &["d3", "q7"]).unwrap_err();
+    assert!(
+        matches!(e, Error::UnknownParamName { position: 1, name, .. } if name.as_str() == "q7"),
+        "{e:?}"
     );
-    assert_eq!(
-        ParamSet::only(layout, &["beta2"]).unwrap_err(),
-        Error::ParamNotInModel { position: 0 }
+    let e = ParamSet::only(layout, &["beta2"]).unwrap_err();
+    assert!(
+        matches!(e, Error::ParamNotInModel { position: 0, name, .. } if name.as_str() == "beta2"),
+        "{e:?}"
     );
+    assert!(e.to_string().contains("it has a0-a5, d1-d6"), "{e}");
     // Every message says what went wrong.
     for e in [
-        Error::InvalidSample { index: 3 },
+        Error::InvalidSample {
+            index: 3,
+            field: SampleField::Position(2),
+            value: f64::INFINITY,
+        },
         Error::TooFewSamples { got: 3, need: 5 },
         Error::RankDeficient {
             rank: 22,
