@@ -25,7 +25,7 @@ use calib::JointKind;
 
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::warn;
+use crate::output::{count, warn};
 
 /// Unit of revolute joint values in a CSV file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -156,9 +156,9 @@ impl Table {
             let cells = split(l, delimiter);
             if cells.len() != header.len() {
                 return Err(CliError::new(format!(
-                    "{name}: line {line}: {} cells, the header has {} columns",
-                    cells.len(),
-                    header.len()
+                    "{name}: line {line}: {}, the header has {}",
+                    count(cells.len(), "cell", "cells"),
+                    count(header.len(), "column", "columns")
                 )));
             }
             rows.push((line, cells));
@@ -352,9 +352,9 @@ pub(crate) fn from_table(
         .unwrap_or_else(|| default_joint_columns(model, &table));
     if jnames.len() != model.dof() {
         return Err(CliError::new(format!(
-            "--joints names {} columns, the model has {} joints",
-            jnames.len(),
-            model.dof()
+            "--joints names {}, the model has {}",
+            count(jnames.len(), "column", "columns"),
+            count(model.dof(), "joint", "joints")
         )));
     }
     let jcols = table.columns(&jnames, "--joints")?;
@@ -485,7 +485,10 @@ fn check_duplicates(path: &str, q: &[Vec<f64>], p: &[[f64; 3]], lines: &[usize])
         }
     }
     if let (n, Some(first)) = repeats {
-        warn(&format!("{first} ({n} repeated configuration(s))"));
+        warn(&format!(
+            "{first} ({})",
+            count(n, "repeated configuration", "repeated configurations")
+        ));
     }
     Ok(())
 }

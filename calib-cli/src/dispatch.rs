@@ -33,7 +33,9 @@ pub(crate) use with_robot;
 /// The error for a robot whose sizes have no compiled instance.
 pub(crate) fn unsupported(n: usize, p: usize) -> CliError {
     CliError::new(format!(
-        "robot with {n} joints and {p} parameters is not supported by this build \
-         (supported: 1 to 7 joints, 4N+6 to 5N+12 parameters)"
+        "robot with {} and {} is not supported by this build \
+         (supported: 1 to 7 joints, 4N+6 to 5N+12 parameters)",
+        crate::output::count(n, "joint", "joints"),
+        crate::output::count(p, "parameter", "parameters")
     ))
 }

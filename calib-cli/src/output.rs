@@ -127,6 +127,12 @@ macro_rules! outln {
 
 pub(crate) use {out, outln};
 
+/// `n` and a noun in the singular or plural that `n` needs: `count(1, "row", "rows")` is
+/// `1 row`.
+pub(crate) fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// Prints a warning on stderr.
 pub(crate) fn warn(msg: &str) {
     eprintln!("warning: {msg}");

@@ -13,7 +13,7 @@ use crate::data::{self, CsvOptions, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::{out, outln, print_json};
+use crate::output::{count, out, outln, print_json};
 use crate::registry;
 
 /// Arguments of `calib evaluate`.
@@ -106,9 +106,9 @@ pub(crate) fn register(model: &RobotModel, meas: &Measurements) -> Result<RobotM
     let b: Vec<Vector3<f64>> = meas.p.iter().map(|p| Vector3::from(*p)).collect();
     let fit = fit_rigid(&a, &b).ok_or_else(|| {
         CliError::new(format!(
-            "{}: cannot register the measurement frame: the tool positions of these {} poses are collinear or too few (3 needed)",
+            "{}: cannot register the measurement frame: the tool positions of these {} are collinear or too few (3 needed)",
             meas.path,
-            meas.len()
+            count(meas.len(), "pose", "poses")
         ))
     })?;
     let iso = |p: &Pose6| {
@@ -142,9 +142,9 @@ fn nominal(args: &Args, model: &RobotModel) -> Result<Option<RobotModel>> {
     if let Some((what, mut n)) = given {
         if !model.same_structure(&n) {
             return Err(CliError::new(format!(
-                "{}: model is for another robot than {what} ({} joints vs {}, or other joint kinds or beta)",
+                "{}: model is for another robot than {what} ({} vs {}, or other joint kinds or beta)",
                 args.model.display(),
-                model.dof(),
+                count(model.dof(), "joint", "joints"),
                 n.dof()
             )));
         }

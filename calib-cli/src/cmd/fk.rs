@@ -7,7 +7,7 @@ use serde_json::json;
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::{outln, print_json, warn};
+use crate::output::{count, outln, print_json, warn};
 use crate::source::{Overrides, RobotSource};
 
 /// Arguments of `calib fk`.
@@ -54,9 +54,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     args.overrides.apply(&mut model)?;
     if args.q.len() != model.dof() {
         return Err(CliError::new(format!(
-            "--q: {} values given, the robot has {} joints",
-            args.q.len(),
-            model.dof()
+            "--q: {} given, the robot has {}",
+            count(args.q.len(), "value", "values"),
+            count(model.dof(), "joint", "joints")
         )));
     }
     let mut q = args.q.clone();
@@ -90,10 +90,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         }));
     }
     outln!(
-        "robot: {} ({} joints, {} parameters)",
+        "robot: {} ({}, {})",
         model.robot.as_deref().unwrap_or("(unnamed)"),
-        model.dof(),
-        model.param_count()
+        count(model.dof(), "joint", "joints"),
+        count(model.param_count(), "parameter", "parameters")
     );
     outln!(
         "position: x = {:.6} mm, y = {:.6} mm, z = {:.6} mm",

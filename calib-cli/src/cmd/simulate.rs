@@ -10,7 +10,7 @@ use serde_json::json;
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::{outln, print_json, write_all_atomic};
+use crate::output::{count, outln, print_json, write_all_atomic};
 use crate::source::{Overrides, RobotSource};
 
 /// Arguments of `calib simulate`.
@@ -134,9 +134,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         }));
     }
     outln!(
-        "wrote {} ({} poses, noise {} mm) and the true model {}",
+        "wrote {} ({}, noise {} mm) and the true model {}",
         args.out.display(),
-        args.poses,
+        count(args.poses, "pose", "poses"),
         args.noise,
         tpath.display()
     );
