@@ -1233,6 +1233,246 @@ fn compensate_trajectory_edge_cases() {
     assert!(!p(dir.path(), "never.csv").exists());
 }
 
+/// A calibrated theta offset that moves joints 2 and 3 past their limits at two rows planned
+/// next to them (pose targets: the other joints cannot make up for a held one). Such rows no
+/// longer abort the file by default: `--on-limit` decides what is written, and the rows are
+/// reported either way.
+#[test]
+fn compensate_rows_that_cross_a_joint_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, text) = exported_zu18(dir.path());
+    // The real robot: theta2 0.5 deg and theta3 -0.5 deg off, so that compensation moves q2
+    // by -0.5 deg and q3 by +0.5 deg.
+    let j2 = "alpha = 90.0\ntheta = 0.0\nlimits = [-85.0, 265.0]";
+    let j3 = "theta = 0.0\nbeta = 0.0\nlimits = [-175.0, 175.0]";
+    assert!(text.contains(j2) && text.contains(j3));
+    let cal_text = text
+        .replacen(j2, &j2.replace("theta = 0.0", "theta = 0.5"), 1)
+        .replacen(j3, &j3.replace("theta = 0.0", "theta = -0.5"), 1);
+    let cal = p(dir.path(), "cal.toml");
+    std::fs::write(&cal, cal_text).unwrap();
+    // Degrees, rows on lines 2-6; line 3 has q2 0.2 deg above its lower limit, line 5 q3 0.1
+    // deg below its upper one.
+    let mut qs: Vec<[f64; 6]> = configs(5, 29)
+        .iter()
+        .map(|q| q.map(|v| (v.to_degrees() * 1e4).round() / 1e4))
+        .collect();
+    qs[1][1] = -84.8;
+    qs[3][2] = 174.9;
+    let mut csv = String::from("t,q1,q2,q3,q4,q5,q6\n");
+    for (k, q) in qs.iter().enumerate() {
+        let cells: Vec<String> = q.iter().map(|v| v.to_string()).collect();
+        csv.push_str(&format!("{k},{}\n", cells.join(",")));
+    }
+    let traj = p(dir.path(), "traj.csv");
+    std::fs::write(&traj, &csv).unwrap();
+    let input: Vec<&str> = csv.lines().collect();
+    let run = |out: &Path, extra: &[&str]| {
+        let mut a = vec!["compensate", "--model", s(&cal), "--data", s(&traj)];
+        a.extend(["--out", s(out), "--robot", "jaka-zu18-paper", "--pose"]);
+        a.extend(["--joint-unit", "deg"]);
+        a.extend(extra);
+        a.into_iter().map(String::from).collect::<Vec<String>>()
+    };
+    let cells = |path: &Path, line: usize| -> Vec<f64> {
+        let text = std::fs::read_to_string(path).unwrap();
+        let l = text.lines().nth(line - 1).unwrap().to_owned();
+        l.split(',').skip(1).map(|c| c.parse().unwrap()).collect()
+    };
+    let lower = (-85f64).to_radians();
+    let upper = 175f64.to_radians();
+    let line3 =
+        "line 3: joint 2 at -1.4888 rad (-85.3 deg), below its lower limit -1.4835 rad (-85 deg)";
+    let line5 =
+        "line 5: joint 3 at 3.0613 rad (175.4 deg), above its upper limit 3.0543 rad (175 deg)";
+
+    // The default: the nominal command, as the file has it, and a warning.
+    let out = p(dir.path(), "keep.csv");
+    let a = run(&out, &["--json"]);
+    let o = calib(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains(&format!(
+            "traj.csv: the calibrated robot reaches the target of 2 rows only with a joint outside \
+             its limits; wrote the nominal command (--on-limit keep): {line3}; {line5}\n"
+        )),
+        "{err}"
+    );
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["rows"], 5);
+    assert_eq!(v["limit_rows"], 2);
+    let list = v["limit_crossings"].as_array().unwrap();
+    assert_eq!(list.len(), 2, "{v}");
+    let (a3, a5) = (&list[0], &list[1]);
+    assert_eq!(
+        (&a3["line"], &a3["joint"], &a3["unit"]),
+        (&3.into(), &2.into(), &"rad".into())
+    );
+    assert_eq!(
+        (&a5["line"], &a5["joint"], &a5["action"]),
+        (&5.into(), &3.into(), &"keep".into())
+    );
+    let num = |x: &Value| x.as_f64().unwrap();
+    assert!(
+        (num(&a3["needed"]) - (-85.3f64).to_radians()).abs() < 1e-9,
+        "{a3}"
+    );
+    assert_eq!(num(&a3["limit"]), lower);
+    assert!(
+        (num(&a5["needed"]) - 175.4f64.to_radians()).abs() < 1e-9,
+        "{a5}"
+    );
+    assert_eq!(num(&a5["limit"]), upper);
+    // What the nominal command misses by on the real robot: the offsets' effect (about
+    // parallel axes, their rotations cancel).
+    let keep_miss = num(&a3["residual_mm"]);
+    assert!(keep_miss > 1.0, "{a3}");
+    assert!(num(&a3["residual_rad"]) < 1e-6, "{a3}");
+    let written = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = written.lines().collect();
+    assert_eq!((lines[2], lines[4]), (input[2], input[4]));
+    assert!(
+        lines[1] != input[1] && lines[3] != input[3],
+        "the other rows are compensated"
+    );
+    // The same without `--json`: the warning and a summary line.
+    let a = run(&out, &[]);
+    let o = calib(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("5 rows (pose target)")
+            && stdout.contains("; 2 rows at a joint limit (--on-limit keep)"),
+        "{stdout}"
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains(line5));
+
+    // `clamp`: the crossing joint at its limit (written so that it reads back inside it), the
+    // other joints as compensated.
+    let clamped = p(dir.path(), "clamp.csv");
+    let v = json(
+        &run(&clamped, &["--on-limit", "clamp", "--json"])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    let list = v["limit_crossings"].as_array().unwrap();
+    assert_eq!(list.len(), 2, "{v}");
+    assert!(list.iter().all(|c| c["action"] == "clamp"), "{v}");
+    // Not nearer the target here: line 3 keeps 0.3 deg of joint 2's offset but no longer the
+    // joint 3 offset that made up for part of it at the nominal command.
+    let clamp_miss = num(&list[0]["residual_mm"]);
+    assert!(clamp_miss > keep_miss, "{clamp_miss} vs {keep_miss}");
+    for (c, short) in list.iter().zip([0.3f64, 0.4]) {
+        assert!(
+            (num(&c["residual_rad"]) - short.to_radians()).abs() < 1e-9,
+            "{c}"
+        );
+    }
+    let written = std::fs::read_to_string(&clamped).unwrap();
+    let row3: Vec<&str> = written.lines().nth(2).unwrap().split(',').collect();
+    let row5: Vec<&str> = written.lines().nth(4).unwrap().split(',').collect();
+    assert_eq!((row3[2], row5[3]), ("-85", "175"), "{written}");
+    // The other joints compensated: q2 0.5 deg down, q3 0.5 deg up, the rest as planned.
+    let shift = [0.0, -0.5, 0.5, 0.0, 0.0, 0.0];
+    for (line, joint) in [(3, 1), (5, 2)] {
+        let got = cells(&clamped, line);
+        for j in (0..6).filter(|&j| j != joint) {
+            let want = qs[line - 2][j] + shift[j];
+            assert!((got[j] - want).abs() < 1e-9, "line {line}: {got:?}");
+        }
+    }
+    // Read back, the clamped rows are inside the limits: compensating them again reports
+    // them at the limit instead of refusing the file.
+    let again = p(dir.path(), "again.csv");
+    let mut a = vec!["compensate", "--model", s(&cal), "--data", s(&clamped)];
+    a.extend(["--out", s(&again), "--robot", "jaka-zu18-paper", "--pose"]);
+    a.extend(["--joint-unit", "deg", "--json"]);
+    assert_eq!(json(&a)["limit_rows"], 2);
+
+    // `error`: the first such row, the joint and the value with its unit; nothing written.
+    let never = p(dir.path(), "never.csv");
+    let e = fails(
+        &run(&never, &["--on-limit", "error"])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(
+        e,
+        format!(
+            "error: {}: line 3: the calibrated robot reaches this row's target only with joint 2 at \
+             -1.4888 rad (-85.3 deg), below its lower limit -1.4835 rad (-85 deg) (2 such rows in \
+             this file; --on-limit keep writes the nominal command, clamp the limit)",
+            s(&traj)
+        )
+    );
+    assert!(!never.exists());
+    // Four such rows: the warning shows three. The last is 5 deg from the folded-elbow
+    // singularity, where the solve does not reach the tolerance: its values are marked.
+    let many = p(dir.path(), "many.csv");
+    std::fs::write(
+        &many,
+        "q1,q2,q3,q4,q5,q6\n10,20,30,40,50,60\n10,-84.8,30,40,50,60\n10,-84.9,30,40,50,60\n\
+         10,-84.95,30,40,50,60\n10,20,174.9,40,50,60\n",
+    )
+    .unwrap();
+    let mut a = vec!["compensate", "--model", s(&cal), "--data", s(&many)];
+    a.extend(["--out", s(&never), "--robot", "jaka-zu18-paper", "--pose"]);
+    a.extend(["--joint-unit", "deg", "--json"]);
+    let o = calib(&a);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("target of 4 rows only")
+            && err.contains("; line 5: ")
+            && err.ends_with("; and 1 more\n"),
+        "{err}"
+    );
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let list = v["limit_crossings"].as_array().unwrap();
+    let converged: Vec<bool> = list
+        .iter()
+        .map(|c| c["converged"].as_bool().unwrap())
+        .collect();
+    assert_eq!(converged, [true, true, true, false], "{v}");
+    let mut a = vec!["compensate", "--model", s(&cal), "--data", s(&many)];
+    a.extend(["--out", s(&never), "--robot", "jaka-zu18-paper", "--pose"]);
+    a.extend(["--joint-unit", "deg", "--on-limit", "error"]);
+    std::fs::write(&many, "q1,q2,q3,q4,q5,q6\n10,20,174.9,40,50,60\n").unwrap();
+    let e = fails(&a);
+    assert!(
+        e.contains("line 2: the calibrated robot reaches this row's target only with joint 3 at ")
+            && e.contains(
+                "above its upper limit 3.0543 rad (175 deg) (approximate: the compensation did not \
+                 reach the tolerance; near a singularity?) (1 such row in this file;"
+            ),
+        "{e}"
+    );
+    std::fs::remove_file(&never).unwrap();
+    // A nominal command outside the limits is an error in every mode, named the same way.
+    let outside = p(dir.path(), "outside.csv");
+    std::fs::write(&outside, csv.replacen("-84.8", "-85.5", 1)).unwrap();
+    let mut a = vec!["compensate", "--model", s(&cal), "--data", s(&outside)];
+    a.extend([
+        "--out",
+        s(&never),
+        "--robot",
+        "jaka-zu18-paper",
+        "--joint-unit",
+        "deg",
+    ]);
+    let e = fails(&a);
+    assert!(
+        e.ends_with(
+            "outside.csv: line 3: the row's nominal command has joint 2 at -1.4923 rad (-85.5 \
+             deg), below its lower limit -1.4835 rad (-85 deg); fix the trajectory or the model's \
+             limits"
+        ),
+        "{e}"
+    );
+}
+
 #[test]
 fn closed_standard_output_ends_quietly() {
     // The reader goes away before the analysis prints its table (`calib ... | head`).
