@@ -127,9 +127,10 @@ macro_rules! outln {
 
 pub(crate) use {out, outln};
 
-/// `count` followed by the singular or plural noun.
-pub(crate) fn plural(count: usize, one: &str, many: &str) -> String {
-    format!("{count} {}", if count == 1 { one } else { many })
+/// `n` and a noun in the singular or plural that `n` needs: `count(1, "row", "rows")` is
+/// `1 row`.
+pub(crate) fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// Prints a warning on stderr.

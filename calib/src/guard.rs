@@ -77,8 +77,8 @@
 use core::fmt;
 
 use crate::identify::Sample;
-use crate::params::{ParamId, ParamKind};
 use crate::linalg::SymEigen;
+use crate::params::{ParamId, ParamKind};
 use crate::redundancy::{numerical, select, Triangular};
 use crate::rng::Rng;
 use crate::{Error, JointVector, Kinematics, ParamVector};

@@ -17,7 +17,7 @@ use crate::data::{self, CsvOptions, JointUnit, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
-use crate::output::{outln, plural, print_json, warn};
+use crate::output::{count, outln, print_json, warn};
 use crate::source::{Overrides, RobotSource};
 
 /// `--method` values.
@@ -241,9 +241,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let (train_rows, rest_rows) = match args.train {
         Some(n) if n > meas.len() => {
             return Err(CliError::new(format!(
-                "--train {n}: {} has only {} poses",
+                "--train {n}: {} has only {}",
                 meas.path,
-                meas.len()
+                count(meas.len(), "pose", "poses")
             )))
         }
         Some(n) => split(meas.len(), n, args.seed),
@@ -311,7 +311,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         warn(&format!(
             "{}: these poses do not determine {} (kept at nominal, listed as undetermined): {}",
             meas.path,
-            plural(out.undetermined.len(), "parameter", "parameters"),
+            count(out.undetermined.len(), "parameter", "parameters"),
             out.undetermined.join(", ")
         ));
     }
