@@ -980,6 +980,15 @@ fn vendor_rounding_is_taken_as_the_right_angle_and_reported() {
             );
         }
     }
+    assert!(
+        text.contains("vendor rounding: alpha4 = 90.0002 deg treated as 90 deg by the rules"),
+        "{text}"
+    );
+    for (id, x) in r.layout.iter().zip(&r.rounded) {
+        if x.is_some() {
+            assert!(id.kind.is_angle(), "{id}");
+        }
+    }
     // Tables print such an angle to four decimals, so the rounding shows without false digits.
     let table = model.table().to_string();
     assert!(

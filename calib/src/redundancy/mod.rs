@@ -655,9 +655,10 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
         {
             writeln!(
                 f,
-                "vendor rounding: {id} = {} deg treated as {} deg by the rules",
+                "vendor rounding: {id} = {} deg treated as {:.0} deg by the rules",
                 crate::model::Deg(v),
-                crate::model::Deg(target)
+                // A multiple of 90 deg; `+ 0.0` prints -0 as 0.
+                libm::round(target.to_degrees()) + 0.0
             )?;
         }
         writeln!(
