@@ -174,8 +174,8 @@
 
 use calib::sim::Simulator;
 use calib::{
-    adaptive_ridge, least_squares, IterOptions, JointVector, Kinematics, MdhChain, ParamSet,
-    RidgeOptions, Sample,
+    adaptive_ridge, least_squares, Guards, IterOptions, JointVector, Kinematics, MdhChain,
+    ParamSet, RidgeOptions, Sample,
 };
 use core::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -222,6 +222,17 @@ fn identification(c: &mut Criterion) {
     });
     g.bench_function("ls_reduced22_40poses_sigma0.02", |b| {
         b.iter(|| least_squares(&nom, black_box(&noisy), &reduced, &it).expect("ok"))
+    });
+    // The same without the guard rails (`Guards::OFF`): what their analysis costs.
+    let off = IterOptions {
+        guards: Guards::OFF,
+        ..it
+    };
+    g.bench_function("ridge_cv_all32_40poses_sigma0.02_guards_off", |b| {
+        b.iter(|| adaptive_ridge(&nom, black_box(&noisy), &ParamSet::All, &off, &ro).expect("ok"))
+    });
+    g.bench_function("ls_reduced22_40poses_sigma0.02_guards_off", |b| {
+        b.iter(|| least_squares(&nom, black_box(&noisy), &reduced, &off).expect("ok"))
     });
     g.sample_size(20);
     g.bench_function("ls_reduced22_1500poses_sigma0.02", |b| {

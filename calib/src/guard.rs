@@ -82,6 +82,7 @@ use crate::params::{ParamId, ParamKind};
 use crate::redundancy::{numerical, select, Triangular};
 use crate::rng::Rng;
 use crate::{Error, JointVector, Kinematics, ParamVector};
+use nalgebra::Vector3;
 
 /// Configurations sampled inside the joint limits for the structural rank (three rows each:
 /// 192 rows, six times the 32 parameters of a 6-axis arm with tool; the rank needs `P / 3`).
@@ -228,38 +229,31 @@ pub(crate) struct Determinacy<const P: usize> {
     pub(crate) redundant: [bool; P],
 }
 
-/// The reach bound of the module docs (mm).
-fn reach<K: Kinematics<N, P>, const N: usize, const P: usize>(
+/// The sum of the link lengths and tool offsets (mm), and the base origin in the measurement
+/// frame: the fixed parts of the reach bound of the module docs.
+fn lengths_and_origin<K: Kinematics<N, P>, const N: usize, const P: usize>(
     robot: &K,
-    samples: &[Sample<N>],
-) -> f64 {
-    let layout = robot.layout();
+) -> (f64, Vector3<f64>) {
     let x = robot.params();
     let mut lengths = 0.0;
-    let mut base = [0.0; 3];
-    for (k, id) in layout.iter().enumerate() {
+    let mut origin = Vector3::zeros();
+    for (k, id) in robot.layout().iter().enumerate() {
         match id.kind {
             ParamKind::A
             | ParamKind::D
             | ParamKind::ToolX
             | ParamKind::ToolY
-            | ParamKind::ToolZ => {
-                lengths += libm::fabs(x[k]);
-            }
-            ParamKind::BaseX => base[0] = x[k],
-            ParamKind::BaseY => base[1] = x[k],
-            ParamKind::BaseZ => base[2] = x[k],
+            | ParamKind::ToolZ => lengths += libm::fabs(x[k]),
+            ParamKind::BaseX => origin.x = x[k],
+            ParamKind::BaseY => origin.y = x[k],
+            ParamKind::BaseZ => origin.z = x[k],
             _ => {}
         }
     }
-    let origin = nalgebra::Vector3::from(base);
-    samples
-        .iter()
-        .map(|s| (robot.position(&s.q) - origin).norm())
-        .fold(lengths, f64::max)
+    (lengths, origin)
 }
 
-/// Check 1 of the module docs.
+/// Check 1 of the module docs (one forward kinematics per sample).
 pub(crate) fn check_initial<K: Kinematics<N, P>, const N: usize, const P: usize>(
     robot: &K,
     samples: &[Sample<N>],
@@ -268,13 +262,15 @@ pub(crate) fn check_initial<K: Kinematics<N, P>, const N: usize, const P: usize>
     if guards.max_initial_rms_fraction == f64::INFINITY {
         return Ok(());
     }
+    let (mut reach, origin) = lengths_and_origin(robot);
     let (mut ee, mut w) = (0.0, 0.0);
     for s in samples {
-        ee += s.weight * (s.position - robot.position(&s.q)).norm_squared();
+        let p = robot.position(&s.q);
+        ee += s.weight * (s.position - p).norm_squared();
         w += s.weight;
+        reach = reach.max(crate::lanes::sqrt((p - origin).norm_squared()));
     }
     let rms = crate::lanes::sqrt(ee / w);
-    let reach = reach(robot, samples);
     if !(rms <= guards.max_initial_rms_fraction * reach) {
         return Err(Error::ImplausibleInitialError {
             rms,
