@@ -69,7 +69,8 @@
 //! `5 P^2` doubles, released before the identification loop starts). The data check reuses the
 //! unit-scaled Gram matrix at the nominal model that the identification forms anyway, and one
 //! eigen-decomposition of it (least squares already made it for its rank check). The figures
-//! are in the `ridge` bench's results. [`Guards::OFF`] skips all checks.
+//! are in the crate's `RESULTS.md` (the `ridge` bench, with and without the guards).
+//! [`Guards::OFF`] skips all checks.
 
 // `!(x <= b)` rejects NaN as well, on purpose; index loops mirror the masks.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]

@@ -89,6 +89,9 @@
 //!
 //! # Cost
 //!
+//! Before the loop, the guard rails ([`crate::guard`]) analyse the estimated set over the
+//! workspace; their cost is in the crate's `RESULTS.md`. The loop itself:
+//!
 //! One identification of the paper's experiment (40 poses, 32 parameters, 5 folds, the default
 //! grid; the criterion bench `calib/benches/ridge.rs`, whose header has the figures and their
 //! history): 7.08 M instructions with sigma 0.02 mm (3 iterations, the second one accelerated),
