@@ -115,9 +115,11 @@ pub struct Guards {
     /// Accept data that cannot determine every identifiable parameter (fewer equations than
     /// the structural rank, or a lower data rank). Default `false`.
     pub allow_underdetermined: bool,
-    /// Run the structural and data rank analysis. Default `true`; `false` also leaves
-    /// [`Identification::redundant`](crate::Identification::redundant) and `undetermined`
-    /// empty.
+    /// Run the structural and data rank analysis. Default `true`. Its rank cut is the
+    /// redundancy analysis's, so a robot whose singular values show no clear gap fails with
+    /// [`Error::AmbiguousRank`] as `calib redundancy` would; `false` skips the analysis and
+    /// leaves [`Identification::redundant`](crate::Identification::redundant) and
+    /// `undetermined` empty.
     pub analyse: bool,
 }
 
@@ -368,7 +370,8 @@ pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
     }
     // Not estimated columns are zero: they go last and are never picked.
     let not_estimated = mask.map(|m| !m);
-    let structure = numerical(&tri, layout, &not_estimated, 1e6)?;
+    let min_gap = crate::redundancy::RedundancyOptions::default().min_gap;
+    let structure = numerical(&tri, layout, &not_estimated, min_gap)?;
     let rank = structure.rank;
 
     let mut redundant = [false; P];
