@@ -15,7 +15,7 @@
 //! | `export` | `written`: list of the paths written |
 //! | `redundancy` | `parameters` (count), `rank`, `identifiable`, `redundant` (names), `reasons`, `condition_number`, `singular_values` |
 //! | `simulate` | `poses`, `noise_mm`, `seed`, `out`, `truth` |
-//! | `identify` | `method`, `parameters`, `estimated`, `iterations`, `initial_rms_mm`, `train_rms_mm`, `lambda`, `rank`, `train_poses`, `stalled`, `out`, `validation` (the `evaluate` keys on held-out poses, or `null`) |
+//! | `identify` | `method`, `parameters`, `estimated`, `iterations`, `initial_rms_mm`, `train_rms_mm`, `lambda`, `rank`, `train_poses`, `stalled`, `redundant`, `undetermined` (lists of names), `out`, `validation` (the `evaluate` keys on held-out poses, or `null`) |
 //! | `compensate` | `rows`, `max_residual_mm`, `max_iterations`, `damped_rows`, `unconverged_rows`, `max_correction`, `limit_rows`, `limit_crossings`: `[{line, joint, needed, limit, unit, action, residual_mm, residual_rad}]`, `out` |
 //! | `demo` | `runs`: `[{method, parameters, noise_mm, status, before: {mean_mm, max_mm, rms_mm}, after: {...} or null}]`, `figures` |
 //!
