@@ -80,7 +80,7 @@ use core::fmt;
 use crate::identify::Sample;
 use crate::linalg::SymEigen;
 use crate::params::{ParamId, ParamKind};
-use crate::redundancy::{numerical, select, Triangular};
+use crate::redundancy::{numerical, push, select, Triangular};
 use crate::rng::Rng;
 use crate::{Error, JointVector, Kinematics, ParamVector};
 use nalgebra::Vector3;
@@ -312,25 +312,6 @@ pub(crate) fn check_deviation<const P: usize>(
             bound,
         }),
         None => Ok(()),
-    }
-}
-
-/// Pushes the three rows of the Jacobian at `q`, restricted to the estimated columns.
-fn push<K: Kinematics<N, P>, const N: usize, const P: usize>(
-    robot: &K,
-    q: &JointVector<N>,
-    mask: &[bool; P],
-    tri: &mut Triangular<P>,
-) {
-    let (_, jac) = robot.position_jacobian(q);
-    for row in 0..3 {
-        tri.push_row(core::array::from_fn(|c| {
-            if mask[c] {
-                jac[(row, c)]
-            } else {
-                0.0
-            }
-        }));
     }
 }
 

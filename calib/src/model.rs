@@ -353,6 +353,15 @@ pub struct MdhTable<'a, const N: usize> {
     model: &'a MdhModel<N>,
 }
 
+/// The multiple of 90 deg that `angle` (rad) rounds, when `angle` lies within `tol` (rad) of it
+/// without being on it (beyond `1e-12` rad): a vendor's `1.5708` for `pi / 2`.
+pub(crate) fn rounded_right_angle(angle: f64, tol: f64) -> Option<f64> {
+    let quarter = core::f64::consts::FRAC_PI_2;
+    let target = libm::round(angle / quarter) * quarter;
+    let off = libm::fabs(angle - target);
+    (off > 1e-12 && off <= tol).then_some(target)
+}
+
 /// An angle (rad) printed in degrees: six decimals, or four when it is within `1e-4` rad of a
 /// multiple of 90 deg without being on it (a vendor's `1.5708` prints `90.0002`, not
 /// `90.000210`), so that the rounding shows without false precision. Width and alignment
@@ -361,9 +370,11 @@ pub(crate) struct Deg(pub(crate) f64);
 
 impl fmt::Display for Deg {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let quarter = core::f64::consts::FRAC_PI_2;
-        let off = libm::fabs(self.0 - libm::round(self.0 / quarter) * quarter);
-        let digits = if off > 1e-12 && off <= 1e-4 { 4 } else { 6 };
+        let digits = if rounded_right_angle(self.0, 1e-4).is_some() {
+            4
+        } else {
+            6
+        };
         let d = self.0.to_degrees();
         match (f.width(), f.align()) {
             (Some(w), Some(fmt::Alignment::Left)) => write!(f, "{d:<w$.digits$}"),

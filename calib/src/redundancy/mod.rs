@@ -306,7 +306,7 @@ pub fn analyze<const N: usize, const P: usize>(
     let mut tri = Triangular::<P>::new();
     for _ in 0..got {
         let q = JointVector::<N>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]));
-        push(&chain, &q, &mut tri);
+        push(&chain, &q, &[true; P], &mut tri);
     }
     finish(model, &chain, &tri, got, options)
 }
@@ -352,7 +352,7 @@ pub fn analyze_at<const N: usize, const P: usize>(
     }
     let mut tri = Triangular::<P>::new();
     for q in configurations {
-        push(&chain, q, &mut tri);
+        push(&chain, q, &[true; P], &mut tri);
     }
     finish(model, &chain, &tri, got, options)
 }
@@ -374,14 +374,23 @@ fn tolerances(o: &RedundancyOptions) -> rules::Tolerances {
     }
 }
 
-fn push<const N: usize, const P: usize>(
-    chain: &MdhChain<N, P>,
+/// Folds the three rows of the position Jacobian of `robot` at `q` into `tri`, with the
+/// columns outside `mask` set to zero (the guards analyse the estimated set only).
+pub(crate) fn push<K: Kinematics<N, P>, const N: usize, const P: usize>(
+    robot: &K,
     q: &JointVector<N>,
+    mask: &[bool; P],
     tri: &mut Triangular<P>,
 ) {
-    let (_, jac) = chain.position_jacobian(q);
+    let (_, jac) = robot.position_jacobian(q);
     for row in 0..3 {
-        tri.push_row(core::array::from_fn(|c| jac[(row, c)]));
+        tri.push_row(core::array::from_fn(|c| {
+            if mask[c] {
+                jac[(row, c)]
+            } else {
+                0.0
+            }
+        }));
     }
 }
 
@@ -566,13 +575,11 @@ fn finish<const N: usize, const P: usize>(
     };
     let root = crate::lanes::sqrt(configurations as f64);
     let x = chain.params();
-    let quarter = core::f64::consts::FRAC_PI_2;
     let rounded = core::array::from_fn(|k| {
-        let v = x[k];
-        let target = libm::round(v / quarter) * quarter;
-        let off = libm::fabs(v - target);
-        (layout[k].kind.is_angle() && off > 1e-12 && off <= options.angle_tol)
-            .then_some((v, target))
+        let target = crate::model::rounded_right_angle(x[k], options.angle_tol);
+        target
+            .filter(|_| layout[k].kind.is_angle())
+            .map(|t| (x[k], t))
     });
     Ok(Redundancy {
         layout,
