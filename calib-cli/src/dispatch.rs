@@ -1,21 +1,21 @@
 //! The one place where a robot known only at run time meets the library's const generics.
 //!
-//! `MdhModel<N>` and `MdhChain<N, P>` carry the joint count `N` and the parameter count
-//! `P = 4 N + betas + 6 (+ 6 with a base)` in their types, but the command line reads the robot
-//! from a file. Every command is therefore written once as a generic function
+//! `MdhModel<N>` and `MdhChain<N, P>` carry the joint count `N` and the parameter vector length
+//! `P` in their types, but the command line reads the robot from a file. Every command is
+//! therefore written once as a generic function
 //! `fn cmd<const N: usize, const P: usize>(model: &RobotModel, ...) -> Result<T>` and called
-//! through [`with_robot!`](crate::dispatch::with_robot), which hands `(N, P)` of the model to the
-//! library's dispatch table [`calib::with_dims!`] (shared with the `robot!` macro) and calls the
-//! right instance.
+//! through [`with_robot!`](crate::dispatch::with_robot), which hands the model's joint count to
+//! the library's dispatch table [`calib::with_joints!`] (shared with the `robot!` macro): one
+//! instance per joint count, `P = calib::dims::capacity(N)`, whatever betas and base the robot
+//! has (see [`calib::dims`]).
 //!
-//! Supported: `N` in `1..=7`, `P` in `4 N + 6 ..= 5 N + 12` (every beta count `0..=N`, with or
-//! without a base): 77 combinations. A robot outside this range gets a clear error
+//! Supported: 1 to [`calib::dims::MAX_DISPATCH_DOF`] joints. Another count gets a clear error
 //! ([`unsupported`]).
 
 use crate::error::CliError;
 
-/// Calls `f::<N, P>(args...)` (`f` a generic function in scope) for the `(N, P)` of `$model`
-/// (a `&RobotModel`), through the library's one dispatch table [`calib::with_dims!`].
+/// Calls `f::<N, P>(args...)` (`f` a generic function in scope) for the joint count `N` of
+/// `$model` (a `&RobotModel`), through the library's one dispatch table [`calib::with_joints!`].
 ///
 /// ```ignore
 /// let out = with_robot!(&model, pose(&model, &q))?;
@@ -23,19 +23,18 @@ use crate::error::CliError;
 macro_rules! with_robot {
     ($model:expr, $f:ident ( $($arg:expr),* $(,)? )) => {{
         let m: &$crate::model::RobotModel = $model;
-        let (n, p) = (m.dof(), m.param_count());
-        calib::with_dims!((n, p), $f($($arg),*), Err($crate::dispatch::unsupported(n, p)))
+        let n = m.dof();
+        calib::with_joints!(n, $f($($arg),*), Err($crate::dispatch::unsupported(n)))
     }};
 }
 
 pub(crate) use with_robot;
 
-/// The error for a robot whose sizes have no compiled instance.
-pub(crate) fn unsupported(n: usize, p: usize) -> CliError {
+/// The error for a robot whose joint count has no compiled instance.
+pub(crate) fn unsupported(n: usize) -> CliError {
     CliError::new(format!(
-        "robot with {} and {} is not supported by this build \
-         (supported: 1 to 7 joints, 4N+6 to 5N+12 parameters)",
+        "robot with {} is not supported by this build (supported: 1 to {} joints)",
         crate::output::count(n, "joint", "joints"),
-        crate::output::count(p, "parameter", "parameters")
+        calib::dims::MAX_DISPATCH_DOF
     ))
 }

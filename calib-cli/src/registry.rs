@@ -1,10 +1,10 @@
 //! The predefined robots `--robot NAME` can name: the `robots` crate's registry
 //! ([`robots::ROBOTS`]), turned into run-time models.
 //!
-//! Adding a robot to `robots::ROBOTS` makes it available to every command; its
-//! `(joints, parameters)` must lie in the dispatch table of [`calib::with_dims!`] (1 to 7
-//! joints, `4 N + 6 ..= 5 N + 12` parameters), which every predefined robot does (checked by
-//! the workspace test `robots::registry_models_are_the_robot_types`).
+//! Adding a robot to `robots::ROBOTS` makes it available to every command; its joint count
+//! must have an instance in [`calib::with_joints!`] (1 to
+//! [`calib::dims::MAX_DISPATCH_DOF`]), which every predefined robot does (checked by the
+//! workspace test `robots::registry_models_are_the_robot_types`).
 
 use robots::{AnyModel, RobotInfo};
 

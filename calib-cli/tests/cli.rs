@@ -1093,12 +1093,8 @@ fn every_command_size_dispatch_accepts_every_robot() {
         };
         let qs = q.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
         let v = json(&["fk", "--robot", info.name, "--q", &qs, "--json"]);
-        let expected = calib::with_dims!(
-            (info.dof, info.param_count),
-            library_position(info, &q),
-            None
-        )
-        .expect("dispatched");
+        let expected =
+            calib::with_joints!(info.dof, library_position(info, &q), None).expect("dispatched");
         close(&v["position_mm"], &expected, 1e-9);
         let r = json(&["redundancy", "--robot", info.name, "--json"]);
         assert_eq!(r["parameters"], info.param_count, "{}", info.name);
@@ -1783,4 +1779,170 @@ fn redundant_parameters_are_not_reported_as_identified() {
         errors.contains("a2 =") && !errors.contains("d3 ="),
         "{errors}"
     );
+}
+
+/// An `n`-joint serial arm as URDF text: revolute joints turning about z and y in turn,
+/// 200 mm apart along z, each limited to +-170 deg.
+fn chain_urdf(n: usize) -> String {
+    let mut text = String::from("<robot name=\"chain\">\n  <link name=\"l0\"/>\n");
+    for i in 1..=n {
+        let axis = if i % 2 == 1 { "0 0 1" } else { "0 1 0" };
+        let z = if i == 1 { 0.1 } else { 0.2 };
+        text += &format!(
+            "  <link name=\"l{i}\"/>\n  <joint name=\"j{i}\" type=\"revolute\">\n    \
+             <parent link=\"l{}\"/><child link=\"l{i}\"/>\n    \
+             <origin xyz=\"0.01 0 {z}\" rpy=\"0 0 0\"/><axis xyz=\"{axis}\"/>\n    \
+             <limit lower=\"-2.967\" upper=\"2.967\" effort=\"1\" velocity=\"1\"/>\n  </joint>\n",
+            i - 1
+        );
+    }
+    text + "</robot>\n"
+}
+
+/// Eight joints (the largest count the command line has an instance for) through every
+/// command that takes a robot; nine are refused with the supported range.
+#[test]
+fn an_eight_joint_urdf_runs_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = p(dir.path(), "eight.urdf");
+    std::fs::write(&urdf, chain_urdf(8)).unwrap();
+    let src = ["--urdf", s(&urdf)];
+    let r = json(&[&["redundancy"][..], &src, &["--json"]].concat());
+    let params = r["parameters"].as_u64().expect("parameters") as usize;
+    // 8 joints without parallel neighbours (no beta), tool, no base.
+    assert_eq!(params, 4 * 8 + 6, "{r}");
+    let rank = r["rank"].as_u64().expect("rank") as usize;
+    assert!((20..params).contains(&rank), "rank {rank}");
+    assert_eq!(r["identifiable"].as_array().unwrap().len(), rank);
+    let q = "0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8";
+    let v = json(&[&["fk"][..], &src, &["--q", q, "--json"]].concat());
+    assert_eq!(v["position_mm"].as_array().map(Vec::len), Some(3), "{v}");
+
+    let (train, valid) = (p(dir.path(), "train.csv"), p(dir.path(), "valid.csv"));
+    let sim = |out: &Path, seed: &str, poses: &str| {
+        json(
+            &[
+                &["simulate"][..],
+                &src,
+                &["--poses", poses, "--seed", seed, "--noise", "0"],
+                &["--out", s(out), "--json"],
+            ]
+            .concat(),
+        )
+    };
+    sim(&train, "3", "120");
+    let truth = p(dir.path(), "train.true.toml");
+    ok(&[
+        "simulate",
+        "--mdh",
+        s(&truth),
+        "--poses",
+        "30",
+        "--seed",
+        "4",
+        "--noise",
+        "0",
+        "--length-error",
+        "0",
+        "--angle-error",
+        "0",
+        "--out",
+        s(&valid),
+    ]);
+    let model = p(dir.path(), "cal.toml");
+    for method in ["ridge-cv", "ls"] {
+        let mut args = [&["identify"][..], &src].concat();
+        args.extend(["--data", s(&train), "--out", s(&model), "--json"]);
+        // (ls estimates the reduced set by default.)
+        args.extend(["--method", method]);
+        let id = json(&args);
+        assert_eq!(id["parameters"], params, "{id}");
+        let e = json(&[
+            "evaluate",
+            "--model",
+            s(&model),
+            "--data",
+            s(&valid),
+            "--json",
+        ]);
+        // Noise-free data: the validation poses are reached far below the 0.5 mm errors
+        // (measured: ridge-cv 2e-13 mm; ls 2.2e-3 mm, the reduced set absorbing the errors
+        // of the redundant parameters to first order only).
+        assert!(e["rms_mm"].as_f64().unwrap() < 1e-2, "{method}: {e}");
+        assert!(
+            e["before"]["rms_mm"].as_f64().unwrap() > 0.1,
+            "{method}: {e}"
+        );
+    }
+
+    let nine = p(dir.path(), "nine.urdf");
+    std::fs::write(&nine, chain_urdf(9)).unwrap();
+    let e = fails(&["fk", "--urdf", s(&nine), "--q", "0,0,0,0,0,0,0,0,0"]);
+    assert!(
+        e.contains("9 joints is not supported") && e.contains("1 to 8 joints"),
+        "{e}"
+    );
+    let e = fails(&["redundancy", "--urdf", s(&nine)]);
+    assert!(e.contains("9 joints is not supported"), "{e}");
+}
+
+/// A robot without betas and without a base: its outputs name no such parameter.
+#[test]
+fn a_robot_without_beta_or_base_reports_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, text) = exported_zu18(dir.path());
+    let plain = p(dir.path(), "plain.toml");
+    let no_beta: String = text
+        .lines()
+        .filter(|l| !l.starts_with("beta ="))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&plain, no_beta).unwrap();
+    // Names of parameters in output text (file comments, which describe the format, aside).
+    let mentions = |out: &str| {
+        out.lines()
+            .filter(|l| !l.trim_start().starts_with('#'))
+            .any(|l| l.contains("beta") && !l.contains("beta_placement") || l.contains("base"))
+    };
+    let r = ok(&["redundancy", "--mdh", s(&plain)]);
+    assert!(!mentions(&r), "{r}");
+    assert!(r.contains("30 parameters"), "{r}");
+    let rj = ok(&["redundancy", "--mdh", s(&plain), "--json"]);
+    assert!(!mentions(&rj), "{rj}");
+
+    let train = p(dir.path(), "train.csv");
+    ok(&[
+        "simulate",
+        "--mdh",
+        s(&plain),
+        "--poses",
+        "60",
+        "--seed",
+        "5",
+        "--out",
+        s(&train),
+    ]);
+    let model = p(dir.path(), "cal.toml");
+    for json_flag in [false, true] {
+        let mut args = vec!["identify", "--mdh", s(&plain), "--data", s(&train)];
+        args.extend(["--out", s(&model)]);
+        if json_flag {
+            args.push("--json");
+        }
+        let out = ok(&args);
+        assert!(!mentions(&out), "{out}");
+        let written = std::fs::read_to_string(&model).unwrap();
+        assert!(!mentions(&written), "{written}");
+    }
+    let v = json(&[
+        "identify",
+        "--mdh",
+        s(&plain),
+        "--data",
+        s(&train),
+        "--out",
+        s(&model),
+        "--json",
+    ]);
+    assert_eq!(v["parameters"], 30, "{v}");
 }

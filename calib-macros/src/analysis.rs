@@ -22,15 +22,25 @@ pub(crate) struct Analysis {
 ///
 /// Revolute joints without finite limits are sampled over one turn `[-pi, pi]`, which covers
 /// every configuration of such a joint.
+/// The analysis runs in calib's run-time instance of the joint count; what it reports covers
+/// the robot's own `params` parameters, in the generated type's layout.
 pub(crate) fn run(robot: &Robot, params: usize) -> Result<Analysis, String> {
     let n = robot.joints.len();
-    calib::with_dims!(
-        (n, params),
+    let a = calib::with_joints!(
+        n,
         run_sized(robot),
         Err(format!(
-            "no compiled analysis for {n} joints and {params} parameters"
+            "no compiled analysis for {n} joints (1 to {} are)",
+            calib::dims::MAX_DISPATCH_DOF
         ))
-    )
+    )?;
+    if a.kept.len() != params {
+        return Err(format!(
+            "internal: the analysis has {} parameters, the robot {params}",
+            a.kept.len()
+        ));
+    }
+    Ok(a)
 }
 
 fn run_sized<const N: usize, const P: usize>(robot: &Robot) -> Result<Analysis, String> {
@@ -66,7 +76,7 @@ fn run_sized<const N: usize, const P: usize>(robot: &Robot) -> Result<Analysis, 
         .collect();
     Ok(Analysis {
         rank: r.rank,
-        kept: r.kept.to_vec(),
+        kept: r.kept[..r.param_count].to_vec(),
         redundant,
         report: r.to_string(),
         condition_number: r.condition_number,

@@ -42,7 +42,7 @@
 //! (a number where the joint has Hayati's beta, `_` where it has none) are optional. Cells are
 //! numeric literals. Nominal angles lie in one turn around zero (`[-180, 180]` deg). A beta is
 //! accepted only where the axis is nominally parallel to the previous one
-//! (`alpha_{i-1}` = 0 or 180 deg). At most 7 joints.
+//! (`alpha_{i-1}` = 0 or 180 deg). At most 8 joints (`calib::dims::MAX_DISPATCH_DOF`).
 //!
 //! Mistakes are compile errors on the offending cell that name the joint and the column
 //! (``joint 3, column `beta`: ...``), all reported in one pass.

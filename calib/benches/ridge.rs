@@ -239,6 +239,29 @@ fn identification(c: &mut Criterion) {
         b.iter(|| least_squares(&nom, black_box(&big), &reduced, &it).expect("ok"))
     });
     g.finish();
+
+    // The same robot in the run-time instance of 6 joints (`calib::dims`, 42 slots), as the
+    // command line runs every 6-joint robot: the cost of one instance per joint count.
+    let wide = MdhChain::<6, { calib::dims::capacity(6) }>::new(zu18::model()).expect("6 joints");
+    let wide_reduced = ParamSet::excluding(
+        wide.layout(),
+        &[
+            "rx_t", "ry_t", "rz_t", "z_t", "d3", "d4", "alpha5", "a5", "theta5", "theta6",
+        ],
+    )
+    .expect("valid names");
+    let mut g = c.benchmark_group("zu18_identification_run_time_instance");
+    g.bench_function("ridge_cv_all32_40poses_sigma0.02", |b| {
+        b.iter(|| adaptive_ridge(&wide, black_box(&noisy), &ParamSet::All, &it, &ro).expect("ok"))
+    });
+    g.bench_function("ls_reduced22_40poses_sigma0.02", |b| {
+        b.iter(|| least_squares(&wide, black_box(&noisy), &wide_reduced, &it).expect("ok"))
+    });
+    g.sample_size(20);
+    g.bench_function("ls_reduced22_1500poses_sigma0.02", |b| {
+        b.iter(|| least_squares(&wide, black_box(&big), &wide_reduced, &it).expect("ok"))
+    });
+    g.finish();
 }
 
 criterion_group!(benches, identification);

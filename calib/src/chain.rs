@@ -39,11 +39,21 @@ pub type JointJacobian<const N: usize> = SMatrix<f64, 6, N>;
 /// transform), angles in rad. Hot-path methods take `&self`, return stack values and allocate
 /// nothing.
 pub trait Kinematics<const N: usize, const P: usize> {
-    /// Name of each parameter vector entry.
+    /// Name of each parameter vector entry. Entries from
+    /// [`param_count`](Self::param_count) on are unused slots (their names mean nothing).
     fn layout(&self) -> &[ParamId; P];
-    /// The current parameter vector.
+    /// Number of parameters the robot has: the first `param_count()` entries of the layout and
+    /// of every parameter vector. The default is `P`. A robot read at run time runs in the
+    /// instance of its joint count (see [`crate::dims`]), whose vectors have room for every
+    /// parameter kind: the entries after its own are unused, zero in its vectors and
+    /// Jacobians, and never estimated, analysed or reported.
+    fn param_count(&self) -> usize {
+        P
+    }
+    /// The current parameter vector (unused entries zero).
     fn params(&self) -> ParamVector<P>;
-    /// Replaces the parameter vector; rejects NaN and infinite entries (and then changes nothing).
+    /// Replaces the parameter vector; rejects NaN and infinite entries (and then changes
+    /// nothing). Unused entries (from [`param_count`](Self::param_count) on) are ignored.
     fn set_params(&mut self, x: &ParamVector<P>) -> Result<(), Error>;
     /// Joint limits `[lower, upper]` per joint (rad or mm).
     fn joint_limits(&self) -> [[f64; 2]; N];
@@ -212,6 +222,12 @@ pub trait Structure<const N: usize>: Copy + core::fmt::Debug {
     #[inline(always)]
     fn param_start(&self, j: usize) -> usize {
         (0..j).map(|i| 4 + usize::from(self.has_beta(i))).sum()
+    }
+
+    /// Length of the parameter vector of this shape: `4 N + betas + 6 (+ 6 with a base)`.
+    #[inline(always)]
+    fn param_count(&self) -> usize {
+        self.param_start(N) + 6 + if self.has_base() { 6 } else { 0 }
     }
 
     /// `true` if `model` has this shape.
@@ -513,8 +529,13 @@ pub struct MdhChain<const N: usize, const P: usize, S: Structure<N> = RuntimeStr
 impl<const N: usize, const P: usize> MdhChain<N, P> {
     /// Prepares the kinematics of `model`.
     ///
-    /// Fails with [`Error::ParamCountMismatch`] when `P` is not `model.param_count()`, and
-    /// with the errors of [`MdhModel::validate`] on NaN, infinite values or bad limits.
+    /// `P` is `model.param_count()`, or the run-time capacity [`crate::dims::capacity`]`(N)`
+    /// (one instance per joint count for robots read at run time): the model's parameters then
+    /// fill the first [`param_count`](Kinematics::param_count) entries of the vectors and the
+    /// rest are unused.
+    ///
+    /// Fails with [`Error::ParamCountMismatch`] when `P` is neither, and with the errors of
+    /// [`MdhModel::validate`] on NaN, infinite values or bad limits.
     pub fn new(model: MdhModel<N>) -> Result<Self, Error> {
         Self::with_structure(model, RuntimeStructure::of(&model))
     }
@@ -531,15 +552,19 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         if !structure.matches(&model) {
             return Err(Error::StructureMismatch);
         }
-        model.check_count::<P>()?;
+        let expected = structure.param_count();
+        if P != expected && P != crate::dims::capacity(N) {
+            return Err(Error::ParamCountMismatch { expected, got: P });
+        }
         Ok(Self::new_unchecked(model, structure))
     }
 
     /// [`with_structure`](Self::with_structure) without the checks, for models checked
     /// before (the `robot!` macro checks its model at compile time).
     ///
-    /// The caller guarantees that `P` is `model.param_count()`, that every value is finite and
-    /// that `structure` matches `model`. If not, results are meaningless, but nothing panics.
+    /// The caller guarantees that `P` is `model.param_count()` (or the capacity), that every
+    /// value is finite and that `structure` matches `model`. If not, results are meaningless,
+    /// but nothing panics.
     pub fn new_unchecked(model: MdhModel<N>, structure: S) -> Self {
         let layout = model.layout_unchecked::<P>();
         let mut chain = MdhChain {
@@ -846,6 +871,13 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 column(jac, k + 3 + c, &V::cross_sub(&w, &p, &base_o), &w);
             }
         }
+        // Unused entries of a run-time robot's vector (none for an exact `P`: the loop is
+        // empty, and for a generated robot the compiler removes it).
+        for c in st.param_count()..P {
+            for r in 0..R {
+                jac[(r, c)] = 0.0;
+            }
+        }
         let flange = Frame {
             x: flange.x.to_vector(),
             y: flange.y.to_vector(),
@@ -904,12 +936,18 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         &self.layout
     }
 
+    #[inline(always)]
+    fn param_count(&self) -> usize {
+        self.structure.param_count()
+    }
+
     fn params(&self) -> ParamVector<P> {
         self.model.params_unchecked::<P>()
     }
 
     fn set_params(&mut self, x: &ParamVector<P>) -> Result<(), Error> {
-        self.model.set_params(x)?;
+        self.model
+            .set_leading_params(&x.as_slice()[..self.param_count().min(P)])?;
         self.refresh();
         Ok(())
     }

@@ -240,7 +240,7 @@ fn lengths_and_origin<K: Kinematics<N, P>, const N: usize, const P: usize>(
     let x = robot.params();
     let mut lengths = 0.0;
     let mut origin = Vector3::zeros();
-    for (k, id) in robot.layout().iter().enumerate() {
+    for (k, id) in robot.layout().iter().enumerate().take(robot.param_count()) {
         match id.kind {
             ParamKind::A
             | ParamKind::D
@@ -344,8 +344,8 @@ pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
         }
     });
     let mut rng = Rng::seed_from_u64(0x5eed_0004);
-    let mut tri = Triangular::<P>::new();
-    for _ in 0..STRUCTURE_CONFIGURATIONS.max(P) {
+    let mut tri = Triangular::<P>::new(robot.param_count());
+    for _ in 0..STRUCTURE_CONFIGURATIONS.max(tri.n) {
         let q = JointVector::<N>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]));
         push(robot, &q, mask, &mut tri);
     }

@@ -510,6 +510,10 @@ pub struct Identification<const P: usize> {
     pub method: Method,
     /// Parameter names, in layout order.
     pub layout: [ParamId; P],
+    /// The robot's own parameters: the first `param_count` entries of every array and vector
+    /// here ([`Kinematics::param_count`]); the others are unused slots of a run-time robot's
+    /// instance (see [`crate::dims`]), never estimated and never listed.
+    pub param_count: usize,
     /// Nominal parameter vector (mm, rad).
     pub nominal: ParamVector<P>,
     /// Identified parameter vector (mm, rad).
@@ -582,7 +586,7 @@ impl<const P: usize> Identification<P> {
 
     /// Parameter `k` of the layout with its nominal value, estimate and standard error.
     pub fn parameter(&self, k: usize) -> Option<IdentifiedParam> {
-        (k < P).then(|| IdentifiedParam {
+        (k < self.param_count.min(P)).then(|| IdentifiedParam {
             id: self.layout[k],
             nominal: self.nominal[k],
             value: self.params[k],
@@ -594,9 +598,9 @@ impl<const P: usize> Identification<P> {
         })
     }
 
-    /// All parameters in layout order.
+    /// All parameters of the robot in layout order.
     pub fn parameters(&self) -> impl Iterator<Item = IdentifiedParam> + '_ {
-        (0..P).filter_map(|k| self.parameter(k))
+        (0..self.param_count.min(P)).filter_map(|k| self.parameter(k))
     }
 
     /// A copy of `robot` moved to the identified parameters.
@@ -619,7 +623,8 @@ impl<const P: usize> fmt::Display for Identification<P> {
         let estimated = self.estimated.iter().filter(|&&b| b).count();
         writeln!(
             f,
-            "{name}: {estimated} of {P} parameters estimated, {} poses, {} iterations{}, rank {}",
+            "{name}: {estimated} of {} parameters estimated, {} poses, {} iterations{}, rank {}",
+            self.param_count,
             self.poses,
             self.iterations,
             if self.stalled { " (stalled)" } else { "" },
@@ -854,7 +859,11 @@ where
         }
         None => None,
     };
-    let mask = set.mask();
+    let mut mask = set.mask();
+    // A run-time robot's unused slots are never estimated.
+    for m in mask.iter_mut().skip(robot.param_count()) {
+        *m = false;
+    }
     let wanted = mask.iter().filter(|&&b| b).count();
     if wanted == 0 {
         // Nothing to estimate: the result would be the nominal model, silently.
@@ -1345,6 +1354,7 @@ where
     Ok(Identification {
         method,
         layout,
+        param_count: robot.param_count(),
         nominal,
         params: x,
         std_errors,

@@ -305,7 +305,20 @@ impl<const N: usize> MdhModel<N> {
     /// placement are structure and stay. Nothing is changed if `x` is rejected.
     pub fn set_params<const P: usize>(&mut self, x: &SVector<f64, P>) -> Result<(), Error> {
         self.check_count::<P>()?;
-        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        self.set_leading_params(x.as_slice())
+    }
+
+    /// [`set_params`](Self::set_params) from the first `param_count()` entries of `x`; the
+    /// others are ignored. Fails with [`Error::ParamCountMismatch`] when `x` is shorter.
+    pub(crate) fn set_leading_params(&mut self, x: &[f64]) -> Result<(), Error> {
+        let expected = self.param_count();
+        if x.len() < expected {
+            return Err(Error::ParamCountMismatch {
+                expected,
+                got: x.len(),
+            });
+        }
+        if let Some(index) = x[..expected].iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteParam { index });
         }
         let mut k = 0;

@@ -40,7 +40,7 @@ impl ErrorSizes {
 }
 
 /// The "true" parameter vector of a simulated robot: `robot`'s parameters plus an error on
-/// **every** entry, uniform within `sizes` (lengths and angles by [`ParamKind::is_angle`]),
+/// **every** one of the robot's own entries (unused entries stay zero), uniform within `sizes` (lengths and angles by [`ParamKind::is_angle`]),
 /// seeded by `seed`.
 ///
 /// [`ParamKind::is_angle`]: crate::ParamKind::is_angle
@@ -51,7 +51,7 @@ pub fn preset_errors<K: Kinematics<N, P>, const N: usize, const P: usize>(
 ) -> ParamVector<P> {
     let mut rng = Rng::seed_from_u64(seed);
     let mut x = robot.params();
-    for (k, id) in robot.layout().iter().enumerate() {
+    for (k, id) in robot.layout().iter().enumerate().take(robot.param_count()) {
         let h = if id.kind.is_angle() {
             sizes.angle
         } else {

@@ -7,11 +7,8 @@
 /// (`linalg::cholesky`), whose inner loops have a trip count that depends on the column.
 /// `$n` must be a constant (a const generic parameter). Each guard is an inline `const`
 /// block, so the copies past `$n` (and the loop, for up to eight joints) are dropped when the
-/// function is instantiated, before code generation. With a plain `if $k < $n` all eight
-/// copies and the loop went to LLVM in every instance, which removed them itself; the command
-/// line, which instantiates the kernels for 77 robot sizes, then made 7 % more LLVM IR (3.88 M
-/// lines against 3.60 M, `cargo llvm-lines`) and took 8 % more CPU time to build (569 s against
-/// 526 s for calib, robots and calib-cli in release, one build each).
+/// function is instantiated, before code generation: with a plain `if $k < $n` every copy
+/// and the loop would go to LLVM in every instance, for it to remove them.
 macro_rules! unrolled {
     ($n:expr, |$i:ident| $body:block) => {{
         unrolled!(@each $n, $i, $body, 0 1 2 3 4 5 6 7);

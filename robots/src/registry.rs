@@ -2,8 +2,8 @@
 //!
 //! The models differ in their joint count `N`, which is part of the type of
 //! [`MdhModel<N>`]; [`AnyModel`] has one variant per joint count. Code that knows its `N` asks
-//! for it ([`AnyModel::get`]); code that does not hands `(dof, param_count)` to
-//! [`calib::with_dims!`], which calls the right instance of a generic function:
+//! for it ([`AnyModel::get`]); code that does not hands `dof` to [`calib::with_joints!`],
+//! which calls the instance of a generic function for that joint count:
 //!
 //! ```
 //! use calib::{Kinematics, MdhChain};
@@ -16,12 +16,12 @@
 //! }
 //!
 //! for robot in robots::ROBOTS {
-//!     let p = calib::with_dims!((robot.dof, robot.param_count), home(robot), None);
+//!     let p = calib::with_joints!(robot.dof, home(robot), None);
 //!     assert!(p.is_some(), "{}", robot.name);
 //! }
 //! let panda = robots::find("panda").expect("registered");
 //! assert_eq!((panda.dof, panda.param_count), (7, 34));
-//! let p = calib::with_dims!((panda.dof, panda.param_count), home(panda), None).unwrap();
+//! let p = calib::with_joints!(panda.dof, home(panda), None).unwrap();
 //! assert!((p[0] - 88.0).abs() < 1e-9 && (p[2] - 926.0).abs() < 1e-9); // 333 + 316 + 384 - 107
 //! ```
 

@@ -2,7 +2,7 @@
 
 use crate::common::*;
 use calib::rng::Rng;
-use calib::{BetaPlacement, Kinematics, MdhChain};
+use calib::{BetaPlacement, Kinematics, MdhChain, MdhModel};
 use nalgebra::SMatrix;
 use robots::JakaZu18Paper;
 
@@ -20,6 +20,25 @@ calib_macros::robot! {
         R,    250, 20,  0,     0,     0,    -150..150;
     }
     tool: 30, -10, 60, 5.729577951308232, -11.459155902616464, 17.188733853924695;
+}
+
+calib_macros::robot! {
+    /// Eight joints (the `nine_joints` model of `common.rs` without its first joint): the
+    /// largest count the expansion-time analysis has an instance for.
+    struct EightJoints;
+    units: mm, deg;
+    table {
+        type, a,   d,   alpha, theta, beta, range;
+        R,    0,   0,   90,    0,     _,    -170..170;
+        R,    400, 0,   0,     0,     0,    -170..170;
+        R,    300, 50,  0,     0,     0,    -170..170;
+        R,    0,   200, 90,    0,     _,    -170..170;
+        R,    0,   150, -90,   0,     _,    -170..170;
+        R,    0,   100, 90,    0,     _,    -170..170;
+        P,    20,  50,  -90,   10,    _,    0..200;
+        R,    0,   80,  90,    0,     _,    -170..170;
+    }
+    tool: 10, -20, 60, 5.729577951308232, 11.459155902616464, 17.188733853924695;
 }
 
 fn rel(a: f64, b: f64, scale: f64) -> f64 {
@@ -171,6 +190,21 @@ fn compile_time_redundancy_equals_runtime_analysis() {
     .unwrap();
     assert_eq!(PrismaticArm::RANK, hayati.rank);
     assert_eq!(PrismaticArm::IDENTIFIABLE, hayati.kept);
+
+    // Eight joints: the exact type (40 parameters) and the run-time instance agree.
+    let mut model = nine_joints();
+    model.joints.rotate_left(1);
+    let eight = MdhModel::new(
+        core::array::from_fn::<_, 8, _>(|i| model.joints[i]),
+        model.tool,
+    );
+    let runtime = analyze::<8, 52>(&eight, &RedundancyOptions::default()).unwrap();
+    assert_eq!(EightJoints::PARAM_COUNT, 40);
+    assert_eq!(EightJoints::RANK, runtime.rank);
+    assert_eq!(EightJoints::IDENTIFIABLE[..], runtime.kept[..40]);
+    let mut generated = EightJoints::new();
+    let mut generic = MdhChain::<8, 40>::new(eight).unwrap();
+    agree(&mut generated, &mut generic, 808);
 }
 
 #[test]

@@ -14,7 +14,7 @@ use calib::identify::{adaptive_ridge, IterOptions, ParamSet, RidgeOptions, Sampl
 use calib::redundancy::{analyze, RedundancyOptions};
 use calib::rng::Rng;
 use calib::sim::{preset_errors, random_configuration, ErrorSizes, Simulator};
-use calib::{JointVector, Kinematics, MdhModel};
+use calib::{JointVector, Kinematics, MdhChain, MdhModel};
 use nalgebra::Vector3;
 
 use crate::common::{shared_urdf, UrdfFk};
@@ -415,17 +415,20 @@ fn registry_models_are_the_robot_types() {
     check!("iiwa14", Iiwa14);
     assert_eq!(::robots::ROBOTS.len(), 12);
     assert!(::robots::find("jaka-zu99").is_none());
-    // Every (dof, parameter count) has an instance in calib's run-time dispatch table.
-    fn one<const N: usize, const P: usize>() -> bool {
-        true
+    // Every joint count has an instance in calib's run-time dispatch table, which takes the
+    // robot's model with its own parameter count.
+    fn one<const N: usize, const P: usize>(r: &::robots::RobotInfo) -> bool {
+        let Some(model) = r.model.get::<N>() else {
+            return false;
+        };
+        MdhChain::<N, P>::new(model).is_ok_and(|c| c.param_count() == r.param_count)
     }
     for r in ::robots::ROBOTS {
         assert!(
-            calib::with_dims!((r.dof, r.param_count), one(), false),
-            "{}: ({}, {}) not dispatched",
+            calib::with_joints!(r.dof, one(r), false),
+            "{}: {} joints not dispatched",
             r.name,
-            r.dof,
-            r.param_count
+            r.dof
         );
     }
 }

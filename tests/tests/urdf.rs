@@ -81,21 +81,17 @@ fn max_errors<const N: usize, const P: usize>(
 fn errors(chain: &UrdfChain, fk: &UrdfFk, seed: u64, count: usize) -> (f64, f64) {
     try_errors(chain, fk, seed, count).unwrap_or_else(|| {
         panic!(
-            "no instance for (N, P) = ({}, {})",
+            "no instance for {} joints ({} parameters)",
             chain.dof(),
             chain.param_count()
         )
     })
 }
 
-/// `max_errors` at the chain's run-time (N, P), through calib's one size dispatch; `None` when
-/// there is no instance for those sizes.
+/// `max_errors` in the run-time instance of the chain's joint count, through calib's one
+/// dispatch; `None` when there is no instance for it.
 fn try_errors(chain: &UrdfChain, fk: &UrdfFk, seed: u64, count: usize) -> Option<(f64, f64)> {
-    calib::with_dims!(
-        (chain.dof(), chain.param_count()),
-        max_errors(chain, fk, seed, count),
-        None
-    )
+    calib::with_joints!(chain.dof(), max_errors(chain, fk, seed, count), None)
 }
 
 fn load(

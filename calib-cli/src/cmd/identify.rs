@@ -193,7 +193,7 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
     };
     let json = json!({
         "method": section.method,
-        "parameters": P,
+        "parameters": id.param_count,
         "estimated": id.estimated.iter().filter(|e| **e).count(),
         "iterations": id.iterations,
         "initial_rms_mm": id.initial_rms,

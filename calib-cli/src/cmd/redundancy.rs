@@ -59,7 +59,7 @@ fn analyze_n<const N: usize, const P: usize>(
     }
     let r = analyze::<N, P>(&fixed, opts)?;
     let names = |keep: bool| -> Vec<String> {
-        r.layout
+        r.names()
             .iter()
             .zip(&r.kept)
             .filter(|(_, k)| **k == keep)
@@ -68,7 +68,7 @@ fn analyze_n<const N: usize, const P: usize>(
     };
     Ok(Report {
         section: RedundancySection {
-            parameters: P,
+            parameters: r.param_count,
             rank: r.rank,
             identifiable: names(true),
             redundant: names(false),
@@ -78,7 +78,7 @@ fn analyze_n<const N: usize, const P: usize>(
             .map(|(id, d)| (id.to_string(), d.reason.to_string()))
             .collect(),
         condition_number: r.condition_number,
-        singular_values: r.singular_values.to_vec(),
+        singular_values: r.singular_values[..r.param_count].to_vec(),
         text: r.to_string(),
     })
 }

@@ -9,20 +9,21 @@
 
 use super::dot;
 
-/// Singular values of the matrix whose columns are `cols`, in descending order.
+/// Singular values of the matrix whose columns are `cols`, in descending order, for the
+/// leading `n x n` block (`n <= P`; the other entries are zero and come out zero).
 ///
 /// One-sided Jacobi (Hestenes): rotate pairs of columns until all are orthogonal; the column
 /// norms are then the singular values. Small singular values come out with high relative
 /// accuracy, which is what the rank decision needs.
-pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P]) -> [f64; P] {
+pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P], n: usize) -> [f64; P] {
     const MAX_SWEEPS: usize = 60;
+    let n = n.min(P);
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
-        for p in 0..P {
-            for q in p + 1..P {
-                let alpha = dot(&cols[p], &cols[p]);
-                let beta = dot(&cols[q], &cols[q]);
-                let gamma = dot(&cols[p], &cols[q]);
+        for p in 0..n {
+            for q in p + 1..n {
+                let (cp, cq) = (&cols[p][..n], &cols[q][..n]);
+                let (alpha, beta, gamma) = (dot(cp, cp), dot(cq, cq), dot(cp, cq));
                 if gamma == 0.0 || gamma.abs() <= 1e-15 * crate::lanes::sqrt(alpha * beta) {
                     continue;
                 }
@@ -31,7 +32,7 @@ pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P]) -> [f64; 
                 let t = zeta.signum() / (zeta.abs() + libm::hypot(1.0, zeta));
                 let c = 1.0 / crate::lanes::sqrt(1.0 + t * t);
                 let s = c * t;
-                for i in 0..P {
+                for i in 0..n {
                     let (ap, aq) = (cols[p][i], cols[q][i]);
                     cols[p][i] = c * ap - s * aq;
                     cols[q][i] = s * ap + c * aq;
@@ -42,7 +43,8 @@ pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P]) -> [f64; 
             break;
         }
     }
-    let mut sv: [f64; P] = core::array::from_fn(|j| crate::lanes::sqrt(dot(&cols[j], &cols[j])));
+    let mut sv: [f64; P] =
+        core::array::from_fn(|j| crate::lanes::sqrt(dot(&cols[j][..n], &cols[j][..n])));
     sv.sort_unstable_by(|a, b| b.total_cmp(a));
     sv
 }
@@ -60,7 +62,7 @@ mod tests {
             [-2.0 * s, 2.0 * c, 0.0],
             [0.0, 0.0, 1.0],
         ];
-        let sv = singular_values(cols);
+        let sv = singular_values(cols, 3);
         for (a, b) in sv.iter().zip([3.0, 2.0, 1.0]) {
             assert!((a - b).abs() < 1e-14);
         }

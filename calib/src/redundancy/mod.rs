@@ -190,6 +190,10 @@ pub struct Redundant<const P: usize> {
 pub struct Redundancy<const P: usize> {
     /// Name of each parameter (layout order, see [`crate::params`]).
     pub layout: [ParamId; P],
+    /// The model's own parameters: the first `param_count` entries of every array here. The
+    /// others are the unused slots of a run-time robot's instance (see [`crate::dims`]): not
+    /// kept, not redundant, never printed.
+    pub param_count: usize,
     /// Numerical rank of the unit-scaled position identification Jacobian.
     pub rank: usize,
     /// The identifiable set, as a mask in layout order (kept = `true`); `rank` entries are set.
@@ -224,7 +228,13 @@ pub struct Redundancy<const P: usize> {
 impl<const P: usize> Redundancy<P> {
     /// Index of `id` in the layout.
     pub fn index_of(&self, id: ParamId) -> Option<usize> {
-        self.layout.iter().position(|x| *x == id)
+        self.names().iter().position(|x| *x == id)
+    }
+
+    /// The model's parameter names, in layout order (the first
+    /// [`param_count`](Self::param_count) entries of [`layout`](Self::layout)).
+    pub fn names(&self) -> &[ParamId] {
+        &self.layout[..self.param_count.min(P)]
     }
 
     /// `true` when `id` is in the identifiable set (`false` also when it is not a parameter).
@@ -241,15 +251,15 @@ impl<const P: usize> Redundancy<P> {
 
     /// The redundant parameters with their details, in layout order.
     pub fn redundant_params(&self) -> impl Iterator<Item = (ParamId, &Redundant<P>)> + '_ {
-        self.layout
+        self.names()
             .iter()
             .zip(&self.redundant)
             .filter_map(|(id, r)| r.as_ref().map(|r| (*id, r)))
     }
 
-    /// Number of redundant parameters (`P - rank`).
+    /// Number of redundant parameters (`param_count - rank`).
     pub fn redundant_count(&self) -> usize {
-        P - self.rank
+        self.param_count - self.rank
     }
 
     /// `true` when the rules name exactly the parameters the numbers find redundant.
@@ -257,12 +267,13 @@ impl<const P: usize> Redundancy<P> {
         self.rules
             .iter()
             .zip(&self.kept)
+            .take(self.param_count)
             .all(|(r, k)| r.is_some() != *k)
     }
 
     /// Parameters a rule names but the numbers keep (layout order).
     pub fn rules_not_confirmed(&self) -> impl Iterator<Item = (ParamId, Rule)> + '_ {
-        self.layout
+        self.names()
             .iter()
             .zip(self.rules.iter().zip(&self.kept))
             .filter_map(|(id, (r, k))| r.filter(|_| *k).map(|r| (*id, r)))
@@ -294,16 +305,17 @@ pub fn analyze<const N: usize, const P: usize>(
             return Err(Error::UnboundedJointLimits { joint: i + 1 });
         }
     }
-    let need = P.div_ceil(3);
+    let count = chain.param_count();
+    let need = count.div_ceil(3);
     let got = options.configurations;
-    if got.saturating_mul(3) < P {
+    if got.saturating_mul(3) < count {
         return Err(Error::TooFewConfigurations { got, need });
     }
     if limits.iter().all(|[lo, hi]| lo == hi) && need > 1 {
         return Err(Error::DegenerateConfigurations { distinct: 1, need });
     }
     let mut rng = Rng::seed_from_u64(options.seed);
-    let mut tri = Triangular::<P>::new();
+    let mut tri = Triangular::<P>::new(count);
     for _ in 0..got {
         let q = JointVector::<N>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]));
         push(&chain, &q, &[true; P], &mut tri);
@@ -324,9 +336,10 @@ pub fn analyze_at<const N: usize, const P: usize>(
     options: &RedundancyOptions,
 ) -> Result<Redundancy<P>, Error> {
     let chain = MdhChain::<N, P>::new(*model)?;
-    let need = P.div_ceil(3);
+    let count = chain.param_count();
+    let need = count.div_ceil(3);
     let got = configurations.len();
-    if got.saturating_mul(3) < P {
+    if got.saturating_mul(3) < count {
         return Err(Error::TooFewConfigurations { got, need });
     }
     if let Some(index) = configurations
@@ -350,7 +363,7 @@ pub fn analyze_at<const N: usize, const P: usize>(
     if nd < need {
         return Err(Error::DegenerateConfigurations { distinct: nd, need });
     }
-    let mut tri = Triangular::<P>::new();
+    let mut tri = Triangular::<P>::new(count);
     for q in configurations {
         push(&chain, q, &[true; P], &mut tri);
     }
@@ -358,13 +371,14 @@ pub fn analyze_at<const N: usize, const P: usize>(
 }
 
 /// What the analytical rules say about `model`, per parameter in layout order, without the
-/// numerical check. Errors: [`Error::ParamCountMismatch`] when `P` is not the model's count.
+/// numerical check. Errors: [`Error::ParamCountMismatch`] when `P` is neither the model's
+/// count nor the capacity of [`crate::dims`].
 pub fn rules<const N: usize, const P: usize>(
     model: &MdhModel<N>,
     options: &RedundancyOptions,
 ) -> Result<[Option<Rule>; P], Error> {
-    let layout = model.layout::<P>()?;
-    Ok(rules::apply(model, &layout, tolerances(options)))
+    let chain = MdhChain::<N, P>::new(*model)?;
+    Ok(rules::apply(model, chain.layout(), tolerances(options)))
 }
 
 fn tolerances(o: &RedundancyOptions) -> rules::Tolerances {
@@ -375,7 +389,8 @@ fn tolerances(o: &RedundancyOptions) -> rules::Tolerances {
 }
 
 /// Folds the three rows of the position Jacobian of `robot` at `q` into `tri`, with the
-/// columns outside `mask` set to zero (the guards analyse the estimated set only).
+/// columns outside `mask` set to zero (the guards analyse the estimated set only; a run-time
+/// robot's unused columns are zero and outside `tri`'s columns).
 pub(crate) fn push<K: Kinematics<N, P>, const N: usize, const P: usize>(
     robot: &K,
     q: &JointVector<N>,
@@ -395,21 +410,24 @@ pub(crate) fn push<K: Kinematics<N, P>, const N: usize, const P: usize>(
 }
 
 /// Rank cut: `(rank, threshold, gap)`.
+/// Rank cut of the leading `n` singular values: `(rank, threshold, gap)`.
 pub(crate) fn rank_cut<const P: usize>(
     sv: &[f64; P],
+    n: usize,
     min_gap: f64,
 ) -> Result<(usize, f64, f64), Error> {
+    let n = n.min(P);
     let s1 = sv.first().copied().unwrap_or(0.0);
-    if P == 0 || s1 <= 0.0 || !s1.is_finite() {
+    if n == 0 || s1 <= 0.0 || !s1.is_finite() {
         return Err(Error::AmbiguousRank {
             largest_gap: 0.0,
             smallest: 0.0,
         });
     }
-    let floor = P as f64 * f64::EPSILON * s1;
+    let floor = n as f64 * f64::EPSILON * s1;
     let c = |k: usize| sv[k].max(floor);
     let mut best = (0usize, 1.0f64);
-    for k in 0..P - 1 {
+    for k in 0..n - 1 {
         let g = c(k) / c(k + 1);
         if g > best.1 {
             best = (k, g);
@@ -419,13 +437,13 @@ pub(crate) fn rank_cut<const P: usize>(
         let k = best.0;
         return Ok((k + 1, crate::lanes::sqrt(c(k) * c(k + 1)), best.1));
     }
-    let last = c(P - 1) / floor;
+    let last = c(n - 1) / floor;
     if last >= min_gap {
-        return Ok((P, crate::lanes::sqrt(c(P - 1) * floor), last));
+        return Ok((n, crate::lanes::sqrt(c(n - 1) * floor), last));
     }
     Err(Error::AmbiguousRank {
         largest_gap: best.1,
-        smallest: sv[P - 1] / s1,
+        smallest: sv[n - 1] / s1,
     })
 }
 
@@ -453,7 +471,7 @@ pub(crate) fn unit_columns<const P: usize>(
         }
     }
     let cols = tri.scaled_columns(&norms);
-    let sv = singular_values(cols);
+    let sv = singular_values(cols, tri.n);
     (norms, cols, sv)
 }
 
@@ -483,13 +501,13 @@ pub(crate) fn numerical<const P: usize>(
     min_gap: f64,
 ) -> Result<Numerical<P>, Error> {
     let (norms, cols, sv) = unit_columns(tri);
-    let (rank, threshold, gap) = rank_cut(&sv, min_gap)?;
+    let (rank, threshold, gap) = rank_cut(&sv, tri.n, min_gap)?;
     let mut order = [0usize; P];
     let mut n = 0;
     for pass in 0..2 {
         let named = pass == 1;
         for group in 0..3 {
-            for (k, id) in layout.iter().enumerate() {
+            for (k, id) in layout.iter().enumerate().take(tri.n) {
                 let g = if id.kind.is_base() {
                     0
                 } else if id.kind.is_joint() {
@@ -504,7 +522,7 @@ pub(crate) fn numerical<const P: usize>(
             }
         }
     }
-    let (sel, preference_honoured) = select(&cols, &order, threshold, rank);
+    let (sel, preference_honoured) = select(&cols, &order[..n], threshold, rank);
     Ok(Numerical {
         norms,
         cols,
@@ -539,7 +557,7 @@ fn finish<const N: usize, const P: usize>(
     } = numerical(tri, &layout, &named, options.min_gap)?;
 
     let mut redundant: [Option<Redundant<P>>; P] = [None; P];
-    for (j, slot) in redundant.iter_mut().enumerate() {
+    for (j, slot) in redundant.iter_mut().enumerate().take(tri.n) {
         if sel.kept[j] {
             continue;
         }
@@ -567,7 +585,7 @@ fn finish<const N: usize, const P: usize>(
             kept_cols[k] = cols[k];
         }
     }
-    let kept_sv = singular_values(kept_cols);
+    let kept_sv = singular_values(kept_cols, tri.n);
     let condition_number = if sel.count == 0 {
         f64::INFINITY
     } else {
@@ -583,6 +601,7 @@ fn finish<const N: usize, const P: usize>(
     });
     Ok(Redundancy {
         layout,
+        param_count: tri.n,
         rank,
         kept: sel.kept,
         redundant,
@@ -610,6 +629,7 @@ fn ratio_unit(k: ParamId, r: ParamId) -> &'static str {
 
 impl<const P: usize> fmt::Display for Redundancy<P> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let count = self.param_count.min(P);
         let smallest_kept = if self.rank > 0 {
             self.singular_values[self.rank - 1]
         } else {
@@ -617,9 +637,9 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
         };
         writeln!(
             f,
-            "redundancy analysis: {P} parameters, rank {} ({} redundant), {} configurations",
+            "redundancy analysis: {count} parameters, rank {} ({} redundant), {} configurations",
             self.rank,
-            P - self.rank,
+            count - self.rank,
             self.configurations
         )?;
         write!(
@@ -628,7 +648,7 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
             self.singular_values.first().copied().unwrap_or(0.0),
             smallest_kept
         )?;
-        if self.rank < P {
+        if self.rank < count {
             write!(
                 f,
                 ", largest dropped {:.3e}",
@@ -655,7 +675,7 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
             }
         )?;
         for (id, (v, target)) in self
-            .layout
+            .names()
             .iter()
             .zip(&self.rounded)
             .filter_map(|(id, r)| r.map(|r| (id, r)))
@@ -673,7 +693,7 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
             "{:>3}  {:<9} {:<10} {:<27} reason / dependency",
             "#", "param", "status", "rule"
         )?;
-        for k in 0..P {
+        for k in 0..count {
             let id = self.layout[k];
             let rule = self.rules[k].map(|r| r.name()).unwrap_or("-");
             match &self.redundant[k] {
@@ -692,7 +712,7 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
                     };
                     writeln!(f, "{k:>3}  {id:<9} {source:<10} {rule:<27} {}", r.reason)?;
                     let mut any = false;
-                    for (kk, (c, id_k)) in r.compensation.iter().zip(&self.layout).enumerate() {
+                    for (kk, (c, id_k)) in r.compensation.iter().zip(self.names()).enumerate() {
                         let scaled = c.abs() * self.column_scale[kk] / self.column_scale[k];
                         if *c != 0.0 && scaled > PRINT_COEF {
                             if !any {
@@ -709,7 +729,7 @@ impl<const P: usize> fmt::Display for Redundancy<P> {
             }
         }
         write!(f, "singular values:")?;
-        for s in &self.singular_values {
+        for s in &self.singular_values[..count] {
             write!(f, " {s:.3e}")?;
         }
         Ok(())
@@ -749,14 +769,14 @@ mod tests {
     #[test]
     fn rank_cut_finds_the_gap_and_rejects_a_continuum() {
         let sv = [3.0, 1.0, 1e-3, 1e-15, 0.0];
-        let (rank, tau, gap) = rank_cut(&sv, 1e6).unwrap();
+        let (rank, tau, gap) = rank_cut(&sv, 5, 1e6).unwrap();
         assert_eq!(rank, 3);
         assert!(tau < 1e-3 && tau > 1e-14 && gap > 1e9);
         let full = [2.0, 1.0, 0.5];
-        assert_eq!(rank_cut(&full, 1e6).unwrap().0, 3);
+        assert_eq!(rank_cut(&full, 3, 1e6).unwrap().0, 3);
         let smear = [1.0, 1e-3, 1e-6, 1e-9, 1e-12, 1e-15];
         assert!(matches!(
-            rank_cut(&smear, 1e6),
+            rank_cut(&smear, 6, 1e6),
             Err(Error::AmbiguousRank { .. })
         ));
     }

@@ -7,23 +7,30 @@
 
 use crate::linalg::{dot, givens};
 
-/// Upper-triangular `R` with `J^T J = R^T R` for all rows `J` pushed so far (row-major).
+/// Upper-triangular `R` with `J^T J = R^T R` for all rows `J` pushed so far (row-major), on
+/// the first `n` of the `P` columns (a run-time robot's own parameters, see
+/// [`crate::dims`]); the others stay zero.
 ///
 /// Updating `R` by Givens rotations is a QR factorisation of the stacked rows that never
 /// stores them: memory is `P x P` whatever the row count, and, unlike the Gram matrix
 /// `J^T J`, it does not square the condition number.
 pub(crate) struct Triangular<const P: usize> {
     pub(crate) r: [[f64; P]; P],
+    /// Columns in use (`<= P`).
+    pub(crate) n: usize,
 }
 
 impl<const P: usize> Triangular<P> {
-    pub(crate) fn new() -> Self {
-        Triangular { r: [[0.0; P]; P] }
+    pub(crate) fn new(n: usize) -> Self {
+        Triangular {
+            r: [[0.0; P]; P],
+            n: n.min(P),
+        }
     }
 
-    /// Adds one row `w` of the stacked matrix.
+    /// Adds one row `w` of the stacked matrix (entries from `n` on are ignored).
     pub(crate) fn push_row(&mut self, mut w: [f64; P]) {
-        givens::rotate_in(&mut self.r, P, &mut w, 0, |_, _, _| {});
+        givens::rotate_in(&mut self.r, self.n, &mut w, 0, |_, _, _| {});
     }
 
     /// Euclidean norm of every column of the stacked matrix (= of `R`).
@@ -136,7 +143,7 @@ impl<const P: usize> Selection<P> {
 /// returns `false` as the second value.
 pub(crate) fn select<const P: usize>(
     cols: &[[f64; P]; P],
-    order: &[usize; P],
+    order: &[usize],
     tau: f64,
     rank: usize,
 ) -> (Selection<P>, bool) {
@@ -197,7 +204,7 @@ mod tests {
     fn triangular_matches_gram_and_svd_matches_known_values() {
         // Rows of a 40 x 4 matrix with column 3 = 2 * column 0 - column 1.
         let mut rng = Rng::seed_from_u64(7);
-        let mut tri = Triangular::<4>::new();
+        let mut tri = Triangular::<4>::new(4);
         let mut gram = [[0.0; 4]; 4];
         for _ in 0..40 {
             let (a, b, c) = (rng.normal(), rng.normal(), rng.normal());
@@ -217,7 +224,7 @@ mod tests {
         }
         let norms = tri.column_norms();
         let cols = tri.scaled_columns(&norms);
-        let sv = singular_values(cols);
+        let sv = singular_values(cols, 4);
         assert!(sv[0] >= sv[1] && sv[1] >= sv[2] && sv[2] > 0.1, "{sv:?}");
         assert!(sv[3] < 1e-14, "{sv:?}");
         let order = [0, 1, 2, 3];
