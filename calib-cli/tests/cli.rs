@@ -1946,3 +1946,77 @@ fn a_robot_without_beta_or_base_reports_none() {
     ]);
     assert_eq!(v["parameters"], 30, "{v}");
 }
+
+/// The library's reports of `robot` in the exact instance `(N, P)` on the poses of `csv`
+/// (`q1..qN,x,y,z`, rad and mm): the redundancy analysis, the ridge (5 folds, seed 0) and
+/// least squares on the identifiable set, as `identify` and `redundancy` run them by default.
+fn exact_reports<const N: usize, const P: usize>(robot: &str, csv: &Path) -> [String; 3] {
+    use calib::redundancy::{analyze, RedundancyOptions};
+    use calib::{adaptive_ridge, least_squares, IterOptions, ParamSet, RidgeOptions, Sample};
+    let model = robots::find(robot).unwrap().model.get::<N>().unwrap();
+    let chain = MdhChain::<N, P>::new(model).unwrap();
+    assert_eq!(chain.param_count(), P);
+    let samples: Vec<Sample<N>> = std::fs::read_to_string(csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+            let p = calib::nalgebra::Vector3::new(v[N], v[N + 1], v[N + 2]);
+            Sample::new(JointVector::<N>::from_column_slice(&v[..N]), p)
+        })
+        .collect();
+    let red = analyze::<N, P>(&model, &RedundancyOptions::default()).unwrap();
+    let it = IterOptions::default();
+    let ridge = RidgeOptions {
+        folds: 5,
+        seed: 0,
+        ..RidgeOptions::default()
+    };
+    let ridge = adaptive_ridge(&chain, &samples, &ParamSet::All, &it, &ridge).unwrap();
+    let kept: Vec<String> = red
+        .names()
+        .iter()
+        .zip(&red.kept)
+        .filter(|(_, k)| **k)
+        .map(|(id, _)| id.to_string())
+        .collect();
+    let kept: Vec<&str> = kept.iter().map(String::as_str).collect();
+    let set = ParamSet::only(chain.layout(), &kept).unwrap();
+    let ls = least_squares(&chain, &samples, &set, &it).unwrap();
+    [red.to_string(), ridge.to_string(), ls.to_string()]
+}
+
+/// The command line runs a robot in the instance of its joint count; its reports are those of
+/// the library's exact instance, digit for digit: the ZU18 (6 joints, 32 parameters) and the
+/// Panda (7 joints, 34).
+#[test]
+fn commands_print_the_exact_instance_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    for robot in ["jaka-zu18-paper", "panda"] {
+        let train = p(dir.path(), "train.csv");
+        let args = ["--poses", "60", "--seed", "11", "--noise", "0.02"];
+        ok(&[&["simulate", "--robot", robot][..], &args, &["--out", s(&train)]].concat());
+        let [red, ridge, ls] = match robot {
+            "panda" => exact_reports::<7, 34>(robot, &train),
+            _ => exact_reports::<6, 32>(robot, &train),
+        };
+        let cli_red = ok(&["redundancy", "--robot", robot]);
+        assert_eq!(cli_red.trim_end(), red, "{robot}");
+        let model = p(dir.path(), "cal.toml");
+        for (method, exact) in [("ridge-cv", ridge), ("ls", ls)] {
+            let out = ok(&[
+                "identify",
+                "--robot",
+                robot,
+                "--data",
+                s(&train),
+                "--method",
+                method,
+                "--out",
+                s(&model),
+            ]);
+            assert!(out.contains(&exact), "{robot} {method}:\n{out}\nexpected:\n{exact}");
+        }
+    }
+}
