@@ -1996,7 +1996,12 @@ fn commands_print_the_exact_instance_reports() {
     for robot in ["jaka-zu18-paper", "panda"] {
         let train = p(dir.path(), "train.csv");
         let args = ["--poses", "60", "--seed", "11", "--noise", "0.02"];
-        ok(&[&["simulate", "--robot", robot][..], &args, &["--out", s(&train)]].concat());
+        ok(&[
+            &["simulate", "--robot", robot][..],
+            &args,
+            &["--out", s(&train)],
+        ]
+        .concat());
         let [red, ridge, ls] = match robot {
             "panda" => exact_reports::<7, 34>(robot, &train),
             _ => exact_reports::<6, 32>(robot, &train),
@@ -2016,7 +2021,10 @@ fn commands_print_the_exact_instance_reports() {
                 "--out",
                 s(&model),
             ]);
-            assert!(out.contains(&exact), "{robot} {method}:\n{out}\nexpected:\n{exact}");
+            assert!(
+                out.contains(&exact),
+                "{robot} {method}:\n{out}\nexpected:\n{exact}"
+            );
         }
     }
 }
