@@ -1950,10 +1950,12 @@ fn a_robot_without_beta_or_base_reports_none() {
 /// The library's reports of `robot` in the exact instance `(N, P)` on the poses of `csv`
 /// (`q1..qN,x,y,z`, rad and mm): the redundancy analysis, the ridge (5 folds, seed 0) and
 /// least squares on the identifiable set, as `identify` and `redundancy` run them by default.
-fn exact_reports<const N: usize, const P: usize>(robot: &str, csv: &Path) -> [String; 3] {
+fn exact_reports<const N: usize, const P: usize>(
+    model: calib::MdhModel<N>,
+    csv: &Path,
+) -> [String; 3] {
     use calib::redundancy::{analyze, RedundancyOptions};
     use calib::{adaptive_ridge, least_squares, IterOptions, ParamSet, RidgeOptions, Sample};
-    let model = robots::find(robot).unwrap().model.get::<N>().unwrap();
     let chain = MdhChain::<N, P>::new(model).unwrap();
     assert_eq!(chain.param_count(), P);
     let samples: Vec<Sample<N>> = std::fs::read_to_string(csv)
@@ -1988,39 +1990,48 @@ fn exact_reports<const N: usize, const P: usize>(robot: &str, csv: &Path) -> [St
 }
 
 /// The command line runs a robot in the instance of its joint count; its reports are those of
-/// the library's exact instance, digit for digit: the ZU18 (6 joints, 32 parameters) and the
-/// Panda (7 joints, 34).
+/// the library's exact instance, digit for digit: the ZU18 (6 joints, 32 parameters), the
+/// Panda (7 joints, 34) and the UR10 with a base (6 joints, 38).
 #[test]
 fn commands_print_the_exact_instance_reports() {
     let dir = tempfile::tempdir().unwrap();
-    for robot in ["jaka-zu18-paper", "panda"] {
+    // The UR10 with a base transform: its model file with a `[base]` table (mm, deg).
+    let ur10 = p(dir.path(), "ur10_base.toml");
+    ok(&["export", "--robot", "ur10", "--mdh", s(&ur10)]);
+    let text = std::fs::read_to_string(&ur10).unwrap();
+    let base = "\n[base]\nxyz = [1500.0, -700.0, 250.0]\nrpy = [10.0, -20.0, 30.0]\n";
+    std::fs::write(&ur10, text + base).unwrap();
+    let registry = |name: &str| robots::find(name).unwrap().model;
+    let ur10_base = registry("ur10")
+        .get::<6>()
+        .unwrap()
+        .with_base(calib::Pose6 {
+            xyz: [1500.0, -700.0, 250.0],
+            rpy: [
+                10f64.to_radians(),
+                (-20f64).to_radians(),
+                30f64.to_radians(),
+            ],
+        });
+    for robot in ["jaka-zu18-paper", "panda", "ur10 with base"] {
+        let source = match robot {
+            "ur10 with base" => ["--mdh", s(&ur10)],
+            _ => ["--robot", robot],
+        };
         let train = p(dir.path(), "train.csv");
         let args = ["--poses", "60", "--seed", "11", "--noise", "0.02"];
-        ok(&[
-            &["simulate", "--robot", robot][..],
-            &args,
-            &["--out", s(&train)],
-        ]
-        .concat());
+        ok(&[&["simulate"][..], &source, &args, &["--out", s(&train)]].concat());
         let [red, ridge, ls] = match robot {
-            "panda" => exact_reports::<7, 34>(robot, &train),
-            _ => exact_reports::<6, 32>(robot, &train),
+            "panda" => exact_reports::<7, 34>(registry(robot).get().unwrap(), &train),
+            "ur10 with base" => exact_reports::<6, 38>(ur10_base, &train),
+            _ => exact_reports::<6, 32>(registry(robot).get().unwrap(), &train),
         };
-        let cli_red = ok(&["redundancy", "--robot", robot]);
+        let cli_red = ok(&[&["redundancy"][..], &source].concat());
         assert_eq!(cli_red.trim_end(), red, "{robot}");
         let model = p(dir.path(), "cal.toml");
         for (method, exact) in [("ridge-cv", ridge), ("ls", ls)] {
-            let out = ok(&[
-                "identify",
-                "--robot",
-                robot,
-                "--data",
-                s(&train),
-                "--method",
-                method,
-                "--out",
-                s(&model),
-            ]);
+            let args = ["--data", s(&train), "--method", method, "--out", s(&model)];
+            let out = ok(&[&["identify"][..], &source, &args].concat());
             assert!(
                 out.contains(&exact),
                 "{robot} {method}:\n{out}\nexpected:\n{exact}"
