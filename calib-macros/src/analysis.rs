@@ -22,6 +22,7 @@ pub(crate) struct Analysis {
 ///
 /// Revolute joints without finite limits are sampled over one turn `[-pi, pi]`, which covers
 /// every configuration of such a joint.
+///
 /// The analysis runs in calib's run-time instance of the joint count; what it reports covers
 /// the robot's own `params` parameters, in the generated type's layout.
 pub(crate) fn run(robot: &Robot, params: usize) -> Result<Analysis, String> {

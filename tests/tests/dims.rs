@@ -257,7 +257,17 @@ fn eight<const N: usize, const P: usize>(joints: &[MdhJoint]) -> Option<(usize, 
     let names: Vec<&str> = kept.iter().map(String::as_str).collect();
     let set = ParamSet::only(chain.layout(), &names).ok()?;
     let id = least_squares(&chain, &train, &set, &IterOptions::default()).ok()?;
-    Some((chain.param_count(), r.rank, id.rms))
+    // The ridge too (in the largest instance, on the test thread's default stack).
+    let ridge = adaptive_ridge(
+        &chain,
+        &train,
+        &set,
+        &IterOptions::default(),
+        &RidgeOptions::default(),
+    )
+    .map_err(|e| println!("ridge: {e}"))
+    .ok()?;
+    Some((chain.param_count(), r.rank, id.rms.max(ridge.rms)))
 }
 
 #[test]

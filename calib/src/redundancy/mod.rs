@@ -371,8 +371,8 @@ pub fn analyze_at<const N: usize, const P: usize>(
 }
 
 /// What the analytical rules say about `model`, per parameter in layout order, without the
-/// numerical check. Errors: [`Error::ParamCountMismatch`] when `P` is neither the model's
-/// count nor the capacity of [`crate::dims`].
+/// numerical check. Errors: those of [`MdhChain::new`] ([`Error::ParamCountMismatch`] when `P`
+/// is neither the model's count nor the capacity of [`crate::dims`]).
 pub fn rules<const N: usize, const P: usize>(
     model: &MdhModel<N>,
     options: &RedundancyOptions,
