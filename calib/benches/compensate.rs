@@ -385,9 +385,47 @@ fn count_calls(spec: &str) {
     println!("{kind}: {calls} calls, checksum {acc}");
 }
 
+/// `COMPENSATE_TIME=<calls>` times that many calls of each compensation (position and pose,
+/// through [`Compensator`] and through [`calib::compensate`] given the target), cycling over
+/// 1024 random configurations inside the limits, and prints one `<name> <ns per call>` line
+/// each, without criterion: one round of `benches/support/compare_builds.sh`, which runs two
+/// builds of this binary in turn.
+fn time_calls(calls: &str) {
+    let calls: usize = calls.parse().expect("COMPENSATE_TIME=<calls>");
+    let calibrated = zu18::chain();
+    let nominal = nominal();
+    let opts = CompensateOptions::default();
+    let qs = zu18::configurations(1024);
+    for (name, kind) in [
+        ("position", TargetKind::Position),
+        ("pose", TargetKind::Pose),
+    ] {
+        let comp = Compensator::new(&nominal, &calibrated, kind, opts).expect("valid");
+        let targets: Vec<Target> = qs.iter().map(|q| comp.target(q)).collect();
+        let start = std::time::Instant::now();
+        for i in 0..calls {
+            let _ = black_box(black_box(&comp).compensate(black_box(&qs[i & 1023])));
+        }
+        let ns = start.elapsed().as_nanos() as f64 / calls as f64;
+        println!("compensator_{name} {ns:.1}");
+        let start = std::time::Instant::now();
+        for i in 0..calls {
+            let k = i & 1023;
+            let c = calib::compensate(black_box(&calibrated), &targets[k], &qs[k], &opts);
+            let _ = black_box(c);
+        }
+        let ns = start.elapsed().as_nanos() as f64 / calls as f64;
+        println!("compensate_{name}_given_target {ns:.1}");
+    }
+}
+
 fn main() {
     if let Ok(spec) = std::env::var("COMPENSATE_CALLS") {
         count_calls(&spec);
+        return;
+    }
+    if let Ok(calls) = std::env::var("COMPENSATE_TIME") {
+        time_calls(&calls);
         return;
     }
     benches();

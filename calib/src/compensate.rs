@@ -209,6 +209,7 @@
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
+use crate::lanes;
 use crate::linalg::cholesky::factor as inverse_factor_into;
 use crate::params::ParamKind;
 use crate::Error;
@@ -507,12 +508,12 @@ where
             options.tol_mm,
             |q| {
                 let e = t - calibrated.position(q);
-                (e, e.norm(), 0.0)
+                (e, lanes::norm(&e), 0.0)
             },
             |q, jj| {
                 let pose = calibrated.joint_jacobian_into(q, jj);
                 let e = t - pose.translation.vector;
-                (e, e.norm(), 0.0)
+                (e, lanes::norm(&e), 0.0)
             },
             |jj, dq, _| second_order(jj, dq).0 * 0.5,
         ),
@@ -532,7 +533,7 @@ where
                     er.y * scale,
                     er.z * scale,
                 );
-                (e, ep.norm(), er.norm())
+                (e, lanes::norm(&ep), lanes::norm(&er))
             };
             newton::<N, 6>(
                 q_start,
@@ -885,7 +886,7 @@ fn newton<const N: usize, const M: usize>(
                 }
             }
             let converged = pos <= options.tol_mm && rot <= options.tol_rad;
-            if converged || iterations >= options.max_iter || !e.norm().is_finite() {
+            if converged || iterations >= options.max_iter || !lanes::norm(&e).is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
                     conditioning =
@@ -905,7 +906,7 @@ fn newton<const N: usize, const M: usize>(
         } else {
             residual(&q)
         };
-        let r = e.norm();
+        let r = lanes::norm(&e);
         if !r.is_finite() {
             break;
         }
@@ -936,7 +937,7 @@ fn newton<const N: usize, const M: usize>(
             } else {
                 // Held joints have zero columns, hence zero steps.
                 let c = correction(&jj, &dq.component_mul(&col), &e);
-                let cn = c.norm();
+                let cn = lanes::norm(&c);
                 // A predictor only: skipped when it is not small against the residual, and not
                 // solved for when it is below a tenth of the tolerance (it would change the
                 // residual at the next point by about its size).
@@ -1299,7 +1300,7 @@ fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
         r[(0, 2)] - r[(2, 0)],
         r[(1, 0)] - r[(0, 1)],
     ) * 0.5;
-    let s = w.norm();
+    let s = lanes::norm(&w);
     let c = 0.5 * (r.trace() - 1.0);
     if c > 0.0 && s < 1e-2 * c {
         // Small angles (compensation's residuals): angle = atan(t), t = s / c, by its series
@@ -1324,7 +1325,8 @@ fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
         let k = (0..3)
             .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
             .unwrap_or(0);
-        let mut axis = b.column(k).normalize();
+        let col: Vector3<f64> = b.column(k).into_owned();
+        let mut axis = col / lanes::norm(&col);
         if axis.dot(&w) < 0.0 {
             axis = -axis;
         }

@@ -168,6 +168,12 @@ pub(crate) use sse2::sqrt;
 #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
 pub(crate) use libm::sqrt;
 
+/// The Euclidean norm of `v` through [`sqrt`] (nalgebra's `norm()` takes `libm::sqrt`).
+#[inline(always)]
+pub(crate) fn norm<const D: usize>(v: &nalgebra::SVector<f64, D>) -> f64 {
+    sqrt(v.norm_squared())
+}
+
 /// The plain expressions: the reference of the tests, and the code on targets without SSE2.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "sse2"), allow(dead_code))]
 pub(crate) mod plain {

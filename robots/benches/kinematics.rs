@@ -520,11 +520,54 @@ fn count_calls(spec: &str) {
     println!("{kernel}: {calls} calls, checksum {acc}");
 }
 
+/// `COMPENSATE_TIME=<calls>` times that many calls of each compensation of the generated robot
+/// (position and pose, through `Compensator` and through `calib::compensate` given the
+/// target), cycling over 1024 seeded random configurations inside the limits, and prints one
+/// `generated_<name> <ns per call>` line each, without criterion: one round of calib's
+/// `benches/support/compare_builds.sh`.
+fn time_calls(calls: &str) {
+    let calls: usize = calls.parse().expect("COMPENSATE_TIME=<calls>");
+    let nominal = JakaZu18Paper::new();
+    let calibrated = robots().0;
+    let ([pose, position], _) = compensators(&nominal, &calibrated);
+    let opts = CompensateOptions::default();
+    let mut rng = Rng::seed_from_u64(13);
+    let limits = JakaZu18Paper::JOINT_LIMITS;
+    let qs: Vec<JointVector<6>> = (0..1024)
+        .map(|_| JointVector::<6>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1])))
+        .collect();
+    for (name, comp) in [("position", &position), ("pose", &pose)] {
+        let targets: Vec<Target> = qs.iter().map(|q| comp.target(q)).collect();
+        let start = std::time::Instant::now();
+        for i in 0..calls {
+            let _ = black_box(black_box(comp).compensate(black_box(&qs[i & 1023])));
+        }
+        let ns = start.elapsed().as_nanos() as f64 / calls as f64;
+        println!("generated_compensator_{name} {ns:.1}");
+        let start = std::time::Instant::now();
+        for i in 0..calls {
+            let k = i & 1023;
+            let _ = black_box(compensate(
+                black_box(&calibrated),
+                &targets[k],
+                &qs[k],
+                &opts,
+            ));
+        }
+        let ns = start.elapsed().as_nanos() as f64 / calls as f64;
+        println!("generated_compensate_{name}_given_target {ns:.1}");
+    }
+}
+
 criterion_group!(benches, kinematics, compensation);
 
 fn main() {
     if let Ok(spec) = std::env::var("KINEMATICS_CALLS") {
         count_calls(&spec);
+        return;
+    }
+    if let Ok(calls) = std::env::var("COMPENSATE_TIME") {
+        time_calls(&calls);
         return;
     }
     benches();

@@ -420,7 +420,7 @@ pub(crate) fn apply<const N: usize, const P: usize>(
             for b in basis.iter().take(nb) {
                 w -= b * b.dot(&w);
             }
-            if nb >= 3 || w.norm() <= tol.angle {
+            if nb >= 3 || crate::lanes::norm(&w) <= tol.angle {
                 hit(
                     Rule::Base {
                         param: ParamId::joint(kind, 1),
@@ -428,7 +428,7 @@ pub(crate) fn apply<const N: usize, const P: usize>(
                     &mut hits,
                 );
             } else {
-                basis[nb] = w / w.norm();
+                basis[nb] = w / crate::lanes::norm(&w);
                 nb += 1;
             }
         }
@@ -585,7 +585,7 @@ fn prismatic<const N: usize, const P: usize>(
             // translation, then the tool translations (flange axes).
             let tool_t = Vector3::from(model.tool.xyz);
             let w = r * Vector3::z().cross(&tool_t);
-            if w.norm() > tol.length && !paper_beta_last(model) {
+            if crate::lanes::norm(&w) > tol.length && !paper_beta_last(model) {
                 push(ParamId::joint(ParamKind::Theta, N as u8), w, &mut m);
             }
             for (k, kind) in [ParamKind::ToolX, ParamKind::ToolY, ParamKind::ToolZ]
@@ -607,10 +607,10 @@ fn prismatic<const N: usize, const P: usize>(
             for b in basis.iter().take(nb) {
                 w -= b * b.dot(&w);
             }
-            let dependent = w.norm() <= 1e-9 * v.norm().max(1.0);
+            let dependent = crate::lanes::norm(&w) <= 1e-9 * crate::lanes::norm(&v).max(1.0);
             if hits[k].is_some() {
                 if !dependent && nb < 3 {
-                    basis[nb] = w / w.norm();
+                    basis[nb] = w / crate::lanes::norm(&w);
                     nb += 1;
                 }
             } else if dependent {
@@ -619,7 +619,7 @@ fn prismatic<const N: usize, const P: usize>(
                     param: id,
                 });
             } else if nb < 3 {
-                basis[nb] = w / w.norm();
+                basis[nb] = w / crate::lanes::norm(&w);
                 nb += 1;
             }
         }
@@ -645,7 +645,10 @@ fn prismatic<const N: usize, const P: usize>(
                 let u = axis[k - lo];
                 let mut seen = false;
                 for c in k.saturating_sub(1)..=(k + 1).min(N - 1) {
-                    if c < lo || c - lo >= axis.len() || u.cross(&axis[c - lo]).norm() > tol.angle {
+                    if c < lo
+                        || c - lo >= axis.len()
+                        || crate::lanes::norm(&u.cross(&axis[c - lo])) > tol.angle
+                    {
                         continue;
                     }
                     let id = ParamId::joint(ParamKind::Theta, (c + 1) as u8);
