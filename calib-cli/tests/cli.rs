@@ -658,12 +658,13 @@ fn redundancy_of_the_zu18() {
     assert!(ok(&["redundancy", "--robot", "jaka-zu18-paper"]).contains("rank"));
 }
 
-/// Simulated training data of `robot` (preset errors, `--seed seed`) in `dir/train.csv`, and
-/// validation poses of the same true robot (its `train.true.toml`, no further errors) in
-/// `dir/valid.csv`; returns both paths and the JSON report of the first simulation.
+/// Simulated training data of the robot `source` names (`["--robot", NAME]`, `["--urdf",
+/// FILE]`, ...; preset errors, `--seed seed`) in `dir/train.csv`, and validation poses of the
+/// same true robot (its `train.true.toml`, no further errors) in `dir/valid.csv`; returns both
+/// paths and the JSON report of the first simulation.
 fn simulate_train_valid(
     dir: &Path,
-    robot: &str,
+    source: &[&str],
     (poses, seed): (&str, &str),
     (valid_poses, valid_seed): (&str, &str),
     noise: Option<&str>,
@@ -671,7 +672,7 @@ fn simulate_train_valid(
     let train = p(dir, "train.csv");
     let valid = p(dir, "valid.csv");
     let noise: Vec<&str> = noise.map_or(vec![], |n| vec!["--noise", n]);
-    let mut args = vec!["simulate", "--robot", robot, "--poses", poses];
+    let mut args = [&["simulate"][..], source, &["--poses", poses]].concat();
     args.extend(&noise);
     args.extend(["--seed", seed, "--out", s(&train), "--json"]);
     let v = json(&args);
@@ -702,7 +703,7 @@ fn simulate_identify_evaluate_round_trip() {
     // drawn from seed + 1, so use the true model with zero preset errors).
     let (train, valid, v) = simulate_train_valid(
         dir.path(),
-        "jaka-zu18-paper",
+        &["--robot", "jaka-zu18-paper"],
         ("40", "3"),
         ("20", "99"),
         None,
@@ -1112,8 +1113,13 @@ fn every_command_size_dispatch_accepts_every_robot() {
 fn identify_a_seven_joint_robot() {
     let dir = tempfile::tempdir().unwrap();
     let model = p(dir.path(), "cal.toml");
-    let (train, valid, v) =
-        simulate_train_valid(dir.path(), "panda", ("102", "5"), ("30", "77"), Some("0"));
+    let (train, valid, v) = simulate_train_valid(
+        dir.path(),
+        &["--robot", "panda"],
+        ("102", "5"),
+        ("30", "77"),
+        Some("0"),
+    );
     assert_eq!(v["poses"], 102);
     let id = json(&[
         "identify",
@@ -1818,37 +1824,8 @@ fn an_eight_joint_urdf_runs_end_to_end() {
     let v = json(&[&["fk"][..], &src, &["--q", q, "--json"]].concat());
     assert_eq!(v["position_mm"].as_array().map(Vec::len), Some(3), "{v}");
 
-    let (train, valid) = (p(dir.path(), "train.csv"), p(dir.path(), "valid.csv"));
-    let sim = |out: &Path, seed: &str, poses: &str| {
-        json(
-            &[
-                &["simulate"][..],
-                &src,
-                &["--poses", poses, "--seed", seed, "--noise", "0"],
-                &["--out", s(out), "--json"],
-            ]
-            .concat(),
-        )
-    };
-    sim(&train, "3", "120");
-    let truth = p(dir.path(), "train.true.toml");
-    ok(&[
-        "simulate",
-        "--mdh",
-        s(&truth),
-        "--poses",
-        "30",
-        "--seed",
-        "4",
-        "--noise",
-        "0",
-        "--length-error",
-        "0",
-        "--angle-error",
-        "0",
-        "--out",
-        s(&valid),
-    ]);
+    let (train, valid, _) =
+        simulate_train_valid(dir.path(), &src, ("120", "3"), ("30", "4"), Some("0"));
     let model = p(dir.path(), "cal.toml");
     for method in ["ridge-cv", "ls"] {
         let mut args = [&["identify"][..], &src].concat();

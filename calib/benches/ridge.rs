@@ -185,6 +185,11 @@ use nalgebra::Vector3;
 #[allow(dead_code)]
 mod zu18;
 
+/// The paper's redundant parameters of the ZU18: the others are its 22-parameter set.
+const PAPER_REDUNDANT: [&str; 10] = [
+    "rx_t", "ry_t", "rz_t", "z_t", "d3", "d4", "alpha5", "a5", "theta5", "theta6",
+];
+
 /// The nominal ZU18 of Table 2.
 fn nominal() -> MdhChain<6, 32> {
     MdhChain::new(zu18::model()).expect("32 parameters")
@@ -201,13 +206,7 @@ fn samples(n: usize, sigma: f64) -> Vec<Sample<6>> {
 
 fn identification(c: &mut Criterion) {
     let nom = nominal();
-    let reduced = ParamSet::excluding(
-        nom.layout(),
-        &[
-            "rx_t", "ry_t", "rz_t", "z_t", "d3", "d4", "alpha5", "a5", "theta5", "theta6",
-        ],
-    )
-    .expect("valid names");
+    let reduced = ParamSet::excluding(nom.layout(), &PAPER_REDUNDANT).expect("valid names");
     let it = IterOptions::default();
     let ro = RidgeOptions::default();
     let noisy = samples(40, 0.02);
@@ -243,13 +242,7 @@ fn identification(c: &mut Criterion) {
     // The same robot in the run-time instance of 6 joints (`calib::dims`, 42 slots), as the
     // command line runs every 6-joint robot: the cost of one instance per joint count.
     let wide = MdhChain::<6, { calib::dims::capacity(6) }>::new(zu18::model()).expect("6 joints");
-    let wide_reduced = ParamSet::excluding(
-        wide.layout(),
-        &[
-            "rx_t", "ry_t", "rz_t", "z_t", "d3", "d4", "alpha5", "a5", "theta5", "theta6",
-        ],
-    )
-    .expect("valid names");
+    let wide_reduced = ParamSet::excluding(wide.layout(), &PAPER_REDUNDANT).expect("valid names");
     let mut g = c.benchmark_group("zu18_identification_run_time_instance");
     g.bench_function("ridge_cv_all32_40poses_sigma0.02", |b| {
         b.iter(|| adaptive_ridge(&wide, black_box(&noisy), &ParamSet::All, &it, &ro).expect("ok"))
