@@ -69,6 +69,8 @@ fn run_sized<const N: usize, const P: usize>(robot: &Robot) -> Result<Analysis, 
         tool: robot.tool,
         base: robot.base,
         beta_placement: robot.placement,
+        payload: None,
+        gravity: [0.0, 0.0, -calib::STANDARD_GRAVITY],
     };
     let r = analyze::<N, P>(&model, &RedundancyOptions::default()).map_err(|e| e.to_string())?;
     let redundant = r

@@ -484,6 +484,8 @@ fn check_table(t: &Table, u: Units, guard: Guard, errors: &mut Errors) -> Vec<Md
             theta,
             beta,
             limits,
+            mass: None,
+            compliance: None,
         });
     }
     joints

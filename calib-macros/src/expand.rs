@@ -74,7 +74,15 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot, analysis: &Analysis) -> 
                 None => quote!(::core::option::Option::None),
             };
             let (lo, hi) = (lit_f64(j.limits[0]), lit_f64(j.limits[1]));
-            quote!(::calib::MdhJoint { kind: #kind, a: #a, d: #d, alpha: #alpha, theta: #theta, beta: #beta, limits: [#lo, #hi] })
+            // Link masses come with a URDF's `<inertial>`s (for compliance models built on it).
+            let mass = match j.mass {
+                Some(m) => {
+                    let (kg, [x, y, z]) = (lit_f64(m.mass), m.com.map(lit_f64));
+                    quote!(::core::option::Option::Some(::calib::MassPoint { mass: #kg, com: [#x, #y, #z] }))
+                }
+                None => quote!(::core::option::Option::None),
+            };
+            quote!(::calib::MdhJoint { kind: #kind, a: #a, d: #d, alpha: #alpha, theta: #theta, beta: #beta, limits: [#lo, #hi], mass: #mass, compliance: ::core::option::Option::None })
         })
         .collect();
     let tool = pose6(&robot.tool);
@@ -156,6 +164,8 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot, analysis: &Analysis) -> 
                 tool: #tool,
                 base: #base,
                 beta_placement: #placement,
+                payload: ::core::option::Option::None,
+                gravity: [0.0, 0.0, -::calib::STANDARD_GRAVITY],
             };
 
             /// Numerical rank of the position identification Jacobian at the nominal model

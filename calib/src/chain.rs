@@ -213,6 +213,18 @@ pub trait Structure<const N: usize>: Copy + core::fmt::Debug {
     fn hayati(&self) -> bool;
     /// The model has a base transform (6 parameters).
     fn has_base(&self) -> bool;
+    /// Joint `j` (0-based) has a compliance term (one parameter, after the base). The default
+    /// is `false`: the `robot!` macro's types have none.
+    #[inline(always)]
+    fn has_compliance(&self, j: usize) -> bool {
+        let _ = j;
+        false
+    }
+    /// Some joint has a compliance term.
+    #[inline(always)]
+    fn any_compliance(&self) -> bool {
+        (0..N).any(|j| self.has_compliance(j))
+    }
 
     /// Index in the parameter vector of joint `j`'s first parameter `a_{j-1}` (0-based `j`;
     /// `j = N` gives the first tool parameter): four per joint before it, plus its beta.
@@ -224,17 +236,27 @@ pub trait Structure<const N: usize>: Copy + core::fmt::Debug {
         (0..j).map(|i| 4 + usize::from(self.has_beta(i))).sum()
     }
 
-    /// Length of the parameter vector of this shape: `4 N + betas + 6 (+ 6 with a base)`.
+    /// Index of the first compliance entry: after the tool and the base.
+    #[inline(always)]
+    fn compliance_start(&self) -> usize {
+        self.param_start(N) + 6 + if self.has_base() { 6 } else { 0 }
+    }
+
+    /// Length of the parameter vector of this shape: `4 N + betas + 6 (+ 6 with a base) +
+    /// compliance terms`.
     #[inline(always)]
     fn param_count(&self) -> usize {
-        self.param_start(N) + 6 + if self.has_base() { 6 } else { 0 }
+        self.compliance_start() + (0..N).filter(|&j| self.has_compliance(j)).count()
     }
 
     /// `true` if `model` has this shape.
     fn matches(&self, model: &MdhModel<N>) -> bool {
         let r = RuntimeStructure::of(model);
-        (0..N).all(|j| r.prismatic(j) == self.prismatic(j) && r.has_beta(j) == self.has_beta(j))
-            && r.hayati() == self.hayati()
+        (0..N).all(|j| {
+            r.prismatic(j) == self.prismatic(j)
+                && r.has_beta(j) == self.has_beta(j)
+                && r.has_compliance(j) == self.has_compliance(j)
+        }) && r.hayati() == self.hayati()
             && r.has_base() == self.has_base()
     }
 }
@@ -246,6 +268,8 @@ pub struct RuntimeStructure<const N: usize> {
     beta: [bool; N],
     hayati: bool,
     base: bool,
+    compliance: [bool; N],
+    any_compliance: bool,
 }
 
 impl<const N: usize> RuntimeStructure<N> {
@@ -256,6 +280,8 @@ impl<const N: usize> RuntimeStructure<N> {
             beta: core::array::from_fn(|j| model.joints[j].beta.is_some()),
             hayati: model.beta_placement == BetaPlacement::Hayati,
             base: model.base.is_some(),
+            compliance: core::array::from_fn(|j| model.joints[j].compliance.is_some()),
+            any_compliance: model.has_compliance(),
         }
     }
 }
@@ -276,6 +302,14 @@ impl<const N: usize> Structure<N> for RuntimeStructure<N> {
     #[inline(always)]
     fn has_base(&self) -> bool {
         self.base
+    }
+    #[inline(always)]
+    fn has_compliance(&self, j: usize) -> bool {
+        self.compliance[j]
+    }
+    #[inline(always)]
+    fn any_compliance(&self) -> bool {
+        self.any_compliance
     }
 }
 
@@ -480,6 +514,15 @@ enum Stage {
 /// revolute joint. [`set_params`](Kinematics::set_params) moves it to another parameter vector
 /// (an identification iterate, a calibrated model).
 ///
+/// With compliance terms (see [`MdhModel`]) every method evaluates the chain at the deflected
+/// joint values `q_j + c_j tau_j(q)`, the torques computed first by
+/// [`gravity_torques`](Self::gravity_torques) (one more forward pass, with the geometry the
+/// chain was built with). The identification Jacobian is then exact: the torques do not
+/// depend on the parameters, and the `c_j` column is `(d p / d q_j) tau_j`. The joint
+/// Jacobian takes the torques as given, leaving out their own change with `q` (relative order
+/// `c dtau/dq`, below 1e-2): Newton's steps in compensation converge a little more slowly, to
+/// the same configuration.
+///
 /// ```
 /// use calib::{Kinematics, MdhChain, MdhJoint, MdhModel, Pose6};
 /// use nalgebra::SVector;
@@ -523,7 +566,25 @@ pub struct MdhChain<const N: usize, const P: usize, S: Structure<N> = RuntimeStr
     /// `(c, s)` the cos and sin of the last joint value (revolute), or `k0 + k1 q` (prismatic,
     /// `k2 = 0`): one multiply-add step less on the dependency chain of the position kernel.
     tip_terms: [Vector3<f64>; 3],
+    /// The gravity model of the compliance term (unused without one).
+    gravity: GravityLoad<N>,
     structure: S,
+}
+
+/// What the gravity torques of [`MdhChain::gravity_torques`] need, from the model: per link
+/// its mass (kg) and centre of mass (mm, link frame), the payload (flange frame), gravity in the
+/// robot base frame (already times 1e-3, so that torques come out in N m), `c_j`, and the
+/// link data the chain was built with (frozen: the torques use the nominal geometry).
+#[derive(Clone, Copy, Debug)]
+struct GravityLoad<const N: usize> {
+    links: [Link; N],
+    theta: [f64; N],
+    mass: [f64; N],
+    com: [Vector3<f64>; N],
+    payload_mass: f64,
+    payload_com: Vector3<f64>,
+    g: Vector3<f64>,
+    c: [f64; N],
 }
 
 impl<const N: usize, const P: usize> MdhChain<N, P> {
@@ -590,9 +651,33 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             segments: [Frame::IDENTITY; N],
             tip: Vector3::zeros(),
             tip_terms: [Vector3::zeros(); 3],
+            gravity: GravityLoad {
+                links: [Link {
+                    a: 0.0,
+                    d: 0.0,
+                    ca: 1.0,
+                    sa: 0.0,
+                    nsa: -0.0,
+                    ct: 1.0,
+                    st: 0.0,
+                    cb: 1.0,
+                    sb: 0.0,
+                    nsb: -0.0,
+                }; N],
+                theta: [0.0; N],
+                mass: [0.0; N],
+                com: [Vector3::zeros(); N],
+                payload_mass: 0.0,
+                payload_com: Vector3::zeros(),
+                g: Vector3::zeros(),
+                c: [0.0; N],
+            },
             structure,
         };
         chain.refresh();
+        // The gravity torques keep the geometry the chain is built with (see `MdhModel`).
+        chain.gravity.links = chain.links;
+        chain.gravity.theta = chain.theta;
         chain
     }
 
@@ -628,6 +713,22 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             Some(b) => Frame::from_pose6(b),
             None => (Frame::IDENTITY, [Vector3::zeros(); 3]),
         };
+        if self.structure.any_compliance() {
+            let m = &self.model;
+            let payload = m.payload.unwrap_or_default();
+            self.gravity = GravityLoad {
+                links: self.gravity.links,
+                theta: self.gravity.theta,
+                mass: core::array::from_fn(|j| m.joints[j].mass.map_or(0.0, |p| p.mass)),
+                com: core::array::from_fn(|j| {
+                    Vector3::from(m.joints[j].mass.map_or([0.0; 3], |p| p.com))
+                }),
+                payload_mass: payload.mass,
+                payload_com: Vector3::from(payload.com),
+                g: Vector3::from(m.gravity) * 1e-3,
+                c: core::array::from_fn(|j| m.joints[j].compliance.unwrap_or(0.0)),
+            };
+        }
         let st = self.structure;
         let mut before = self.base; // B_{j-1}, or the base for j = 0
         for j in 0..N {
@@ -673,12 +774,71 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         &self.model
     }
 
+    /// The gravity torque `tau_j(q)` (N m) on every joint at the commanded `q`, by the
+    /// equation of [`MdhModel`]'s compliance model (0 for a prismatic joint), from the
+    /// model's masses, payload and gravity, and the geometry the chain was built with. Zero for every joint of a model without
+    /// compliance terms (its masses are not read then).
+    ///
+    /// One forward pass, then a sum from the tool back to the base: the mass `M` and the first
+    /// moment `S` (mm kg) of everything beyond joint `j` give `tau_j = z_j . ((S - M o_j) x g)`.
+    pub fn gravity_torques(&self, q: &JointVector<N>) -> [f64; N] {
+        let mut tau = [0.0; N];
+        if !self.structure.any_compliance() {
+            return tau;
+        }
+        let load = &self.gravity;
+        let mut com = [Vector3::zeros(); N];
+        let mut axis = [(Vector3::zeros(), Vector3::zeros()); N];
+        // In the robot base frame, where gravity is given (the torques do not depend on the
+        // frame), with the frozen link data.
+        let flange = self.forward_in::<Vector3<f64>>(
+            &load.links,
+            &load.theta,
+            false,
+            q,
+            |i, f| com[i] = f.apply(&load.com[i]),
+            |i, stage, f| {
+                if stage == Stage::Joint {
+                    axis[i] = (f.z, f.o);
+                }
+            },
+        );
+        let mut mass = load.payload_mass;
+        let mut moment = flange.apply(&load.payload_com) * mass;
+        for j in (0..N).rev() {
+            mass += load.mass[j];
+            moment += com[j] * load.mass[j];
+            if !self.structure.prismatic(j) {
+                let (z, o) = &axis[j];
+                tau[j] = z.dot(&(moment - o * mass).cross(&load.g));
+            }
+        }
+        tau
+    }
+
+    /// The deflected joint values `q_j + c_j tau_j(q)` and the torques; `q` itself (and zero
+    /// torques) without compliance terms.
+    #[inline(always)]
+    fn deflected(&self, q: &JointVector<N>) -> (JointVector<N>, [f64; N]) {
+        if !self.structure.any_compliance() {
+            return (*q, [0.0; N]);
+        }
+        let tau = self.gravity_torques(q);
+        let mut qd = *q;
+        for j in 0..N {
+            if self.structure.has_compliance(j) {
+                qd[j] += self.gravity.c[j] * tau[j];
+            }
+        }
+        (qd, tau)
+    }
+
     /// sin and cos of the joint angle of every link at `q` (`theta_j + q_j`, or the constant
     /// `theta_j` of a prismatic joint).
     #[inline(always)]
-    fn joint_trig(&self, q: &JointVector<N>) -> ([f64; N], [f64; N]) {
+    fn joint_trig(&self, theta: &[f64; N], q: &JointVector<N>) -> ([f64; N], [f64; N]) {
         let mut angles = [0.0; N];
-        for (j, theta) in self.theta.iter().enumerate() {
+        for (j, theta) in theta.iter().enumerate() {
             angles[j] = if self.structure.prismatic(j) {
                 *theta
             } else {
@@ -690,8 +850,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
 
     /// Link offset of link `i` at `q`.
     #[inline(always)]
-    fn offset(&self, i: usize, q: &JointVector<N>) -> f64 {
-        let l = &self.links[i];
+    fn offset(&self, links: &[Link; N], i: usize, q: &JointVector<N>) -> f64 {
+        let l = &links[i];
         if self.structure.prismatic(i) {
             l.d + q[i]
         } else {
@@ -706,19 +866,34 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     fn forward<V: Vec3>(
         &self,
         q: &JointVector<N>,
+        link_end: impl FnMut(usize, &Frame<V>),
+        axes: impl FnMut(usize, Stage, &Frame<V>),
+    ) -> Frame<V> {
+        self.forward_in(&self.links, &self.theta, true, q, link_end, axes)
+    }
+
+    /// [`forward`](Self::forward) with the given link data (the current ones, or the frozen
+    /// ones of the gravity torques), from the base (`from_base`) or from the robot base frame.
+    #[inline(always)]
+    fn forward_in<V: Vec3>(
+        &self,
+        links: &[Link; N],
+        theta: &[f64; N],
+        from_base: bool,
+        q: &JointVector<N>,
         mut link_end: impl FnMut(usize, &Frame<V>),
         mut axes: impl FnMut(usize, Stage, &Frame<V>),
     ) -> Frame<V> {
-        let (sin, cos) = self.joint_trig(q);
+        let (sin, cos) = self.joint_trig(theta, q);
         // Without a base, the base frame is the identity: as a constant, the first link's
         // rotation folds (`refresh` sets it so).
-        let mut f = Frame::<V>::held_as(if self.structure.has_base() {
+        let mut f = Frame::<V>::held_as(if from_base && self.structure.has_base() {
             &self.base
         } else {
             &Frame::IDENTITY
         });
         unrolled!(N, |i| {
-            let l = &self.links[i];
+            let l = &links[i];
             axes(i, Stage::Prev, &f);
             // Which axes come last out of the previous link: x and y of its joint rotation
             // (z was ready one step earlier), or x and z of a beta rotation after it.
@@ -735,7 +910,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 (f.x, f.y) = Frame::turn(&f.x, &f.y, cos[i], sin[i], -sin[i], false);
             }
             axes(i, Stage::Joint, &f);
-            f.o = V::scaled(&f.o, &f.z, self.offset(i, q));
+            f.o = V::scaled(&f.o, &f.z, self.offset(links, i, q));
             if self.structure.has_beta(i) && !self.structure.hayati() {
                 axes(i, Stage::Beta, &f);
                 f.rot_y(l.cb, l.sb);
@@ -747,7 +922,11 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
 
     /// The frame of every joint (after its whole link transform `T_i`) in the measurement
     /// frame, and the tool frame, at `q`.
+    ///
+    /// With compliance terms the frames are those of the deflected joint values.
     pub fn frames(&self, q: &JointVector<N>) -> ([IsometryMatrix3<f64>; N], IsometryMatrix3<f64>) {
+        let (q, _) = self.deflected(q);
+        let q = &q;
         let mut out = [IsometryMatrix3::identity(); N];
         let flange = self.forward::<Vector3<f64>>(q, |i, f| out[i] = f.to_isometry(), |_, _, _| {});
         (out, flange.compose(&self.tool).to_isometry())
@@ -797,6 +976,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         jac: &mut SMatrix<f64, R, P>,
     ) -> (Frame, Vector3<f64>) {
         let st = self.structure;
+        let (q, tau) = self.deflected(q);
+        let q = &q;
         let held_zero = V::from_vector(&Vector3::zeros());
         // Per link: the axes of alpha and theta, the point of theta, the axis and point of
         // beta.
@@ -870,6 +1051,18 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
                 let w = V::from_vector(w);
                 column(jac, k + 3 + c, &V::cross_sub(&w, &p, &base_o), &w);
             }
+        }
+        // Compliance: `d p / d c_j = (d p / d q_j) tau_j`, the theta column times the torque.
+        if st.any_compliance() {
+            let mut k = st.compliance_start();
+            unrolled!(N, |i| {
+                if st.has_compliance(i) {
+                    let z = &w[i][1];
+                    let lin = V::scaled(&held_zero, &V::cross_sub(z, &p, &o[i]), tau[i]);
+                    column(jac, k, &lin, &V::scaled(&held_zero, z, tau[i]));
+                    k += 1;
+                }
+            });
         }
         // Unused entries of a run-time robot's vector (none for an exact `P`: the loop is
         // empty, and for a generated robot the compiler removes it).
@@ -965,6 +1158,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         if N == 0 {
             return self.tip;
         }
+        let (q, _) = self.deflected(q);
+        let q = &q;
         // The constant theta_j is in the segments: the joint motions are Rz(q_j) or Tz(q_j).
         let mut angles = [0.0; N];
         for (j, a) in angles.iter_mut().enumerate() {
@@ -995,6 +1190,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     }
 
     fn pose(&self, q: &JointVector<N>) -> IsometryMatrix3<f64> {
+        let (q, _) = self.deflected(q);
+        let q = &q;
         self.forward::<Vector3<f64>>(q, |_, _| {}, |_, _, _| {})
             .compose(&self.tool)
             .to_isometry()
@@ -1054,6 +1251,10 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         q: &JointVector<N>,
         jac: &mut JointJacobian<N>,
     ) -> IsometryMatrix3<f64> {
+        // The joints as they stand, deflected; the torques' own change with q is left out (see
+        // the type's docs).
+        let (q, _) = self.deflected(q);
+        let q = &q;
         // Only the joint axes are needed: z and its point.
         let mut z = [Vector3::zeros(); N];
         let mut o = [Vector3::zeros(); N];

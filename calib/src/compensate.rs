@@ -155,7 +155,7 @@
 //! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
 //! identification Jacobian (`6 P` f64, 1536 bytes for `P = 32`): a few KiB in all with the
 //! kernels' frames. The workspace test `compensation_runs_on_a_small_stack` runs every entry
-//! point on the ZU18 on a thread with a 32 KiB stack.
+//! point on the ZU18 on a thread with a 40 KiB stack.
 //!
 //! # Example
 //!

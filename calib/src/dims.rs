@@ -3,7 +3,7 @@
 //! The kernels and solvers are const-generic in the number of joints `N` and the length `P` of
 //! the parameter vector, but a robot read from a file at run time (a URDF, a model file) has
 //! its sizes only then. Such a robot runs in the instance `(N, capacity(N))`: the vectors have
-//! room for every parameter kind (a beta on every joint, a base), the robot's own parameters
+//! room for every parameter kind (a beta and a compliance term on every joint, a base), the robot's own parameters
 //! fill the first [`Kinematics::param_count`](crate::Kinematics::param_count) entries in the
 //! layout of [`crate::params`], and the rest are unused (zero, never estimated or reported).
 //! Results are those of the exact-`P` instance: every solver works on the robot's own
@@ -18,13 +18,13 @@
 pub const MAX_DISPATCH_DOF: usize = 8;
 
 /// The parameter vector length of the run-time instance for `n` joints: the layout of
-/// [`crate::params`] with a beta on every joint and a base, `5 n + 12`.
+/// [`crate::params`] with a beta and a compliance term on every joint and a base, `6 n + 12`.
 ///
 /// ```
-/// assert_eq!(calib::dims::capacity(6), 42);
+/// assert_eq!(calib::dims::capacity(6), 48);
 /// ```
 pub const fn capacity(n: usize) -> usize {
-    5 * n + 12
+    6 * n + 12
 }
 
 /// Calls the generic function `f::<N, P>(args...)` with `N = n` and `P = capacity(n)`, or
@@ -43,7 +43,7 @@ pub const fn capacity(n: usize) -> usize {
 /// }
 /// let joints = [MdhJoint::revolute_deg(0.0, 100.0, 0.0, 0.0, None, [-90.0, 90.0]); 6];
 /// let n = joints.len(); // known only at run time
-/// assert_eq!(calib::with_joints!(n, count(&joints), None), Some((42, 30)));
+/// assert_eq!(calib::with_joints!(n, count(&joints), None), Some((48, 30)));
 /// assert_eq!(calib::with_joints!(9, count(&joints), None), None);
 /// ```
 #[macro_export]

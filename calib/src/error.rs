@@ -39,6 +39,26 @@ pub enum Error {
         /// Upper limit (rad or mm).
         upper: f64,
     },
+    /// Joint `joint` (1-based) is given a compliance term, but it is prismatic (compliance is
+    /// an angle per torque).
+    PrismaticCompliance {
+        /// 1-based joint number.
+        joint: usize,
+    },
+    /// The link mass of joint `joint` (1-based; 0 for the payload or gravity) is negative, or
+    /// a mass, centre of mass or the gravity vector is NaN or infinite.
+    InvalidMass {
+        /// 1-based joint number, 0 for the payload or gravity.
+        joint: usize,
+    },
+    /// Joint `compliant` has a compliance term, but link `joint` beyond it has no mass: its
+    /// gravity torque would be unknown (a link of zero mass is written as a zero mass).
+    MissingMass {
+        /// 1-based joint number of the link without a mass.
+        joint: usize,
+        /// 1-based number of the first compliant joint.
+        compliant: usize,
+    },
     /// The tool or base transform has a NaN or infinite entry.
     NonFiniteTransform {
         /// `true` for the base transform, `false` for the tool.
@@ -330,6 +350,22 @@ impl fmt::Display for Error {
             Error::InvalidLimits { joint, lower, upper } => write!(
                 f,
                 "joint {joint}: invalid joint limits [{lower}, {upper}] (lower must be <= upper, neither NaN)"
+            ),
+            Error::PrismaticCompliance { joint } => write!(
+                f,
+                "joint {joint}: a compliance term needs a revolute joint (this one is prismatic)"
+            ),
+            Error::InvalidMass { joint: 0 } => write!(
+                f,
+                "the payload or the gravity vector has a negative mass or a NaN or infinite entry"
+            ),
+            Error::InvalidMass { joint } => write!(
+                f,
+                "link {joint}: the mass is negative or the mass or centre of mass is NaN or infinite"
+            ),
+            Error::MissingMass { joint, compliant } => write!(
+                f,
+                "link {joint} has no mass, but joint {compliant} has a compliance term: the gravity torques need the mass and centre of mass of every link from joint {compliant} on"
             ),
             Error::NonFiniteTransform { base } => write!(
                 f,

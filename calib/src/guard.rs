@@ -109,6 +109,9 @@ pub struct Guards {
     pub max_deviation_mm: f64,
     /// Largest accepted `|identified - nominal|` of an angle parameter (rad). Default 3 deg.
     pub max_deviation_rad: f64,
+    /// Largest accepted `|identified - nominal|` of a compliance term (rad per N m). Default
+    /// 1e-3 (a joint giving way by 0.1 rad under 100 N m is broken, not compliant).
+    pub max_deviation_compliance: f64,
     /// Largest accepted training RMS at the nominal model, as a fraction of the robot's reach.
     /// Default 0.1.
     pub max_initial_rms_fraction: f64,
@@ -128,6 +131,7 @@ impl Default for Guards {
         Guards {
             max_deviation_mm: 20.0,
             max_deviation_rad: 3.0 * core::f64::consts::PI / 180.0,
+            max_deviation_compliance: 1e-3,
             max_initial_rms_fraction: 0.1,
             allow_underdetermined: false,
             analyse: true,
@@ -140,6 +144,7 @@ impl Guards {
     pub const OFF: Guards = Guards {
         max_deviation_mm: f64::INFINITY,
         max_deviation_rad: f64::INFINITY,
+        max_deviation_compliance: f64::INFINITY,
         max_initial_rms_fraction: f64::INFINITY,
         allow_underdetermined: true,
         analyse: false,
@@ -294,7 +299,9 @@ pub(crate) fn check_deviation<const P: usize>(
 ) -> Result<(), Error> {
     let mut worst: Option<(usize, f64, f64)> = None;
     for k in (0..P).filter(|&k| !redundant[k]) {
-        let bound = if layout[k].kind.is_angle() {
+        let bound = if layout[k].kind.is_compliance() {
+            guards.max_deviation_compliance
+        } else if layout[k].kind.is_angle() {
             guards.max_deviation_rad
         } else {
             guards.max_deviation_mm

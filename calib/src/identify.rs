@@ -970,18 +970,27 @@ where
     // axis 6): rounding-level entries, treated as exactly zero there. They keep a typical scale
     // (the RMS scale of the non-zero columns of the same unit) for the later iterations.
     let mut zero = [false; P];
-    let (mut typ, mut cnt) = ([0.0f64; 2], [0usize; 2]);
+    let (mut typ, mut cnt) = ([0.0f64; 3], [0usize; 3]);
+    // Unit classes: lengths, angles, compliance terms.
+    let unit = |k: usize| {
+        let kind = layout[idx[k]].kind;
+        if kind.is_compliance() {
+            2
+        } else {
+            usize::from(kind.is_angle())
+        }
+    };
     for k in 0..m {
         zero[k] = !(scale[k] > ZERO_COLUMN_TOL * s_max);
         if !zero[k] {
-            let u = usize::from(layout[idx[k]].kind.is_angle());
+            let u = unit(k);
             typ[u] += scale[k] * scale[k];
             cnt[u] += 1;
         }
     }
     for k in 0..m {
         if zero[k] {
-            let u = usize::from(layout[idx[k]].kind.is_angle());
+            let u = unit(k);
             scale[k] = if cnt[u] > 0 {
                 crate::lanes::sqrt(typ[u] / cnt[u] as f64)
             } else {

@@ -101,7 +101,10 @@ pub use identify::{
     adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
     Sample,
 };
-pub use model::{layout_entries, BetaPlacement, JointKind, MdhJoint, MdhModel, MdhTable, Pose6};
+pub use model::{
+    layout_entries, BetaPlacement, JointKind, MassPoint, MdhJoint, MdhModel, MdhTable, Pose6,
+    STANDARD_GRAVITY,
+};
 pub use params::{ParamId, ParamKind};
 pub use redundancy::{Redundancy, RedundancyOptions};
 

@@ -36,10 +36,34 @@ pub enum BetaPlacement {
     Hayati,
 }
 
+/// A point mass: a rigid body's mass and centre of mass, for gravity torques.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct MassPoint {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass (mm), in the frame the owner names (a link's MDH frame, the tool frame).
+    pub com: [f64; 3],
+}
+
+impl MassPoint {
+    /// A mass (kg) at `com` (mm).
+    pub const fn new(mass: f64, com: [f64; 3]) -> Self {
+        MassPoint { mass, com }
+    }
+
+    fn is_valid(&self) -> bool {
+        self.mass.is_finite() && self.mass >= 0.0 && self.com.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Standard gravity (m/s^2).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
 /// One row of the MDH table: the link from frame `i-1` to joint `i`.
 ///
 /// Lengths in mm, angles in rad. For a revolute joint the limits are in rad, for a prismatic
-/// joint in mm.
+/// joint in mm. `mass` and `compliance` are for the joint compliance model of [`MdhModel`];
+/// the constructors leave them `None`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MdhJoint {
     /// Revolute or prismatic.
@@ -56,6 +80,13 @@ pub struct MdhJoint {
     pub beta: Option<f64>,
     /// Joint limits `[lower, upper]` on `q_i` (rad or mm).
     pub limits: [f64; 2],
+    /// Mass and centre of mass of link `i` (everything that moves with joint `i` and not with
+    /// joint `i + 1`), the centre of mass in frame `i` (the frame after the whole link
+    /// transform `T_i`, the one [`MdhChain::frames`](crate::MdhChain::frames) returns).
+    pub mass: Option<MassPoint>,
+    /// The joint's compliance `c_i` (rad per N m) when the model has this term (revolute joints
+    /// only): a parameter, `c{i}` in the layout.
+    pub compliance: Option<f64>,
 }
 
 impl MdhJoint {
@@ -76,6 +107,8 @@ impl MdhJoint {
             theta: theta_deg.to_radians(),
             beta: beta_deg.map(f64::to_radians),
             limits: [limits_deg[0].to_radians(), limits_deg[1].to_radians()],
+            mass: None,
+            compliance: None,
         }
     }
 
@@ -96,10 +129,25 @@ impl MdhJoint {
             theta: theta_deg.to_radians(),
             beta: beta_deg.map(f64::to_radians),
             limits: limits_mm,
+            mass: None,
+            compliance: None,
         }
     }
 
-    /// Number of parameters this joint contributes (4, or 5 with beta).
+    /// The same joint with a link mass (kg) and centre of mass (mm, in frame `i`).
+    pub const fn with_mass(mut self, mass: f64, com: [f64; 3]) -> Self {
+        self.mass = Some(MassPoint::new(mass, com));
+        self
+    }
+
+    /// The same joint with a compliance term `c_i` (rad per N m).
+    pub const fn with_compliance(mut self, c: f64) -> Self {
+        self.compliance = Some(c);
+        self
+    }
+
+    /// Number of geometric parameters this joint contributes (4, or 5 with beta); its
+    /// compliance, if any, comes after the tool and base in the layout.
     pub const fn param_count(&self) -> usize {
         if self.beta.is_some() {
             5
@@ -130,6 +178,14 @@ impl Pose6 {
         }
     }
 
+    /// The point `p` (mm) of the frame this transform leads to, in the frame it starts from
+    /// (for the tool: a point of the tool frame in the flange frame).
+    pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
+        let r = nalgebra::Rotation3::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2]);
+        let v = r * nalgebra::Vector3::from(p) + nalgebra::Vector3::from(self.xyz);
+        [v.x, v.y, v.z]
+    }
+
     fn is_finite(&self) -> bool {
         self.xyz.iter().chain(&self.rpy).all(|v| v.is_finite())
     }
@@ -158,6 +214,7 @@ pub fn layout_entries<'a>(
     tool: &'a Pose6,
     base: Option<&'a Pose6>,
 ) -> impl Iterator<Item = (ParamId, f64)> + 'a {
+    let joints_slice = joints;
     let joints = joints.iter().enumerate().flat_map(|(i, j)| {
         let n = (i + 1) as u8;
         [
@@ -173,7 +230,11 @@ pub fn layout_entries<'a>(
     let base = base
         .into_iter()
         .flat_map(|b| (0..6).map(|t| (ParamId::global(ParamKind::BASE[t]), b.get(t))));
-    joints.chain(tool).chain(base)
+    let compliance = joints_slice.iter().enumerate().filter_map(|(i, j)| {
+        j.compliance
+            .map(|c| (ParamId::joint(ParamKind::Compliance, (i + 1) as u8), c))
+    });
+    joints.chain(tool).chain(base).chain(compliance)
 }
 
 /// A serial robot: `N` MDH joints, a tool, an optional base transform and the beta placement.
@@ -183,6 +244,35 @@ pub fn layout_entries<'a>(
 /// `T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) [Ry(beta_i)] Rz(theta_i + q_i) Tz(d_i) [Ry(beta_i)]`,
 /// the bracketed factor present where the joint has a beta, at the place chosen by
 /// [`BetaPlacement`]. A prismatic joint adds `q_i` to `d_i` instead of `theta_i`.
+///
+/// # Joint compliance
+///
+/// A revolute joint `j` with [`MdhJoint::compliance`] `Some(c_j)` (rad per N m) turns under
+/// gravity: forward kinematics uses `q_j + c_j tau_j(q)` in place of the commanded `q_j`, with
+///
+/// `tau_j(q) = 1e-3 * z_j . sum_k ((r_k - o_j) x (m_k g))` (N m),
+///
+/// - `z_j`, `o_j`: joint `j`'s axis (unit, the direction `q_j` turns positively about) and a
+///   point on it, at the commanded `q`, in the measurement frame (mm);
+/// - the sum runs over the bodies beyond joint `j`: the links `k >= j` ([`MdhJoint::mass`],
+///   centre of mass `r_k` in link frame `k`) and the [`payload`](Self::payload) (centre of
+///   mass in the flange frame `N`);
+/// - `g` is [`gravity`](Self::gravity) (m/s^2) given in the robot base frame (turned into the
+///   measurement frame by the base rotation); the `1e-3` turns mm into m.
+///
+/// `tau_j` is the torque gravity puts on joint `j` in the direction of positive `q_j`, so a
+/// positive `c_j` lets the joint give way to its load. The torques are those of the commanded
+/// configuration, computed with the geometry a chain is built with
+/// ([`MdhChain::new`](crate::MdhChain::new)): it keeps them when
+/// [`set_params`](crate::Kinematics::set_params) moves it (identification iterates, a
+/// calibrated vector), so that positions are one exact function of the parameter vector and
+/// every Jacobian column is exact. To evaluate a calibration exactly as it was identified,
+/// build the chain from the nominal model and set the identified vector; a chain built from
+/// the calibrated model (as the command line's `evaluate` does) computes its torques with the
+/// calibrated geometry, a difference of second order (the geometric deviations times the
+/// deflections: of the order of 1e-5 mm). The compliance entries `c{j}` come last in the
+/// parameter vector. Every link from the first compliant joint on needs a mass
+/// ([`Error::MissingMass`] otherwise); a link of zero mass is written as a zero mass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MdhModel<const N: usize> {
     /// MDH rows, joint 1 first.
@@ -193,6 +283,14 @@ pub struct MdhModel<const N: usize> {
     pub base: Option<Pose6>,
     /// Where beta enters the link transform.
     pub beta_placement: BetaPlacement,
+    /// The payload carried by the tool (compliance only), its centre of mass in the flange
+    /// frame `N`: fixed to the flange, so that the tool parameters do not move it (a tool
+    /// rotation would otherwise change the torques and nothing else). [`Pose6::apply`] turns
+    /// a point of the tool frame into the flange frame.
+    pub payload: Option<MassPoint>,
+    /// Gravity acceleration in the robot base frame (m/s^2; compliance only). Default
+    /// `[0, 0, -9.80665]`: a robot standing upright.
+    pub gravity: [f64; 3],
 }
 
 impl<const N: usize> MdhModel<N> {
@@ -203,7 +301,26 @@ impl<const N: usize> MdhModel<N> {
             tool,
             base: None,
             beta_placement: BetaPlacement::Paper,
+            payload: None,
+            gravity: [0.0, 0.0, -STANDARD_GRAVITY],
         }
+    }
+
+    /// The same model with a payload (kg; centre of mass in mm in the flange frame `N`).
+    pub const fn with_payload(mut self, payload: MassPoint) -> Self {
+        self.payload = Some(payload);
+        self
+    }
+
+    /// The same model with gravity `g` (m/s^2) in the robot base frame.
+    pub const fn with_gravity(mut self, g: [f64; 3]) -> Self {
+        self.gravity = g;
+        self
+    }
+
+    /// Whether some joint has a compliance term.
+    pub fn has_compliance(&self) -> bool {
+        self.joints.iter().any(|j| j.compliance.is_some())
     }
 
     /// The same model with another beta placement.
@@ -218,11 +335,17 @@ impl<const N: usize> MdhModel<N> {
         self
     }
 
-    /// Length of the parameter vector: `4 N + (number of beta) + 6 + (6 with a base)`.
+    /// Length of the parameter vector: `4 N + (number of beta) + 6 + (6 with a base) +
+    /// (number of compliance terms)`.
     pub fn param_count(&self) -> usize {
         self.joints.iter().map(MdhJoint::param_count).sum::<usize>()
             + 6
             + if self.base.is_some() { 6 } else { 0 }
+            + self
+                .joints
+                .iter()
+                .filter(|j| j.compliance.is_some())
+                .count()
     }
 
     /// Checks that every value is finite and every limit interval is ordered.
@@ -248,6 +371,39 @@ impl<const N: usize> MdhModel<N> {
         }
         if self.base.is_some_and(|b| !b.is_finite()) {
             return Err(Error::NonFiniteTransform { base: true });
+        }
+        self.validate_compliance()
+    }
+
+    /// The compliance part of [`validate`](Self::validate).
+    fn validate_compliance(&self) -> Result<(), Error> {
+        for (i, j) in self.joints.iter().enumerate() {
+            let joint = i + 1;
+            if let Some(c) = j.compliance {
+                if j.kind == JointKind::Prismatic {
+                    return Err(Error::PrismaticCompliance { joint });
+                }
+                if !c.is_finite() {
+                    return Err(Error::NonFiniteJoint { joint });
+                }
+            }
+            if j.mass.is_some_and(|m| !m.is_valid()) {
+                return Err(Error::InvalidMass { joint });
+            }
+        }
+        if self.payload.is_some_and(|m| !m.is_valid()) {
+            return Err(Error::InvalidMass { joint: 0 });
+        }
+        if let Some(first) = self.joints.iter().position(|j| j.compliance.is_some()) {
+            if !self.gravity.iter().all(|g| g.is_finite()) {
+                return Err(Error::InvalidMass { joint: 0 });
+            }
+            if let Some(i) = (first..N).find(|&i| self.joints[i].mass.is_none()) {
+                return Err(Error::MissingMass {
+                    joint: i + 1,
+                    compliant: first + 1,
+                });
+            }
         }
         Ok(())
     }
@@ -301,8 +457,8 @@ impl<const N: usize> MdhModel<N> {
 
     /// Overwrites this model's values with the parameter vector `x` (same layout).
     ///
-    /// Joint kinds, limits, which joints have beta, whether there is a base, and the beta
-    /// placement are structure and stay. Nothing is changed if `x` is rejected.
+    /// Joint kinds, limits, which joints have beta or compliance, whether there is a base, the
+    /// beta placement, masses, payload and gravity are structure and stay. Nothing is changed if `x` is rejected.
     pub fn set_params<const P: usize>(&mut self, x: &SVector<f64, P>) -> Result<(), Error> {
         self.check_count::<P>()?;
         self.set_leading_params(x.as_slice())
@@ -340,6 +496,12 @@ impl<const N: usize> MdhModel<N> {
         if let Some(base) = &mut self.base {
             for t in 0..6 {
                 base.set(t, x[k]);
+                k += 1;
+            }
+        }
+        for j in &mut self.joints {
+            if j.compliance.is_some() {
+                j.compliance = Some(x[k]);
                 k += 1;
             }
         }
@@ -445,6 +607,15 @@ impl<const N: usize> fmt::Display for MdhTable<'_, N> {
                 b.rpy[0].to_degrees(), b.rpy[1].to_degrees(), b.rpy[2].to_degrees()
             )?,
             None => writeln!(f, "base   none (identity)")?,
+        }
+        if m.has_compliance() {
+            write!(f, "compliance")?;
+            for (i, j) in m.joints.iter().enumerate() {
+                if let Some(c) = j.compliance {
+                    write!(f, " c{} = {:.6} urad/Nm", i + 1, c * 1e6)?;
+                }
+            }
+            writeln!(f)?;
         }
         write!(
             f,

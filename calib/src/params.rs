@@ -3,13 +3,15 @@
 //! # Layout
 //!
 //! A model with `N` joints has one parameter vector of length
-//! `P = 4 N + (number of beta) + 6 + (6 if the base transform is on)`, in this order:
+//! `P = 4 N + (number of beta) + 6 + (6 if the base transform is on) + (number of compliance
+//! terms)`, in this order:
 //!
 //! | block | entries (in order) | units |
 //! |---|---|---|
 //! | joint `i = 1..=N` | `a{i-1}`, `d{i}`, `alpha{i-1}`, `theta{i}`, then `beta{i}` if joint `i` has one | mm, mm, rad, rad, rad |
 //! | tool | `x_t`, `y_t`, `z_t`, `rx_t`, `ry_t`, `rz_t` | mm, mm, mm, rad, rad, rad |
 //! | base (optional) | `base_x`, `base_y`, `base_z`, `base_rx`, `base_ry`, `base_rz` | mm, mm, mm, rad, rad, rad |
+//! | compliance (optional) | `c{j}` for each joint `j` with a compliance term, joint 1 first | rad per N m |
 //!
 //! The entries are absolute values (not deviations): the nominal vector holds the nominal MDH
 //! table, an identified vector the calibrated one. `theta{i}` is the joint's constant offset
@@ -55,6 +57,9 @@ pub enum ParamKind {
     BaseRy,
     /// Base yaw about z (rad), URDF `rpy` convention.
     BaseRz,
+    /// Compliance `c_j` of revolute joint `j` (rad per N m): the joint turns by `c_j tau_j`
+    /// under its gravity torque `tau_j` (see [`MdhModel`](crate::MdhModel)).
+    Compliance,
 }
 
 impl ParamKind {
@@ -97,7 +102,12 @@ impl ParamKind {
 
     /// `true` for the six base entries.
     pub const fn is_base(self) -> bool {
-        !self.is_joint() && !self.is_tool()
+        !self.is_joint() && !self.is_tool() && !self.is_compliance()
+    }
+
+    /// `true` for a joint's compliance `c_j` (rad per N m).
+    pub const fn is_compliance(self) -> bool {
+        matches!(self, ParamKind::Compliance)
     }
 
     /// The tool kinds in layout order.
@@ -144,36 +154,46 @@ impl ParamId {
         ParamId { kind, joint: 0 }
     }
 
-    /// Unit of the stored value: `"mm"` or `"rad"`.
+    /// Unit of the stored value: `"mm"`, `"rad"` or `"rad/Nm"` (a compliance).
     pub const fn unit(self) -> &'static str {
-        if self.kind.is_angle() {
+        if self.kind.is_compliance() {
+            "rad/Nm"
+        } else if self.kind.is_angle() {
             "rad"
         } else {
             "mm"
         }
     }
 
-    /// Unit used at the edges (tables, files): `"mm"` or `"deg"`.
+    /// Unit used at the edges (tables, files): `"mm"`, `"deg"` or `"urad/Nm"` (a compliance,
+    /// in micro-radians per N m: typical values are 1 to 100).
     pub const fn display_unit(self) -> &'static str {
-        if self.kind.is_angle() {
+        if self.kind.is_compliance() {
+            "urad/Nm"
+        } else if self.kind.is_angle() {
             "deg"
         } else {
             "mm"
         }
     }
 
-    /// Converts a stored value (mm or rad) to the display unit (mm or deg).
+    /// Converts a stored value (mm, rad, rad/Nm) to the display unit (mm, deg, urad/Nm).
     pub fn to_display_unit(self, value: f64) -> f64 {
-        if self.kind.is_angle() {
+        if self.kind.is_compliance() {
+            value * 1e6
+        } else if self.kind.is_angle() {
             value.to_degrees()
         } else {
             value
         }
     }
 
-    /// Converts a value in the display unit (mm or deg) to the stored unit (mm or rad).
+    /// Converts a value in the display unit (mm, deg, urad/Nm) to the stored unit (mm, rad,
+    /// rad/Nm).
     pub fn from_display_unit(self, value: f64) -> f64 {
-        if self.kind.is_angle() {
+        if self.kind.is_compliance() {
+            value * 1e-6
+        } else if self.kind.is_angle() {
             value.to_radians()
         } else {
             value
@@ -181,7 +201,7 @@ impl ParamId {
     }
 
     /// Parses a name as printed by `Display` (`"a0"`, `"theta6"`, `"beta3"`, `"z_t"`,
-    /// `"base_rx"`). Returns `None` for anything else.
+    /// `"base_rx"`, `"c2"`). Returns `None` for anything else.
     pub fn parse(name: &str) -> Option<Self> {
         let global = [
             ("x_t", ParamKind::ToolX),
@@ -212,6 +232,7 @@ impl ParamId {
             "d" => (ParamKind::D, n),
             "theta" => (ParamKind::Theta, n),
             "beta" => (ParamKind::Beta, n),
+            "c" => (ParamKind::Compliance, n),
             _ => return None,
         };
         if joint == 0 || joint > u16::from(u8::MAX) {
@@ -248,6 +269,7 @@ impl fmt::Display for ParamId {
                 ParamKind::BaseRx => w.write_str("base_rx"),
                 ParamKind::BaseRy => w.write_str("base_ry"),
                 ParamKind::BaseRz => w.write_str("base_rz"),
+                ParamKind::Compliance => write!(w, "c{i}"),
             }?;
         }
         f.pad(buf.as_str())
@@ -342,27 +364,29 @@ impl fmt::Debug for ParamName {
 }
 
 /// The names of a parameter layout, kept by value for an error message: for each joint kind
-/// (`a`, `d`, `alpha`, `theta`, `beta`) the joints 1 to [`MAX_JOINTS`](Self::MAX_JOINTS) that
+/// (`a`, `d`, `alpha`, `theta`, `beta`, `c`) the joints 1 to [`MAX_JOINTS`](Self::MAX_JOINTS) that
 /// have it, and which tool and base entries exist. Any layout is kept exactly up to that joint;
 /// `Display` lists the names, runs of three or more consecutive joints as `first-last`
 /// (`a0-a5, d1-d6, ..., beta3, beta4, x_t, ...`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct LayoutNames {
     /// Per joint kind in [`JOINT_KINDS`] order, bit `i - 1` for joint `i`.
-    joints: [u32; 5],
+    joints: [u32; 6],
     /// Bit `k` for [`ParamKind::TOOL`]`[k]`, bit `6 + k` for [`ParamKind::BASE`]`[k]`.
     global: u16,
     /// Whether the layout has entries of joints above [`MAX_JOINTS`](Self::MAX_JOINTS).
     beyond: bool,
 }
 
-/// The joint kinds in the order a joint's entries come in the layout.
-const JOINT_KINDS: [ParamKind; 5] = [
+/// The kinds that belong to a joint, in the order they come in the layout (compliance after
+/// the tool and base, but listed here by joint all the same).
+const JOINT_KINDS: [ParamKind; 6] = [
     ParamKind::A,
     ParamKind::D,
     ParamKind::Alpha,
     ParamKind::Theta,
     ParamKind::Beta,
+    ParamKind::Compliance,
 ];
 
 impl LayoutNames {
@@ -412,6 +436,15 @@ impl fmt::Display for LayoutNames {
             f.write_str(s)
         };
         for (k, &kind) in JOINT_KINDS.iter().enumerate() {
+            // The layout's order: the tool and base come before compliance.
+            if kind == ParamKind::Compliance {
+                for (k, &kind) in ParamKind::TOOL.iter().chain(&ParamKind::BASE).enumerate() {
+                    if self.global & (1 << k) != 0 {
+                        sep(f)?;
+                        write!(f, "{}", ParamId::global(kind))?;
+                    }
+                }
+            }
             let bits = self.joints[k];
             let id = |j: u32| ParamId::joint(kind, j as u8);
             let mut j = 1;
@@ -435,12 +468,6 @@ impl fmt::Display for LayoutNames {
                     }
                 }
                 j = last + 1;
-            }
-        }
-        for (k, &kind) in ParamKind::TOOL.iter().chain(&ParamKind::BASE).enumerate() {
-            if self.global & (1 << k) != 0 {
-                sep(f)?;
-                write!(f, "{}", ParamId::global(kind))?;
             }
         }
         if self.beyond {
@@ -470,8 +497,11 @@ mod tests {
             ParamId::joint(ParamKind::Beta, 3),
             ParamId::global(ParamKind::ToolZ),
             ParamId::global(ParamKind::BaseRy),
+            ParamId::joint(ParamKind::Compliance, 2),
         ];
-        let names = ["a0", "d1", "alpha4", "theta6", "beta3", "z_t", "base_ry"];
+        let names = [
+            "a0", "d1", "alpha4", "theta6", "beta3", "z_t", "base_ry", "c2",
+        ];
         for (id, name) in ids.iter().zip(names) {
             assert_eq!(format!("{id}"), name);
             assert_eq!(ParamId::parse(name), Some(*id));

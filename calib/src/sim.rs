@@ -17,6 +17,10 @@ pub struct ErrorSizes {
     pub length: f64,
     /// Angles (rad): errors uniform in `[-angle, angle]`. Default 0.1 deg.
     pub angle: f64,
+    /// Compliance terms (rad per N m): uniform in `[0, compliance]` on top of the nominal value,
+    /// as a real joint gives way to its load. Default 2e-5 rad/Nm (a collaborative arm's
+    /// order of magnitude).
+    pub compliance: f64,
 }
 
 impl Default for ErrorSizes {
@@ -25,6 +29,7 @@ impl Default for ErrorSizes {
         ErrorSizes {
             length: 0.5,
             angle: 0.1f64.to_radians(),
+            compliance: 2e-5,
         }
     }
 }
@@ -35,12 +40,15 @@ impl ErrorSizes {
         ErrorSizes {
             length: self.length * factor,
             angle: self.angle * factor,
+            compliance: self.compliance * factor,
         }
     }
 }
 
 /// The "true" parameter vector of a simulated robot: `robot`'s parameters plus an error on
-/// **every** one of the robot's own entries (unused entries stay zero), uniform within `sizes` (lengths and angles by [`ParamKind::is_angle`]),
+/// **every** one of the robot's own entries (unused entries stay zero), uniform within `sizes`
+/// (lengths and angles by [`ParamKind::is_angle`]; compliance terms positive, drawn last in
+/// layout order, so the other entries are those of the same robot without them),
 /// seeded by `seed`.
 ///
 /// [`ParamKind::is_angle`]: crate::ParamKind::is_angle
@@ -52,6 +60,10 @@ pub fn preset_errors<K: Kinematics<N, P>, const N: usize, const P: usize>(
     let mut rng = Rng::seed_from_u64(seed);
     let mut x = robot.params();
     for (k, id) in robot.layout().iter().enumerate().take(robot.param_count()) {
+        if id.kind.is_compliance() {
+            x[k] += rng.uniform(0.0, sizes.compliance);
+            continue;
+        }
         let h = if id.kind.is_angle() {
             sizes.angle
         } else {

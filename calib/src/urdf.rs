@@ -76,6 +76,12 @@
 //!   the base origin, `z_0` along axis 1) and the base link to frame 0 transform becomes
 //!   [`MdhModel::base`]: **its 6 entries are then parameters** (`base_x ... base_rz`).
 //! - **Tool.** Frame `N` to the tip link at `q = 0`, as a [`Pose6`] (`Trans(xyz) Rz Ry Rx`).
+//! - **Masses.** The `<inertial>` mass and origin of every link that moves with joint `i` and
+//!   not with joint `i + 1` (the chain links after it, links fixed to them, and links hanging
+//!   off them, taken at `q = 0`) add up to [`MdhJoint::mass`] of joint `i`, its centre of mass
+//!   in MDH frame `i` (for the compliance model of [`MdhModel`]). A joint none of whose links
+//!   has a positive mass gets `None`; links before joint 1 carry no joint torque and are left
+//!   out.
 //! - **Units.** Metres become mm (lengths and prismatic limits), radians stay. Revolute limits
 //!   are kept; a `continuous` joint keeps its `<limit lower upper>` when the file gives a non-empty
 //!   interval (the JAKA Zu 12 does) and is otherwise unlimited (`[-inf, inf]`, which
@@ -207,6 +213,8 @@ pub struct UrdfChain {
     pub joints: Vec<MdhJoint>,
     /// URDF name of each joint, same order as [`joints`](Self::joints).
     pub joint_names: Vec<String>,
+    /// URDF name of each joint's child link, same order as [`joints`](Self::joints).
+    pub link_names: Vec<String>,
     /// Frame `N` to the tip link.
     pub tool: Pose6,
     /// Base link to MDH frame 0, when MDH row 1 cannot express it (then 6 parameters).
@@ -291,6 +299,8 @@ impl UrdfChain {
             tool: self.tool,
             base: self.base,
             beta_placement: self.beta_placement,
+            payload: None,
+            gravity: [0.0, 0.0, -crate::STANDARD_GRAVITY],
         };
         model.validate().map_err(|e| err(UrdfErrorKind::Model(e)))?;
         Ok(model)
@@ -668,6 +678,8 @@ fn perp_unit(v: &Vector3<f64>, z: &Vector3<f64>) -> Option<Vector3<f64>> {
 #[derive(Clone, Debug)]
 struct AxisLine {
     name: String,
+    /// The joint's child link.
+    link: String,
     kind: JointKind,
     /// A point of the axis line (the URDF joint frame origin).
     p: Vector3<f64>,
@@ -903,11 +915,22 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
     // World frames at q = 0 and the axis lines.
     let mut t = Rigid::identity();
     let mut axes: Vec<AxisLine> = Vec::new();
+    let mut link_frames: Vec<(usize, &str, Rigid)> = Vec::new();
     for &k in &path {
         let j = &robot.joints[k];
         check_finite(&j.origin.xyz, &j.name, "origin xyz")?;
         check_finite(&j.origin.rpy, &j.name, "origin rpy")?;
         t = t.compose(&Rigid::from_urdf(&j.origin.xyz, &j.origin.rpy));
+        // The child link moves with the last movable joint up to here (this one if movable).
+        let movable = !matches!(j.joint_type, urdf_rs::JointType::Fixed) && j.mimic.is_none();
+        let segment = if movable {
+            Some(axes.len())
+        } else {
+            axes.len().checked_sub(1)
+        };
+        if let Some(seg) = segment {
+            link_frames.push((seg, j.child.link.as_str(), t));
+        }
         let kind = match j.joint_type {
             urdf_rs::JointType::Fixed => continue,
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
@@ -984,6 +1007,7 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
         };
         axes.push(AxisLine {
             name: j.name.clone(),
+            link: j.child.link.clone(),
             kind,
             p: t.p,
             z: t.r * unit,
@@ -998,7 +1022,18 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
     }
     let tip_frame = t;
 
-    let mdh = to_mdh(&mut axes, &tip_frame, opts, &mut notes)?;
+    let mut mdh = to_mdh(&mut axes, &tip_frame, opts, &mut notes)?;
+    // Link masses: the `<inertial>`s of the links moving with each joint, in its MDH frame.
+    let mut acc = std::vec![(0.0, Vector3::zeros(), false); axes.len()];
+    for (seg, link, frame) in &link_frames {
+        add_inertials(&tree, link, frame, &on_chain, &mut acc[*seg]);
+    }
+    for ((joint, frame), (m, moment, any)) in mdh.joints.iter_mut().zip(&mdh.frames).zip(&acc) {
+        if *any {
+            let c = frame.r.transpose() * (moment / *m - frame.p);
+            joint.mass = Some(crate::MassPoint::new(*m, [c.x, c.y, c.z]));
+        }
+    }
     // Values that overflowed (lengths near 1e305 m in the file) are rejected here, naming the
     // joint, rather than later by `MdhModel::validate`.
     for (j, axis) in mdh.joints.iter().zip(&axes) {
@@ -1024,6 +1059,7 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
         base_link: base.to_owned(),
         tip_link: tip.to_owned(),
         joint_names: axes.iter().map(|a| a.name.clone()).collect(),
+        link_names: axes.iter().map(|a| a.link.clone()).collect(),
         joints: mdh.joints,
         tool: mdh.tool,
         base: mdh.base,
@@ -1036,6 +1072,44 @@ struct Mdh {
     joints: Vec<MdhJoint>,
     tool: Pose6,
     base: Option<Pose6>,
+    /// MDH frame `i` of every joint at `q = 0`, in the base link.
+    frames: Vec<Rigid>,
+}
+
+/// Adds the `<inertial>` of link `link` (its frame `frame` in the base link, at `q = 0`) and,
+/// through joints off the chain (`on_chain` false), of the links hanging from it, to `acc`:
+/// (mass in kg, first moment in kg mm, whether some link had a positive mass).
+fn add_inertials(
+    tree: &Tree<'_>,
+    link: &str,
+    frame: &Rigid,
+    on_chain: &dyn Fn(usize) -> bool,
+    acc: &mut (f64, Vector3<f64>, bool),
+) {
+    if let Some(l) = tree.robot.links.iter().find(|l| l.name == link) {
+        let m = l.inertial.mass.value;
+        let xyz = &l.inertial.origin.xyz;
+        if m.is_finite() && m > 0.0 && xyz.iter().all(|v| v.is_finite()) {
+            let c = frame.compose(&Rigid::from_urdf(xyz, &[0.0; 3])).p;
+            acc.0 += m;
+            acc.1 += c * m;
+            acc.2 = true;
+        }
+    }
+    for &k in tree.children.get(link).map(Vec::as_slice).unwrap_or(&[]) {
+        if !on_chain(k) {
+            let j = &tree.robot.joints[k];
+            if j.origin
+                .xyz
+                .iter()
+                .chain(j.origin.rpy.iter())
+                .all(|v| v.is_finite())
+            {
+                let f = frame.compose(&Rigid::from_urdf(&j.origin.xyz, &j.origin.rpy));
+                add_inertials(tree, &j.child.link, &f, on_chain, acc);
+            }
+        }
+    }
 }
 
 /// The MDH frames of the axis lines, and the rows read off them.
@@ -1178,10 +1252,18 @@ fn to_mdh(
             theta,
             beta: with_beta.then_some(beta_v),
             limits: axes[i].limits,
+            mass: None,
+            compliance: None,
         });
     }
     let tool = frames[n].relative(tip).to_pose6();
-    Ok(Mdh { joints, tool, base })
+    frames.remove(0);
+    Ok(Mdh {
+        joints,
+        tool,
+        base,
+        frames,
+    })
 }
 
 /// `(a, alpha, beta, theta, d)` of `rel = Rx(alpha) Tx(a) [Ry(beta)] Rz(theta) Tz(d)`

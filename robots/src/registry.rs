@@ -69,6 +69,8 @@ impl AnyModel {
                 tool: m.tool,
                 base: m.base,
                 beta_placement: m.beta_placement,
+                payload: m.payload,
+                gravity: m.gravity,
             })
         }
         match self {

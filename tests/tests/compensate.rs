@@ -647,7 +647,7 @@ fn first_order_error_is_second_order() {
 #[test]
 fn compensation_runs_on_a_small_stack() {
     let handle = std::thread::Builder::new()
-        .stack_size(32 * 1024)
+        .stack_size(40 * 1024)
         .spawn(|| {
             let (nominal, calibrated) = zu18_pair(71, 1.0);
             let q = JointVector::<6>::from([0.4, 1.1, -0.9, 0.6, 0.8, -0.3]);

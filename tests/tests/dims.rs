@@ -63,15 +63,18 @@ fn same_kernels<const N: usize, const P: usize, const C: usize>(model: MdhModel<
 
 #[test]
 fn the_run_time_instance_has_the_exact_kernels() {
-    same_kernels::<6, 32, 42>(zu18());
-    same_kernels::<6, 38, 42>(zu18().with_base(some_base()));
-    same_kernels::<4, 23, 32>(with_prismatic());
-    same_kernels::<4, 29, 32>(with_prismatic().with_base(some_base()));
-    same_kernels::<7, 34, 47>(panda());
-    // A robot with every beta and a base fills the instance: the two are the same type.
+    same_kernels::<6, 32, 48>(zu18());
+    same_kernels::<6, 38, 48>(zu18().with_base(some_base()));
+    same_kernels::<4, 23, 36>(with_prismatic());
+    same_kernels::<4, 29, 36>(with_prismatic().with_base(some_base()));
+    same_kernels::<7, 34, 54>(panda());
+    // A robot with every beta, a base and compliance on every joint fills the instance: the
+    // two are the same type.
     let mut full = zu18().with_base(some_base());
     for j in &mut full.joints {
         j.beta = Some(0.0);
+        j.compliance = Some(0.0);
+        j.mass = Some(calib::MassPoint::new(1.0, [0.0; 3]));
     }
     assert_eq!(full.param_count(), capacity(6));
 }
@@ -150,7 +153,7 @@ fn the_run_time_instance_identifies_as_the_exact_one() {
     let train = training::<6, 32>(zu18(), 40, 7);
     let (iter, ridge) = (IterOptions::default(), RidgeOptions::default());
     let exact = MdhChain::<6, 32>::new(zu18()).unwrap();
-    let wide = MdhChain::<6, 42>::new(zu18()).unwrap();
+    let wide = MdhChain::<6, 48>::new(zu18()).unwrap();
     let a = adaptive_ridge(&exact, &train, &ParamSet::All, &iter, &ridge).unwrap();
     let b = adaptive_ridge(&wide, &train, &ParamSet::All, &iter, &ridge).unwrap();
     same_identification(&a, &b);
@@ -167,7 +170,7 @@ fn the_run_time_instance_identifies_as_the_exact_one() {
     let model = with_prismatic().with_base(some_base());
     let train = training::<4, 29>(model, 60, 8);
     let exact = MdhChain::<4, 29>::new(model).unwrap();
-    let wide = MdhChain::<4, 32>::new(model).unwrap();
+    let wide = MdhChain::<4, 36>::new(model).unwrap();
     let a = adaptive_ridge(&exact, &train, &ParamSet::All, &iter, &ridge).unwrap();
     let b = adaptive_ridge(&wide, &train, &ParamSet::All, &iter, &ridge).unwrap();
     same_identification(&a, &b);
@@ -179,25 +182,25 @@ fn the_run_time_instance_analyses_as_the_exact_one() {
     let pairs = [
         (
             analyze::<6, 32>(&zu18(), &o).unwrap().to_string(),
-            analyze::<6, 42>(&zu18(), &o).unwrap().to_string(),
+            analyze::<6, 48>(&zu18(), &o).unwrap().to_string(),
         ),
         (
             analyze::<4, 29>(&with_prismatic().with_base(some_base()), &o)
                 .unwrap()
                 .to_string(),
-            analyze::<4, 32>(&with_prismatic().with_base(some_base()), &o)
+            analyze::<4, 36>(&with_prismatic().with_base(some_base()), &o)
                 .unwrap()
                 .to_string(),
         ),
         (
             analyze::<7, 34>(&panda(), &o).unwrap().to_string(),
-            analyze::<7, 47>(&panda(), &o).unwrap().to_string(),
+            analyze::<7, 54>(&panda(), &o).unwrap().to_string(),
         ),
     ];
     for (exact, wide) in pairs {
         assert_eq!(exact, wide);
     }
-    let r = analyze::<6, 42>(&zu18(), &o).unwrap();
+    let r = analyze::<6, 48>(&zu18(), &o).unwrap();
     assert_eq!((r.param_count, r.rank, r.redundant_count()), (32, 22, 10));
     assert!(r.rules_agree());
     assert!(!r.kept[32..].contains(&true));
@@ -211,15 +214,15 @@ fn a_robot_without_beta_or_base_reports_none() {
     for j in &mut model.joints {
         j.beta = None;
     }
-    let chain = MdhChain::<6, 42>::new(model).unwrap();
+    let chain = MdhChain::<6, 48>::new(model).unwrap();
     assert_eq!(chain.param_count(), 30);
     let absent = |text: &str| !text.contains("beta") && !text.contains("base");
-    let r = analyze::<6, 42>(&model, &RedundancyOptions::default()).unwrap();
+    let r = analyze::<6, 48>(&model, &RedundancyOptions::default()).unwrap();
     assert_eq!(r.names().len(), 30);
     assert!(absent(&r.to_string()), "{r}");
     assert!(r.names().iter().all(|id| absent(&id.to_string())));
 
-    let train = training::<6, 42>(model, 40, 9);
+    let train = training::<6, 48>(model, 40, 9);
     let id = adaptive_ridge(
         &chain,
         &train,

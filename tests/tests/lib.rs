@@ -6,6 +6,7 @@
 mod alloc_free;
 mod common;
 mod compensate;
+mod compliance;
 mod dims;
 mod identify;
 mod jacobian;

@@ -198,7 +198,8 @@ fn compile_time_redundancy_equals_runtime_analysis() {
         core::array::from_fn::<_, 8, _>(|i| model.joints[i]),
         model.tool,
     );
-    let runtime = analyze::<8, 52>(&eight, &RedundancyOptions::default()).unwrap();
+    let runtime =
+        analyze::<8, { calib::dims::capacity(8) }>(&eight, &RedundancyOptions::default()).unwrap();
     assert_eq!(EightJoints::PARAM_COUNT, 40);
     assert_eq!(EightJoints::RANK, runtime.rank);
     assert_eq!(EightJoints::IDENTIFIABLE[..], runtime.kept[..40]);

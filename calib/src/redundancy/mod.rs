@@ -619,11 +619,16 @@ fn finish<const N: usize, const P: usize>(
 
 /// Unit of a coefficient `d(k) / d(r)`.
 fn ratio_unit(k: ParamId, r: ParamId) -> &'static str {
-    match (k.kind.is_angle(), r.kind.is_angle()) {
-        (false, false) => "mm/mm",
-        (false, true) => "mm/rad",
-        (true, false) => "rad/mm",
-        (true, true) => "rad/rad",
+    match (k.unit(), r.unit()) {
+        ("mm", "mm") => "mm/mm",
+        ("mm", "rad") => "mm/rad",
+        ("rad", "mm") => "rad/mm",
+        ("rad", "rad") => "rad/rad",
+        ("mm", _) => "mm Nm/rad",
+        ("rad", _) => "Nm",
+        (_, "mm") => "rad/(Nm mm)",
+        (_, "rad") => "1/Nm",
+        _ => "1",
     }
 }
 
