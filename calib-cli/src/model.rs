@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use calib::{BetaPlacement, JointKind, MdhJoint, MdhModel, Pose6};
+use calib::{BetaPlacement, JointKind, MassPoint, MdhJoint, MdhModel, Pose6};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CliError, Result};
@@ -35,6 +35,15 @@ pub(crate) struct RobotModel {
     pub(crate) base: Option<Pose6>,
     /// Where beta enters the link transform.
     pub(crate) beta_placement: BetaPlacement,
+    /// Payload in the tool frame (kg, mm), for the compliance model.
+    pub(crate) payload: Option<MassPoint>,
+    /// Gravity in the robot base frame (m/s^2), for the compliance model.
+    pub(crate) gravity: [f64; 3],
+    /// Why a link has no mass, for error messages: a sentence with `{link}` where the link's
+    /// name goes (`mass_links`).
+    pub(crate) mass_source: Option<String>,
+    /// The name of each joint's link in the mass source (URDF link names), or empty.
+    pub(crate) mass_links: Vec<String>,
     /// Sections written by `calib identify` (kept verbatim on read-back).
     pub(crate) identification: Option<IdentificationSection>,
     /// The nominal model the calibration started from (written by `calib identify`).
@@ -54,6 +63,10 @@ impl RobotModel {
             tool: m.tool,
             base: m.base,
             beta_placement: m.beta_placement,
+            payload: m.payload,
+            gravity: m.gravity,
+            mass_source: None,
+            mass_links: Vec::new(),
             identification: None,
             nominal: None,
         }
@@ -64,11 +77,20 @@ impl RobotModel {
         self.joints.len()
     }
 
-    /// Length of the parameter vector: `4 N + betas + 6 (+ 6 with a base)`.
+    /// Length of the parameter vector: `4 N + betas + 6 (+ 6 with a base) + compliance terms`.
     pub(crate) fn param_count(&self) -> usize {
         self.joints.iter().map(MdhJoint::param_count).sum::<usize>()
             + 6
             + if self.base.is_some() { 6 } else { 0 }
+            + self.compliant_joints().len()
+    }
+
+    /// The 1-based numbers of the joints with a compliance term.
+    pub(crate) fn compliant_joints(&self) -> Vec<usize> {
+        (0..self.joints.len())
+            .filter(|&i| self.joints[i].compliance.is_some())
+            .map(|i| i + 1)
+            .collect()
     }
 
     /// The library model with `N` joints; fails if this model has another joint count.
@@ -84,6 +106,8 @@ impl RobotModel {
             tool: self.tool,
             base: self.base,
             beta_placement: self.beta_placement,
+            payload: self.payload,
+            gravity: self.gravity,
         })
     }
 
@@ -100,11 +124,11 @@ impl RobotModel {
     /// joints have beta, base on or off), so that one may stand for the other's calibration.
     pub(crate) fn same_structure(&self, other: &RobotModel) -> bool {
         self.joints.len() == other.joints.len()
-            && self
-                .joints
-                .iter()
-                .zip(&other.joints)
-                .all(|(a, b)| a.kind == b.kind && a.beta.is_some() == b.beta.is_some())
+            && self.joints.iter().zip(&other.joints).all(|(a, b)| {
+                a.kind == b.kind
+                    && a.beta.is_some() == b.beta.is_some()
+                    && a.compliance.is_some() == b.compliance.is_some()
+            })
     }
 
     /// Reads a model file (`.json`: JSON, anything else: TOML) and validates every entry.
@@ -164,6 +188,9 @@ const TOML_HEADER: &str = "\
 # Link transform: paper: Rx(alpha) Tx(a) Rz(theta + q) Tz(d) Ry(beta);
 #                 hayati: Rx(alpha) Tx(a) Ry(beta) Rz(theta + q) Tz(d).
 # tool: flange to tool point, base: measurement frame to robot base, both Trans(xyz) Rz Ry Rx (rpy).
+# Optional, for joint compliance: per joint `mass` (kg) and `com` (link frame i, length unit),
+# [payload] (kg, centre of mass in the tool frame), [compliance] (rad per N m: the joint turns
+# by c_j tau_j under its gravity torque tau_j; gravity in m/s^2 in the robot base frame).
 ";
 
 fn is_json(path: &Path) -> bool {
@@ -218,6 +245,10 @@ struct ModelFile {
     tool: PoseRow,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     base: Option<PoseRow>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    payload: Option<PayloadRow>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    compliance: Option<ComplianceSection>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     identification: Option<IdentificationSection>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -306,6 +337,38 @@ struct JointRow {
     beta: Option<f64>,
     #[serde(deserialize_with = "exactly")]
     limits: [Limit; 2],
+    /// Link mass (kg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mass: Option<f64>,
+    /// Link centre of mass in link frame i (file length unit).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exactly_opt"
+    )]
+    com: Option<[f64; 3]>,
+}
+
+/// `[payload]`: the mass carried by the tool.
+#[derive(Serialize, Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct PayloadRow {
+    /// kg.
+    mass: f64,
+    /// Centre of mass in the tool frame (file length unit).
+    #[serde(deserialize_with = "exactly")]
+    com: [f64; 3],
+}
+
+/// `[compliance]`: the joints with a compliance term and their values.
+#[derive(Serialize, Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct ComplianceSection {
+    /// Gravity in the robot base frame (m/s^2).
+    #[serde(deserialize_with = "exactly")]
+    gravity: [f64; 3],
+    /// `c{j}` (rad per N m) by name.
+    rad_per_nm: BTreeMap<String, f64>,
 }
 
 #[derive(Serialize, Deserialize, Debug, Clone)]
@@ -329,6 +392,15 @@ where
     v.try_into().map_err(|_| {
         serde::de::Error::invalid_length(len, &format!("an array of {N} entries").as_str())
     })
+}
+
+/// [`exactly`] for an optional key.
+fn exactly_opt<'de, D, T, const N: usize>(d: D) -> core::result::Result<Option<[T; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    exactly(d).map(Some)
 }
 
 #[derive(Serialize, Deserialize, Debug, Clone)]
@@ -450,6 +522,8 @@ fn joint_rows(m: &RobotModel) -> Vec<JointRow> {
                 theta: j.theta.to_degrees(),
                 beta: j.beta.map(f64::to_degrees),
                 limits: [lim(j.limits[0]), lim(j.limits[1])],
+                mass: j.mass.map(|m| m.mass),
+                com: j.mass.map(|m| m.com),
             }
         })
         .collect()
@@ -468,6 +542,19 @@ impl ModelFile {
             joints: joint_rows(m),
             tool: pose_row(&m.tool),
             base: m.base.as_ref().map(pose_row),
+            payload: m.payload.map(|p| PayloadRow {
+                mass: p.mass,
+                com: p.com,
+            }),
+            compliance: (!m.compliant_joints().is_empty()).then(|| ComplianceSection {
+                gravity: m.gravity,
+                rad_per_nm: m
+                    .joints
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, j)| j.compliance.map(|c| (format!("c{}", i + 1), c)))
+                    .collect(),
+            }),
             identification: m.identification.clone(),
             nominal: m.nominal.as_ref().map(|n| NominalSection {
                 beta_placement: placement_name(n.beta_placement).into(),
@@ -509,6 +596,10 @@ impl ModelFile {
                         .map(|b| convert_pose(b, units, "nominal.base"))
                         .transpose()?,
                     beta_placement: convert_placement(&n.beta_placement, "nominal.beta_placement")?,
+                    payload: None,
+                    gravity: [0.0, 0.0, -calib::STANDARD_GRAVITY],
+                    mass_source: None,
+                    mass_links: Vec::new(),
                     identification: None,
                     nominal: None,
                 };
@@ -520,10 +611,60 @@ impl ModelFile {
             }
             None => None,
         };
-        let (joints, names, links) = convert_joints(&self.joints, units, "joint")?;
+        let (mut joints, names, links) = convert_joints(&self.joints, units, "joint")?;
         if joints.is_empty() {
             return Err("no [[joint]] rows".into());
         }
+        let payload = match &self.payload {
+            Some(p) => {
+                let mass = check_finite(p.mass, "[payload] key `mass`")?;
+                if mass < 0.0 {
+                    return Err(format!(
+                        "[payload] key `mass`: must be >= 0 kg, found {mass}"
+                    ));
+                }
+                let mut com = [0.0; 3];
+                for (k, c) in com.iter_mut().enumerate() {
+                    *c =
+                        check_finite(p.com[k], &format!("[payload] key `com`[{k}]"))? * units.len();
+                }
+                Some(MassPoint::new(mass, com))
+            }
+            None => None,
+        };
+        let mut gravity = [0.0, 0.0, -calib::STANDARD_GRAVITY];
+        if let Some(c) = &self.compliance {
+            for (k, g) in gravity.iter_mut().enumerate() {
+                *g = check_finite(c.gravity[k], &format!("[compliance] key `gravity`[{k}]"))?;
+            }
+            for (name, &v) in &c.rad_per_nm {
+                let at = format!("[compliance.rad_per_nm] key `{name}`");
+                let j = name
+                    .strip_prefix('c')
+                    .and_then(|n| n.parse::<usize>().ok())
+                    .filter(|&j| (1..=joints.len()).contains(&j))
+                    .ok_or_else(|| {
+                        format!("{at}: expected c1 to c{} (a joint number)", joints.len())
+                    })?;
+                joints[j - 1].compliance = Some(check_finite(v, &at)?);
+            }
+        }
+        let mass_source = Some(
+            "the model file has no `mass` and `com` keys in the [[joint]] row of link {link}"
+                .to_owned(),
+        );
+        let nominal = nominal.map(|mut n| {
+            // The nominal model is the rigid one: zero compliance, the same masses.
+            for (nj, j) in n.joints.iter_mut().zip(&joints) {
+                nj.compliance = j.compliance.map(|_| 0.0);
+                if nj.mass.is_none() {
+                    nj.mass = j.mass;
+                }
+            }
+            n.payload = payload;
+            n.gravity = gravity;
+            n
+        });
         let model = RobotModel {
             robot: self.robot,
             joints,
@@ -538,6 +679,10 @@ impl ModelFile {
                 .map(|b| convert_pose(b, units, "base"))
                 .transpose()?,
             beta_placement: convert_placement(&self.beta_placement, "beta_placement")?,
+            payload,
+            gravity,
+            mass_source,
+            mass_links: Vec::new(),
             identification: self.identification,
             nominal,
         };
@@ -631,6 +776,22 @@ fn convert_joints(
                 limits[1] / lim_scale
             ));
         }
+        let mass = match (r.mass, r.com) {
+            (None, None) => None,
+            (Some(m), Some(c)) => {
+                let m = check_finite(m, &at("mass"))?;
+                if m < 0.0 {
+                    return Err(format!("{}: must be >= 0 kg, found {m}", at("mass")));
+                }
+                let mut com = [0.0; 3];
+                for (k, v) in com.iter_mut().enumerate() {
+                    *v = check_finite(c[k], &format!("{}[{k}]", at("com")))? * l;
+                }
+                Some(MassPoint::new(m, com))
+            }
+            (Some(_), None) => return Err(format!("{}: missing (`mass` is given)", at("com"))),
+            (None, Some(_)) => return Err(format!("{}: missing (`com` is given)", at("mass"))),
+        };
         joints.push(MdhJoint {
             kind,
             a,
@@ -639,6 +800,8 @@ fn convert_joints(
             theta,
             beta,
             limits,
+            mass,
+            compliance: None,
         });
         names.push(r.name.clone());
         links.push(r.link.clone());

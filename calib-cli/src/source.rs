@@ -51,6 +51,54 @@ pub(crate) struct Overrides {
         allow_hyphen_values = true
     )]
     pub(crate) tool: Option<Vec<f64>>,
+    /// Joint compliance terms to add: `all` (every revolute joint) or joint numbers `2,3`
+    /// (1-based). Each joint `j` turns by `c_j tau_j` under its gravity torque `tau_j`; the
+    /// torques need the link masses (URDF `<inertial>`, or `mass`/`com` keys of a model file).
+    #[arg(long, value_name = "all|J1,J2,...")]
+    pub(crate) compliance: Option<String>,
+    /// Payload `KG[@X,Y,Z]`: mass (kg) and centre of mass (mm, tool frame; default the tool
+    /// point). Default: the model file's [payload], else none.
+    #[arg(long, value_name = "KG[@X,Y,Z]", allow_hyphen_values = true)]
+    pub(crate) payload: Option<String>,
+    /// Gravity direction `X,Y,Z` in the robot base frame (scaled to 9.80665 m/s^2). Default:
+    /// the model file's, else `0,0,-1` (standing upright).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "X,Y,Z",
+        allow_hyphen_values = true
+    )]
+    pub(crate) gravity: Option<Vec<f64>>,
+}
+
+/// Parses `--compliance`: `all` or 1-based joint numbers, for a robot of `dof` joints.
+pub(crate) fn parse_joint_list(text: &str, dof: usize, option: &str) -> Result<Vec<usize>> {
+    if text.trim() == "all" {
+        return Ok((1..=dof).collect());
+    }
+    let mut out = Vec::new();
+    for part in text.split(',') {
+        let part = part.trim();
+        let j = part
+            .strip_prefix(['J', 'j'])
+            .unwrap_or(part)
+            .parse::<usize>()
+            .ok()
+            .filter(|j| (1..=dof).contains(j))
+            .ok_or_else(|| {
+                CliError::new(format!(
+                    "{option}: `{part}` is not a joint number (1 to {dof}) nor `all`"
+                ))
+            })?;
+        if out.contains(&j) {
+            return Err(CliError::new(format!(
+                "{option}: joint {j} is listed twice"
+            )));
+        }
+        out.push(j);
+    }
+    out.sort_unstable();
+    Ok(out)
 }
 
 /// `--beta` values.
@@ -86,6 +134,13 @@ impl RobotSource {
                 tool: c.tool,
                 base: c.base,
                 beta_placement: c.beta_placement,
+                payload: None,
+                gravity: [0.0, 0.0, -calib::STANDARD_GRAVITY],
+                mass_source: Some(format!(
+                    "{} has no <inertial> mass for link `{{link}}`",
+                    path.display()
+                )),
+                mass_links: c.link_names.clone(),
                 identification: None,
                 nominal: None,
             })
@@ -127,6 +182,100 @@ impl Overrides {
                 rpy: m.tool.rpy,
             };
         }
+        if let Some(p) = &self.payload {
+            m.payload = Some(parse_payload(p)?);
+        }
+        if let Some(g) = &self.gravity {
+            let [x, y, z] = g[..] else {
+                return Err(CliError::new(format!(
+                    "--gravity: expected 3 values X,Y,Z, got {}",
+                    g.len()
+                )));
+            };
+            let n = (x * x + y * y + z * z).sqrt();
+            if !(n.is_finite() && n > 0.0) {
+                return Err(CliError::new(
+                    "--gravity: expected a finite, non-zero direction X,Y,Z",
+                ));
+            }
+            let s = calib::STANDARD_GRAVITY / n;
+            m.gravity = [x * s, y * s, z * s];
+        }
+        if let Some(text) = &self.compliance {
+            let all = text.trim() == "all";
+            for j in parse_joint_list(text, m.dof(), "--compliance")? {
+                let joint = &mut m.joints[j - 1];
+                if joint.kind == calib::JointKind::Prismatic {
+                    if all {
+                        continue;
+                    }
+                    return Err(CliError::new(format!(
+                        "--compliance: joint {j} is prismatic; compliance is for revolute joints"
+                    )));
+                }
+                joint.compliance.get_or_insert(0.0);
+            }
+            check_masses(m, "--compliance")?;
+        }
         Ok(())
     }
+}
+
+/// Parses `--payload KG[@X,Y,Z]`.
+fn parse_payload(text: &str) -> Result<calib::MassPoint> {
+    let bad = || {
+        CliError::new(format!(
+            "--payload: expected KG or KG@X,Y,Z (kg; centre of mass in mm in the tool frame), got `{text}`"
+        ))
+    };
+    let (kg, com) = match text.split_once('@') {
+        Some((kg, com)) => (kg, Some(com)),
+        None => (text, None),
+    };
+    let mass: f64 = kg.trim().parse().map_err(|_| bad())?;
+    if !(mass.is_finite() && mass >= 0.0) {
+        return Err(bad());
+    }
+    let mut c = [0.0; 3];
+    if let Some(com) = com {
+        let v: Vec<f64> = com
+            .split(',')
+            .map(|t| t.trim().parse::<f64>())
+            .collect::<core::result::Result<_, _>>()
+            .map_err(|_| bad())?;
+        if v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
+            return Err(bad());
+        }
+        c.copy_from_slice(&v);
+    }
+    Ok(calib::MassPoint::new(mass, c))
+}
+
+/// Every link from the first compliant joint on must have a mass: an error naming the first
+/// link without one, and where its mass was looked for.
+pub(crate) fn check_masses(m: &RobotModel, option: &str) -> Result<()> {
+    let Some(first) = m.joints.iter().position(|j| j.compliance.is_some()) else {
+        return Ok(());
+    };
+    let Some(i) = (first..m.dof()).find(|&i| m.joints[i].mass.is_none()) else {
+        return Ok(());
+    };
+    let link = m
+        .mass_links
+        .get(i)
+        .map(|l| format!("`{l}`"))
+        .unwrap_or_else(|| format!("{}", i + 1));
+    let why = match &m.mass_source {
+        Some(s) => s.replace("{link}", &link),
+        None => format!(
+            "the predefined robot `{}` has no published masses",
+            m.robot.as_deref().unwrap_or("?")
+        ),
+    };
+    Err(CliError::new(format!(
+        "{option}: joint {} needs the mass of link {} (joint {}) for its gravity torque, but {why}; give masses as `mass` (kg) and `com` (mm, link frame) keys of the [[joint]] rows of an --mdh model file",
+        first + 1,
+        link,
+        i + 1
+    )))
 }

@@ -2016,3 +2016,136 @@ fn commands_print_the_exact_instance_reports() {
         }
     }
 }
+
+/// Joint compliance on the real UR10 (skipped without `../shared`): the same split as the
+/// worked example, with `--compliance 2,3` and with `--compliance all`, whose wrist terms the
+/// torque-range rule drops; the models evaluated on Series A (the grid, another set-up).
+#[test]
+fn ur10_compliance_on_series_a_and_b() {
+    let shared = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared"));
+    let dir = shared.join("datasets/ipa_ur10_laser_tracker");
+    let (b, a) = (
+        dir.join("Series_B/measurements_joint_configurations.csv"),
+        dir.join("Series_A/measurements_grid.csv"),
+    );
+    let urdf = shared.join("urdf/ur10.urdf");
+    if !b.exists() || !a.exists() || !urdf.exists() {
+        println!("skipped: ../shared not found");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let mut rms = Vec::new();
+    for comp in ["none", "2,3", "all"] {
+        let model = p(tmp.path(), &format!("ur10-{}.toml", comp.replace(',', "")));
+        let mut args = vec![
+            "identify",
+            "--urdf",
+            s(&urdf),
+            "--base-link",
+            "base_link",
+            "--tip-link",
+            "tool0",
+            "--data",
+            s(&b),
+            "--base",
+            "identify",
+            "--tool",
+            "0,0,109",
+            "--train",
+            "300",
+            "--seed",
+            "1",
+            "--out",
+            s(&model),
+            "--json",
+        ];
+        if comp != "none" {
+            args.extend(["--compliance", comp]);
+        }
+        let v = json(&args);
+        let held_out = v["validation"]["rms_mm"].as_f64().unwrap();
+        let e = json(&[
+            "evaluate",
+            "--model",
+            s(&model),
+            "--data",
+            s(&a),
+            "--refit-base",
+            "--json",
+        ]);
+        let series_a = e["rms_mm"].as_f64().unwrap();
+        println!("UR10 compliance {comp}: Series B held out {held_out:.4} mm, Series A {series_a:.4} mm, {}", v["compliance"]);
+        if comp != "none" {
+            let c = v["compliance"].as_array().unwrap();
+            let names: Vec<&str> = c.iter().map(|c| c["name"].as_str().unwrap()).collect();
+            assert_eq!(names, ["c2", "c3"], "{v}");
+            for c in c {
+                let value = c["rad_per_nm"].as_f64().unwrap();
+                assert!((1e-6..1e-4).contains(&value), "{c}");
+                assert!(c["std_error"].as_f64().unwrap() < value, "{c}");
+            }
+            let text = std::fs::read_to_string(&model).unwrap();
+            assert!(
+                text.contains("[compliance") && text.contains("c2 = "),
+                "{text}"
+            );
+        }
+        if comp == "all" {
+            let dropped: Vec<u64> = v["compliance_dropped"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|d| d["joint"].as_u64().unwrap())
+                .collect();
+            assert_eq!(dropped, [1, 4, 5, 6], "{v}");
+        }
+        rms.push((held_out, series_a));
+    }
+    let [(b0, a0), (b23, a23), (ball, aall)] = rms[..] else {
+        unreachable!()
+    };
+    assert!((b0 - 0.444).abs() < 0.005, "{b0}");
+    assert!(b23 <= 0.42 && a23 <= 0.53, "{b23} {a23}");
+    assert!(b23 < b0 && a23 < a0);
+    assert!(aall <= 1.05 * a23 && ball <= 1.05 * b23, "{aall} {ball}");
+    // The URDF export keeps the geometry and says what it leaves out.
+    let out = calib(&[
+        "export",
+        "--model",
+        s(&p(tmp.path(), "ur10-23.toml")),
+        "--urdf",
+        s(&p(tmp.path(), "u.urdf")),
+    ]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot hold joint compliance"));
+}
+
+/// Compliance without masses is an error naming the link and where its mass was looked for.
+#[test]
+fn compliance_without_masses_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = fails(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18-paper",
+        "--compliance",
+        "2,3",
+        "--out",
+        s(&p(dir.path(), "x.csv")),
+    ]);
+    assert!(
+        e.contains("--compliance: joint 2 needs the mass of link 2")
+            && e.contains("jaka-zu18-paper"),
+        "{e}"
+    );
+    let e = fails(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18-paper",
+        "--compliance",
+        "9",
+        "--out",
+        s(&p(dir.path(), "x.csv")),
+    ]);
+    assert!(e.contains("`9` is not a joint number (1 to 6)"), "{e}");
+}

@@ -46,6 +46,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         files.push((path, model.encode(path)?));
     }
     if let Some(path) = &args.urdf {
+        let compliant = model.compliant_joints();
+        if !compliant.is_empty() {
+            crate::output::warn(&format!(
+                "{}: a URDF cannot hold joint compliance: it gets the geometric part only (the compliance of joints {:?} is left out; the model file keeps it)",
+                path.display(),
+                compliant
+            ));
+        }
         files.push((path, to_urdf(&model)));
     }
     let refs: Vec<(&Path, &[u8])> = files.iter().map(|(p, t)| (*p, t.as_bytes())).collect();

@@ -97,9 +97,31 @@ pub(crate) struct Args {
     /// nominal and the output lists them as `undetermined`.
     #[arg(long)]
     pub(crate) allow_underdetermined: bool,
+    /// Keep a compliance term (--compliance) only where the joint's gravity torque spans at
+    /// least NM newton metres over the training poses: a joint that carries only a few N m
+    /// (a wrist) cannot tell its compliance from the geometry, and its term would fit noise.
+    #[arg(long, value_name = "NM", default_value_t = 10.0)]
+    pub(crate) min_torque_range: f64,
     /// Print one JSON object (see the crate docs for the keys).
     #[arg(long)]
     pub(crate) json: bool,
+}
+
+/// The range (max - min, N m) of each joint's gravity torque over the configurations `q`.
+fn torque_ranges_n<const N: usize, const P: usize>(
+    model: &RobotModel,
+    q: &[Vec<f64>],
+) -> Result<Vec<f64>> {
+    let chain = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
+    let mut lo = [f64::INFINITY; N];
+    let mut hi = [f64::NEG_INFINITY; N];
+    for s in samples::<N>(q, &vec![[0.0; 3]; q.len()]) {
+        for (j, t) in chain.gravity_torques(&s.q).iter().enumerate() {
+            lo[j] = lo[j].min(*t);
+            hi[j] = hi[j].max(*t);
+        }
+    }
+    Ok((0..N).map(|j| (hi[j] - lo[j]).max(0.0)).collect())
 }
 
 /// What one identification produced, without const sizes.
@@ -204,6 +226,16 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         "stalled": id.stalled,
         "redundant": redundant,
         "undetermined": undetermined,
+        "compliance": id
+            .parameters()
+            .filter(|p| p.id.kind.is_compliance())
+            .map(|p| json!({
+                "name": p.id.to_string(),
+                "joint": p.id.joint,
+                "rad_per_nm": p.value,
+                "std_error": if p.redundant || p.undetermined { Value::Null } else { json!(p.std_error) },
+            }))
+            .collect::<Vec<_>>(),
     });
     Ok(Outcome {
         calibrated,
@@ -250,6 +282,28 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         None => ((0..meas.len()).collect(), Vec::new()),
     };
     let (tq, tp) = pick(&meas, &train_rows);
+    // Compliance terms whose joint carries too small a range of torques are dropped.
+    let mut dropped = Vec::new();
+    if !nominal.compliant_joints().is_empty() {
+        if !(args.min_torque_range >= 0.0 && args.min_torque_range.is_finite()) {
+            return Err(CliError::new(format!(
+                "--min-torque-range: expected a finite value >= 0 N m, got {}",
+                args.min_torque_range
+            )));
+        }
+        let ranges = with_robot!(&nominal, torque_ranges_n(&nominal, &tq))?;
+        for j in nominal.compliant_joints() {
+            if ranges[j - 1] < args.min_torque_range {
+                nominal.joints[j - 1].compliance = None;
+                dropped.push(json!({"joint": j, "torque_range_nm": ranges[j - 1]}));
+                warn(&format!(
+                    "compliance: joint {j} dropped: its gravity torque spans {:.3} N m over the training poses, below --min-torque-range {}",
+                    ranges[j - 1],
+                    args.min_torque_range
+                ));
+            }
+        }
+    }
     let train_meas = Measurements {
         path: meas.path.clone(),
         q: tq.clone(),
@@ -346,6 +400,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     if args.json {
         let mut v = out.json;
         v["out"] = json!(args.out.display().to_string());
+        v["compliance_dropped"] = json!(dropped);
         v["validation"] = match validation {
             Some((b, a)) => {
                 let mut j = stats_json(&a);

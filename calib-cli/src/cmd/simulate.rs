@@ -35,6 +35,10 @@ pub(crate) struct Args {
     /// Preset errors on angles: uniform within +-DEG (0 to 180).
     #[arg(long, default_value_t = 0.1, value_name = "DEG")]
     pub(crate) angle_error: f64,
+    /// True compliance of the joints given by --compliance: uniform within [0, URAD] micro-rad
+    /// per N m (0 to 1e4).
+    #[arg(long, default_value_t = 20.0, value_name = "URAD")]
+    pub(crate) compliance_error: f64,
     /// Measurement file to write (columns q1..qN in rad (mm if prismatic), x, y, z in mm).
     /// The true model is written beside it as `<stem>.true.toml`.
     #[arg(long, value_name = "FILE.csv")]
@@ -97,6 +101,7 @@ pub(crate) fn error_sizes(length_mm: f64, angle_deg: f64) -> Result<ErrorSizes> 
     Ok(ErrorSizes {
         length: length_mm,
         angle: angle_deg.to_radians(),
+        ..ErrorSizes::default()
     })
 }
 
@@ -104,7 +109,14 @@ pub(crate) fn error_sizes(length_mm: f64, angle_deg: f64) -> Result<ErrorSizes> 
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut model = args.source.load()?;
     args.overrides.apply(&mut model)?;
-    let sizes = error_sizes(args.length_error, args.angle_error)?;
+    let mut sizes = error_sizes(args.length_error, args.angle_error)?;
+    if !(0.0..=1e4).contains(&args.compliance_error) {
+        return Err(CliError::new(format!(
+            "--compliance-error: must be from 0 to 1e4 urad/Nm, got {}",
+            args.compliance_error
+        )));
+    }
+    sizes.compliance = args.compliance_error * 1e-6;
     if args.poses == 0 {
         return Err(CliError::new("--poses: must be at least 1"));
     }
