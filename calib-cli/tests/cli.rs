@@ -846,6 +846,35 @@ fn identify_bad_inputs() {
     );
 }
 
+/// `calib identify --json` of the worked example (base registration, tool point, 300 seeded
+/// training poses) with `extra` options.
+fn ur10_identify(urdf: &Path, data: &Path, model: &Path, extra: &[&str]) -> Value {
+    let mut args = vec![
+        "identify",
+        "--urdf",
+        s(urdf),
+        "--base-link",
+        "base_link",
+        "--tip-link",
+        "tool0",
+        "--data",
+        s(data),
+        "--base",
+        "identify",
+        "--tool",
+        "0,0,109",
+        "--train",
+        "300",
+        "--seed",
+        "1",
+        "--out",
+        s(model),
+        "--json",
+    ];
+    args.extend(extra);
+    json(&args)
+}
+
 /// The worked example of the README on the real UR10 tracker data (skipped without
 /// `../shared`): base registration, tool position, 300 seeded training poses of Series B,
 /// the remaining 1195 held out.
@@ -861,28 +890,7 @@ fn ur10_series_b_worked_example() {
     }
     let dir = tempfile::tempdir().unwrap();
     let model = p(dir.path(), "ur10.toml");
-    let v = json(&[
-        "identify",
-        "--urdf",
-        s(&urdf),
-        "--base-link",
-        "base_link",
-        "--tip-link",
-        "tool0",
-        "--data",
-        s(&data),
-        "--base",
-        "identify",
-        "--tool",
-        "0,0,109",
-        "--train",
-        "300",
-        "--seed",
-        "1",
-        "--out",
-        s(&model),
-        "--json",
-    ]);
+    let v = ur10_identify(&urdf, &data, &model, &[]);
     let val = &v["validation"];
     assert_eq!(val["n"], 1195);
     let after = val["rms_mm"].as_f64().unwrap();
@@ -2037,32 +2045,12 @@ fn ur10_compliance_on_series_a_and_b() {
     let mut rms = Vec::new();
     for comp in ["none", "2,3", "all"] {
         let model = p(tmp.path(), &format!("ur10-{}.toml", comp.replace(',', "")));
-        let mut args = vec![
-            "identify",
-            "--urdf",
-            s(&urdf),
-            "--base-link",
-            "base_link",
-            "--tip-link",
-            "tool0",
-            "--data",
-            s(&b),
-            "--base",
-            "identify",
-            "--tool",
-            "0,0,109",
-            "--train",
-            "300",
-            "--seed",
-            "1",
-            "--out",
-            s(&model),
-            "--json",
-        ];
-        if comp != "none" {
-            args.extend(["--compliance", comp]);
-        }
-        let v = json(&args);
+        let extra: &[&str] = if comp == "none" {
+            &[]
+        } else {
+            &["--compliance", comp]
+        };
+        let v = ur10_identify(&urdf, &b, &model, extra);
         let held_out = v["validation"]["rms_mm"].as_f64().unwrap();
         let e = json(&[
             "evaluate",

@@ -473,6 +473,26 @@ impl Frame {
     }
 }
 
+impl<const N: usize> GravityLoad<N> {
+    /// The load of `model`; the link data are filled in once the chain's are known.
+    fn of(model: &MdhModel<N>) -> Self {
+        let payload = model.payload.unwrap_or_default();
+        let joints = &model.joints;
+        GravityLoad {
+            links: [Link::ZERO; N],
+            theta: [0.0; N],
+            mass: core::array::from_fn(|j| joints[j].mass.map_or(0.0, |p| p.mass)),
+            com: core::array::from_fn(|j| {
+                Vector3::from(joints[j].mass.map_or([0.0; 3], |p| p.com))
+            }),
+            payload_mass: payload.mass,
+            payload_com: Vector3::from(payload.com),
+            g: Vector3::from(model.gravity) * 1e-3,
+            c: [0.0; N],
+        }
+    }
+}
+
 /// One link with the trigonometry of its constant angles cached.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Link {
@@ -491,6 +511,22 @@ struct Link {
     sb: f64,
     /// `-sb`.
     nsb: f64,
+}
+
+impl Link {
+    /// Placeholder before the first `refresh`: zero lengths and angles.
+    const ZERO: Link = Link {
+        a: 0.0,
+        d: 0.0,
+        ca: 1.0,
+        sa: 0.0,
+        nsa: -0.0,
+        ct: 1.0,
+        st: 0.0,
+        cb: 1.0,
+        sb: 0.0,
+        nsb: -0.0,
+    };
 }
 
 /// Where [`MdhChain::forward`] is in a link when it reports an axis: the frame's axis there
@@ -631,18 +667,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         let mut chain = MdhChain {
             model,
             layout,
-            links: [Link {
-                a: 0.0,
-                d: 0.0,
-                ca: 1.0,
-                sa: 0.0,
-                nsa: -0.0,
-                ct: 1.0,
-                st: 0.0,
-                cb: 1.0,
-                sb: 0.0,
-                nsb: -0.0,
-            }; N],
+            links: [Link::ZERO; N],
             theta: [0.0; N],
             tool: Frame::IDENTITY,
             tool_axes: [Vector3::zeros(); 3],
@@ -651,27 +676,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             segments: [Frame::IDENTITY; N],
             tip: Vector3::zeros(),
             tip_terms: [Vector3::zeros(); 3],
-            gravity: GravityLoad {
-                links: [Link {
-                    a: 0.0,
-                    d: 0.0,
-                    ca: 1.0,
-                    sa: 0.0,
-                    nsa: -0.0,
-                    ct: 1.0,
-                    st: 0.0,
-                    cb: 1.0,
-                    sb: 0.0,
-                    nsb: -0.0,
-                }; N],
-                theta: [0.0; N],
-                mass: [0.0; N],
-                com: [Vector3::zeros(); N],
-                payload_mass: 0.0,
-                payload_com: Vector3::zeros(),
-                g: Vector3::zeros(),
-                c: [0.0; N],
-            },
+            gravity: GravityLoad::of(&model),
             structure,
         };
         chain.refresh();
@@ -713,22 +718,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
             Some(b) => Frame::from_pose6(b),
             None => (Frame::IDENTITY, [Vector3::zeros(); 3]),
         };
-        if self.structure.any_compliance() {
-            let m = &self.model;
-            let payload = m.payload.unwrap_or_default();
-            self.gravity = GravityLoad {
-                links: self.gravity.links,
-                theta: self.gravity.theta,
-                mass: core::array::from_fn(|j| m.joints[j].mass.map_or(0.0, |p| p.mass)),
-                com: core::array::from_fn(|j| {
-                    Vector3::from(m.joints[j].mass.map_or([0.0; 3], |p| p.com))
-                }),
-                payload_mass: payload.mass,
-                payload_com: Vector3::from(payload.com),
-                g: Vector3::from(m.gravity) * 1e-3,
-                c: core::array::from_fn(|j| m.joints[j].compliance.unwrap_or(0.0)),
-            };
-        }
+        // Masses, payload and gravity are structure; only the compliance values move.
+        self.gravity.c = core::array::from_fn(|j| self.model.joints[j].compliance.unwrap_or(0.0));
         let st = self.structure;
         let mut before = self.base; // B_{j-1}, or the base for j = 0
         for j in 0..N {

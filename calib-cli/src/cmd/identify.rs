@@ -115,8 +115,9 @@ fn torque_ranges_n<const N: usize, const P: usize>(
     let chain = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
     let mut lo = [f64::INFINITY; N];
     let mut hi = [f64::NEG_INFINITY; N];
-    for s in samples::<N>(q, &vec![[0.0; 3]; q.len()]) {
-        for (j, t) in chain.gravity_torques(&s.q).iter().enumerate() {
+    for row in q {
+        let q = calib::JointVector::<N>::from_column_slice(row);
+        for (j, t) in chain.gravity_torques(&q).iter().enumerate() {
             lo[j] = lo[j].min(*t);
             hi[j] = hi[j].max(*t);
         }
