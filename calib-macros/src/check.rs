@@ -6,7 +6,7 @@
 use core::f64::consts::{FRAC_PI_2, PI};
 
 use calib::urdf::UrdfChain;
-use calib::{BetaPlacement, JointKind, MdhJoint, Pose6};
+use calib::{BetaPlacement, JointKind, MassPoint, MdhJoint, Pose6};
 use proc_macro2::Span;
 use syn::Ident;
 
@@ -302,8 +302,9 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
     robot.ok_or_else(|| syn::Error::new(input.name.span(), "invalid robot description"))
 }
 
-/// Known columns and whether they are required.
-const COLUMNS: [(&str, bool); 7] = [
+/// Known columns and whether they are required. `mass` (kg) and `com_x`, `com_y`, `com_z`
+/// (the centre of mass in link frame i, table length unit) come together, for compliance models.
+const COLUMNS: [(&str, bool); 11] = [
     ("type", false),
     ("a", true),
     ("d", true),
@@ -311,11 +312,15 @@ const COLUMNS: [(&str, bool); 7] = [
     ("theta", true),
     ("beta", false),
     ("range", true),
+    ("mass", false),
+    ("com_x", false),
+    ("com_y", false),
+    ("com_z", false),
 ];
 
 fn check_table(t: &Table, u: Units, guard: Guard, errors: &mut Errors) -> Vec<MdhJoint> {
     // Header: known, unique, complete.
-    let mut col: [Option<usize>; 7] = [None; 7];
+    let mut col: [Option<usize>; COLUMNS.len()] = [None; COLUMNS.len()];
     for (i, h) in t.header.iter().enumerate() {
         let name = h.to_string();
         match COLUMNS.iter().position(|(c, _)| *c == name) {
@@ -326,7 +331,7 @@ fn check_table(t: &Table, u: Units, guard: Guard, errors: &mut Errors) -> Vec<Md
             None => errors.push(
                 h.span(),
                 format!(
-                    "unknown column `{name}`: expected `type`, `a`, `d`, `alpha`, `theta`, `beta`, `range`"
+                    "unknown column `{name}`: expected `type`, `a`, `d`, `alpha`, `theta`, `beta`, `range`, `mass`, `com_x`, `com_y`, `com_z`"
                 ),
             ),
         }
@@ -335,6 +340,13 @@ fn check_table(t: &Table, u: Units, guard: Guard, errors: &mut Errors) -> Vec<Md
         if *required && col[k].is_none() {
             errors.push(t.key.span(), format!("the table has no column `{name}`"));
         }
+    }
+    let has_mass = col[7..].iter().map(Option::is_some).collect::<Vec<_>>();
+    if has_mass.contains(&true) && has_mass.contains(&false) {
+        errors.push(
+            t.key.span(),
+            "columns `mass`, `com_x`, `com_y` and `com_z` come together: the table has only some of them",
+        );
     }
     if t.rows.is_empty() {
         errors.push(t.key.span(), "the table has no joints");
@@ -476,6 +488,7 @@ fn check_table(t: &Table, u: Units, guard: Guard, errors: &mut Errors) -> Vec<Md
             }
             None => [0.0, 0.0],
         };
+        let mass = check_mass(joint, &cell, u, errors);
         joints.push(MdhJoint {
             kind,
             a,
@@ -484,11 +497,48 @@ fn check_table(t: &Table, u: Units, guard: Guard, errors: &mut Errors) -> Vec<Md
             theta,
             beta,
             limits,
-            mass: None,
+            mass,
             compliance: None,
         });
     }
     joints
+}
+
+/// The `mass`, `com_x`, `com_y`, `com_z` cells of a row (columns 7 to 10): all numbers (a mass
+/// >= 0 kg, the centre of mass in link frame i), or all `_` (no mass known).
+fn check_mass<'a>(
+    joint: usize,
+    cell: &impl Fn(usize) -> Option<&'a Cell>,
+    u: Units,
+    errors: &mut Errors,
+) -> Option<MassPoint> {
+    let cells: Vec<&Cell> = (7..COLUMNS.len()).filter_map(cell).collect();
+    if cells.len() < 4 || cells.iter().all(|c| matches!(c, Cell::Absent(_))) {
+        return None;
+    }
+    let mut v = [0.0; 4];
+    for (k, c) in cells.iter().enumerate() {
+        let name = COLUMNS[7 + k].0;
+        match c {
+            Cell::Number(n) if k > 0 || n.value >= 0.0 => v[k] = n.value,
+            Cell::Number(n) => {
+                errors.push(
+                    n.span,
+                    format!("joint {joint}, column `mass`: {} kg is negative", n.value),
+                );
+            }
+            c => errors.push(
+                c.span(),
+                format!(
+                    "joint {joint}, column `{name}`: expected a number, or `_` in all four mass columns (no mass known)"
+                ),
+            ),
+        }
+    }
+    Some(MassPoint {
+        mass: v[0],
+        com: [v[1] * u.length, v[2] * u.length, v[3] * u.length],
+    })
 }
 
 /// Nominal angles must lie in one turn around zero: [-180, 180] deg or [-pi, pi] rad, and under

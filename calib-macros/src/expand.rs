@@ -74,7 +74,7 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot, analysis: &Analysis) -> 
                 None => quote!(::core::option::Option::None),
             };
             let (lo, hi) = (lit_f64(j.limits[0]), lit_f64(j.limits[1]));
-            // Link masses come with a URDF's `<inertial>`s (for compliance models built on it).
+            // Link masses (a URDF's `<inertial>`s, or the table's mass columns) for compliance.
             let mass = match j.mass {
                 Some(m) => {
                     let (kg, [x, y, z]) = (lit_f64(m.mass), m.com.map(lit_f64));

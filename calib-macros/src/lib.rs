@@ -44,6 +44,11 @@
 //! accepted only where the axis is nominally parallel to the previous one
 //! (`alpha_{i-1}` = 0 or 180 deg). At most 8 joints (`calib::dims::MAX_DISPATCH_DOF`).
 //!
+//! For joint compliance (`calib::MdhJoint::mass`), the optional columns `mass` (kg) and `com_x`,
+//! `com_y`, `com_z` (the centre of mass in MDH link frame i, after `T_i`, in the length unit)
+//! come together; a row writes `_` in all four where its link's mass is not known. A URDF's
+//! `<inertial>`s give the same data.
+//!
 //! Mistakes are compile errors on the offending cell that name the joint and the column
 //! (``joint 3, column `beta`: ...``), all reported in one pass.
 //!

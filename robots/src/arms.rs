@@ -13,17 +13,21 @@ calib_macros::robot! {
     /// turned by 180 deg about z, hence `theta1 = 180` deg), tip `tool0`, no tool offset.
     /// Joint limits (deg): +-360, elbow (joint 3) +-180. Joints 2, 3, 4 are parallel: joints 3
     /// and 4 carry a Hayati beta (nominal 0).
+    ///
+    /// Link masses (kg) and centres of mass (mm, MDH link frame i after `T_i`), for the
+    /// compliance model: UR's published values (`ur_description`'s `physical_parameters.yaml`),
+    /// moved from UR's DH frames into these MDH frames.
     pub struct Ur5e;
     units: mm, deg;
     beta: hayati;
     table {
-        a,      d,     alpha, theta, beta, range;
-        0,      162.5, 0,     180,   _,    -360..360;
-        0,      0,     90,    0,     _,    -360..360;
-        -425,   0,     0,     0,     0,    -180..180;
-        -392.2, 133.3, 0,     0,     0,    -360..360;
-        0,      99.7,  90,    0,     _,    -360..360;
-        0,      99.6,  -90,   0,     _,    -360..360;
+        a,      d,     alpha, theta, beta, range,     mass,  com_x,  com_y,  com_z;
+        0,      162.5, 0,     180,   _,    -360..360, 3.761, 0,      -1.93,  -25.61;
+        0,      0,     90,    0,     _,    -360..360, 8.058, -212.5, 0,      113.36;
+        -425,   0,     0,     0,     0,    -180..180, 2.846, -242.2, 0,      26.5;
+        -392.2, 133.3, 0,     0,     0,    -360..360, 1.37,  0,      -16.34, -1.8;
+        0,      99.7,  90,    0,     _,    -360..360, 1.3,   0,      16.34,  -1.8;
+        0,      99.6,  -90,   0,     _,    -360..360, 0.365, 0,      0,      -1.159;
     }
 }
 
@@ -38,17 +42,21 @@ calib_macros::robot! {
     /// Frames as in `ur_description` (ROS 2): base frame `base_link` (`theta1 = 180` deg), tip
     /// `tool0`, no tool offset. Joint limits (deg): +-360, elbow (joint 3) +-180. Joints 3 and 4
     /// carry a Hayati beta (nominal 0).
+    ///
+    /// Link masses (kg) and centres of mass (mm, MDH link frame i after `T_i`), for the
+    /// compliance model: UR's published values (`ur_description`'s `physical_parameters.yaml`),
+    /// moved from UR's DH frames into these MDH frames.
     pub struct Ur10;
     units: mm, deg;
     beta: hayati;
     table {
-        a,      d,       alpha, theta, beta, range;
-        0,      127.3,   0,     180,   _,    -360..360;
-        0,      0,       90,    0,     _,    -360..360;
-        -612,   0,       0,     0,     0,    -180..180;
-        -572.3, 163.941, 0,     0,     0,    -360..360;
-        0,      115.7,   90,    0,     _,    -360..360;
-        0,      92.2,    -90,   0,     _,    -360..360;
+        a,      d,       alpha, theta, beta, range,     mass,  com_x,  com_y, com_z;
+        0,      127.3,   0,     180,   _,    -360..360, 7.1,   21,     -27,   0;
+        0,      0,       90,    0,     _,    -360..360, 12.7,  -232,   0,     158;
+        -612,   0,       0,     0,     0,    -180..180, 4.27,  -332.3, 0,     68;
+        -572.3, 163.941, 0,     0,     0,    -360..360, 2,     0,      -18,   7;
+        0,      115.7,   90,    0,     _,    -360..360, 2,     0,      18,    -7;
+        0,      92.2,    -90,   0,     _,    -360..360, 0.365, 0,      0,     -26;
     }
 }
 
@@ -65,6 +73,9 @@ calib_macros::robot! {
     /// Joint limits (rad), Franka's datasheet: `[-2.8973, 2.8973]`, `[-1.7628, 1.7628]`,
     /// `[-2.8973, 2.8973]`, `[-3.0718, -0.0698]`, `[-2.8973, 2.8973]`, `[-0.0175, 3.7525]`,
     /// `[-2.8973, 2.8973]`. No two consecutive axes are parallel: no beta.
+    ///
+    /// No link masses: the description at hand has no `<inertial>`s, so a compliance model
+    /// needs a URDF that has them (`calib identify --urdf`).
     pub struct Panda;
     units: mm, rad;
     beta: hayati;
@@ -92,17 +103,21 @@ calib_macros::robot! {
     /// no tool offset.
     ///
     /// Joint limits (deg), KUKA's: +-170, +-120, +-170, +-120, +-170, +-120, +-175. No beta.
+    ///
+    /// Link masses (kg) and centres of mass (mm, MDH link frame i after `T_i`), for the
+    /// compliance model: the `<inertial>`s of Drake's `iiwa_description` (estimates; KUKA
+    /// publishes none), moved into these MDH frames.
     pub struct Iiwa14;
     units: mm, deg;
     beta: hayati;
     table {
-        a, d,   alpha, theta, range;
-        0, 360, 0,     0,     -170..170;
-        0, 0,   -90,   0,     -120..120;
-        0, 420, 90,    0,     -170..170;
-        0, 0,   90,    0,     -120..120;
-        0, 400, -90,   0,     -170..170;
-        0, 0,   -90,   0,     -120..120;
-        0, 126, 90,    0,     -175..175;
+        a, d,   alpha, theta, range,     mass, com_x, com_y, com_z;
+        0, 360, 0,     0,     -170..170, 5.76, 0,     -30,   -82.5;
+        0, 0,   -90,   0,     -120..120, 6.35, -0.3,  -59,   42;
+        0, 420, 90,    0,     -170..170, 3.5,  0,     30,    -85.5;
+        0, 0,   90,    0,     -120..120, 3.5,  0,     67,    34;
+        0, 400, -90,   0,     -170..170, 3.5,  -0.1,  -21,   -139.5;
+        0, 0,   -90,   0,     -120..120, 1.8,  0,     -0.6,  0.4;
+        0, 126, 90,    0,     -175..175, 1.2,  0,     0,     -25;
     }
 }

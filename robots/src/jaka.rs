@@ -29,6 +29,10 @@
 //! - the Zu 20/30 axis 1 at `(9.4104, -0.27834)` mm from the `world` origin (5 mm base plus the
 //!   joint 1 origin) is off the base x axis: it becomes the base transform
 //!   `base = (9.4104, -0.27834, 0, 0, 0, 0)` (mm, rad), which adds 6 parameters (38 in all).
+//!
+//! Zu 7, 12 and 18 (and the paper's ZU18) carry the link masses of the vendor URDFs'
+//! `<inertial>`s, for joint compliance; the project's URDFs of Zu 3, 5, 20 and 30 hold only
+//! kinematics, so a compliance model of those reads the vendor URDF itself.
 
 calib_macros::robot! {
     /// JAKA Zu 3 (6 joints, payload 3 kg).
@@ -69,17 +73,20 @@ calib_macros::robot! {
     /// [module docs](self)): `d1 = 120.15`, `a2 = 360`, `a3 = 303.53`, `d4 = -115.01`,
     /// `d5 = 113.5`, `d6 = 107`, `alpha = (0, 90, 0, 0, 90, -90)` deg. Flange at `q = 0`:
     /// `(663.53, 8.01, 6.65)` mm in `world`. Joint limits (rad) in the `range` column.
+    ///
+    /// Link masses (kg) and centres of mass (mm, MDH link frame i after `T_i`), for the
+    /// compliance model: the `<inertial>`s of the same URDF, moved into these MDH frames.
     pub struct JakaZu7;
     units: mm, rad;
     beta: hayati;
     table {
-        a,      d,       alpha,               theta, beta, range;
-        0,      120.15,  0,                   0,     _,    -6.28..6.28;
-        0,      0,       1.5707963267948966,  0,     _,    -1.48..4.62;
-        360,    0,       0,                   0,     0,    -3.05..3.05;
-        303.53, -115.01, 0,                   0,     0,    -1.48..4.62;
-        0,      113.5,   1.5707963267948966,  0,     _,    -6.28..6.28;
-        0,      107,     -1.5707963267948966, 0,     _,    -6.28..6.28;
+        a,      d,       alpha,               theta, beta, range,       mass,   com_x,   com_y,   com_z;
+        0,      120.15,  0,                   0,     _,    -6.28..6.28, 15.135, -0.0003, 3.3226,  -1.509;
+        0,      0,       1.5707963267948966,  0,     _,    -1.48..4.62, 42.872, 180,     0.0005,  -143.08;
+        360,    0,       0,                   0,     0,    -3.05..3.05, 16.562, 155.15,  0.0001,  -12.576;
+        303.53, -115.01, 0,                   0,     0,    -1.48..4.62, 5.5525, -0.0021, -5.8,    2.6717;
+        0,      113.5,   1.5707963267948966,  0,     _,    -6.28..6.28, 6.3339, -0.002,  -2.8893, -2.3428;
+        0,      107,     -1.5707963267948966, 0,     _,    -6.28..6.28, 1.4169, 0.0277,  -0.0138, -21.2454;
     }
 }
 
@@ -92,17 +99,20 @@ calib_macros::robot! {
     /// `alpha = (0, 90, 0, 0, 90, -90)` deg. Flange at `q = 0`: `(1166.5, 28.0, 27.65)` mm in
     /// `world`. The vendor joints are `continuous` with limits; those limits (rad) are in the
     /// `range` column.
+    ///
+    /// Link masses (kg) and centres of mass (mm, MDH link frame i after `T_i`), for the
+    /// compliance model: the `<inertial>`s of the same URDF, moved into these MDH frames.
     pub struct JakaZu12;
     units: mm, rad;
     beta: hayati;
     table {
-        a,     d,      alpha,               theta, beta, range;
-        0,     142.65, 0,                   0,     _,    -6.28..6.28;
-        0,     0,      1.5707963267948966,  0,     _,    -1.48..4.62;
-        595,   0,      0,                   0,     0,    -3.05..3.05;
-        571.5, -131.5, 0,                   0,     0,    -1.48..4.62;
-        0,     115,    1.5707963267948966,  0,     _,    -6.28..6.28;
-        0,     103.5,  -1.5707963267948966, 0,     _,    -6.28..6.28;
+        a,     d,      alpha,               theta, beta, range,       mass,  com_x,    com_y,    com_z;
+        0,     142.65, 0,                   0,     _,    -6.28..6.28, 3.78,  -0.3284,  4.0609,   -25.0109;
+        0,     0,      1.5707963267948966,  0,     _,    -1.48..4.62, 12.44, 297.4999, 0.0006,   -166.07;
+        595,   0,      0,                   0,     0,    -3.05..3.05, 5.06,  294.2338, -0.0046,  -24.1861;
+        571.5, -131.5, 0,                   0,     0,    -1.48..4.62, 0.883, 0.0042,   -15.0339, 2.1659;
+        0,     115,    1.5707963267948966,  0,     _,    -6.28..6.28, 1,     0.0039,   4.2649,   -1.8433;
+        0,     103.5,  -1.5707963267948966, 0,     _,    -6.28..6.28, 0.22,  -0.7861,  0.0387,   -16.3251;
     }
 }
 
@@ -118,17 +128,20 @@ calib_macros::robot! {
     /// the parallel axes 2-4 differently (`d2 = -181.65`, `d4 = 27.65`): only the sum
     /// `d2 + d3 + d4 = -154` matters, so both give the same flange positions; the paper's
     /// robot also has its tool `z_t = 15` mm and its beta placement.
+    ///
+    /// Link masses (kg) and centres of mass (mm, MDH link frame i after `T_i`), for the
+    /// compliance model: the `<inertial>`s of the same URDF, moved into these MDH frames.
     pub struct JakaZu18;
     units: mm, rad;
     beta: hayati;
     table {
-        a,   d,      alpha,               theta, beta, range;
-        0,   142.65, 0,                   0,     _,    -6.28..6.28;
-        0,   0,      1.5707963267948966,  0,     _,    -1.48..4.62;
-        510, 0,      0,                   0,     0,    -3.05..3.05;
-        400, -154,   0,                   0,     0,    -1.48..4.62;
-        0,   115,    1.5707963267948966,  0,     _,    -6.28..6.28;
-        0,   103.5,  -1.5707963267948966, 0,     _,    -6.28..6.28;
+        a,   d,      alpha,               theta, beta, range,       mass, com_x,   com_y,   com_z;
+        0,   142.65, 0,                   0,     _,    -6.28..6.28, 3.78, -0.0001, 3.9698,  -3.3275;
+        0,   0,      1.5707963267948966,  0,     _,    -1.48..4.62, 9.68, 206.86,  0.001,   -180.04;
+        510, 0,      0,                   0,     0,    -3.05..3.05, 3.1,  211.4,   0,       -46.052;
+        400, -154,   0,                   0,     0,    -1.48..4.62, 0.88, 0.0005,  -3.3874, 3.2625;
+        0,   115,    1.5707963267948966,  0,     _,    -6.28..6.28, 1,    0.0004,  1.3456,  -3.1558;
+        0,   103.5,  -1.5707963267948966, 0,     _,    -6.28..6.28, 0.22, 0.0223,  0.116,   -21.5574;
     }
 }
 
@@ -174,17 +187,20 @@ calib_macros::robot! {
     /// mm and deg; joint ranges (deg) in the `range` column.
     /// For real calibration use Hayati's placement (`MODEL.with_beta_placement`), which models
     /// the 2-3 non-parallelism the paper's placement cannot, or [`JakaZu18`].
+    ///
+    /// Link masses and centres of mass as in [`JakaZu18`] (JAKA's URDF `<inertial>`s), moved
+    /// into the paper's frames 2 and 3 (moved by `d2 = -181.65` mm along their axes).
     pub struct JakaZu18Paper;
     units: mm, deg;
     beta: paper;
     table {
-        a,   d,       alpha, theta, beta, range;
-        0,   142.65,  0,     0,     _,    -360..360;
-        0,   -181.65, 90,    0,     _,    -85..265;
-        510, 0,       0,     0,     0,    -175..175;
-        400, 27.65,   0,     0,     0,    -85..265;
-        0,   115,     90,    0,     _,    -360..360;
-        0,   103.5,   -90,   0,     _,    -360..360;
+        a,   d,       alpha, theta, beta, range,     mass, com_x,   com_y,   com_z;
+        0,   142.65,  0,     0,     _,    -360..360, 3.78, -0.0001, 3.9698,  -3.3275;
+        0,   -181.65, 90,    0,     _,    -85..265,  9.68, 206.86,  0.001,   1.61;
+        510, 0,       0,     0,     0,    -175..175, 3.1,  211.4,   0,       135.598;
+        400, 27.65,   0,     0,     0,    -85..265,  0.88, 0.0005,  -3.3874, 3.2625;
+        0,   115,     90,    0,     _,    -360..360, 1,    0.0004,  1.3456,  -3.1558;
+        0,   103.5,   -90,   0,     _,    -360..360, 0.22, 0.0223,  0.116,   -21.5574;
     }
     tool: 0, 0, 15, 0, 0, 0;
 }

@@ -10,10 +10,12 @@ use ::robots::{
     Iiwa14, JakaZu12, JakaZu18, JakaZu18Paper, JakaZu20, JakaZu3, JakaZu30, JakaZu5, JakaZu7,
     Panda, Ur10, Ur5e,
 };
+use calib::dims::capacity;
 use calib::identify::{adaptive_ridge, IterOptions, ParamSet, RidgeOptions, Sample};
 use calib::redundancy::{analyze, RedundancyOptions};
 use calib::rng::Rng;
 use calib::sim::{preset_errors, random_configuration, ErrorSizes, Simulator};
+use calib::urdf::{UrdfChain, UrdfOptions};
 use calib::{JointVector, Kinematics, MdhChain, MdhModel};
 use nalgebra::Vector3;
 
@@ -161,6 +163,102 @@ fn arms_flange_matches_vendor_urdfs() {
         "iiwa_link_0",
         "iiwa_link_ee_kuka",
     );
+}
+
+/// Largest difference (N m) of the gravity torques of `model` (compliance on every joint,
+/// masses as predefined) against the model calib imports from the vendor URDF with its
+/// `<inertial>`s, at 200 seeded configurations, and the largest torque (`P`: the capacity).
+fn torque_gap<const N: usize, const P: usize>(
+    model: MdhModel<N>,
+    file: &str,
+    base: &str,
+    tip: &str,
+) -> (f64, f64) {
+    let dir = shared_urdf().expect("checked by the caller");
+    let opts = UrdfOptions::default()
+        .with_base_link(base)
+        .with_tip_link(tip);
+    let vendor = UrdfChain::from_file(dir.join(file), &opts).expect("vendor URDF imports");
+    let compliant = |mut m: MdhModel<N>| {
+        for j in &mut m.joints {
+            j.compliance = Some(0.0);
+        }
+        MdhChain::<N, P>::new(m).expect("a valid model")
+    };
+    let ours = compliant(model);
+    let theirs = compliant(vendor.to_model::<N>().expect("N joints"));
+    let mut rng = Rng::seed_from_u64(26);
+    let (mut gap, mut largest) = (0.0f64, 0.0f64);
+    for _ in 0..200 {
+        let q = random_configuration(&mut rng, &ours.joint_limits());
+        let (a, b) = (ours.gravity_torques(&q), theirs.gravity_torques(&q));
+        for j in 0..N {
+            gap = gap.max((a[j] - b[j]).abs());
+            largest = largest.max(b[j].abs());
+        }
+    }
+    (gap, largest)
+}
+
+/// The predefined link masses give the gravity torques of the vendor URDF's `<inertial>`s:
+/// the centres of mass were moved into the MDH frames correctly. Panda's description has no
+/// inertials, and the predefined Panda no masses.
+#[test]
+fn masses_match_vendor_urdfs() {
+    if shared_urdf().is_none() {
+        return;
+    }
+    let cases: [(&str, f64, f64); 7] = [
+        (
+            "ur5e",
+            torque_gap::<6, { capacity(6) }>(Ur5e::MODEL, "ur5e.urdf", "base_link", "tool0"),
+        ),
+        (
+            "ur10",
+            torque_gap::<6, { capacity(6) }>(Ur10::MODEL, "ur10.urdf", "base_link", "tool0"),
+        ),
+        (
+            "iiwa14",
+            torque_gap::<7, { capacity(7) }>(
+                Iiwa14::MODEL,
+                "kuka_iiwa14.urdf",
+                "iiwa_link_0",
+                "iiwa_link_ee_kuka",
+            ),
+        ),
+        (
+            "jaka-zu7",
+            torque_gap::<6, { capacity(6) }>(JakaZu7::MODEL, "jaka_zu7.urdf", "world", "Link_6"),
+        ),
+        (
+            "jaka-zu12",
+            torque_gap::<6, { capacity(6) }>(JakaZu12::MODEL, "jaka_zu12.urdf", "world", "Link_6"),
+        ),
+        (
+            "jaka-zu18",
+            torque_gap::<6, { capacity(6) }>(JakaZu18::MODEL, "jaka_zu18.urdf", "world", "Link_6"),
+        ),
+        (
+            "zu18-paper",
+            torque_gap::<6, { capacity(6) }>(
+                JakaZu18Paper::MODEL,
+                "jaka_zu18.urdf",
+                "world",
+                "Link_6",
+            ),
+        ),
+    ]
+    .map(|(name, (gap, largest))| (name, gap, largest));
+    for (name, gap, largest) in cases {
+        println!("{name}: torque gap {gap:.2e} N m of {largest:.1} N m");
+        // 1e-4 mm rounding of the centres of mass and the vendor's 1.5708 for pi/2 (3.7e-6
+        // rad over about a metre of arm): a few 1e-4 N m.
+        assert!(
+            largest > 10.0 && gap < 2e-3,
+            "{name}: {gap:e} of {largest} N m"
+        );
+    }
+    assert!(Panda::MODEL.joints.iter().all(|j| j.mass.is_none()));
 }
 
 #[test]
