@@ -75,12 +75,13 @@ fn kinematics_and_jacobians_allocate_nothing() {
     assert_eq!(n, 0, "hot paths allocated {n} times");
 }
 
-#[test]
-fn compensation_allocates_nothing() {
+/// Allocations of every compensation path from `nominal` to `calibrated` at 100 seeded
+/// configurations.
+fn compensation_allocations<const P: usize>(
+    nominal: &MdhChain<6, P>,
+    calibrated: &MdhChain<6, P>,
+) -> usize {
     use calib::{compensate, CompensateOptions, Compensator, FirstOrder, Target, TargetKind};
-    let nominal = MdhChain::<6, 32>::new(zu18()).unwrap();
-    let mut calibrated = nominal;
-    calibrated.set_params(&perturbed(&nominal, 6, 1.0)).unwrap();
     let x = calibrated.params();
     let mut rng = Rng::seed_from_u64(6);
     let limits = nominal.joint_limits();
@@ -89,8 +90,8 @@ fn compensation_allocates_nothing() {
     let (n, acc) = allocations_in(|| {
         let mut acc = 0.0;
         for kind in [TargetKind::Position, TargetKind::Pose] {
-            let comp = Compensator::new(&nominal, &calibrated, kind, opts).unwrap();
-            let fo = FirstOrder::new(&nominal, &x, kind, opts).unwrap();
+            let comp = Compensator::new(nominal, calibrated, kind, opts).unwrap();
+            let fo = FirstOrder::new(nominal, &x, kind, opts).unwrap();
             for q in &qs {
                 // Limit errors near the joint limits are fine here: no allocation either way.
                 if let Ok(c) = comp.compensate(q) {
@@ -99,8 +100,8 @@ fn compensation_allocates_nothing() {
                 if let Ok(c) = fo.compensate(q) {
                     acc += c.q[0];
                 }
-                let t = Target::reached_by(&nominal, q, kind);
-                if let Ok(c) = compensate(&calibrated, &t, q, &opts) {
+                let t = Target::reached_by(nominal, q, kind);
+                if let Ok(c) = compensate(calibrated, &t, q, &opts) {
                     acc += c.q[1];
                 }
                 acc += calibrated.joint_jacobian(q).1[(0, 0)];
@@ -109,5 +110,25 @@ fn compensation_allocates_nothing() {
         acc
     });
     assert!(acc.is_finite());
+    n
+}
+
+#[test]
+fn compensation_allocates_nothing() {
+    let nominal = MdhChain::<6, 32>::new(zu18()).unwrap();
+    let mut calibrated = nominal;
+    calibrated.set_params(&perturbed(&nominal, 6, 1.0)).unwrap();
+    let n = compensation_allocations(&nominal, &calibrated);
     assert_eq!(n, 0, "compensation allocated {n} times");
+    // With joint compliance (the gravity torques) on the run-time instance.
+    let mut model = crate::compliance::zu18_with_masses();
+    model.joints[1].compliance = Some(0.0);
+    model.joints[2].compliance = Some(0.0);
+    let nominal = MdhChain::<6, { calib::dims::capacity(6) }>::new(model).unwrap();
+    let mut x = perturbed(&nominal, 6, 1.0);
+    (x[32], x[33]) = (2e-5, 3e-5);
+    let mut calibrated = nominal;
+    calibrated.set_params(&x).unwrap();
+    let n = compensation_allocations(&nominal, &calibrated);
+    assert_eq!(n, 0, "compensation with compliance allocated {n} times");
 }

@@ -245,3 +245,91 @@ fn missing_masses_are_an_error() {
     m.joints[0].mass = None;
     assert!(MdhChain::<6, { capacity(6) }>::new(m).is_ok());
 }
+
+/// With compliance on every joint, the rules name c1 (axis 1 parallel to gravity: zero
+/// torque) and c6 (the tool point on axis 6), the numerical check agrees, and c2 to c5 are
+/// kept. Gravity not along axis 1 makes c1 identifiable.
+#[test]
+fn redundancy_rules_cover_compliance() {
+    const P: usize = capacity(6);
+    let mut all = zu18_with_masses();
+    for j in &mut all.joints {
+        j.compliance = Some(0.0);
+    }
+    let r = analyze::<6, P>(&all, &RedundancyOptions::default()).unwrap();
+    assert!(r.rules_agree(), "{r}");
+    let c = |j| ParamId::joint(ParamKind::Compliance, j);
+    assert_eq!(
+        r.reason(c(1)),
+        Some(calib::redundancy::Reason::Rule(
+            calib::redundancy::Rule::ComplianceVerticalAxis
+        ))
+    );
+    assert_eq!(
+        r.reason(c(6)),
+        Some(calib::redundancy::Reason::Rule(
+            calib::redundancy::Rule::ComplianceOnLastAxis { last: 6 }
+        ))
+    );
+    for j in 2..=5 {
+        assert_eq!(r.reason(c(j)), None, "c{j}: {r}");
+    }
+    let tilted = analyze::<6, P>(
+        &all.with_gravity([5.0, 0.0, -8.0]),
+        &RedundancyOptions::default(),
+    )
+    .unwrap();
+    assert!(tilted.rules_agree(), "{tilted}");
+    assert_eq!(tilted.reason(c(1)), None, "{tilted}");
+}
+
+/// Compensation pre-deflects: the command it finds for a compliant calibrated robot reaches the
+/// nominal pose once the joints deflect under gravity. With a pose target (a unique
+/// solution), the command deflected, `q + c tau(q)`, is the command for the same robot
+/// without compliance.
+#[test]
+fn compensation_pre_deflects() {
+    use calib::{CompensateOptions, Compensator, TargetKind};
+    const P: usize = capacity(6);
+    let (c2, c3) = (2e-5, 3e-5);
+    let nominal = MdhChain::<6, P>::new(zu18_compliant(0.0, 0.0)).unwrap();
+    let mut x = preset_errors(&nominal, &ErrorSizes::default(), 7);
+    (x[32], x[33]) = (c2, c3);
+    let mut compliant = nominal;
+    compliant.set_params(&x).unwrap();
+    (x[32], x[33]) = (0.0, 0.0);
+    let mut rigid = nominal;
+    rigid.set_params(&x).unwrap();
+    let opts = CompensateOptions::default();
+    let with = Compensator::new(&nominal, &compliant, TargetKind::Pose, opts).unwrap();
+    let without = Compensator::new(&nominal, &rigid, TargetKind::Pose, opts).unwrap();
+    let mut rng = Rng::seed_from_u64(27);
+    let mut checked = 0;
+    for _ in 0..50 {
+        let q = random_q(&mut rng, &nominal.joint_limits());
+        // Targets a joint limit keeps out of reach (for both robots alike) do not count.
+        let (Ok(a), Ok(b)) = (with.compensate(&q), without.compensate(&q)) else {
+            continue;
+        };
+        if !(a.converged && b.converged) {
+            continue;
+        }
+        let target = nominal.position(&q);
+        assert!((compliant.position(&a.q) - target).norm() < 1e-6, "{q}");
+        let tau = compliant.gravity_torques(&a.q);
+        let c = [0.0, c2, c3, 0.0, 0.0, 0.0];
+        for j in 0..6 {
+            let deflected = a.q[j] + c[j] * tau[j];
+            assert!(
+                (deflected - b.q[j]).abs() <= 1e-9,
+                "joint {}: {deflected} against {} (pre-deflection {:e})",
+                j + 1,
+                b.q[j],
+                -c[j] * tau[j]
+            );
+        }
+        assert!((a.q[1] - b.q[1]).abs() > 1e-6, "a visible pre-deflection");
+        checked += 1;
+    }
+    assert!(checked >= 40, "{checked}");
+}

@@ -146,6 +146,16 @@ pub enum Rule {
         /// The redundant row-1 parameter.
         param: ParamId,
     },
+    /// `c_N` turns joint `N` by `c_N tau_N`, so its column is `J_theta_N tau_N`; with the tool
+    /// point on axis `N` ([`Rule::ToolOnLastAxis`]) that is zero. Makes `c_N` redundant.
+    ComplianceOnLastAxis {
+        /// Number `N` of the last joint.
+        last: u8,
+    },
+    /// Axis 1 is parallel to gravity (both fixed in the robot base frame), so no weight has a
+    /// moment about it: `tau_1 = 0` at every configuration, and so is the column of `c_1`.
+    /// Makes `c_1` redundant.
+    ComplianceVerticalAxis,
 }
 
 impl Rule {
@@ -167,6 +177,8 @@ impl Rule {
             Rule::LastBeta { last } => j(ParamKind::Beta, last),
             Rule::WristOffset { last, .. } => j(ParamKind::Alpha, last),
             Rule::WristTwist { last, .. } => j(ParamKind::A, last),
+            Rule::ComplianceOnLastAxis { last } => j(ParamKind::Compliance, last),
+            Rule::ComplianceVerticalAxis => j(ParamKind::Compliance, 1),
         }
     }
 
@@ -187,6 +199,8 @@ impl Rule {
             Rule::PrismaticParallelRotation { .. } => "prismatic parallel rotation",
             Rule::Base { .. } => "base",
             Rule::BaseGimbalLock => "base gimbal lock",
+            Rule::ComplianceOnLastAxis { .. } => "compliance on last axis",
+            Rule::ComplianceVerticalAxis => "vertical axis 1",
         }
     }
 }
@@ -286,6 +300,14 @@ impl fmt::Display for Rule {
                 f,
                 "{p} is absorbed by the base transform: before joint 1 moves, everything is a rigid motion of the whole robot"
             ),
+            Rule::ComplianceOnLastAxis { last } => write!(
+                f,
+                "{p} has no effect on the position: it turns joint {last}, and the tool point lies on axis {last} (x_t = y_t = 0)"
+            ),
+            Rule::ComplianceVerticalAxis => write!(
+                f,
+                "{p} has no effect: axis 1 is parallel to gravity, so the gravity torque on joint 1 is zero at every configuration"
+            ),
         }
     }
 }
@@ -358,6 +380,7 @@ pub(crate) fn apply<const N: usize, const P: usize>(
     let on_axis = t.xyz[0].abs() <= tol.length && t.xyz[1].abs() <= tol.length && last_beta_zero;
     if on_axis {
         hit(Rule::ToolOnLastAxis { last }, &mut hits);
+        hit(Rule::ComplianceOnLastAxis { last }, &mut hits);
     } else if last_beta_zero && ln.kind == JointKind::Revolute {
         let kind = if t.xyz[0].abs() > tol.length {
             ParamKind::ToolY
@@ -377,6 +400,17 @@ pub(crate) fn apply<const N: usize, const P: usize>(
     }
     if paper && ln.beta.is_some() {
         hit(Rule::LastBeta { last }, &mut hits);
+    }
+    // Compliance of joint 1 about a vertical axis: its gravity torque is zero. Axis 1 in the
+    // robot base frame is Rx(alpha0) z (a beta on joint 1 would tilt it).
+    let g = Vector3::from(model.gravity);
+    let axis1 = rx(j[0].alpha) * Vector3::z();
+    if j[0].kind == JointKind::Revolute
+        && beta_zero(0)
+        && g.norm() > 0.0
+        && axis1.cross(&g).norm() <= tol.angle * g.norm()
+    {
+        hit(Rule::ComplianceVerticalAxis, &mut hits);
     }
     // Base: row 1 is a rigid motion of the whole robot.
     if let Some(base) = &model.base {
