@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use calib::{BetaPlacement, JointKind, MassPoint, MdhJoint, MdhModel, Pose6};
+use calib::{BetaPlacement, JointKind, Kinematics, MassPoint, MdhChain, MdhJoint, MdhModel, Pose6};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CliError, Result};
@@ -35,7 +35,10 @@ pub(crate) struct RobotModel {
     pub(crate) base: Option<Pose6>,
     /// Where beta enters the link transform.
     pub(crate) beta_placement: BetaPlacement,
-    /// Payload in the tool frame (kg, mm), for the compliance model.
+    /// Payload for the compliance model: kg, centre of mass in mm in the FLANGE frame (as in
+    /// [`calib::MdhModel::payload`]). Files and `--payload` give it in the tool frame; it is
+    /// converted with the model's own tool when read and written, so that a changed tool does
+    /// not move the mass.
     pub(crate) payload: Option<MassPoint>,
     /// Gravity in the robot base frame (m/s^2), for the compliance model.
     pub(crate) gravity: [f64; 3],
@@ -109,6 +112,36 @@ impl RobotModel {
             payload: self.payload,
             gravity: self.gravity,
         })
+    }
+
+    /// The chain of this model: [`fixed`](Self::fixed) through [`chain_of`](Self::chain_of).
+    pub(crate) fn chain<const N: usize, const P: usize>(&self) -> Result<MdhChain<N, P>> {
+        self.chain_of(self.fixed::<N>()?)
+    }
+
+    /// The chain of `model` (this model's own, perhaps with other joint limits). With
+    /// compliance terms and a [nominal] section, it is the nominal chain set to `model`'s
+    /// parameters: its gravity torques then use the nominal geometry, as in identification
+    /// (those of the calibrated geometry differ at second order, below a micrometre).
+    pub(crate) fn chain_of<const N: usize, const P: usize>(
+        &self,
+        model: MdhModel<N>,
+    ) -> Result<MdhChain<N, P>> {
+        let own = MdhChain::<N, P>::new(model)?;
+        let nominal = self
+            .nominal
+            .as_deref()
+            .filter(|n| model.has_compliance() && n.same_structure(self));
+        let Some(nominal) = nominal else {
+            return Ok(own);
+        };
+        let mut start = nominal.fixed::<N>()?;
+        for (n, j) in start.joints.iter_mut().zip(&model.joints) {
+            n.limits = j.limits;
+        }
+        let mut chain = MdhChain::<N, P>::new(start)?;
+        chain.set_params(&own.params())?;
+        Ok(chain)
     }
 
     /// A display name for joint `i` (0-based): its name or `joint{i+1}`.
@@ -544,7 +577,7 @@ impl ModelFile {
             base: m.base.as_ref().map(pose_row),
             payload: m.payload.map(|p| PayloadRow {
                 mass: p.mass,
-                com: p.com,
+                com: m.tool.apply_inverse(p.com),
             }),
             compliance: (!m.compliant_joints().is_empty()).then(|| ComplianceSection {
                 gravity: m.gravity,
@@ -615,6 +648,7 @@ impl ModelFile {
         if joints.is_empty() {
             return Err("no [[joint]] rows".into());
         }
+        let tool = convert_pose(&self.tool, units, "tool")?;
         let payload = match &self.payload {
             Some(p) => {
                 let mass = check_finite(p.mass, "[payload] key `mass`")?;
@@ -628,7 +662,7 @@ impl ModelFile {
                     *c =
                         check_finite(p.com[k], &format!("[payload] key `com`[{k}]"))? * units.len();
                 }
-                Some(MassPoint::new(mass, com))
+                Some(MassPoint::new(mass, tool.apply(com)))
             }
             None => None,
         };
@@ -672,7 +706,7 @@ impl ModelFile {
             link_names: links,
             base_link: self.base_link,
             tool_link: self.tool_link,
-            tool: convert_pose(&self.tool, units, "tool")?,
+            tool,
             base: self
                 .base
                 .as_ref()

@@ -183,7 +183,8 @@ impl Overrides {
             };
         }
         if let Some(p) = &self.payload {
-            m.payload = Some(parse_payload(p)?);
+            let p = parse_payload(p)?;
+            m.payload = Some(calib::MassPoint::new(p.mass, m.tool.apply(p.com)));
         }
         if let Some(g) = &self.gravity {
             let [x, y, z] = g[..] else {

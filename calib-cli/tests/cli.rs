@@ -2115,25 +2115,258 @@ fn compliance_without_masses_is_an_error() {
     let e = fails(&[
         "simulate",
         "--robot",
-        "jaka-zu18-paper",
+        "panda",
         "--compliance",
         "2,3",
         "--out",
         s(&p(dir.path(), "x.csv")),
     ]);
     assert!(
-        e.contains("--compliance: joint 2 needs the mass of link 2")
-            && e.contains("jaka-zu18-paper"),
+        e.contains("--compliance: joint 2 needs the mass of link 2") && e.contains("panda"),
         "{e}"
     );
     let e = fails(&[
         "simulate",
         "--robot",
-        "jaka-zu18-paper",
+        "panda",
         "--compliance",
         "9",
         "--out",
         s(&p(dir.path(), "x.csv")),
     ]);
-    assert!(e.contains("`9` is not a joint number (1 to 6)"), "{e}");
+    assert!(e.contains("`9` is not a joint number (1 to 7)"), "{e}");
+}
+
+/// The rule's choice on the simulated ZU18 (its JAKA URDF masses): with true compliance on
+/// joints 2 and 3, `--compliance all` keeps exactly those and recovers them; without any, it
+/// keeps the same two, identified as zero within their standard errors, at no cost on the
+/// held-out poses.
+#[test]
+fn zu18_compliance_rule_keeps_joints_2_and_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut held_out = Vec::new();
+    for (truth, extra) in [("c23", &["--compliance", "2,3"][..]), ("c0", &[][..])] {
+        let data = p(dir.path(), &format!("{truth}.csv"));
+        let mut args = vec!["simulate", "--robot", "jaka-zu18-paper", "--poses", "700"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--noise", "0.02", "--out", s(&data)]);
+        ok(&args);
+        let true_c: Vec<f64> = if truth == "c23" {
+            let t = std::fs::read_to_string(p(dir.path(), "c23.true.toml")).unwrap();
+            ["c2 = ", "c3 = "]
+                .iter()
+                .map(|k| {
+                    let line = t.lines().find(|l| l.starts_with(k)).unwrap();
+                    line[k.len()..].trim().parse().unwrap()
+                })
+                .collect()
+        } else {
+            vec![0.0, 0.0]
+        };
+        for comp in ["none", "all"] {
+            let model = p(dir.path(), &format!("{truth}-{comp}.toml"));
+            let mut args = vec![
+                "identify",
+                "--robot",
+                "jaka-zu18-paper",
+                "--data",
+                s(&data),
+                "--train",
+                "200",
+                "--out",
+                s(&model),
+                "--json",
+            ];
+            if comp == "all" {
+                args.extend_from_slice(&["--compliance", "all"]);
+            }
+            let v = json(&args);
+            let rms = v["validation"]["rms_mm"].as_f64().unwrap();
+            println!(
+                "ZU18 truth {truth}, --compliance {comp}: held out {rms:.5} mm, {}, dropped {}",
+                v["compliance"], v["compliance_dropped"]
+            );
+            held_out.push(rms);
+            if comp == "none" {
+                continue;
+            }
+            let dropped: Vec<u64> = v["compliance_dropped"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|d| d["joint"].as_u64().unwrap())
+                .collect();
+            assert_eq!(dropped, [1, 4, 5, 6], "{v}");
+            let c = v["compliance"].as_array().unwrap();
+            assert_eq!(c.len(), 2, "{v}");
+            for (c, t) in c.iter().zip(&true_c) {
+                let (value, se) = (
+                    c["rad_per_nm"].as_f64().unwrap(),
+                    c["std_error"].as_f64().unwrap(),
+                );
+                assert!((value - t).abs() < 4.0 * se && se < 1e-6, "{c} against {t}");
+            }
+        }
+    }
+    let [c23_none, c23_all, c0_none, c0_all] = held_out[..] else {
+        unreachable!()
+    };
+    // Noise 0.02 mm per axis: 0.035 mm RMS of the norm is the floor.
+    assert!(c23_none > 0.15 && c23_all < 0.04, "{held_out:?}");
+    assert!(c0_all <= 1.01 * c0_none, "{held_out:?}");
+    // `evaluate` rebuilds the identified robot exactly (its torques from the [nominal]
+    // geometry, as in identification): the same training RMS.
+    let (data, model) = (p(dir.path(), "c23.csv"), p(dir.path(), "c23-full.toml"));
+    let v = json(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&data),
+        "--compliance",
+        "2,3",
+        "--out",
+        s(&model),
+        "--json",
+    ]);
+    let e = json(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&data),
+        "--json",
+    ]);
+    let (train, again) = (
+        v["train_rms_mm"].as_f64().unwrap(),
+        e["rms_mm"].as_f64().unwrap(),
+    );
+    assert!((train - again).abs() < 1e-12, "{train} {again}");
+}
+
+/// The redundancy report covers compliance: c1 (axis 1 along gravity) and c6 (the tool point
+/// on axis 6) by rule, the others kept; tilted gravity makes c1 count.
+#[test]
+fn redundancy_report_covers_compliance() {
+    let v = json(&[
+        "redundancy",
+        "--robot",
+        "jaka-zu18-paper",
+        "--compliance",
+        "all",
+        "--json",
+    ]);
+    let reasons = &v["reasons"];
+    assert!(
+        reasons["c1"]
+            .as_str()
+            .unwrap()
+            .contains("axis 1 is parallel to gravity"),
+        "{v}"
+    );
+    assert!(
+        reasons["c6"].as_str().unwrap().contains("turns joint 6"),
+        "{v}"
+    );
+    for c in ["c2", "c3", "c4", "c5"] {
+        assert!(reasons.get(c).is_none(), "{c}: {v}");
+    }
+    let text = ok(&[
+        "redundancy",
+        "--robot",
+        "jaka-zu18-paper",
+        "--compliance",
+        "all",
+    ]);
+    assert!(text.contains("rules and numerical check: agree"), "{text}");
+    let v = json(&[
+        "redundancy",
+        "--robot",
+        "jaka-zu18-paper",
+        "--compliance",
+        "all",
+        "--gravity",
+        "1,0,-1",
+        "--json",
+    ]);
+    assert!(v["reasons"].get("c1").is_none(), "{v}");
+}
+
+/// Masses, the payload and compliance survive a model file round trip, and the payload's
+/// centre of mass is read in the tool frame: a tool turned by 180 deg about x with the
+/// payload at z = -100 mm puts it where an unturned tool puts z = +100 mm.
+#[test]
+fn model_file_keeps_masses_and_payload_in_the_tool_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = p(dir.path(), "plain.toml");
+    ok(&["export", "--robot", "jaka-zu18-paper", "--mdh", s(&plain)]);
+    let text = std::fs::read_to_string(&plain).unwrap();
+    assert!(
+        text.contains("mass = 9.68") && text.contains("com = [206.86"),
+        "{text}"
+    );
+    let tool = "[tool]\nxyz = [0.0, 0.0, 15.0]\nrpy = [0.0, 0.0, 0.0]\n";
+    assert!(text.contains(tool), "{text}");
+    let variant = |name: &str, rx: f64, com_z: f64| {
+        let t = text.replace(
+            tool,
+            &format!(
+                "[tool]\nxyz = [0.0, 0.0, 100.0]\nrpy = [{rx}, 0.0, 0.0]\n\n[payload]\nmass = 10.0\ncom = [0.0, 0.0, {com_z}]\n\n[compliance]\ngravity = [0.0, 0.0, -9.80665]\n\n[compliance.rad_per_nm]\nc2 = 2e-5\nc3 = 3e-5\n"
+            ),
+        );
+        let path = p(dir.path(), name);
+        std::fs::write(&path, t).unwrap();
+        path
+    };
+    let turned = variant("turned.toml", 180.0, -100.0);
+    let same = variant("same.toml", 0.0, 100.0);
+    let other = variant("other.toml", 0.0, -100.0);
+    let fk = |m: &Path| {
+        let v = json(&[
+            "fk",
+            "--model",
+            s(m),
+            "--q",
+            "10,60,-30,80,20,0",
+            "--deg",
+            "--json",
+        ]);
+        let x: Vec<f64> = v["position_mm"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        x
+    };
+    let gap = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let (t, s_, o) = (fk(&turned), fk(&same), fk(&other));
+    assert!(gap(&t, &s_) < 1e-9, "{t:?} {s_:?}");
+    assert!(
+        gap(&t, &o) > 1e-3,
+        "the payload position must matter: {t:?} {o:?}"
+    );
+    // The round trip keeps every number.
+    let back = p(dir.path(), "back.toml");
+    ok(&["export", "--model", s(&turned), "--mdh", s(&back)]);
+    let again = std::fs::read_to_string(&back).unwrap();
+    for key in ["mass = 10.0", "c2 = 0.00002", "c3 = 0.00003", "mass = 9.68"] {
+        assert!(again.contains(key), "{key}: {again}");
+    }
+    assert!(gap(&fk(&back), &t) < 1e-9);
+    let com_line = again
+        .lines()
+        .skip_while(|l| *l != "[payload]")
+        .find(|l| l.starts_with("com = "))
+        .unwrap();
+    let com: Vec<f64> = com_line["com = [".len()..com_line.len() - 1]
+        .split(',')
+        .map(|x| x.trim().parse().unwrap())
+        .collect();
+    assert!(gap(&com, &[0.0, 0.0, -100.0]) < 1e-9, "{com_line}");
 }

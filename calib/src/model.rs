@@ -186,6 +186,14 @@ impl Pose6 {
         [v.x, v.y, v.z]
     }
 
+    /// The inverse of [`apply`](Self::apply): the point `p` (mm) of the frame this transform
+    /// starts from, in the frame it leads to (for the tool: a flange point in the tool frame).
+    pub fn apply_inverse(&self, p: [f64; 3]) -> [f64; 3] {
+        let r = nalgebra::Rotation3::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2]);
+        let v = r.inverse() * (nalgebra::Vector3::from(p) - nalgebra::Vector3::from(self.xyz));
+        [v.x, v.y, v.z]
+    }
+
     fn is_finite(&self) -> bool {
         self.xyz.iter().chain(&self.rpy).all(|v| v.is_finite())
     }
@@ -267,10 +275,10 @@ pub fn layout_entries<'a>(
 /// [`set_params`](crate::Kinematics::set_params) moves it (identification iterates, a
 /// calibrated vector), so that positions are one exact function of the parameter vector and
 /// every Jacobian column is exact. To evaluate a calibration exactly as it was identified,
-/// build the chain from the nominal model and set the identified vector; a chain built from
-/// the calibrated model (as the command line's `evaluate` does) computes its torques with the
-/// calibrated geometry, a difference of second order (the geometric deviations times the
-/// deflections: of the order of 1e-5 mm). The compliance entries `c{j}` come last in the
+/// build the chain from the nominal model and set the identified vector (the command line
+/// does so when a model file has its `[nominal]` section); a chain built from the calibrated
+/// model computes its torques with the calibrated geometry, a difference of second order (the
+/// geometric deviations times the deflections: of the order of 1e-5 mm). The compliance entries `c{j}` come last in the
 /// parameter vector. Every link from the first compliant joint on needs a mass
 /// ([`Error::MissingMass`] otherwise); a link of zero mass is written as a zero mass.
 #[derive(Clone, Copy, Debug, PartialEq)]

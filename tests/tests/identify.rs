@@ -274,7 +274,7 @@ fn prismatic_robot_noise_free() {
     assert!(e.after.mean_abs[3] < 1e-9, "{:e}", e.after.mean_abs[3]);
 }
 
-/// The counter-example of DESIGN.md: Gauss-Newton with a minimum-norm least-squares step whose
+/// The counter-example to a re-decided rank: Gauss-Newton with a minimum-norm least-squares step whose
 /// rank is re-decided at every iteration (SVD of the stacked Jacobian at the current estimate,
 /// columns scaled to unit norm there, singular values below `rcond * sigma_max` dropped).
 /// Returns the mean validation error after `iters` iterations (infinity once the estimate has

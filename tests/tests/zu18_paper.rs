@@ -121,7 +121,7 @@ fn least_squares_with_all_parameters_refuses() {
         &IterOptions::default(),
     )
     .unwrap_err();
-    // The paper's beta placement spans 22 directions (DESIGN.md).
+    // The paper's beta placement spans 22 directions (its list of 10 redundant parameters).
     assert_eq!(
         err,
         Error::RankDeficient {
@@ -153,8 +153,8 @@ fn redundancy_removed_reaches_the_second_order_floor() {
         }
     );
     // The reduced model cannot represent errors on the removed parameters exactly: its
-    // noise-free floor. Measured (seed 1): 1.10e-3 mm mean for both methods; DESIGN.md: about
-    // 2e-4 mm, depending on the preset errors (6e-5 .. 1.3e-3 mm over 20 seeds).
+    // noise-free floor. Measured (seed 1): 1.10e-3 mm mean for both methods; it
+    // depends on the preset errors (6e-5 .. 1.3e-3 mm over 20 seeds).
     for e in [&el, &er] {
         let m = e.after.mean_abs[3];
         assert!((1e-5..5e-3).contains(&m), "reduced floor {m:e} mm");

@@ -156,7 +156,7 @@ fn compensate_n<const N: usize, const P: usize>(
     path: &str,
 ) -> Result<Rows> {
     let nom = MdhChain::<N, P>::new(nominal.fixed::<N>()?)?;
-    let cal = MdhChain::<N, P>::new(calibrated.fixed::<N>()?)?;
+    let cal = calibrated.chain::<N, P>()?;
     let comp = Compensator::new(&nom, &cal, kind, CompensateOptions::default())?;
     // The calibrated robot without limits: what a row's target needs when the library reports
     // it out of reach within the limits.
@@ -164,7 +164,7 @@ fn compensate_n<const N: usize, const P: usize>(
     for j in &mut open_model.joints {
         j.limits = [f64::NEG_INFINITY, f64::INFINITY];
     }
-    let open_cal = MdhChain::<N, P>::new(open_model)?;
+    let open_cal = calibrated.chain_of::<N, P>(open_model)?;
     let open = Compensator::new(&nom, &open_cal, kind, CompensateOptions::default())?;
     let limits = cal.joint_limits();
     let mut out = Rows {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use calib::eval::{ErrorStats, Evaluation};
 use calib::rigid::fit_rigid;
 use calib::Pose6;
-use calib::{JointVector, Kinematics, MdhChain, Sample};
+use calib::{JointVector, Kinematics, Sample};
 use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 use serde_json::{json, Value};
 
@@ -59,7 +59,7 @@ fn stats_n<const N: usize, const P: usize>(
     q: &[Vec<f64>],
     p: &[[f64; 3]],
 ) -> Result<ErrorStats> {
-    let chain = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
+    let chain = model.chain::<N, P>()?;
     let samples = samples::<N>(q, p);
     Ok(ErrorStats::of(&chain, &samples)?)
 }
@@ -81,7 +81,7 @@ fn positions_n<const N: usize, const P: usize>(
     model: &RobotModel,
     q: &[Vec<f64>],
 ) -> Result<Vec<[f64; 3]>> {
-    let chain = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
+    let chain = model.chain::<N, P>()?;
     Ok(q.iter()
         .map(|qr| {
             let p = chain.position(&JointVector::<N>::from_column_slice(qr));

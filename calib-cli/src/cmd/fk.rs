@@ -1,6 +1,6 @@
 //! `calib fk`: the tool pose at given joint values.
 
-use calib::{JointKind, JointVector, Kinematics, MdhChain};
+use calib::{JointKind, JointVector, Kinematics};
 use nalgebra::IsometryMatrix3;
 use serde_json::json;
 
@@ -39,7 +39,7 @@ fn pose<const N: usize, const P: usize>(
     model: &RobotModel,
     q: &[f64],
 ) -> Result<IsometryMatrix3<f64>> {
-    let chain = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
+    let chain = model.chain::<N, P>()?;
     Ok(chain.pose(&JointVector::<N>::from_column_slice(q)))
 }
 
