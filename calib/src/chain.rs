@@ -555,9 +555,8 @@ enum Stage {
 /// [`gravity_torques`](Self::gravity_torques) (one more forward pass, with the geometry the
 /// chain was built with). The identification Jacobian is then exact: the torques do not
 /// depend on the parameters, and the `c_j` column is `(d p / d q_j) tau_j`. The joint
-/// Jacobian takes the torques as given, leaving out their own change with `q` (relative order
-/// `c dtau/dq`, below 1e-2): Newton's steps in compensation converge a little more slowly, to
-/// the same configuration.
+/// Jacobian is exact too: the Jacobian at the deflected joints times `I + C dtau/dq` (with
+/// `C = diag(c)`), so that Newton's steps in compensation keep their quadratic convergence.
 ///
 /// ```
 /// use calib::{Kinematics, MdhChain, MdhJoint, MdhModel, Pose6};
@@ -773,9 +772,25 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// One forward pass, then a sum from the tool back to the base: the mass `M` and the first
     /// moment `S` (mm kg) of everything beyond joint `j` give `tau_j = z_j . ((S - M o_j) x g)`.
     pub fn gravity_torques(&self, q: &JointVector<N>) -> [f64; N] {
+        self.gravity_terms::<false>(q).0
+    }
+
+    /// The gravity torques and, with `DERIVATIVE`, their derivatives `dtau[j][k] =
+    /// d tau_j / d q_k` (N m per rad, or per mm for a prismatic `k`) for the compliant joints
+    /// `j` (zero rows for the others). With `w_k = S_k - M_k o_k` (the first moment beyond
+    /// joint `k` about its axis): turning joint `k >= j` moves `S_j` by `z_k x w_k`; sliding a
+    /// prismatic `k > j` moves it by `M_k z_k`; turning a joint `k < j` turns everything beyond
+    /// it, so gravity turns by `-z_k x g` relative to joint `j`; sliding `k < j` changes
+    /// nothing.
+    #[inline(always)]
+    fn gravity_terms<const DERIVATIVE: bool>(
+        &self,
+        q: &JointVector<N>,
+    ) -> ([f64; N], [[f64; N]; N]) {
         let mut tau = [0.0; N];
+        let mut dtau = [[0.0; N]; N];
         if !self.structure.any_compliance() {
-            return tau;
+            return (tau, dtau);
         }
         let load = &self.gravity;
         let mut com = [Vector3::zeros(); N];
@@ -796,15 +811,37 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
         );
         let mut mass = load.payload_mass;
         let mut moment = flange.apply(&load.payload_com) * mass;
+        // Mass beyond joint k and its first moment about axis k (mm kg), for the derivatives.
+        let mut beyond = [0.0; N];
+        let mut w = [Vector3::zeros(); N];
         for j in (0..N).rev() {
             mass += load.mass[j];
             moment += com[j] * load.mass[j];
+            let (z, o) = &axis[j];
+            beyond[j] = mass;
+            w[j] = moment - o * mass;
             if !self.structure.prismatic(j) {
-                let (z, o) = &axis[j];
-                tau[j] = z.dot(&(moment - o * mass).cross(&load.g));
+                tau[j] = z.dot(&w[j].cross(&load.g));
             }
         }
-        tau
+        if DERIVATIVE {
+            for j in 0..N {
+                if !self.structure.has_compliance(j) {
+                    continue;
+                }
+                let zj = &axis[j].0;
+                for k in 0..N {
+                    let zk = &axis[k].0;
+                    dtau[j][k] = match (self.structure.prismatic(k), k >= j) {
+                        (false, true) => zj.dot(&zk.cross(&w[k]).cross(&load.g)),
+                        (true, true) => zj.dot(&(zk * beyond[k]).cross(&load.g)),
+                        (false, false) => -zj.dot(&w[j].cross(&zk.cross(&load.g))),
+                        (true, false) => 0.0,
+                    };
+                }
+            }
+        }
+        (tau, dtau)
     }
 
     /// The deflected joint values `q_j + c_j tau_j(q)` and the torques; `q` itself (and zero
@@ -1242,10 +1279,15 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         q: &JointVector<N>,
         jac: &mut JointJacobian<N>,
     ) -> IsometryMatrix3<f64> {
-        // The joints as they stand, deflected; the torques' own change with q is left out (see
-        // the type's docs).
-        let (q, _) = self.deflected(q);
-        let q = &q;
+        // The joints as they stand, deflected, and the torques' change with q.
+        let (tau, dtau) = self.gravity_terms::<true>(q);
+        let mut qd = *q;
+        for j in 0..N {
+            if self.structure.has_compliance(j) {
+                qd[j] += self.gravity.c[j] * tau[j];
+            }
+        }
+        let q = &qd;
         // Only the joint axes are needed: z and its point.
         let mut z = [Vector3::zeros(); N];
         let mut o = [Vector3::zeros(); N];
@@ -1268,6 +1310,22 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
                 set_column::<_, 6, N, false>(jac, i, &z[i].cross(&(tool.o - o[i])), &z[i]);
             }
         });
+        // Chain rule through the deflection `q + c tau(q)`: J (I + C dtau/dq).
+        if self.structure.any_compliance() {
+            let rigid = *jac;
+            for j in 0..N {
+                if !self.structure.has_compliance(j) {
+                    continue;
+                }
+                let c = self.gravity.c[j];
+                for k in 0..N {
+                    let f = c * dtau[j][k];
+                    for r in 0..6 {
+                        jac[(r, k)] += rigid[(r, j)] * f;
+                    }
+                }
+            }
+        }
         tool.to_isometry()
     }
 }

@@ -333,3 +333,63 @@ fn compensation_pre_deflects() {
     }
     assert!(checked >= 40, "{checked}");
 }
+
+/// The joint Jacobian of a compliant chain is the derivative of the deflected pose
+/// `pose(q + c tau(q))` by `q`, torques' own change included: against central differences,
+/// with a base and tilted gravity, and with compliance large enough (2e-4, 5e-4 rad/Nm on
+/// joints 2 and 3) that leaving `c dtau/dq` out would show.
+#[test]
+fn joint_jacobian_includes_the_torque_derivative() {
+    let model = zu18_compliant(2e-4, 5e-4)
+        .with_base(some_base())
+        .with_gravity([2.0, -1.0, -9.0]);
+    let chain = MdhChain::<6, { capacity(6) }>::new(model).unwrap();
+    let mut rigid_model = model;
+    for j in &mut rigid_model.joints {
+        j.compliance = None;
+    }
+    let mut rng = Rng::seed_from_u64(28);
+    let (mut worst, mut left_out) = (0.0f64, 0.0f64);
+    for _ in 0..20 {
+        let q = random_q(&mut rng, &chain.joint_limits());
+        let (_, jac) = chain.joint_jacobian(&q);
+        let (_, jac_into) = {
+            let mut j = calib::JointJacobian::<6>::zeros();
+            let pose = chain.joint_jacobian_into(&q, &mut j);
+            (pose, j)
+        };
+        assert_eq!(jac, jac_into);
+        let h = 1e-6;
+        for k in 0..6 {
+            let (mut qp, mut qm) = (q, q);
+            qp[k] += h;
+            qm[k] -= h;
+            let (tp, tm) = (chain.pose(&qp), chain.pose(&qm));
+            let lin = (tp.translation.vector - tm.translation.vector) / (2.0 * h);
+            let r = tp.rotation.matrix() * tm.rotation.matrix().transpose();
+            let ang = Vector3::new(
+                r[(2, 1)] - r[(1, 2)],
+                r[(0, 2)] - r[(2, 0)],
+                r[(1, 0)] - r[(0, 1)],
+            ) / (4.0 * h);
+            let col = jac.column(k);
+            worst = worst
+                .max((col.fixed_rows::<3>(0) - lin).norm() / 1000.0)
+                .max((col.fixed_rows::<3>(3) - ang).norm());
+        }
+        // What the torque derivative contributes: the Jacobian at the deflected joints alone.
+        let tau = chain.gravity_torques(&q);
+        let mut qd = q;
+        qd[1] += 2e-4 * tau[1];
+        qd[2] += 5e-4 * tau[2];
+        let rigid = MdhChain::<6, { capacity(6) }>::new(rigid_model).unwrap();
+        let (_, at_deflected) = rigid.joint_jacobian(&qd);
+        left_out = left_out.max((at_deflected - jac).abs().max());
+    }
+    println!("joint Jacobian: worst FD gap {worst:e} (mm/1000 or rad per rad); the torque term is up to {left_out:e}");
+    assert!(worst < 1e-7, "{worst:e}");
+    assert!(
+        left_out > 1e3 * worst,
+        "the torque term must be visible: {left_out:e}"
+    );
+}
