@@ -3,7 +3,10 @@
 //! position or pose at `q_nom` (its forward kinematics is included in the time, except in the
 //! `_given_target` benches, which time the solver `compensate()` alone).
 //!
-//! Run with `cargo bench -p calib --bench compensate`.
+//! Run with `cargo bench -p calib --bench compensate`. The group `zu18_compensate_compliance`
+//! times Newton compensation with joint compliance against the same robot rigid;
+//! `COMPENSATE_COMPLIANCE=<rounds>` prints that pair's ratio from one interleaved run. Results
+//! in `calib/RESULTS.md`.
 //!
 //! Medians measured on the development machine (2-core "Intel Xeon Processor" VM, shared: load
 //! average 7-9 during these runs, so several times slower than on an idle core and noisy by
@@ -333,7 +336,113 @@ fn compensate(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, compensate);
+/// Width of the run-time instance of a 6-joint robot.
+const WIDE: usize = calib::dims::capacity(6);
+
+/// The rigid nominal ZU18 on the run-time instance, and the calibrated one twice: rigid (the
+/// support module's perturbed geometry) and with compliance on joints 2 and 3 as well
+/// (c2 = 15, c3 = 12 urad/Nm, the masses of [`zu18::compliant_model`]).
+fn compliance_chains() -> [MdhChain<6, WIDE>; 3] {
+    let geometry = zu18::chain().params();
+    let calibrated = |model| {
+        let mut chain = MdhChain::<6, WIDE>::new(model).expect("6 joints");
+        let mut x = chain.params();
+        x.rows_mut(0, 32).copy_from(&geometry);
+        if chain.param_count() > 32 {
+            (x[32], x[33]) = (15e-6, 12e-6);
+        }
+        chain.set_params(&x).expect("finite");
+        chain
+    };
+    [
+        MdhChain::new(zu18::model()).expect("6 joints"),
+        calibrated(zu18::model()),
+        calibrated(zu18::compliant_model()),
+    ]
+}
+
+/// Newton compensation (position and pose) with and without joint compliance, on the same
+/// run-time instance and the same 64 regular configurations.
+fn compensate_compliance(c: &mut Criterion) {
+    let [nominal, rigid, compliant] = compliance_chains();
+    let opts = CompensateOptions::default();
+    let narrow = nominal_and_regular();
+    let qs = &narrow;
+    let mut g = c.benchmark_group("zu18_compensate_compliance");
+    for (name, kind) in [
+        ("position", TargetKind::Position),
+        ("pose", TargetKind::Pose),
+    ] {
+        for (which, calibrated) in [("rigid", &rigid), ("compliant", &compliant)] {
+            let comp = Compensator::new(&nominal, calibrated, kind, opts).expect("valid");
+            g.bench_function(format!("newton_{name}_{which}"), |b| {
+                let mut i = 0;
+                b.iter(|| {
+                    i = (i + 1) & 63;
+                    black_box(&comp).compensate(black_box(&qs[i]))
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+/// The 64 regular configurations of the main benches.
+fn nominal_and_regular() -> Vec<JointVector<6>> {
+    let (calibrated, nominal) = (zu18::chain(), nominal());
+    let pose = Compensator::new(
+        &nominal,
+        &calibrated,
+        TargetKind::Pose,
+        CompensateOptions::default(),
+    )
+    .expect("valid");
+    regular(&pose, &zu18::configurations(256))
+}
+
+/// `COMPENSATE_COMPLIANCE=<rounds>`: the compliance benches without criterion, rigid and
+/// compliant interleaved (64 calls each, that many rounds), printing the median ns per call
+/// of each and the median of the per-round ratios: a ratio measured in one run, which the
+/// machine's drift between two criterion benches does not bias.
+fn time_compliance(rounds: &str) {
+    let rounds: usize = rounds.parse().expect("COMPENSATE_COMPLIANCE=<rounds>");
+    let [nominal, rigid, compliant] = compliance_chains();
+    let opts = CompensateOptions::default();
+    let qs = nominal_and_regular();
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    for (name, kind) in [
+        ("position", TargetKind::Position),
+        ("pose", TargetKind::Pose),
+    ] {
+        let with = Compensator::new(&nominal, &compliant, kind, opts).expect("valid");
+        let without = Compensator::new(&nominal, &rigid, kind, opts).expect("valid");
+        let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            let mut ns = [0.0; 2];
+            for (k, comp) in [&without, &with].into_iter().enumerate() {
+                let start = std::time::Instant::now();
+                for q in &qs {
+                    let _ = black_box(black_box(comp).compensate(black_box(q)));
+                }
+                ns[k] = start.elapsed().as_nanos() as f64 / qs.len() as f64;
+            }
+            a.push(ns[0]);
+            b.push(ns[1]);
+            r.push(ns[1] / ns[0]);
+        }
+        println!(
+            "newton_{name}: rigid {:.1} ns, compliant {:.1} ns, ratio {:.3} (medians of {rounds} rounds)",
+            median(&mut a),
+            median(&mut b),
+            median(&mut r)
+        );
+    }
+}
+
+criterion_group!(benches, compensate, compensate_compliance);
 
 /// `opts` with the `sigma_min` estimate reported at every call.
 fn estimated(opts: CompensateOptions) -> CompensateOptions {
@@ -426,6 +535,10 @@ fn main() {
     }
     if let Ok(calls) = std::env::var("COMPENSATE_TIME") {
         time_calls(&calls);
+        return;
+    }
+    if let Ok(rounds) = std::env::var("COMPENSATE_COMPLIANCE") {
+        time_compliance(&rounds);
         return;
     }
     benches();

@@ -4,6 +4,9 @@
 //! least squares.
 //!
 //! Run with `cargo bench -p calib --bench ridge -- --warm-up-time 1 --measurement-time 3`.
+//! The group `zu18_identification_compliance` times ridge-CV with joint compliance on joints 2
+//! and 3 against the same robot rigid; `RIDGE_COMPLIANCE=<rounds>` prints that pair's ratio
+//! from one interleaved run. Results in `calib/RESULTS.md`.
 //!
 //! Medians on the shared 2-core development machine (noisy: other engineers' jobs were running,
 //! load average about 7 on 2 cores; `--warm-up-time 1 --measurement-time 3`; two runs each,
@@ -178,7 +181,7 @@ use calib::{
     ParamSet, RidgeOptions, Sample,
 };
 use core::hint::black_box;
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use nalgebra::Vector3;
 
 #[path = "support/zu18.rs"]
@@ -257,5 +260,104 @@ fn identification(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, identification);
-criterion_main!(benches);
+/// The run-time instance (`capacity(6)` slots) of the ZU18 rigid (32 parameters) and with
+/// compliance on joints 2 and 3 (34 parameters), with 40 poses each from the same
+/// configurations and geometric errors (true c2 = 15, c3 = 12 urad/Nm), sigma 0.02 mm.
+#[allow(clippy::type_complexity)]
+fn compliance_inputs() -> [(MdhChain<6, WIDE>, Vec<Sample<6>>); 2] {
+    let geometry = zu18::chain().params();
+    let pair = |model, compliance: [f64; 2]| {
+        let nominal = MdhChain::<6, WIDE>::new(model).expect("6 joints");
+        let mut truth = nominal.params();
+        truth.rows_mut(0, 32).copy_from(&geometry);
+        if nominal.param_count() > 32 {
+            (truth[32], truth[33]) = (compliance[0], compliance[1]);
+        }
+        let mut sim = Simulator::new(nominal, &truth, 3, 0.02).expect("valid");
+        let mut out = vec![Sample::new(JointVector::<6>::zeros(), Vector3::zeros()); 40];
+        sim.fill(&mut out);
+        (nominal, out)
+    };
+    [
+        pair(zu18::model(), [0.0; 2]),
+        pair(zu18::compliant_model(), [15e-6, 12e-6]),
+    ]
+}
+
+/// Width of the run-time instance of a 6-joint robot.
+const WIDE: usize = calib::dims::capacity(6);
+
+/// Ridge-CV, rigid against compliant (see [`compliance_inputs`]).
+fn compliance(c: &mut Criterion) {
+    let [(rigid, rigid_data), (compliant, compliant_data)] = compliance_inputs();
+    let (it, ro) = (IterOptions::default(), RidgeOptions::default());
+    let mut g = c.benchmark_group("zu18_identification_compliance");
+    g.bench_function("ridge_cv_rigid32_40poses_sigma0.02", |b| {
+        b.iter(|| {
+            adaptive_ridge(&rigid, black_box(&rigid_data), &ParamSet::All, &it, &ro).expect("ok")
+        })
+    });
+    g.bench_function("ridge_cv_compliant34_40poses_sigma0.02", |b| {
+        b.iter(|| {
+            adaptive_ridge(
+                &compliant,
+                black_box(&compliant_data),
+                &ParamSet::All,
+                &it,
+                &ro,
+            )
+            .expect("ok")
+        })
+    });
+    g.finish();
+}
+
+/// `RIDGE_COMPLIANCE=<rounds>`: the compliance pair without criterion, interleaved (the
+/// median of 15 identifications of each per round), printing the median time of each and the
+/// median of the per-round ratios: a ratio from one run, which the machine's drift between
+/// two criterion benches does not bias.
+fn time_compliance(rounds: &str) {
+    let rounds: usize = rounds.parse().expect("RIDGE_COMPLIANCE=<rounds>");
+    let inputs = compliance_inputs();
+    let (it, ro) = (IterOptions::default(), RidgeOptions::default());
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let mut ms = [Vec::new(), Vec::new()];
+    let mut ratio = Vec::new();
+    for _ in 0..rounds {
+        let mut t = [0.0; 2];
+        for (k, (chain, data)) in inputs.iter().enumerate() {
+            let mut each: Vec<f64> = (0..15)
+                .map(|_| {
+                    let start = std::time::Instant::now();
+                    let id = adaptive_ridge(chain, black_box(data), &ParamSet::All, &it, &ro);
+                    black_box(id.expect("ok"));
+                    start.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            t[k] = median(&mut each);
+            ms[k].push(t[k]);
+        }
+        ratio.push(t[1] / t[0]);
+    }
+    let [mut a, mut b] = ms;
+    println!(
+        "ridge_cv_40poses: rigid {:.3} ms, compliant {:.3} ms, ratio {:.3} (medians of {rounds} rounds)",
+        median(&mut a),
+        median(&mut b),
+        median(&mut ratio)
+    );
+}
+
+criterion_group!(benches, identification, compliance);
+
+fn main() {
+    if let Ok(rounds) = std::env::var("RIDGE_COMPLIANCE") {
+        time_compliance(&rounds);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -19,6 +19,26 @@ pub(crate) fn model() -> MdhModel<6> {
     )
 }
 
+/// The nominal ZU18 with link masses (JAKA's URDF inertials, as the `robots` crate's
+/// `JakaZu18Paper`) and compliance terms on joints 2 and 3 (nominal 0).
+pub(crate) fn compliant_model() -> MdhModel<6> {
+    let masses = [
+        (3.78, [0.0, 3.9698, -3.3275]),
+        (9.68, [206.86, 0.001, 1.61]),
+        (3.1, [211.4, 0.0, 135.598]),
+        (0.88, [0.0005, -3.3874, 3.2625]),
+        (1.0, [0.0004, 1.3456, -3.1558]),
+        (0.22, [0.0223, 0.116, -21.5574]),
+    ];
+    let mut m = model();
+    for (j, (kg, com)) in m.joints.iter_mut().zip(masses) {
+        j.mass = Some(calib::MassPoint::new(kg, com));
+    }
+    m.joints[1].compliance = Some(0.0);
+    m.joints[2].compliance = Some(0.0);
+    m
+}
+
 /// The ZU18 at seeded perturbed ("calibrated") parameters.
 pub(crate) fn chain() -> MdhChain<6, 32> {
     let mut chain = MdhChain::<6, 32>::new(model()).expect("32 parameters");
