@@ -324,6 +324,41 @@ pub enum Error {
         /// The identifiable parameters these poses do not determine.
         undetermined: crate::guard::ParamList,
     },
+    /// Measurement planning ([`crate::plan`]): `select` poses asked of `candidates`.
+    PlanTooManyPoses {
+        /// Poses asked for.
+        select: usize,
+        /// Candidates given.
+        candidates: usize,
+    },
+    /// Measurement planning: `select` poses give `3 select` position rows, fewer than the
+    /// `identifiable` parameters.
+    PlanTooFewPoses {
+        /// Poses asked for.
+        select: usize,
+        /// Size of the identifiable set.
+        identifiable: usize,
+    },
+    /// Measurement planning: candidate `candidate` (0-based, in the order given) puts joint
+    /// `joint` (1-based) outside its limits.
+    CandidateOutsideLimits {
+        /// 0-based index of the candidate.
+        candidate: usize,
+        /// 1-based joint number.
+        joint: usize,
+        /// The joint value (rad or mm).
+        value: f64,
+        /// Lower limit (rad or mm).
+        lower: f64,
+        /// Upper limit (rad or mm).
+        upper: f64,
+    },
+    /// Measurement planning: the poses leave some direction of the identifiable set
+    /// unmeasured (their information matrix is singular), so no prediction exists.
+    PlanSingular {
+        /// Poses given.
+        poses: usize,
+    },
 }
 
 /// `n` and a noun in the singular or plural that `n` needs ("1 pose", "3 poses").
@@ -552,6 +587,38 @@ impl fmt::Display for Error {
                 "the poses determine only {rank} of {identifiable} identifiable directions (identical or too similar poses?); \
                  they cannot determine {}: {undetermined}",
                 Count(undetermined.total(), "parameter", "parameters"),
+            ),
+            Error::PlanTooManyPoses { select, candidates } => write!(
+                f,
+                "planning: cannot select {} from {}",
+                Count(select, "pose", "poses"),
+                Count(candidates, "candidate", "candidates")
+            ),
+            Error::PlanTooFewPoses {
+                select,
+                identifiable,
+            } => write!(
+                f,
+                "planning: {} give {} position rows, fewer than the {identifiable} identifiable parameters; select at least {}",
+                Count(select, "pose", "poses"),
+                3 * select,
+                identifiable.div_ceil(3)
+            ),
+            Error::CandidateOutsideLimits {
+                candidate,
+                joint,
+                value,
+                lower,
+                upper,
+            } => write!(
+                f,
+                "planning: candidate {} has joint {joint} at {value}, outside its limits [{lower}, {upper}]",
+                candidate + 1
+            ),
+            Error::PlanSingular { poses } => write!(
+                f,
+                "planning: the {} leave a direction of the identifiable set unmeasured (singular information matrix)",
+                Count(poses, "pose", "poses")
             ),
         }
     }

@@ -77,6 +77,7 @@ mod lanes;
 mod linalg;
 mod model;
 pub mod params;
+pub mod plan;
 pub mod redundancy;
 pub mod rigid;
 pub mod rng;

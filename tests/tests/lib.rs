@@ -12,6 +12,7 @@ mod identify;
 mod jacobian;
 mod kinematics;
 mod macro_robot;
+mod plan;
 mod redundancy;
 mod robots;
 mod ui;
