@@ -32,6 +32,44 @@
 //! Nothing allocates: the caller hands [`select`] one [`Candidate`] workspace per candidate
 //! (`3 P + 9` doubles each). The rest lives on the stack: a few `P x P` matrices (about
 //! `4 P^2` doubles, 92 KB for `P = 54`).
+//!
+//! ```
+//! use calib::plan::{predict, select, Candidate, Design, PlanOptions};
+//! use calib::redundancy::{analyze_at, RedundancyOptions};
+//! use calib::{rng::Rng, sim::random_configuration, Kinematics, MdhChain, MdhJoint, MdhModel, Pose6};
+//!
+//! // The paper's ZU18 (mm, deg) with its tool 15 mm along the flange axis.
+//! let r = |a, d, alpha, beta| MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [-170.0, 170.0]);
+//! let model = MdhModel::new(
+//!     [
+//!         r(0.0, 142.65, 0.0, None),
+//!         r(0.0, -181.65, 90.0, None),
+//!         r(510.0, 0.0, 0.0, Some(0.0)),
+//!         r(400.0, 27.65, 0.0, Some(0.0)),
+//!         r(0.0, 115.0, 90.0, None),
+//!         r(0.0, 103.5, -90.0, None),
+//!     ],
+//!     Pose6::translation(0.0, 0.0, 15.0),
+//! );
+//! let chain = MdhChain::<6, 32>::new(model)?;
+//! let mut rng = Rng::seed_from_u64(1);
+//! let candidates: Vec<_> = (0..300)
+//!     .map(|_| random_configuration(&mut rng, &chain.joint_limits()))
+//!     .collect();
+//! // The identifiable set (22 of 32 parameters) and its column scales.
+//! let design = Design::new(&analyze_at::<6, 32>(&model, &candidates, &RedundancyOptions::default())?);
+//! let mut work = vec![Candidate::<32>::EMPTY; candidates.len()];
+//! let mut chosen = [0; 15];
+//! let s = select(&chain, &design, &candidates, &mut work, &mut chosen, &mut [], &PlanOptions::default())?;
+//! let set: Vec<_> = chosen.iter().map(|&k| candidates[k]).collect();
+//! // Noise 0.02 mm per axis: the calibrated model's predicted RMS error over the candidates.
+//! let p = predict(&chain, &design, &set, &candidates, 0.02)?;
+//! assert!(s.log_det >= s.greedy_log_det && p.model_rms_mm < 0.05);
+//! # Ok::<(), calib::Error>(())
+//! ```
+
+// Index loops mirror the formulas (rows and columns of small matrices updated together).
+#![allow(clippy::needless_range_loop)]
 
 use nalgebra::{SMatrix, SVector};
 
@@ -262,7 +300,7 @@ impl<const P: usize> State<'_, P> {
         self.inv = [[0.0; P]; P];
         for i in 0..m {
             let w = e.values[i];
-            if !(w > 0.0) {
+            if w.is_nan() || w <= 0.0 {
                 return Err(Error::PlanSingular {
                     poses: self.work.iter().filter(|c| c.selected).count(),
                 });
@@ -685,7 +723,8 @@ pub fn predict<K: Kinematics<N, P>, const N: usize, const P: usize>(
     }
     let e = SymEigen::new(&information(robot, design, selected), m)?;
     // Directions below rounding relative to the strongest are unmeasured.
-    if !(e.values[0] > 1e-12 * e.values[m - 1]) {
+    let (weakest, strongest) = (e.values[0], e.values[m - 1]);
+    if weakest.is_nan() || weakest <= 1e-12 * strongest {
         return Err(singular);
     }
     let mut inv = [[0.0; P]; P];
