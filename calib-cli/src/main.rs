@@ -64,6 +64,8 @@ enum Command {
     Export(cmd::export::Args),
     /// Identify a calibrated model from measurements.
     Identify(cmd::identify::Args),
+    /// Measurement planning: which poses to measure (D-optimal), and how many.
+    Plan(cmd::plan::Args),
     /// Redundancy analysis: identifiable and redundant parameters, with reasons.
     Redundancy(cmd::redundancy::Args),
     /// Synthetic measurements of a robot with preset errors (and its true model).
@@ -79,6 +81,7 @@ fn run(cli: Cli) -> error::Result<()> {
         Command::Evaluate(a) => cmd::evaluate::run(&a),
         Command::Export(a) => cmd::export::run(&a),
         Command::Identify(a) => cmd::identify::run(&a),
+        Command::Plan(a) => cmd::plan::run(&a),
         Command::Redundancy(a) => cmd::redundancy::run(&a),
         Command::Simulate(a) => cmd::simulate::run(&a),
     }

@@ -2370,3 +2370,212 @@ fn model_file_keeps_masses_and_payload_in_the_tool_frame() {
         .collect();
     assert!(gap(&com, &[0.0, 0.0, -100.0]) < 1e-9, "{com_line}");
 }
+
+/// `calib plan` on the real UR10 data (skipped without `../shared`): candidates are the first
+/// 1000 rows of Series B; the planned `M` poses and 10 seeded random sets of `M` are
+/// identified (`--base identify`, the tool point) and evaluated on the last 495 rows. The
+/// planned set is no worse than the random mean at every `M`, and at 15 and 20 poses at
+/// least 10 % better than the mean and 25 % better than the worst draw (a draw whose
+/// identification fails counts as the worst). Geometric only, then with compliance on
+/// joints 2 and 3 in the selection and the identification.
+#[test]
+fn ur10_planned_poses_beat_random_ones() {
+    let shared = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared"));
+    let b = shared
+        .join("datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv");
+    let urdf = shared.join("urdf/ur10.urdf");
+    if !b.exists() || !urdf.exists() {
+        println!("skipped: ../shared not found");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&b).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1496, "header and 1495 rows");
+    let write = |name: &str, rows: &[&str]| {
+        let path = p(tmp.path(), name);
+        let mut t = format!("{}\n", lines[0]);
+        for r in rows {
+            t.push_str(r);
+            t.push('\n');
+        }
+        std::fs::write(&path, t).unwrap();
+        path
+    };
+    let first = write("first.csv", &lines[1..1001]);
+    let last = write("last.csv", &lines[1001..]);
+    let robot = [
+        "--urdf",
+        s(&urdf),
+        "--base-link",
+        "base_link",
+        "--tip-link",
+        "tool0",
+        "--tool",
+        "0,0,109",
+        "--base",
+        "identify",
+    ];
+    // Held-out RMS of the model identified on `data`, or None when identification fails.
+    let held_out = |data: &Path, extra: &[&str]| -> Option<f64> {
+        let model = p(tmp.path(), "m.toml");
+        let mut args = vec!["identify"];
+        args.extend_from_slice(&robot);
+        args.extend_from_slice(&["--data", s(data), "--out", s(&model)]);
+        args.extend_from_slice(extra);
+        if !calib(&args).status.success() {
+            return None;
+        }
+        let e = json(&[
+            "evaluate",
+            "--model",
+            s(&model),
+            "--data",
+            s(&last),
+            "--json",
+        ]);
+        e["rms_mm"].as_f64()
+    };
+    for extra in [&[][..], &["--compliance", "2,3"][..]] {
+        for m in [15usize, 20, 30, 40] {
+            let plan = p(tmp.path(), &format!("plan{m}.csv"));
+            let ms = m.to_string();
+            let mut args = vec!["plan"];
+            args.extend_from_slice(&robot);
+            args.extend_from_slice(&[
+                "--candidates",
+                s(&first),
+                "--select",
+                &ms,
+                "--out",
+                s(&plan),
+                "--json",
+            ]);
+            args.extend_from_slice(extra);
+            let v = json(&args);
+            assert_eq!(v["selected"], m as u64);
+            assert_eq!(v["candidates"], 1000);
+            // The chosen rows, unchanged.
+            let out = std::fs::read_to_string(&plan).unwrap();
+            let rows: Vec<&str> = out.lines().collect();
+            assert_eq!(rows.len(), m + 1);
+            assert_eq!(rows[0], lines[0]);
+            for (row, line) in rows[1..].iter().zip(v["rows"].as_array().unwrap()) {
+                assert_eq!(*row, lines[line.as_u64().unwrap() as usize - 1]);
+            }
+            let planned = held_out(&plan, extra).expect("the planned set identifies");
+            let mut rng = calib::rng::Rng::seed_from_u64(m as u64);
+            let mut random = Vec::new();
+            for draw in 0..10 {
+                let mut idx: Vec<usize> = (1..1001).collect();
+                for i in 0..m {
+                    let j = i + rng.below((idx.len() - i) as u64) as usize;
+                    idx.swap(i, j);
+                }
+                let rows: Vec<&str> = idx[..m].iter().map(|&k| lines[k]).collect();
+                let data = write(&format!("random{m}-{draw}.csv"), &rows);
+                random.push(held_out(&data, extra));
+            }
+            let ok: Vec<f64> = random.iter().flatten().copied().collect();
+            let mean = ok.iter().sum::<f64>() / ok.len() as f64;
+            let worst = if ok.len() < random.len() {
+                f64::INFINITY
+            } else {
+                ok.iter().copied().fold(0.0, f64::max)
+            };
+            println!(
+                "UR10 plan {extra:?} M = {m}: planned {planned:.4} mm; random mean {mean:.4} mm over {} of 10 draws, worst {worst:.4} mm; draws {random:?}",
+                ok.len()
+            );
+            assert!(
+                planned <= mean,
+                "M = {m}: {planned} against the random mean {mean}"
+            );
+            if m <= 20 {
+                assert!(planned <= 0.9 * mean, "M = {m}: {planned} against {mean}");
+                assert!(
+                    planned <= 0.75 * worst,
+                    "M = {m}: {planned} against {worst}"
+                );
+            }
+        }
+    }
+}
+
+/// `calib plan`'s errors and its `--sample` output.
+#[test]
+fn plan_errors_and_sampled_candidates() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(dir.path(), "plan.csv");
+    let base = ["plan", "--robot", "jaka-zu18-paper", "--out", s(&out)];
+    fn with<'a>(base: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+        let mut a = base.to_vec();
+        a.extend_from_slice(extra);
+        a
+    }
+    let e = fails(&with(&base, &["--sample", "10", "--select", "11"]));
+    assert!(
+        e.contains("cannot select 11 poses from 10 candidates"),
+        "{e}"
+    );
+    let e = fails(&with(&base, &["--sample", "100", "--select", "5"]));
+    assert!(
+        e.contains("5 poses give 15 position rows, fewer than the 22 identifiable parameters; select at least 8"),
+        "{e}"
+    );
+    let e = fails(&with(&base, &["--select", "5"]));
+    assert!(e.contains("--candidates FILE.csv or --sample K"), "{e}");
+    assert!(!out.exists(), "nothing written on errors");
+    // Candidates outside the limits: the file, line, column and joint.
+    let cands = p(dir.path(), "cands.csv");
+    std::fs::write(&cands, "q1,q2,q3,q4,q5,q6\n0,1,0.5,1,0,0\n0,1,4,1,0,0\n").unwrap();
+    let e = fails(&with(&base, &["--candidates", s(&cands), "--select", "1"]));
+    assert!(
+        e.contains("cands.csv: line 3, column 3 (`q3`): joint 3 at 4 rad, outside its limits"),
+        "{e}"
+    );
+    // Sampled: deterministic, q1..q6 in rad, a figure beside it, the JSON keys.
+    let v = json(&with(
+        &base,
+        &[
+            "--sample",
+            "300",
+            "--select",
+            "25",
+            "--target-mm",
+            "0.015",
+            "--json",
+        ],
+    ));
+    let first = std::fs::read_to_string(&out).unwrap();
+    assert!(first.starts_with("q1,q2,q3,q4,q5,q6\n"), "{first}");
+    assert_eq!(first.lines().count(), 26);
+    let svg = std::fs::read_to_string(p(dir.path(), "plan.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("predicted RMS error"),
+        "svg"
+    );
+    for key in ["indices", "random"] {
+        for k in ["o1", "o3", "o4", "condition_number"] {
+            assert!(v[key][k].as_f64().unwrap() > 0.0, "{key}.{k}: {v}");
+        }
+    }
+    assert!(
+        v["indices"]["o1"].as_f64() > v["random"]["o1"].as_f64(),
+        "{v}"
+    );
+    let rms = v["predicted_rms_mm"].as_f64().unwrap();
+    assert!((0.001..0.05).contains(&rms), "{v}");
+    let rec = v["recommended_poses"].as_u64().unwrap();
+    assert!((8..=300).contains(&rec), "{v}");
+    assert_eq!(v["identifiable"], 22);
+    json(&with(
+        &base,
+        &["--sample", "300", "--select", "25", "--json"],
+    ));
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        first,
+        "deterministic"
+    );
+}
