@@ -269,7 +269,7 @@ pub(crate) fn check_masses(m: &RobotModel, option: &str) -> Result<()> {
     let why = match &m.mass_source {
         Some(s) => s.replace("{link}", &link),
         None => format!(
-            "the predefined robot `{}` has no published masses",
+            "the predefined robot `{}` has no link masses (its description has no inertials)",
             m.robot.as_deref().unwrap_or("?")
         ),
     };
