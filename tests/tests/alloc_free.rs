@@ -132,3 +132,35 @@ fn compensation_allocates_nothing() {
     let n = compensation_allocations(&nominal, &calibrated);
     assert_eq!(n, 0, "compensation with compliance allocated {n} times");
 }
+
+#[test]
+fn planning_allocates_nothing() {
+    use calib::plan::{indices, predict, select, Candidate, Design, PlanOptions};
+    use calib::redundancy::{analyze_at, RedundancyOptions};
+    let chain = MdhChain::<6, 32>::new(zu18()).unwrap();
+    let mut rng = Rng::seed_from_u64(8);
+    let limits = chain.joint_limits();
+    let candidates: Vec<_> = (0..200).map(|_| random_q(&mut rng, &limits)).collect();
+    let r = analyze_at::<6, 32>(&zu18(), &candidates, &RedundancyOptions::default()).unwrap();
+    let design = Design::new(&r);
+    let mut work = vec![Candidate::<32>::EMPTY; candidates.len()];
+    let mut chosen = [0; 20];
+    let mut curve = [0.0; 40];
+    let (n, acc) = allocations_in(|| {
+        let s = select(
+            &chain,
+            &design,
+            &candidates,
+            &mut work,
+            &mut chosen,
+            &mut curve,
+            &PlanOptions::default(),
+        )
+        .unwrap();
+        let i = indices(&chain, &design, &candidates[..20]).unwrap();
+        let p = predict(&chain, &design, &candidates[..30], &candidates, 0.02).unwrap();
+        s.log_det + i.o1 + p.model_rms_mm + curve[39]
+    });
+    assert!(acc.is_finite());
+    assert_eq!(n, 0, "planning allocated {n} times");
+}
