@@ -44,6 +44,26 @@ fn fails(args: &[&str]) -> String {
     lines[0].to_owned()
 }
 
+/// The shared data directory (`../shared` beside the workspace, or `$CALIB_SHARED_DIR`) when
+/// every one of `files` (relative to it) exists; else `None` after printing "skipped: ../shared
+/// not found", or, with `CALIB_REQUIRE_SHARED` set (as CI sets it), a failed test.
+fn shared(files: &[&str]) -> Option<PathBuf> {
+    let root = std::env::var_os("CALIB_SHARED_DIR").map_or_else(
+        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared")),
+        PathBuf::from,
+    );
+    if let Some(f) = files.iter().find(|f| !root.join(f).exists()) {
+        assert!(
+            std::env::var_os("CALIB_REQUIRE_SHARED").is_none(),
+            "{} not found, and CALIB_REQUIRE_SHARED asks for the data",
+            root.join(f).display()
+        );
+        println!("skipped: ../shared not found");
+        return None;
+    }
+    Some(root)
+}
+
 fn p(dir: &Path, name: &str) -> PathBuf {
     dir.join(name)
 }
@@ -880,14 +900,15 @@ fn ur10_identify(urdf: &Path, data: &Path, model: &Path, extra: &[&str]) -> Valu
 /// the remaining 1195 held out.
 #[test]
 fn ur10_series_b_worked_example() {
-    let shared = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared"));
+    let Some(shared) = shared(&[
+        "datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv",
+        "urdf/ur10.urdf",
+    ]) else {
+        return;
+    };
     let data = shared
         .join("datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv");
     let urdf = shared.join("urdf/ur10.urdf");
-    if !data.exists() || !urdf.exists() {
-        println!("skipped: ../shared not found");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let model = p(dir.path(), "ur10.toml");
     let v = ur10_identify(&urdf, &data, &model, &[]);
@@ -2030,17 +2051,19 @@ fn commands_print_the_exact_instance_reports() {
 /// torque-range rule drops; the models evaluated on Series A (the grid, another set-up).
 #[test]
 fn ur10_compliance_on_series_a_and_b() {
-    let shared = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared"));
-    let dir = shared.join("datasets/ipa_ur10_laser_tracker");
+    let Some(shared) = shared(&[
+        "datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv",
+        "datasets/ipa_ur10_laser_tracker/Series_A/measurements_grid.csv",
+        "urdf/ur10.urdf",
+    ]) else {
+        return;
+    };
     let (b, a) = (
-        dir.join("Series_B/measurements_joint_configurations.csv"),
-        dir.join("Series_A/measurements_grid.csv"),
+        shared
+            .join("datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv"),
+        shared.join("datasets/ipa_ur10_laser_tracker/Series_A/measurements_grid.csv"),
     );
     let urdf = shared.join("urdf/ur10.urdf");
-    if !b.exists() || !a.exists() || !urdf.exists() {
-        println!("skipped: ../shared not found");
-        return;
-    }
     let tmp = tempfile::tempdir().unwrap();
     let mut rms = Vec::new();
     for comp in ["none", "2,3", "all"] {
@@ -2380,14 +2403,15 @@ fn model_file_keeps_masses_and_payload_in_the_tool_frame() {
 /// joints 2 and 3 in the selection and the identification.
 #[test]
 fn ur10_planned_poses_beat_random_ones() {
-    let shared = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared"));
+    let Some(shared) = shared(&[
+        "datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv",
+        "urdf/ur10.urdf",
+    ]) else {
+        return;
+    };
     let b = shared
         .join("datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv");
     let urdf = shared.join("urdf/ur10.urdf");
-    if !b.exists() || !urdf.exists() {
-        println!("skipped: ../shared not found");
-        return;
-    }
     let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(&b).unwrap();
     let lines: Vec<&str> = text.lines().collect();

@@ -183,16 +183,25 @@ pub(crate) fn zu18_offset_tool() -> MdhModel<6> {
     m
 }
 
-/// The directory of the vendor URDFs (`../shared/urdf` beside the workspace), or `None` after
-/// printing "skipped: ../shared not found".
+/// The directory of the vendor URDFs (`../shared/urdf` beside the workspace, or
+/// `$CALIB_SHARED_DIR/urdf`), or `None` after printing "skipped: ../shared not found". With
+/// `CALIB_REQUIRE_SHARED` set (as CI sets it), a missing directory fails the test instead.
 pub(crate) fn shared_urdf() -> Option<std::path::PathBuf> {
-    let dir = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/urdf"));
+    let root = std::env::var_os("CALIB_SHARED_DIR").map_or_else(
+        || std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared")),
+        std::path::PathBuf::from,
+    );
+    let dir = root.join("urdf");
     if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipped: ../shared not found");
-        None
+        return Some(dir);
     }
+    assert!(
+        std::env::var_os("CALIB_REQUIRE_SHARED").is_none(),
+        "{} not found, and CALIB_REQUIRE_SHARED asks for the data",
+        dir.display()
+    );
+    println!("skipped: ../shared not found");
+    None
 }
 
 // ---------------------------------------------------------------------------------------------

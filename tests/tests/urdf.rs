@@ -925,9 +925,14 @@ fn mutated_geometry_stays_exact() {
             Ok(chain) => {
                 let fk = UrdfFk::new(&robot, &chain.base_link, &chain.tip_link);
                 if let Some((pos, rot)) = try_errors(&chain, &fk, round as u64, 50) {
+                    // Rounding grows with the lengths the chain computes with: nearly parallel
+                    // axes put their common normal metres away (d = +-78 m in one case), and
+                    // the positions are then exact to about 3e-14 of the total length.
+                    let length: f64 = chain.joints.iter().map(|j| j.a.abs() + j.d.abs()).sum();
+                    let tol = 1e-9f64.max(1e-13 * length);
                     assert!(
-                        pos <= 1e-9 && rot <= 1e-12,
-                        "round {round}: {pos:e} mm, {rot:e}\n{text}"
+                        pos <= tol && rot <= 1e-12,
+                        "round {round}: {pos:e} mm (allowed {tol:e} for {length:.0} mm of links), {rot:e}\n{text}"
                     );
                     worst = worst.max(pos);
                     exact += 1;
