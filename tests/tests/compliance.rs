@@ -177,17 +177,25 @@ fn masses_alone_change_nothing() {
     }
 }
 
-/// Noise-free data of a ZU18 with true compliance on joints 2 and 3 (and geometric errors):
-/// the adaptive ridge on every parameter, and least squares on the identifiable set (with
-/// errors only on that set: dropping the redundant ones has a second-order floor of its own),
-/// find `c_2`, `c_3` to 1e-9 relative and fit held-out poses to the 1e-10 mm level.
-#[test]
-fn noise_free_round_trip_finds_the_compliance() {
+/// Noise-free data of `model` (compliance terms on joints 2 and 3) with true compliance and
+/// geometric errors: the adaptive ridge on every parameter, and least squares on the
+/// identifiable set (with errors only on that set: dropping the redundant ones has a
+/// second-order floor of its own), find `c_2`, `c_3` to 1e-9 relative and fit held-out poses
+/// to the 1e-10 mm level.
+fn round_trip(name: &str, model: MdhModel<6>) {
     const P: usize = capacity(6);
-    let nominal = MdhChain::<6, P>::new(zu18_compliant(0.0, 0.0)).unwrap();
+    let nominal = MdhChain::<6, P>::new(model).unwrap();
+    let index = |j| {
+        nominal
+            .layout()
+            .iter()
+            .position(|id| *id == ParamId::joint(ParamKind::Compliance, j))
+            .unwrap()
+    };
+    let (i2, i3) = (index(2), index(3));
     let r = analyze::<6, P>(nominal.model(), &RedundancyOptions::default()).unwrap();
     // The compliance terms are identifiable: not redundant with the geometry.
-    assert!(r.kept[32] && r.kept[33], "{r}");
+    assert!(r.kept[i2] && r.kept[i3], "{r}");
     let all_errors = preset_errors(&nominal, &ErrorSizes::default(), 31);
     let x0 = nominal.params();
     let kept_errors =
@@ -199,7 +207,7 @@ fn noise_free_round_trip_finds_the_compliance() {
         (all_errors, ParamSet::All, true),
     ];
     for (truth_x, set, ridge) in runs {
-        let (c2, c3) = (truth_x[32], truth_x[33]);
+        let (c2, c3) = (truth_x[i2], truth_x[i3]);
         assert!(c2 > 1e-7 && c3 > 1e-7, "{c2} {c3}");
         let mut sim = Simulator::new(nominal, &truth_x, 32, 0.0).unwrap();
         let train: Vec<_> = (0..60).map(|_| sim.sample()).collect();
@@ -209,21 +217,40 @@ fn noise_free_round_trip_finds_the_compliance() {
         } else {
             least_squares(&nominal, &train, &set, &iter).unwrap()
         };
-        let got = (id.params[32], id.params[33]);
-        assert!((got.0 - c2).abs() <= 1e-9 * c2, "{got:?} vs {c2}");
-        assert!((got.1 - c3).abs() <= 1e-9 * c3, "{got:?} vs {c3}");
+        let got = (id.params[i2], id.params[i3]);
+        assert!((got.0 - c2).abs() <= 1e-9 * c2, "{name}: {got:?} vs {c2}");
+        assert!((got.1 - c3).abs() <= 1e-9 * c3, "{name}: {got:?} vs {c3}");
         let mut fitted = nominal;
         fitted.set_params(&id.params).unwrap();
         let worst = valid
             .iter()
             .map(|s| (fitted.position(&s.q) - s.position).norm())
             .fold(0.0, f64::max);
-        assert!(worst < 1e-9, "{worst}");
+        assert!(worst < 1e-9, "{name}: {worst}");
         println!(
-            "{:?}: c2 {:.6e} (true {c2:.6e}), c3 {:.6e} (true {c3:.6e}), {} iterations, worst validation error {worst:.1e} mm",
+            "{name} {:?}: c2 {:.6e} (true {c2:.6e}), c3 {:.6e} (true {c3:.6e}), {} iterations, worst validation error {worst:.1e} mm",
             id.method, got.0, got.1, id.iterations
         );
     }
+}
+
+/// The round trip on the ZU18 (test masses and a payload).
+#[test]
+fn noise_free_round_trip_finds_the_compliance() {
+    round_trip("ZU18", zu18_compliant(0.0, 0.0));
+}
+
+/// The round trip on the UR10 as the laser-tracker data has it: UR's published masses, the
+/// tool point 109 mm along the flange axis, a base transform (the tracker's frame).
+#[test]
+fn noise_free_round_trip_on_the_ur10() {
+    let mut m = robots::Ur10::MODEL
+        .with_base(some_base())
+        .with_payload(MassPoint::new(1.0, [0.0, 0.0, 40.0]));
+    m.tool = calib::Pose6::translation(0.0, 0.0, 109.0);
+    m.joints[1].compliance = Some(0.0);
+    m.joints[2].compliance = Some(0.0);
+    round_trip("UR10", m);
 }
 
 /// A link without a mass beyond a compliant joint is an error naming it.
