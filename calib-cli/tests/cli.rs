@@ -2603,3 +2603,81 @@ fn plan_errors_and_sampled_candidates() {
         "deterministic"
     );
 }
+
+/// `identify --fix` keeps parameters at nominal, `--only` estimates just the named ones (within
+/// `--params`), and a wrong name is an error that lists the model's names.
+#[test]
+fn identify_fix_and_only_masks() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = p(dir.path(), "m.csv");
+    ok(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18-paper",
+        "--poses",
+        "60",
+        "--out",
+        s(&data),
+    ]);
+    let id = |extra: &[&str]| {
+        let out = p(dir.path(), "fit.toml");
+        let mut a = vec![
+            "identify",
+            "--robot",
+            "jaka-zu18-paper",
+            "--data",
+            s(&data),
+            "--out",
+            s(&out),
+            "--json",
+        ];
+        a.extend_from_slice(extra);
+        (json(&a), std::fs::read_to_string(&out).unwrap())
+    };
+    let (v, model) = id(&["--fix", "x_t,y_t,a2"]);
+    assert_eq!(v["estimated"], 29, "{v}");
+    // The fixed ones are written at their nominal values.
+    assert!(model.contains("xyz = [0.0, 0.0, "), "{model}");
+    let (all, _) = id(&[]);
+    assert!(
+        all["train_rms_mm"].as_f64() < v["train_rms_mm"].as_f64(),
+        "{all} {v}"
+    );
+    let (v, _) = id(&["--method", "ls", "--only", "a2,d2,theta2,alpha1"]);
+    assert_eq!(v["estimated"], 4, "{v}");
+    let (v, _) = id(&[
+        "--method",
+        "ls",
+        "--only",
+        "a2,d2,theta2,alpha1",
+        "--fix",
+        "d2",
+    ]);
+    assert_eq!(v["estimated"], 3, "{v}");
+    let x = p(dir.path(), "x.toml");
+    let mut a = vec![
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&data),
+        "--out",
+        s(&x),
+    ];
+    let e = fails(&[&a[..], &["--fix", "x_t,foo"]].concat());
+    assert!(
+        e.contains("--fix: names[1] = `foo` is not a parameter name")
+            && e.contains("this model has a0-a5, d1-d6"),
+        "{e}"
+    );
+    let e = fails(&[&a[..], &["--fix", "base_x"]].concat());
+    assert!(e.contains("--fix") && e.contains("base_x"), "{e}");
+    a.extend_from_slice(&["--method", "ls"]);
+    let e = fails(&[&a[..], &["--only", "d3"]].concat());
+    assert!(
+        e.contains("--only: d3 is not in the set --params reduced gives"),
+        "{e}"
+    );
+    let e = fails(&[&a[..], &["--only", "d2", "--fix", "d2"]].concat());
+    assert!(e.contains("no parameter is left to estimate"), "{e}");
+}

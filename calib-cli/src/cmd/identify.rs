@@ -67,6 +67,14 @@ pub(crate) struct Args {
     /// Parameters to estimate (default: `all` for ridge-cv, `reduced` for ls).
     #[arg(long, value_enum)]
     pub(crate) params: Option<ParamsArg>,
+    /// Keep these parameters at their nominal values (names as `calib redundancy` prints them,
+    /// comma separated): removed from the set --params gives.
+    #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
+    pub(crate) fix: Vec<String>,
+    /// Estimate only these parameters (names as `calib redundancy` prints them): the set
+    /// --params gives, restricted to them; a name outside that set is an error.
+    #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
+    pub(crate) only: Option<Vec<String>>,
     /// Cross-validation folds (ridge-cv).
     #[arg(long, default_value_t = 5)]
     pub(crate) folds: usize,
@@ -138,6 +146,8 @@ struct Job<'a> {
     model: &'a RobotModel,
     method: MethodArg,
     reduced: Option<Vec<String>>,
+    fix: &'a [String],
+    only: Option<&'a [String]>,
     folds: usize,
     seed: u64,
     guards: Guards,
@@ -145,16 +155,69 @@ struct Job<'a> {
     p: &'a [[f64; 3]],
 }
 
+/// `set` with `--only` and `--fix` applied: an unknown name, a name `--only` asks for outside
+/// `set`, or nothing left to estimate are errors.
+fn masked<const N: usize, const P: usize>(
+    chain: &MdhChain<N, P>,
+    set: ParamSet<P>,
+    fix: &[String],
+    only: Option<&[String]>,
+    reduced: bool,
+) -> Result<ParamSet<P>> {
+    if fix.is_empty() && only.is_none() {
+        return Ok(set);
+    }
+    let layout = chain.layout();
+    let count = chain.param_count();
+    let names = |v: &[String]| v.iter().map(|s| s.trim().to_owned()).collect::<Vec<_>>();
+    let mut mask = set.mask();
+    for m in mask.iter_mut().skip(count) {
+        *m = false;
+    }
+    if let Some(only) = only {
+        let only = names(only);
+        let refs: Vec<&str> = only.iter().map(String::as_str).collect();
+        let wanted = ParamSet::only(layout, &refs)
+            .map_err(|e| CliError::new(format!("--only: {e}")))?
+            .mask();
+        if let Some(k) = (0..count).find(|&k| wanted[k] && !mask[k]) {
+            return Err(CliError::new(format!(
+                "--only: {} is not in the set --params {} gives (positions cannot identify it apart from the others: see `calib redundancy`)",
+                layout[k],
+                if reduced { "reduced" } else { "all" }
+            )));
+        }
+        for (m, w) in mask.iter_mut().zip(wanted) {
+            *m &= w;
+        }
+    }
+    let fix = names(fix);
+    let refs: Vec<&str> = fix.iter().map(String::as_str).collect();
+    let kept = ParamSet::excluding(layout, &refs)
+        .map_err(|e| CliError::new(format!("--fix: {e}")))?
+        .mask();
+    for (m, k) in mask.iter_mut().zip(kept) {
+        *m &= k;
+    }
+    if !mask.contains(&true) {
+        return Err(CliError::new(
+            "--fix/--only: no parameter is left to estimate",
+        ));
+    }
+    Ok(ParamSet::Mask(mask))
+}
+
 fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> {
     let chain = MdhChain::<N, P>::new(job.model.fixed::<N>()?)?;
     let train = samples::<N>(job.q, job.p);
-    let set = match &job.reduced {
+    let mut set = match &job.reduced {
         None => ParamSet::All,
         Some(kept) => {
             let names: Vec<&str> = kept.iter().map(String::as_str).collect();
             ParamSet::only(chain.layout(), &names)?
         }
     };
+    set = masked(&chain, set, job.fix, job.only, job.reduced.is_some())?;
     let iter = IterOptions {
         guards: job.guards,
         ..IterOptions::default()
@@ -333,6 +396,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         model: &start,
         method: args.method,
         reduced,
+        fix: &args.fix,
+        only: args.only.as_deref(),
         folds: args.folds,
         seed: args.seed,
         guards,
