@@ -297,6 +297,8 @@ pub(crate) struct Measurements {
     pub(crate) p: Vec<[f64; 3]>,
     /// Index of each joint column in the table (empty for derived sets).
     pub(crate) joint_columns: Vec<usize>,
+    /// 1-based line of each row in the file (empty for derived sets).
+    pub(crate) lines: Vec<usize>,
 }
 
 impl Measurements {
@@ -440,6 +442,7 @@ pub(crate) fn from_table(
         q,
         p,
         joint_columns: jcols,
+        lines,
     })
 }
 

@@ -2681,3 +2681,74 @@ fn identify_fix_and_only_masks() {
     let e = fails(&[&a[..], &["--only", "d2", "--fix", "d2"]].concat());
     assert!(e.contains("no parameter is left to estimate"), "{e}");
 }
+
+/// A pose far off the fit (a gross measurement error) gets a warning naming its CSV line, and
+/// the JSON lists it under `suspect_poses`; clean data gets none.
+#[test]
+fn gross_errors_are_named_by_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = p(dir.path(), "m.csv");
+    ok(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18-paper",
+        "--poses",
+        "80",
+        "--noise",
+        "0.02",
+        "--out",
+        s(&data),
+    ]);
+    let model = p(dir.path(), "fit.toml");
+    let run = |file: &Path| {
+        let out = calib(&[
+            "identify",
+            "--robot",
+            "jaka-zu18-paper",
+            "--data",
+            s(file),
+            "--out",
+            s(&model),
+            "--json",
+        ]);
+        assert!(out.status.success());
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        (v, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (v, err) = run(&data);
+    assert!(!err.contains("robust sigmas"), "{err}");
+    assert_eq!(v["suspect_poses"], serde_json::json!([]));
+    // Lines 11 and 40 (rows 10 and 39) moved by 3 mm along x.
+    let text = std::fs::read_to_string(&data).unwrap();
+    let bad: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 10 || i == 39 {
+                let mut c: Vec<String> = l.split(',').map(str::to_owned).collect();
+                let x: f64 = c[6].parse().unwrap();
+                c[6] = format!("{:?}", x + 3.0);
+                c.join(",")
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect();
+    let corrupt = p(dir.path(), "bad.csv");
+    std::fs::write(&corrupt, bad.join("\n") + "\n").unwrap();
+    let (v, err) = run(&corrupt);
+    for line in [11, 40] {
+        assert!(
+            err.contains(&format!("bad.csv: line {line}: residual")),
+            "{line}: {err}"
+        );
+    }
+    let lines: Vec<u64> = v["suspect_poses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["line"].as_u64().unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2, "{v}");
+    assert!(lines.contains(&11) && lines.contains(&40), "{v}");
+}

@@ -329,6 +329,53 @@ fn pick(meas: &Measurements, rows: &[usize]) -> (Vec<Vec<f64>>, Vec<[f64; 3]>) {
     )
 }
 
+/// Training poses beyond this many robust sigmas get a warning.
+const SUSPECT_SIGMAS: f64 = 5.0;
+
+/// At most this many suspect poses are named one by one.
+const SUSPECTS_SHOWN: usize = 10;
+
+/// The training poses with a residual component beyond [`SUSPECT_SIGMAS`] robust sigmas
+/// under `model`, worst first: `(row, residual norm mm, sigmas of the largest component)`.
+/// The robust sigma is `1.4826` times the median absolute residual component: the standard
+/// deviation for normal noise, unmoved by a few gross errors. (Normal noise puts a component
+/// beyond 5 sigmas once in about 600 000 poses.)
+fn suspect_poses(
+    model: &RobotModel,
+    q: &[Vec<f64>],
+    p: &[[f64; 3]],
+) -> Result<Vec<(usize, f64, f64)>> {
+    let fitted = crate::cmd::evaluate::positions(model, q)?;
+    let residual = |f: &[f64; 3], m: &[f64; 3]| [f[0] - m[0], f[1] - m[1], f[2] - m[2]];
+    let mut comps: Vec<f64> = fitted
+        .iter()
+        .zip(p)
+        .flat_map(|(f, m)| residual(f, m).map(f64::abs))
+        .collect();
+    if comps.is_empty() {
+        return Ok(Vec::new());
+    }
+    comps.sort_by(f64::total_cmp);
+    let sigma = 1.4826 * comps[comps.len() / 2];
+    if sigma.is_nan() || sigma <= 0.0 {
+        return Ok(Vec::new());
+    }
+    let mut out: Vec<(usize, f64, f64)> = fitted
+        .iter()
+        .zip(p)
+        .enumerate()
+        .map(|(row, (f, m))| {
+            let r = residual(f, m);
+            let norm = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+            let worst = r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            (row, norm, worst / sigma)
+        })
+        .filter(|&(_, _, s)| s > SUSPECT_SIGMAS)
+        .collect();
+    out.sort_by(|a, b| b.2.total_cmp(&a.2));
+    Ok(out)
+}
+
 /// Runs `calib identify`.
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut nominal = args.source.load()?;
@@ -373,6 +420,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         q: tq.clone(),
         p: tp.clone(),
         joint_columns: Vec::new(),
+        lines: Vec::new(),
     };
     // The starting model: the nominal one, registered onto the measurements when asked.
     let start = match args.base {
@@ -444,6 +492,22 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     nominal_saved.identification = None;
     nominal_saved.nominal = None;
     calibrated.nominal = Some(Box::new(nominal_saved));
+    let suspects = suspect_poses(&calibrated, &tq, &tp)?;
+    for (k, &(row, e, sigmas)) in suspects.iter().enumerate() {
+        if k == SUSPECTS_SHOWN {
+            warn(&format!(
+                "{}: and {} more beyond {SUSPECT_SIGMAS} robust sigmas",
+                meas.path,
+                count(suspects.len() - SUSPECTS_SHOWN, "pose", "poses")
+            ));
+            break;
+        }
+        warn(&format!(
+            "{}: line {}: residual {e:.3} mm after identification, one axis at {sigmas:.1} robust sigmas: an outlier? (a wrong reflector, a broken beam, a robot that had not settled)",
+            meas.path,
+            meas.lines.get(train_rows[row]).copied().unwrap_or(0)
+        ));
+    }
     // Held-out poses: after (calibrated) and before (the registered nominal model).
     let validation = if rest_rows.is_empty() {
         None
@@ -455,6 +519,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             q: vq.clone(),
             p: vp.clone(),
             joint_columns: Vec::new(),
+            lines: Vec::new(),
         };
         let before_model = match args.base {
             BaseArg::Identify => register(&nominal, &rest_meas)?,
@@ -467,6 +532,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         let mut v = out.json;
         v["out"] = json!(args.out.display().to_string());
         v["compliance_dropped"] = json!(dropped);
+        v["suspect_poses"] = json!(suspects
+            .iter()
+            .map(|&(row, e, sigmas)| json!({
+                "line": meas.lines.get(train_rows[row]),
+                "residual_mm": e,
+                "robust_sigmas": sigmas,
+            }))
+            .collect::<Vec<_>>());
         v["validation"] = match validation {
             Some((b, a)) => {
                 let mut j = stats_json(&a);
