@@ -2119,6 +2119,36 @@ fn ur10_compliance_on_series_a_and_b() {
     assert!(b23 <= 0.42 && a23 <= 0.53, "{b23} {a23}");
     assert!(b23 < b0 && a23 < a0);
     assert!(aall <= 1.05 * a23 && ball <= 1.05 * b23, "{aall} {ball}");
+    // Without the rule the wrist terms absorb geometry, and the guard says so.
+    let e = fails(&[
+        "identify",
+        "--urdf",
+        s(&urdf),
+        "--base-link",
+        "base_link",
+        "--tip-link",
+        "tool0",
+        "--data",
+        s(&b),
+        "--base",
+        "identify",
+        "--tool",
+        "0,0,109",
+        "--train",
+        "300",
+        "--seed",
+        "1",
+        "--compliance",
+        "all",
+        "--min-torque-range",
+        "0",
+        "--out",
+        s(&p(tmp.path(), "refused.toml")),
+    ]);
+    assert!(
+        e.contains("implausible result: c") && e.contains("absorbs geometry"),
+        "{e}"
+    );
     // The URDF export keeps the geometry and says what it leaves out.
     let out = calib(&[
         "export",

@@ -565,10 +565,17 @@ impl fmt::Display for Error {
             } => write!(
                 f,
                 "implausible result: {param} deviates from nominal by {:.4} {unit}, beyond the bound of {:.4} {unit}; \
-                 likely causes: positions in metres read as millimetres, joint values in degrees read as \
-                 radians, or swapped joint columns (raise the bound only if such an error is real)",
+                 likely causes: {} (raise the bound only if such an error is real)",
                 param.to_display_unit(deviation),
                 param.to_display_unit(bound),
+                if param.kind.is_compliance() {
+                    "a joint whose gravity torque hardly varies over the poses, so that its compliance \
+                     absorbs geometry (keep the terms of joints that carry large, varied torques), or link \
+                     masses in the wrong unit (kg, centres of mass in mm)"
+                } else {
+                    "positions in metres read as millimetres, joint values in degrees read as radians, \
+                     or swapped joint columns"
+                },
                 unit = param.display_unit()
             ),
             Error::Underdetermined { equations, rank } => write!(
