@@ -20,7 +20,7 @@
 //!   (the same pose when none beats it), until a whole pass changes nothing, so that no
 //!   single swap raises `log det` any more. `F^-1` and every
 //!   candidate's `J_c F^-1 J_c^T` follow each step by rank-3 updates (Woodbury), refreshed
-//!   from a fresh eigen-decomposition before the exchanges and after them. Deterministic:
+//!   from a fresh eigen-decomposition before the exchanges and every 32 of them. Deterministic:
 //!   ties go to the lower candidate index.
 //! - **Prediction** ([`predict`]): with a measurement noise `sigma` (mm, per axis, independent),
 //!   least squares on the identifiable set has the parameter covariance `sigma^2 F^-1`
@@ -253,7 +253,7 @@ pub struct PlanOptions {
     /// `m prior / s_m^2`.
     pub prior: f64,
     /// Most exchanges. Default 10 000 (a selection of 40 out of 1000 for a UR10 with its
-    /// base needs a few dozen).
+    /// base made 7).
     pub max_exchanges: usize,
 }
 
