@@ -144,6 +144,23 @@ impl RobotModel {
         Ok(chain)
     }
 
+    /// An error naming the first joint whose limits are not a finite range: random
+    /// configurations are drawn inside the limits (`needs` ends the message: who needs one).
+    pub(crate) fn check_finite_limits(&self, needs: &str) -> Result<()> {
+        match self
+            .joints
+            .iter()
+            .position(|j| !(j.limits[1] - j.limits[0]).is_finite())
+        {
+            Some(i) => Err(CliError::new(format!(
+                "joint {}: limits {:?} are not a finite range: {needs}",
+                i + 1,
+                self.joints[i].limits
+            ))),
+            None => Ok(()),
+        }
+    }
+
     /// A display name for joint `i` (0-based): its name or `joint{i+1}`.
     pub(crate) fn joint_label(&self, i: usize) -> String {
         self.joint_names

@@ -848,17 +848,28 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// torques) without compliance terms.
     #[inline(always)]
     fn deflected(&self, q: &JointVector<N>) -> (JointVector<N>, [f64; N]) {
+        let (qd, tau, _) = self.deflected_terms::<false>(q);
+        (qd, tau)
+    }
+
+    /// [`deflected`](Self::deflected), and with `DERIVATIVE` the torques' derivatives (see
+    /// [`gravity_terms`](Self::gravity_terms)).
+    #[inline(always)]
+    fn deflected_terms<const DERIVATIVE: bool>(
+        &self,
+        q: &JointVector<N>,
+    ) -> (JointVector<N>, [f64; N], [[f64; N]; N]) {
         if !self.structure.any_compliance() {
-            return (*q, [0.0; N]);
+            return (*q, [0.0; N], [[0.0; N]; N]);
         }
-        let tau = self.gravity_torques(q);
+        let (tau, dtau) = self.gravity_terms::<DERIVATIVE>(q);
         let mut qd = *q;
         for j in 0..N {
             if self.structure.has_compliance(j) {
                 qd[j] += self.gravity.c[j] * tau[j];
             }
         }
-        (qd, tau)
+        (qd, tau, dtau)
     }
 
     /// sin and cos of the joint angle of every link at `q` (`theta_j + q_j`, or the constant
@@ -1280,13 +1291,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
         jac: &mut JointJacobian<N>,
     ) -> IsometryMatrix3<f64> {
         // The joints as they stand, deflected, and the torques' change with q.
-        let (tau, dtau) = self.gravity_terms::<true>(q);
-        let mut qd = *q;
-        for j in 0..N {
-            if self.structure.has_compliance(j) {
-                qd[j] += self.gravity.c[j] * tau[j];
-            }
-        }
+        let (qd, _, dtau) = self.deflected_terms::<true>(q);
         let q = &qd;
         // Only the joint axes are needed: z and its point.
         let mut z = [Vector3::zeros(); N];

@@ -156,6 +156,35 @@ pub struct Indices {
     pub log_det: f64,
 }
 
+/// `sum log w_i` over `values` (minus infinity once one is not positive).
+fn log_det(values: &[f64]) -> f64 {
+    values
+        .iter()
+        .map(|&w| {
+            if w > 0.0 {
+                libm::log(w)
+            } else {
+                f64::NEG_INFINITY
+            }
+        })
+        .sum()
+}
+
+/// The inverse `sum v_i v_i^T / w_i` of a decomposed `m x m` block (every `w_i` positive).
+fn inverse<const P: usize>(e: &SymEigen<P>, m: usize) -> Square<P> {
+    let mut inv = [[0.0; P]; P];
+    for i in 0..m {
+        let v = &e.vectors[i];
+        for a in 0..m {
+            let va = v[a] / e.values[i];
+            for b in 0..m {
+                inv[a][b] += va * v[b];
+            }
+        }
+    }
+    inv
+}
+
 /// The information matrix `F = sum_q J_q^T J_q` (scaled, `m x m`) of `configs`.
 fn information<K: Kinematics<N, P>, const N: usize, const P: usize>(
     robot: &K,
@@ -202,14 +231,7 @@ pub fn indices<K: Kinematics<N, P>, const N: usize, const P: usize>(
     let e = SymEigen::new(&information(robot, design, configs), m)?;
     let (lmin, lmax) = (e.values[0].max(0.0), e.values[m - 1].max(0.0));
     let (smin, smax) = (libm::sqrt(lmin), libm::sqrt(lmax));
-    let mut log_det = 0.0;
-    for &w in &e.values[..m] {
-        log_det += if w > 0.0 {
-            libm::log(w)
-        } else {
-            f64::NEG_INFINITY
-        };
-    }
+    let log_det = log_det(&e.values[..m]);
     Ok(Indices {
         o1: if log_det.is_finite() {
             libm::exp(0.5 * log_det / m as f64)
@@ -297,22 +319,12 @@ impl<const P: usize> State<'_, P> {
             add_outer(&mut f, &c.rows, m, 1.0);
         }
         let e = SymEigen::new(&f, m)?;
-        self.inv = [[0.0; P]; P];
-        for i in 0..m {
-            let w = e.values[i];
-            if w.is_nan() || w <= 0.0 {
-                return Err(Error::PlanSingular {
-                    poses: self.work.iter().filter(|c| c.selected).count(),
-                });
-            }
-            let v = &e.vectors[i];
-            for a in 0..m {
-                let va = v[a] / w;
-                for b in 0..m {
-                    self.inv[a][b] += va * v[b];
-                }
-            }
+        if e.values[..m].iter().any(|&w| w.is_nan() || w <= 0.0) {
+            return Err(Error::PlanSingular {
+                poses: self.work.iter().filter(|c| c.selected).count(),
+            });
         }
+        self.inv = inverse(&e, m);
         for k in 0..self.work.len() {
             let u = self.times_inv(k);
             let c = &mut self.work[k];
@@ -661,16 +673,7 @@ fn log_det_of<const P: usize>(design: &Design<P>, work: &[Candidate<P>]) -> Resu
         add_outer(&mut f, &c.rows, design.m, 1.0);
     }
     let e = SymEigen::new(&f, design.m)?;
-    Ok(e.values[..design.m]
-        .iter()
-        .map(|&w| {
-            if w > 0.0 {
-                libm::log(w)
-            } else {
-                f64::NEG_INFINITY
-            }
-        })
-        .sum())
+    Ok(log_det(&e.values[..design.m]))
 }
 
 /// The predicted accuracy of least squares on a pose set (see the [module docs](self)).
@@ -727,16 +730,7 @@ pub fn predict<K: Kinematics<N, P>, const N: usize, const P: usize>(
     if weakest.is_nan() || weakest <= 1e-12 * strongest {
         return Err(singular);
     }
-    let mut inv = [[0.0; P]; P];
-    for i in 0..m {
-        let v = &e.vectors[i];
-        for a in 0..m {
-            let va = v[a] / e.values[i];
-            for b in 0..m {
-                inv[a][b] += va * v[b];
-            }
-        }
-    }
+    let inv = inverse(&e, m);
     let mut sum = 0.0;
     for q in validation {
         let r = design.rows(robot, q);

@@ -38,6 +38,23 @@ fn zu18_compliant(c2: f64, c3: f64) -> MdhModel<6> {
     m
 }
 
+/// The central difference of two poses a step `2 h` apart: translation (mm per unit) and
+/// rotation (rad per unit, the small-angle axis of `R+ R-^T`).
+fn central_difference(
+    tp: &nalgebra::IsometryMatrix3<f64>,
+    tm: &nalgebra::IsometryMatrix3<f64>,
+    h: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let lin = (tp.translation.vector - tm.translation.vector) / (2.0 * h);
+    let r = tp.rotation.matrix() * tm.rotation.matrix().transpose();
+    let ang = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) / (4.0 * h);
+    (lin, ang)
+}
+
 /// The potential-energy check: `tau_j = d/dq_j sum_k m_k g . r_k` (virtual work), by central
 /// differences on the rigid model's frames.
 #[test]
@@ -125,14 +142,7 @@ fn compliance_columns_match_finite_differences() {
             let (mut cp, mut cm) = (chain, chain);
             cp.set_params(&xp).unwrap();
             cm.set_params(&xm).unwrap();
-            let (tp, tm) = (cp.pose(&q), cm.pose(&q));
-            let lin = (tp.translation.vector - tm.translation.vector) / (2.0 * h);
-            let r = tp.rotation.matrix() * tm.rotation.matrix().transpose();
-            let ang = Vector3::new(
-                r[(2, 1)] - r[(1, 2)],
-                r[(0, 2)] - r[(2, 0)],
-                r[(1, 0)] - r[(0, 1)],
-            ) / (4.0 * h);
+            let (lin, ang) = central_difference(&cp.pose(&q), &cm.pose(&q), h);
             let col = jac.column(k);
             let (an_lin, an_ang) = (col.fixed_rows::<3>(0), col.fixed_rows::<3>(3));
             assert_eq!(pjac.column(k), an_lin, "column {k}");
@@ -391,14 +401,7 @@ fn joint_jacobian_includes_the_torque_derivative() {
             let (mut qp, mut qm) = (q, q);
             qp[k] += h;
             qm[k] -= h;
-            let (tp, tm) = (chain.pose(&qp), chain.pose(&qm));
-            let lin = (tp.translation.vector - tm.translation.vector) / (2.0 * h);
-            let r = tp.rotation.matrix() * tm.rotation.matrix().transpose();
-            let ang = Vector3::new(
-                r[(2, 1)] - r[(1, 2)],
-                r[(0, 2)] - r[(2, 0)],
-                r[(1, 0)] - r[(0, 1)],
-            ) / (4.0 * h);
+            let (lin, ang) = central_difference(&chain.pose(&qp), &chain.pose(&qm), h);
             let col = jac.column(k);
             worst = worst
                 .max((col.fixed_rows::<3>(0) - lin).norm() / 1000.0)

@@ -188,17 +188,7 @@ fn candidates(args: &Args, model: &RobotModel) -> Result<(Vec<Vec<f64>>, Source)
             if k == 0 {
                 return Err(CliError::new("--sample: must be at least 1"));
             }
-            if let Some(i) = model
-                .joints
-                .iter()
-                .position(|j| !(j.limits[1] - j.limits[0]).is_finite())
-            {
-                return Err(CliError::new(format!(
-                    "joint {}: limits {:?} are not a finite range: --sample needs one (or give --candidates)",
-                    i + 1,
-                    model.joints[i].limits
-                )));
-            }
+            model.check_finite_limits("--sample needs one (or give --candidates)")?;
             let limits: Vec<[f64; 2]> = model.joints.iter().map(|j| j.limits).collect();
             let mut rng = Rng::seed_from_u64(args.seed);
             let q = (0..k)

@@ -121,17 +121,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         return Err(CliError::new("--poses: must be at least 1"));
     }
     // Random configurations are drawn inside the limits: they need a finite range.
-    if let Some(i) = model
-        .joints
-        .iter()
-        .position(|j| !(j.limits[1] - j.limits[0]).is_finite())
-    {
-        return Err(CliError::new(format!(
-            "joint {}: limits {:?} are not a finite range: random configurations need one",
-            i + 1,
-            model.joints[i].limits
-        )));
-    }
+    model.check_finite_limits("random configurations need one")?;
     let (truth, csv) = with_robot!(&model, simulate_n(&model, args, &sizes))?;
     let tpath = truth_path(&args.out);
     let ttext = truth.encode(&tpath)?;
