@@ -6,7 +6,9 @@
 //! Run with `cargo bench -p calib --bench ridge -- --warm-up-time 1 --measurement-time 3`.
 //! The group `zu18_identification_compliance` times ridge-CV with joint compliance on joints 2
 //! and 3 against the same robot rigid; `RIDGE_COMPLIANCE=<rounds>` prints that pair's ratio
-//! from one interleaved run. Results in `calib/RESULTS.md`.
+//! from one interleaved run. The group `zu18_identification_robust` times ridge-CV with the
+//! Huber and Cauchy losses against none, on clean poses and with two gross errors. Results in
+//! `calib/RESULTS.md`.
 //!
 //! Medians on the shared 2-core development machine (noisy: other engineers' jobs were running,
 //! load average about 7 on 2 cores; `--warm-up-time 1 --measurement-time 3`; two runs each,
@@ -177,7 +179,7 @@
 
 use calib::sim::Simulator;
 use calib::{
-    adaptive_ridge, least_squares, Guards, IterOptions, JointVector, Kinematics, MdhChain,
+    adaptive_ridge, least_squares, Guards, IterOptions, JointVector, Kinematics, Loss, MdhChain,
     ParamSet, RidgeOptions, Sample,
 };
 use core::hint::black_box;
@@ -351,7 +353,36 @@ fn time_compliance(rounds: &str) {
     );
 }
 
-criterion_group!(benches, identification, compliance);
+/// Ridge-CV on the 40 noisy poses with each loss, clean and with 2 gross errors (5 and 10 mm).
+fn robust(c: &mut Criterion) {
+    let nom = nominal();
+    let clean = samples(40, 0.02);
+    let mut gross = clean.clone();
+    gross[5].position.x += 5.0;
+    gross[23].position.z -= 10.0;
+    let ro = RidgeOptions::default();
+    let mut g = c.benchmark_group("zu18_identification_robust");
+    for (name, loss) in [
+        ("none", Loss::None),
+        ("huber", Loss::HUBER),
+        ("cauchy", Loss::CAUCHY),
+    ] {
+        let it = IterOptions {
+            loss,
+            ..IterOptions::default()
+        };
+        for (data, what) in [(&clean, "clean"), (&gross, "2_gross_errors")] {
+            g.bench_function(format!("ridge_cv_all32_40poses_{what}_{name}"), |b| {
+                b.iter(|| {
+                    adaptive_ridge(&nom, black_box(data), &ParamSet::All, &it, &ro).expect("ok")
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, identification, compliance, robust);
 
 fn main() {
     if let Ok(rounds) = std::env::var("RIDGE_COMPLIANCE") {

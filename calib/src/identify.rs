@@ -56,9 +56,20 @@
 //! `lambda` hysteresis ([`CvRule::Min`] only): from the second iteration on, the previous
 //! `lambda` is kept while its held-out error is within `1e-3` (relative) of the chosen one's,
 //! both on the same kind of values (Gram-based above the re-validation threshold, or both
-//! re-validated); [`Identification::cv`]'s `best` is then the kept one. Without it two nearly
+//! re-validated), and a previous `lambda` above the re-validation threshold is kept in the
+//! same way against a Gram-based choice below it, before that choice is re-validated (else the
+//! two alternate, the low one re-validated and the high one not: seen with a Cauchy loss on
+//! the real UR10); [`Identification::cv`]'s `best` is then the kept one. Without it two nearly
 //! tied values can alternate for ever (seed 39 of the same setup: CV errors `5e-6` apart,
 //! relative, each step making the other one the smallest).
+//!
+//! Gross errors ([`IterOptions::loss`], [`crate::robust`]): with a Huber or Cauchy loss the
+//! loop is iteratively reweighted. At the start of every iteration the robust scale of the
+//! residuals is re-estimated at the current estimate, every pose's weight (in the normal
+//! equations, the fold factors, hence the CV, and the acceleration) is multiplied by the
+//! loss's weight of its error, and the step control compares the robust objective
+//! `sum sigma^2 2 rho(u)` at that scale. Without a loss every value is as without the option,
+//! to the bit.
 //!
 //! The loop stops when the last step moved the predicted positions by at most
 //! `max(`[`IterOptions::step_tol`]`, `[`IterOptions::step_rel`]` * rms)` mm RMS (a change
@@ -85,7 +96,9 @@
 //! `P = 32`, 5-fold ridge runs on a 320 KiB thread and overflows a 288 KiB one (opt-level 3,
 //! sigma 0.02 mm and noise-free, which takes the precise re-validation). That fits the 2 MiB
 //! of a test thread and the 8 MiB of a main thread; on a small embedded stack, run it on a
-//! dedicated thread or task with at least 512 KiB. Least squares uses the same state.
+//! dedicated thread or task with at least 512 KiB. Least squares uses the same state. A
+//! [`Loss`] adds the robust scale's array (24 KiB, [`robust::MAX_SCALE_POSES`]) while the
+//! scale is computed, outside the deepest point; the 512 KiB test runs with Huber as well.
 //!
 //! # Cost
 //!
@@ -114,6 +127,7 @@ use nalgebra::Vector3;
 
 use crate::guard::{self, Determinacy, Guards};
 use crate::linalg::dot;
+use crate::robust::{self, Loss, Weighting};
 use crate::solve::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid,
     NormalEquations, QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
@@ -371,6 +385,10 @@ pub struct IterOptions {
     /// Plausibility bounds and the data checks ([`crate::guard`]): a result outside them is an
     /// error, never a model. Default [`Guards::default`].
     pub guards: Guards,
+    /// The loss on each pose's error ([`crate::robust`]): [`Loss::None`] (the default) is least
+    /// squares; [`Loss::HUBER`] or [`Loss::CAUCHY`] bound the pull of gross errors by
+    /// iteratively reweighted least squares.
+    pub loss: Loss,
 }
 
 impl Default for IterOptions {
@@ -382,6 +400,7 @@ impl Default for IterOptions {
             residual_tol: 1e-10,
             divergence: 100.0,
             guards: Guards::default(),
+            loss: Loss::None,
         }
     }
 }
@@ -409,6 +428,7 @@ impl IterOptions {
                 value: self.divergence,
             });
         }
+        self.loss.validate()?;
         self.guards.validate()
     }
 }
@@ -544,7 +564,8 @@ pub struct Identification<const P: usize> {
     pub iterations: usize,
     /// Training RMS position error at the nominal model (mm).
     pub initial_rms: f64,
-    /// Training RMS position error at the identified model (mm).
+    /// Training RMS position error at the identified model (mm). Under a [`Loss`], weighted by
+    /// the loss's weights of the last iteration (outliers count with their small weight).
     pub rms: f64,
     /// Residual standard deviation per axis (mm) of a pose of average weight:
     /// `sqrt(sum w |e|^2 / (3 poses - dof) / mean w)` (NaN without residual degrees of freedom).
@@ -554,6 +575,12 @@ pub struct Identification<const P: usize> {
     pub dof: f64,
     /// The final `lambda` (0 for least squares).
     pub lambda: f64,
+    /// The loss the fit used ([`IterOptions::loss`]).
+    pub loss: Loss,
+    /// The robust scale of the training residuals at the identified model
+    /// ([`robust::robust_scale`], mm per axis for a pose of weight 1), whatever the loss: the
+    /// sigma of [`robust::outliers`].
+    pub scale: f64,
     /// Numerical rank: least squares, the checked rank at the nominal model (= estimated
     /// count); ridge, the informative directions of the final normal matrix.
     pub rank: usize,
@@ -635,6 +662,15 @@ impl<const P: usize> fmt::Display for Identification<P> {
             "training RMS {:.3e} mm -> {:.3e} mm, sigma {:.3e} mm, dof {:.2}",
             self.initial_rms, self.rms, self.sigma, self.dof
         )?;
+        match self.loss {
+            Loss::None => {}
+            Loss::Huber(c) | Loss::Cauchy(c) => writeln!(
+                f,
+                "loss {} (c = {c} robust sigmas), robust sigma {:.3e} mm",
+                self.loss.name(),
+                self.scale
+            )?,
+        }
         writeln!(
             f,
             " iter    RMS [mm]    step [mm]      lambda   CV RMS [mm]   damping"
@@ -776,22 +812,26 @@ where
 }
 
 /// Accumulates the scaled, compacted normal equations of every pose into its fold, on the
-/// first `live` of the `m` estimated columns. Returns whether the Jacobian entries of the other
-/// columns (`live..m`, exactly zero at the nominal model) were all exactly zero.
+/// first `live` of the `m` estimated columns, with the weights of `wt`. Returns whether the
+/// Jacobian entries of the other columns (`live..m`, exactly zero at the nominal model) were
+/// all exactly zero, and the objective `sum sigma^2 2 rho(u)` of `wt` (`sum w |e|^2` without a
+/// loss).
 #[allow(clippy::too_many_arguments)]
 fn accumulate<K, const N: usize, const P: usize>(
     chain: &K,
     samples: &[Sample<N>],
+    wt: &Weighting,
     idx: &[usize; P],
     (live, m): (usize, usize),
     scale: &[f64; P],
     folds: Option<&FoldAssignment>,
     acc: &mut [NormalEquations<P>],
     qr: &mut [QrAccumulator<P>],
-) -> bool
+) -> (bool, f64)
 where
     K: Kinematics<N, P>,
 {
+    let mut objective = 0.0;
     for a in acc.iter_mut() {
         a.clear(live);
     }
@@ -816,15 +856,18 @@ where
             tail_zero &= jac[(0, c)] == 0.0 && jac[(1, c)] == 0.0 && jac[(2, c)] == 0.0;
         }
         let f = folds.map_or(0, |fa| fa.fold_of(i));
-        acc[f].add_pose(&jc, &[e.x, e.y, e.z], s.weight);
+        let e2 = e.norm_squared();
+        let w = wt.weight(s.weight, e2);
+        objective += wt.objective(s.weight, e2);
+        acc[f].add_pose(&jc, &[e.x, e.y, e.z], w);
         if let Some(q) = qr.get_mut(f) {
-            q.add_pose(&jc, &[e.x, e.y, e.z], s.weight);
+            q.add_pose(&jc, &[e.x, e.y, e.z], w);
         }
     }
     for a in acc.iter_mut() {
         a.symmetrize();
     }
-    tail_zero
+    (tail_zero, objective)
 }
 
 /// What [`prepare`] checked and found, for [`run`].
@@ -927,6 +970,7 @@ where
     accumulate(
         &chain,
         samples,
+        &Weighting::PLAIN,
         &idx,
         (m, m),
         &scale,
@@ -1049,11 +1093,15 @@ where
     let mut probe = robot.clone();
     let mut probe_x = nominal;
     loop {
+        // IRLS: the loss's weights at this estimate, from the robust scale of its residuals.
+        let wt = Weighting::at(opts.loss, &chain, samples);
         let mut accumulated = false;
+        let mut robust_objective = 0.0;
         while !accumulated {
-            accumulated = accumulate(
+            (accumulated, robust_objective) = accumulate(
                 &chain,
                 samples,
+                &wt,
                 &idx,
                 (live, m),
                 &scale,
@@ -1137,6 +1185,19 @@ where
             // The Gram-based choice, where the re-validated values (every PRECISE_STRIDE-th
             // below it) start.
             let mut precise_top = None;
+            // The previous lambda, when Gram-based values resolve it, stays against a
+            // Gram-based choice below the threshold that is within LAMBDA_HOLD of it: without
+            // this, the two can alternate, the low one re-validated, the high one not (seen
+            // with a Cauchy loss on the UR10, whose weights move with the estimate).
+            if iterations > 0 && r.rule == CvRule::Min && cv.lambda() <= PRECISE_BELOW * trace {
+                if let Some(k) = (0..cv.len).find(|&k| cv.lambdas[k] == lambda) {
+                    if cv.lambdas[k] > PRECISE_BELOW * trace
+                        && cv.rms[k] <= cv.rms[cv.best] * (1.0 + LAMBDA_HOLD)
+                    {
+                        cv.best = k;
+                    }
+                }
+            }
             if cv.lambda() <= PRECISE_BELOW * trace {
                 let top = cv.best;
                 let mut picks = [0usize; MAX_LAMBDAS];
@@ -1216,7 +1277,10 @@ where
         // whenever the plain step is accepted, so the fixed point is the undamped one.
         let objective =
             |ee: f64, xi: &[f64; P]| ee + lambda * xi[..m].iter().map(|v| v * v).sum::<f64>();
-        let f_old = objective(total.ee, &prior);
+        let f_old = match opts.loss {
+            Loss::None => objective(total.ee, &prior),
+            _ => objective(robust_objective, &prior),
+        };
         let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
         // `|J_s u|^2`, and `(J_s^T W J_s + shift I)^-1 g`, on this linearisation.
         let predicted = |u: &[f64; P]| match &eig {
@@ -1245,7 +1309,7 @@ where
                 }
                 chain.set_params(&x)?;
                 probe.set_params(&probe_x)?;
-                let g = curvature_rhs(&chain, &probe, samples, &idx, live, &scale, &v);
+                let g = curvature_rhs(&chain, &probe, samples, &wt, &idx, live, &scale, &v);
                 let a = shifted_solve(&g, lambda + mu);
                 let norm = |w: &[f64; P]| crate::lanes::sqrt(dot(&w[..m], &w[..m]));
                 if 2.0 * norm(&a) <= ACCEL_RATIO * norm(&v) {
@@ -1267,7 +1331,7 @@ where
             chain.set_params(&x_new)?;
             let ee: f64 = samples
                 .iter()
-                .map(|s| s.weight * (s.position - chain.position(&s.q)).norm_squared())
+                .map(|s| wt.objective(s.weight, (s.position - chain.position(&s.q)).norm_squared()))
                 .sum();
             let xi_term = if method == Method::AdaptiveRidge {
                 xi_new
@@ -1376,6 +1440,8 @@ where
         sigma: crate::lanes::sqrt(sigma2 / mean_w),
         dof,
         lambda,
+        loss: opts.loss,
+        scale: robust::robust_scale(&chain, samples),
         rank,
         poses: samples.len(),
         stalled,
@@ -1408,10 +1474,12 @@ fn quadratic_form<const P: usize>(g: &[[f64; P]; P], u: &[f64; P], m: usize) -> 
 /// corrects the step to `v - a / 2`, which follows a curved valley (the "redundant" directions of
 /// the ZU18, whose redundancy is broken only at second order) where the straight step `v`
 /// leaves it.
+#[allow(clippy::too_many_arguments)]
 fn curvature_rhs<K, const N: usize, const P: usize>(
     chain: &K,
     probe: &K,
     samples: &[Sample<N>],
+    wt: &Weighting,
     idx: &[usize; P],
     live: usize,
     scale: &[f64; P],
@@ -1431,9 +1499,10 @@ where
                 *t += jac[(r, idx[k])] * c;
             }
         }
+        let w = wt.weight(s.weight, (s.position - p0).norm_squared());
         let mut pvv = [0.0; 3];
         for (r, t) in pvv.iter_mut().enumerate() {
-            *t = s.weight * (2.0 / ACCEL_H) * ((ph[r] - p0[r]) / ACCEL_H - jv[r]);
+            *t = w * (2.0 / ACCEL_H) * ((ph[r] - p0[r]) / ACCEL_H - jv[r]);
         }
         for k in 0..live {
             let c = idx[k];
@@ -1554,7 +1623,16 @@ mod tests {
             let q = JointVector::<1>::new(-1.9 + 0.8 * i as f64);
             Sample::new(q, Vector3::zeros()).with_weight(0.5 + 0.25 * i as f64)
         });
-        let g = curvature_rhs(&x, &probe, &samples, &[0, 1, 2], 3, &scale, &v);
+        let g = curvature_rhs(
+            &x,
+            &probe,
+            &samples,
+            &Weighting::PLAIN,
+            &[0, 1, 2],
+            3,
+            &scale,
+            &v,
+        );
         let mut want = [0.0; 3];
         for s in &samples {
             let (_, j) = x.position_jacobian(&s.q);
@@ -1571,7 +1649,16 @@ mod tests {
         }
         // With two live columns `J_s v` leaves out column 2 (whose step still moved the probe),
         // and only the two live entries are filled.
-        let g = curvature_rhs(&x, &probe, &samples, &[0, 1, 2], 2, &scale, &v);
+        let g = curvature_rhs(
+            &x,
+            &probe,
+            &samples,
+            &Weighting::PLAIN,
+            &[0, 1, 2],
+            2,
+            &scale,
+            &v,
+        );
         let mut want = [0.0; 3];
         for s in &samples {
             let (_, j) = x.position_jacobian(&s.q);

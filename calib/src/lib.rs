@@ -81,6 +81,7 @@ pub mod plan;
 pub mod redundancy;
 pub mod rigid;
 pub mod rng;
+pub mod robust;
 pub mod sim;
 pub mod solve;
 pub mod trig;
@@ -108,6 +109,7 @@ pub use model::{
 };
 pub use params::{ParamId, ParamKind};
 pub use redundancy::{Redundancy, RedundancyOptions};
+pub use robust::Loss;
 
 /// The linear algebra crate of the public API (vectors, matrices, isometries).
 pub use nalgebra;

@@ -5,11 +5,12 @@ use crate::alloc_free::allocations_in;
 use crate::common::with_prismatic;
 use crate::zu18_paper::{experiment, reduced, validate};
 use calib::identify::SampleField;
+use calib::robust;
 use calib::sim::{preset_errors, ErrorSizes, Simulator};
 use calib::solve::LambdaGrid;
 use calib::{
-    adaptive_ridge, least_squares, Error, Guards, IterOptions, JointVector, Kinematics, MdhChain,
-    ParamSet, RidgeOptions, Sample,
+    adaptive_ridge, least_squares, Error, Guards, IterOptions, JointVector, Kinematics, Loss,
+    MdhChain, ParamSet, RidgeOptions, Sample,
 };
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -156,6 +157,21 @@ fn solvers_allocate_nothing() {
     let (n, r) = allocations_in(|| least_squares(&x.nominal, &x.train, &ParamSet::All, &it));
     assert!(r.is_err());
     assert_eq!(n, 0, "the rank check allocated {n} times");
+    // The robust losses (scale, weights, outlier list) too.
+    for loss in [Loss::HUBER, Loss::CAUCHY] {
+        let it = IterOptions { loss, ..it };
+        let (n, r) = allocations_in(|| least_squares(&x.nominal, &x.train, &set, &it));
+        assert!(r.is_ok());
+        assert_eq!(n, 0, "{loss:?} least squares allocated {n} times");
+        let (n, r) =
+            allocations_in(|| adaptive_ridge(&x.nominal, &x.train, &ParamSet::All, &it, &ro));
+        let id = r.unwrap();
+        assert_eq!(n, 0, "{loss:?} ridge allocated {n} times");
+        let cal = id.calibrated(&x.nominal).unwrap();
+        let (n, count) = allocations_in(|| robust::outliers(&id, &cal, &x.train, 2.0).count());
+        assert!(count > 0);
+        assert_eq!(n, 0, "the outlier list allocated {n} times");
+    }
 }
 
 #[test]
@@ -166,19 +182,121 @@ fn ridge_with_32_parameters_runs_on_a_small_stack() {
     let r = std::thread::Builder::new()
         .stack_size(512 * 1024)
         .spawn(move || {
-            adaptive_ridge(
-                &x.nominal,
-                &x.train,
-                &ParamSet::All,
-                &IterOptions::default(),
-                &RidgeOptions::default(),
-            )
-            .map(|id| id.rms)
+            let huber = IterOptions {
+                loss: Loss::HUBER,
+                ..IterOptions::default()
+            };
+            [IterOptions::default(), huber].map(|it| {
+                adaptive_ridge(
+                    &x.nominal,
+                    &x.train,
+                    &ParamSet::All,
+                    &it,
+                    &RidgeOptions::default(),
+                )
+                .map(|id| id.rms)
+            })
         })
         .unwrap()
         .join()
         .unwrap();
-    assert!(r.unwrap() < 0.05);
+    for r in r {
+        assert!(r.unwrap() < 0.05);
+    }
+}
+
+/// A few gross errors among the ZU18's training poses: least squares is pulled everywhere
+/// (held-out error x67), the robust losses are not, and `robust::outliers` names exactly the
+/// corrupted poses. Huber keeps each gross error's pull at that of a pose at `c` sigmas, a bias
+/// (measured: 1.12 times the clean fit's held-out error; 6.4e-4 mm on exact data); Cauchy's
+/// pull falls back to zero (0.996 times; exact on exact data).
+#[test]
+fn robust_losses_resist_gross_errors() {
+    let ro = RidgeOptions::default();
+    for sigma in [0.02, 0.0] {
+        let x = experiment(31, 80, sigma, ErrorSizes::default());
+        let clean = adaptive_ridge(
+            &x.nominal,
+            &x.train,
+            &ParamSet::All,
+            &IterOptions::default(),
+            &ro,
+        )
+        .unwrap();
+        let reference = validate(&x, &clean).after.rms;
+        // 4 of 80 poses (5 %) moved by 5, 10, 15 and 20 mm.
+        let mut bad = x.train.clone();
+        let corrupted = [3usize, 22, 47, 71];
+        for (k, &i) in corrupted.iter().enumerate() {
+            let d = Vector3::new(1.0, -2.0, 2.0).normalize() * (5.0 * (k + 1) as f64);
+            bad[i].position += d;
+        }
+        let with = |loss: Loss, x: &crate::zu18_paper::Experiment| {
+            let it = IterOptions {
+                loss,
+                ..IterOptions::default()
+            };
+            let id = adaptive_ridge(&x.nominal, &bad, &ParamSet::All, &it, &ro).unwrap();
+            let rms = validate(x, &id).after.rms;
+            (id, rms)
+        };
+        let (plain, plain_rms) = with(Loss::None, &x);
+        assert_eq!(plain.loss, Loss::None);
+        println!("ZU18, sigma {sigma} mm, 4 gross errors: held out {reference:.3e} mm clean, {plain_rms:.3e} mm least squares");
+        assert!(
+            plain_rms > 10.0 * reference.max(1e-3),
+            "{plain_rms} vs {reference}"
+        );
+        for loss in [Loss::HUBER, Loss::CAUCHY] {
+            let (id, rms) = with(loss, &x);
+            let cal = id.calibrated(&x.nominal).unwrap();
+            let found: Vec<usize> = robust::outliers(&id, &cal, &bad, 5.0)
+                .map(|o| o.index)
+                .collect();
+            println!(
+                "  {}: held out {rms:.3e} mm, robust sigma {:.3e} mm, outliers {found:?}",
+                loss.name(),
+                id.scale
+            );
+            assert_eq!(found, corrupted, "{loss:?}");
+            for o in robust::outliers(&id, &cal, &bad, 5.0) {
+                // Huber's weight is c sigma / |e| (about 0.014 at 5 mm), Cauchy's its square.
+                assert!(o.weight < 0.02, "{loss:?}: {o:?}");
+                assert!(o.residual_mm > 4.0, "{o:?}");
+            }
+            if sigma > 0.0 {
+                let bound = if loss == Loss::HUBER { 1.15 } else { 1.03 };
+                assert!(rms <= bound * reference, "{loss:?}: {rms} vs {reference}");
+                assert!((id.scale / sigma - 1.0).abs() < 0.25, "{}", id.scale);
+            } else {
+                // Exact data: Cauchy fits the clean poses exactly; Huber's bias shrinks with
+                // the scale, linearly over the iterations, until the step rules stop it.
+                let bound = if loss == Loss::HUBER { 1e-3 } else { 1e-9 };
+                assert!(rms < bound, "{loss:?}: {rms}");
+            }
+        }
+    }
+}
+
+#[test]
+fn invalid_loss_thresholds_are_refused() {
+    let x = experiment(3, 40, 0.0, ErrorSizes::default());
+    for loss in [Loss::Huber(0.0), Loss::Cauchy(f64::NAN), Loss::Huber(-1.0)] {
+        let it = IterOptions {
+            loss,
+            ..IterOptions::default()
+        };
+        let e = adaptive_ridge(
+            &x.nominal,
+            &x.train,
+            &ParamSet::All,
+            &it,
+            &RidgeOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, Error::InvalidOption { .. }), "{e:?}");
+        assert!(e.to_string().contains("threshold c"), "{e}");
+    }
 }
 
 #[test]
