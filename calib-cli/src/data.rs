@@ -299,6 +299,9 @@ pub(crate) struct Measurements {
     pub(crate) joint_columns: Vec<usize>,
     /// 1-based line of each row in the file (empty for derived sets).
     pub(crate) lines: Vec<usize>,
+    /// Relative weight of each row's position (mean 1), from its standard deviations
+    /// ([`read_weighted`]); empty when every row weighs the same.
+    pub(crate) weights: Vec<f64>,
 }
 
 impl Measurements {
@@ -443,7 +446,65 @@ pub(crate) fn from_table(
         p,
         joint_columns: jcols,
         lines,
+        weights: Vec::new(),
     })
+}
+
+/// [`read`] with positions, each row weighted by the inverse of its measurement variance
+/// when `std_columns` names one column (the standard deviation per axis) or three (one per
+/// axis: the row's variance is their mean square), in the file's length unit. The weights are
+/// scaled to mean 1, so that RMS values and the robust sigma stay in mm for a row of average
+/// weight. A standard deviation that is not a positive number is an error at its cell.
+pub(crate) fn read_weighted(
+    path: &Path,
+    model: &RobotModel,
+    opts: &CsvOptions,
+    std_columns: Option<&[String]>,
+) -> Result<Measurements> {
+    let table = Table::read(path)?;
+    let Some(names) = std_columns else {
+        return from_table(table, model, opts, true);
+    };
+    if names.len() != 1 && names.len() != 3 {
+        return Err(CliError::new(format!(
+            "--position-std needs 1 column (the same for x, y, z) or 3 (x, y, z), got {}",
+            names.len()
+        )));
+    }
+    let cols = table.columns(names, "--position-std")?;
+    let len = opts.length_unit.to_mm();
+    let mut inverse = Vec::with_capacity(table.rows.len());
+    for r in 0..table.rows.len() {
+        let mut var = 0.0;
+        for &c in &cols {
+            let v = scaled(&table, r, c, len)?;
+            if v.is_nan() || v <= 0.0 {
+                return Err(CliError::new(format!(
+                    "{}: line {}, column {} (`{}`): a standard deviation must be above 0 mm, got {v}",
+                    table.path,
+                    table.rows[r].0,
+                    c + 1,
+                    table.header[c]
+                )));
+            }
+            var += v * v;
+        }
+        inverse.push(cols.len() as f64 / var);
+    }
+    let mut meas = from_table(table, model, opts, true)?;
+    let mean = inverse.iter().sum::<f64>() / inverse.len().max(1) as f64;
+    meas.weights = inverse.iter().map(|w| w / mean).collect();
+    if let Some(k) = meas
+        .weights
+        .iter()
+        .position(|w| !w.is_finite() || *w <= 0.0)
+    {
+        return Err(CliError::new(format!(
+            "{}: line {}: --position-std gives a weight of {} (standard deviations too far apart for double precision)",
+            meas.path, meas.lines[k], meas.weights[k]
+        )));
+    }
+    Ok(meas)
 }
 
 /// The first name equal to an earlier one: `(earlier index, its index)`.

@@ -2713,7 +2713,7 @@ fn identify_fix_and_only_masks() {
 }
 
 /// A pose far off the fit (a gross measurement error) gets a warning naming its CSV line, and
-/// the JSON lists it under `suspect_poses`; clean data gets none.
+/// the JSON lists it under `outliers` beyond 5 robust sigmas; clean data gets none there.
 #[test]
 fn gross_errors_are_named_by_line() {
     let dir = tempfile::tempdir().unwrap();
@@ -2745,9 +2745,21 @@ fn gross_errors_are_named_by_line() {
         let v: Value = serde_json::from_slice(&out.stdout).unwrap();
         (v, String::from_utf8_lossy(&out.stderr).into_owned())
     };
+    // Poses beyond `sigmas` robust sigmas in the JSON's outliers (those beyond 3).
+    let beyond = |v: &Value, sigmas: f64| -> Vec<u64> {
+        v["outliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|o| o["robust_sigmas"].as_f64().unwrap() > sigmas)
+            .map(|o| o["line"].as_u64().unwrap())
+            .collect()
+    };
     let (v, err) = run(&data);
     assert!(!err.contains("robust sigmas"), "{err}");
-    assert_eq!(v["suspect_poses"], serde_json::json!([]));
+    assert_eq!(beyond(&v, 5.0), Vec::<u64>::new(), "{v}");
+    assert!(beyond(&v, 3.0).len() <= 8, "{v}");
+    assert_eq!(v["loss"], "none");
     // Lines 11 and 40 (rows 10 and 39) moved by 3 mm along x.
     let text = std::fs::read_to_string(&data).unwrap();
     let bad: Vec<String> = text
@@ -2773,12 +2785,377 @@ fn gross_errors_are_named_by_line() {
             "{line}: {err}"
         );
     }
-    let lines: Vec<u64> = v["suspect_poses"]
+    let lines = beyond(&v, 5.0);
+    assert_eq!(lines.len(), 2, "{v}");
+    assert!(lines.contains(&11) && lines.contains(&40), "{v}");
+}
+
+/// Gross errors on real data (skipped without `../shared`): 300 seeded training poses of the
+/// UR10's Series B, 3 % of them moved by 5-50 mm in random directions. With `--robust huber`
+/// (and `cauchy`) the held-out RMS on the 1195 clean others stays within 3 % of the clean fit's,
+/// and the corrupted lines are listed as outliers with small weights; without a loss the error
+/// grows.
+#[test]
+fn ur10_gross_errors_with_a_robust_loss() {
+    let Some(shared) = shared(&[
+        "datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv",
+        "urdf/ur10.urdf",
+    ]) else {
+        return;
+    };
+    let b = shared
+        .join("datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv");
+    let urdf = shared.join("urdf/ur10.urdf");
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&b).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let header: Vec<&str> = lines[0].split(';').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let xyz = [
+        col("measurement_x"),
+        col("measurement_y"),
+        col("measurement_z"),
+    ];
+    let mut rng = calib::rng::Rng::seed_from_u64(28);
+    let mut idx: Vec<usize> = (1..lines.len()).collect();
+    for i in 0..300 {
+        let j = i + rng.below((idx.len() - i) as u64) as usize;
+        idx.swap(i, j);
+    }
+    let write = |name: &str, rows: &[String]| {
+        let path = p(tmp.path(), name);
+        std::fs::write(&path, format!("{}\n{}\n", lines[0], rows.join("\n"))).unwrap();
+        path
+    };
+    let clean: Vec<String> = idx[..300].iter().map(|&k| lines[k].to_owned()).collect();
+    let rest: Vec<String> = idx[300..].iter().map(|&k| lines[k].to_owned()).collect();
+    let rest = write("rest.csv", &rest);
+    // 9 of the 300 training rows (3 %), offsets of 5-50 mm in random directions.
+    let mut corrupt = clean.clone();
+    let mut bad_lines = Vec::new();
+    for k in 0..9 {
+        let row = rng.below(300) as usize;
+        if bad_lines.contains(&(row + 2)) {
+            continue;
+        }
+        bad_lines.push(row + 2);
+        let dir = loop {
+            let v = [0, 1, 2].map(|_| rng.uniform(-1.0, 1.0));
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if n > 0.1 && n <= 1.0 {
+                break v.map(|c| c / n);
+            }
+        };
+        let size = 5.0 + 45.0 * k as f64 / 8.0;
+        let mut cells: Vec<String> = corrupt[row].split(';').map(str::to_owned).collect();
+        for (a, &c) in xyz.iter().enumerate() {
+            let v: f64 = cells[c].replace(',', ".").parse().unwrap();
+            cells[c] = format!("{}", v + size * dir[a]).replace('.', ",");
+        }
+        corrupt[row] = cells.join(";");
+    }
+    assert!(bad_lines.len() >= 8, "{bad_lines:?}");
+    let clean = write("clean.csv", &clean);
+    let corrupt = write("corrupt.csv", &corrupt);
+    let fit = |data: &Path, robust: &str| -> (f64, Value) {
+        let model = p(tmp.path(), "m.toml");
+        let v = json(&[
+            "identify",
+            "--urdf",
+            s(&urdf),
+            "--base-link",
+            "base_link",
+            "--tip-link",
+            "tool0",
+            "--tool",
+            "0,0,109",
+            "--base",
+            "identify",
+            "--data",
+            s(data),
+            "--robust",
+            robust,
+            "--out",
+            s(&model),
+            "--json",
+        ]);
+        assert_eq!(v["loss"], robust);
+        let e = json(&[
+            "evaluate",
+            "--model",
+            s(&model),
+            "--data",
+            s(&rest),
+            "--json",
+        ]);
+        (e["rms_mm"].as_f64().unwrap(), v)
+    };
+    let (reference, _) = fit(&clean, "none");
+    let (plain, v) = fit(&corrupt, "none");
+    println!(
+        "UR10 gross errors: held out {reference:.4} mm clean, {plain:.4} mm corrupted without a loss ({:+.1} %); corrupted lines {bad_lines:?}",
+        100.0 * (plain / reference - 1.0)
+    );
+    assert!(plain > 1.1 * reference, "{plain} vs {reference}");
+    // Without a loss they are named, not down-weighted.
+    for o in v["outliers"].as_array().unwrap() {
+        assert_eq!(o["weight"], 1.0);
+    }
+    for robust in ["huber", "cauchy"] {
+        let (clean_robust, _) = fit(&clean, robust);
+        let (held_out, v) = fit(&corrupt, robust);
+        let listed: Vec<u64> = v["outliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| o["line"].as_u64().unwrap())
+            .collect();
+        let found = bad_lines
+            .iter()
+            .filter(|&&l| listed.contains(&(l as u64)))
+            .count();
+        let worst_weight = v["outliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|o| bad_lines.contains(&(o["line"].as_u64().unwrap() as usize)))
+            .map(|o| o["weight"].as_f64().unwrap())
+            .fold(0.0, f64::max);
+        println!(
+            "UR10 gross errors, --robust {robust}: held out {held_out:.4} mm ({:+.2} % of the clean fit), clean data {clean_robust:.4} mm; {found} of {} corrupted lines listed among {} outliers, largest weight {worst_weight:.4}, robust sigma {:.4} mm",
+            100.0 * (held_out / reference - 1.0),
+            bad_lines.len(),
+            listed.len(),
+            v["robust_sigma_mm"]
+        );
+        assert!(
+            held_out <= 1.03 * reference,
+            "{robust}: {held_out} vs {reference}"
+        );
+        assert!(
+            found * 10 >= bad_lines.len() * 9,
+            "{robust}: {found} of {bad_lines:?} in {listed:?}"
+        );
+        assert!(worst_weight < 0.2, "{robust}: {worst_weight}");
+    }
+}
+
+/// `simulate --outliers` corrupts whole rows (the others exactly as without it) and lists
+/// their lines; `identify --robust` down-weights exactly those, and its model fits the clean
+/// rows at the noise level where least squares does not.
+#[test]
+fn simulated_gross_errors_and_robust_identification() {
+    let dir = tempfile::tempdir().unwrap();
+    let (bad, clean) = (p(dir.path(), "bad.csv"), p(dir.path(), "clean.csv"));
+    let sim = |out: &Path, extra: &[&str]| {
+        let mut a = vec![
+            "simulate",
+            "--robot",
+            "jaka-zu18-paper",
+            "--poses",
+            "120",
+            "--noise",
+            "0.02",
+            "--out",
+            s(out),
+            "--json",
+        ];
+        a.extend_from_slice(extra);
+        json(&a)
+    };
+    let v = sim(&bad, &["--outliers", "0.05", "--outlier-mm", "20"]);
+    sim(&clean, &[]);
+    let gross: Vec<u64> = v["outliers"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|s| s["line"].as_u64().unwrap())
+        .map(|o| o["line"].as_u64().unwrap())
         .collect();
-    assert_eq!(lines.len(), 2, "{v}");
-    assert!(lines.contains(&11) && lines.contains(&40), "{v}");
+    assert_eq!(gross.len(), 6, "{v}");
+    let (a, b) = (
+        std::fs::read_to_string(&bad).unwrap(),
+        std::fs::read_to_string(&clean).unwrap(),
+    );
+    for (i, (x, y)) in a.lines().zip(b.lines()).enumerate() {
+        assert_eq!(x != y, gross.contains(&(i as u64 + 1)), "line {}", i + 1);
+    }
+    let model = p(dir.path(), "fit.toml");
+    let fit = |robust: &str| -> (Value, f64) {
+        let v = json(&[
+            "identify",
+            "--robot",
+            "jaka-zu18-paper",
+            "--data",
+            s(&bad),
+            "--robust",
+            robust,
+            "--out",
+            s(&model),
+            "--json",
+        ]);
+        let e = json(&[
+            "evaluate",
+            "--model",
+            s(&model),
+            "--data",
+            s(&clean),
+            "--json",
+        ]);
+        (v, e["rms_mm"].as_f64().unwrap())
+    };
+    let (_, plain) = fit("none");
+    for robust in ["huber", "cauchy"] {
+        let (v, rms) = fit(robust);
+        let listed: Vec<(u64, f64)> = v["outliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|o| o["robust_sigmas"].as_f64().unwrap() > 5.0)
+            .map(|o| (o["line"].as_u64().unwrap(), o["weight"].as_f64().unwrap()))
+            .collect();
+        println!("simulated gross errors, --robust {robust}: clean rows {rms:.4} mm (least squares {plain:.4} mm), listed {listed:?}");
+        let mut lines: Vec<u64> = listed.iter().map(|l| l.0).collect();
+        lines.sort_unstable();
+        assert_eq!(lines, gross, "{v}");
+        assert!(listed.iter().all(|l| l.1 < 0.2), "{listed:?}");
+        // The noise is 0.02 mm per axis (0.035 mm as a 3-D RMS).
+        assert!(rms < 0.05, "{robust}: {rms}");
+        assert!(plain > 4.0 * rms, "{plain} vs {rms}");
+    }
+    let e = fails(&[
+        "identify",
+        "--robot",
+        "jaka-zu18-paper",
+        "--data",
+        s(&bad),
+        "--outlier-sigma",
+        "0",
+        "--out",
+        s(&model),
+    ]);
+    assert!(e.contains("--outlier-sigma"), "{e}");
+    for (opt, v) in [("--outliers", "0.7"), ("--outlier-mm", "0")] {
+        let e = fails(&[
+            "simulate",
+            "--robot",
+            "jaka-zu18-paper",
+            "--out",
+            s(&bad),
+            opt,
+            v,
+        ]);
+        assert!(e.contains(opt), "{e}");
+    }
+}
+
+/// `--position-std` weights each pose by its measurement variance: with half the poses 25
+/// times noisier (and saying so), the weighted fit is closer to the truth; a standard deviation
+/// that is not positive is an error at its cell.
+#[test]
+fn position_std_weights_the_poses() {
+    let dir = tempfile::tempdir().unwrap();
+    let (noisy, clean) = (p(dir.path(), "noisy.csv"), p(dir.path(), "clean.csv"));
+    for (out, noise) in [(&noisy, "0.02"), (&clean, "0")] {
+        ok(&[
+            "simulate",
+            "--robot",
+            "jaka-zu18-paper",
+            "--poses",
+            "120",
+            "--noise",
+            noise,
+            "--out",
+            s(out),
+        ]);
+    }
+    // Every second row gets 0.5 mm more noise per axis, and a `std` column says which.
+    let mut rng = calib::rng::Rng::seed_from_u64(7);
+    let text = std::fs::read_to_string(&noisy).unwrap();
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        if i == 0 {
+            out.push_str(&format!("{line},std,sx,sy,sz\n"));
+            continue;
+        }
+        let mut c: Vec<String> = line.split(',').map(str::to_owned).collect();
+        let std = if i % 2 == 0 { 0.5 } else { 0.02 };
+        if i % 2 == 0 {
+            for cell in &mut c[6..9] {
+                let v: f64 = cell.parse().unwrap();
+                *cell = format!("{:?}", v + 0.5 * rng.normal());
+            }
+        }
+        out.push_str(&format!("{},{std},{std},{std},{std}\n", c.join(",")));
+    }
+    let mixed = p(dir.path(), "mixed.csv");
+    std::fs::write(&mixed, &out).unwrap();
+    let model = p(dir.path(), "fit.toml");
+    let truth_error = |extra: &[&str]| -> f64 {
+        let mut a = vec![
+            "identify",
+            "--robot",
+            "jaka-zu18-paper",
+            "--data",
+            s(&mixed),
+            "--out",
+            s(&model),
+        ];
+        a.extend_from_slice(extra);
+        ok(&a);
+        json(&[
+            "evaluate",
+            "--model",
+            s(&model),
+            "--data",
+            s(&clean),
+            "--json",
+        ])["rms_mm"]
+            .as_f64()
+            .unwrap()
+    };
+    let plain = truth_error(&[]);
+    let weighted = truth_error(&["--position-std", "std"]);
+    let three = truth_error(&["--position-std", "sx,sy,sz"]);
+    println!("--position-std: error against the truth {weighted:.4} mm weighted, {plain:.4} mm unweighted");
+    assert!(weighted < 0.5 * plain, "{weighted} vs {plain}");
+    assert!((three - weighted).abs() < 1e-9, "{three} vs {weighted}");
+    // Bad standard deviations and columns.
+    for (bad, cell) in [("0", "0"), ("-0.1", "-0.1")] {
+        let t = out.replacen(
+            ",0.02,0.02,0.02,0.02\n",
+            &format!(",{bad},0.02,0.02,0.02\n"),
+            1,
+        );
+        std::fs::write(&mixed, &t).unwrap();
+        let e = fails(&[
+            "identify",
+            "--robot",
+            "jaka-zu18-paper",
+            "--data",
+            s(&mixed),
+            "--position-std",
+            "std",
+            "--out",
+            s(&model),
+        ]);
+        assert!(
+            e.contains("line 2, column 10 (`std`): a standard deviation must be above 0 mm")
+                && e.contains(&format!("got {cell}")),
+            "{e}"
+        );
+    }
+    for cols in ["sx,sy", "nope"] {
+        let e = fails(&[
+            "identify",
+            "--robot",
+            "jaka-zu18-paper",
+            "--data",
+            s(&mixed),
+            "--position-std",
+            cols,
+            "--out",
+            s(&model),
+        ]);
+        assert!(e.contains("--position-std"), "{e}");
+    }
 }

@@ -5,8 +5,9 @@ use std::path::PathBuf;
 
 use calib::redundancy::RedundancyOptions;
 use calib::rng::Rng;
+use calib::robust::{self, Outlier};
 use calib::{
-    adaptive_ridge, least_squares, Guards, Identification, IterOptions, Kinematics, MdhChain,
+    adaptive_ridge, least_squares, Guards, Identification, IterOptions, Kinematics, Loss, MdhChain,
     Method, ParamSet, RidgeOptions,
 };
 use serde_json::{json, Value};
@@ -38,6 +39,28 @@ pub(crate) enum ParamsArg {
     Reduced,
 }
 
+/// `--robust` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum RobustArg {
+    /// Least squares on every pose (gross errors pull the fit).
+    None,
+    /// Huber loss (threshold 3.07 robust sigmas): a gross error pulls like a pose at the
+    /// threshold.
+    Huber,
+    /// Cauchy loss (threshold 5.44 robust sigmas): a gross error's pull falls back to zero.
+    Cauchy,
+}
+
+impl RobustArg {
+    fn loss(self) -> Loss {
+        match self {
+            RobustArg::None => Loss::None,
+            RobustArg::Huber => Loss::HUBER,
+            RobustArg::Cauchy => Loss::CAUCHY,
+        }
+    }
+}
+
 /// `--base` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum BaseArg {
@@ -61,6 +84,11 @@ pub(crate) struct Args {
     pub(crate) data: PathBuf,
     #[command(flatten)]
     pub(crate) csv: CsvOptions,
+    /// Weight each pose by the inverse of its measurement variance: 1 column (standard
+    /// deviation per axis) or 3 (x, y, z; the pose's variance is their mean square), in the
+    /// file's length unit. Weights are scaled to mean 1.
+    #[arg(long, value_delimiter = ',', value_name = "COLS")]
+    pub(crate) position_std: Option<Vec<String>>,
     /// Identification method.
     #[arg(long, value_enum, default_value_t = MethodArg::RidgeCv)]
     pub(crate) method: MethodArg,
@@ -75,6 +103,14 @@ pub(crate) struct Args {
     /// --params gives, restricted to them; a name outside that set is an error.
     #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
     pub(crate) only: Option<Vec<String>>,
+    /// Loss on each pose's error: `huber` or `cauchy` down-weight gross errors (iteratively
+    /// reweighted, with the scale re-estimated robustly at every iteration).
+    #[arg(long, value_enum, default_value_t = RobustArg::None)]
+    pub(crate) robust: RobustArg,
+    /// Training poses beyond this many robust sigmas are listed as outliers (with their weight)
+    /// in the output and the JSON.
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub(crate) outlier_sigma: f64,
     /// Cross-validation folds (ridge-cv).
     #[arg(long, default_value_t = 5)]
     pub(crate) folds: usize,
@@ -140,6 +176,10 @@ struct Outcome {
     text: String,
     json: Value,
     section: IdentificationSection,
+    /// Training poses beyond `--outlier-sigma`, in training order.
+    outliers: Vec<Outlier>,
+    /// Training poses beyond [`SUSPECT_SIGMAS`], worst first.
+    suspects: Vec<Outlier>,
 }
 
 struct Job<'a> {
@@ -151,6 +191,10 @@ struct Job<'a> {
     folds: usize,
     seed: u64,
     guards: Guards,
+    loss: Loss,
+    outlier_sigma: f64,
+    /// Weight of each pose (empty: all 1).
+    w: &'a [f64],
     q: &'a [Vec<f64>],
     p: &'a [[f64; 3]],
 }
@@ -209,7 +253,10 @@ fn masked<const N: usize, const P: usize>(
 
 fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> {
     let chain = MdhChain::<N, P>::new(job.model.fixed::<N>()?)?;
-    let train = samples::<N>(job.q, job.p);
+    let mut train = samples::<N>(job.q, job.p);
+    for (s, &w) in train.iter_mut().zip(job.w) {
+        s.weight = w;
+    }
     let mut set = match &job.reduced {
         None => ParamSet::All,
         Some(kept) => {
@@ -220,6 +267,7 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
     set = masked(&chain, set, job.fix, job.only, job.reduced.is_some())?;
     let iter = IterOptions {
         guards: job.guards,
+        loss: job.loss,
         ..IterOptions::default()
     };
     let id: Identification<P> = match job.method {
@@ -234,6 +282,9 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         }
     };
     let cal = id.calibrated(&chain)?;
+    let outliers: Vec<Outlier> = robust::outliers(&id, &cal, &train, job.outlier_sigma).collect();
+    let mut suspects: Vec<Outlier> = robust::outliers(&id, &cal, &train, SUSPECT_SIGMAS).collect();
+    suspects.sort_by(|a, b| b.sigmas.total_cmp(&a.sigmas));
     let mut calibrated = job.model.clone();
     let m = cal.model();
     calibrated.joints = m.joints.to_vec();
@@ -288,6 +339,8 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         "rank": id.rank,
         "train_poses": id.poses,
         "stalled": id.stalled,
+        "loss": id.loss.name(),
+        "robust_sigma_mm": id.scale,
         "redundant": redundant,
         "undetermined": undetermined,
         "compliance": id
@@ -307,6 +360,8 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         text: id.to_string(),
         json,
         section,
+        outliers,
+        suspects,
     })
 }
 
@@ -329,58 +384,23 @@ fn pick(meas: &Measurements, rows: &[usize]) -> (Vec<Vec<f64>>, Vec<[f64; 3]>) {
     )
 }
 
-/// Training poses beyond this many robust sigmas get a warning.
+/// Training poses beyond this many robust sigmas get a warning when no loss is used. (Normal
+/// noise puts a pose's error norm beyond 5 sigmas once in about 64 000 poses.)
 const SUSPECT_SIGMAS: f64 = 5.0;
 
 /// At most this many suspect poses are named one by one.
 const SUSPECTS_SHOWN: usize = 10;
 
-/// The training poses with a residual component beyond [`SUSPECT_SIGMAS`] robust sigmas
-/// under `model`, worst first: `(row, residual norm mm, sigmas of the largest component)`.
-/// The robust sigma is `1.4826` times the median absolute residual component: the standard
-/// deviation for normal noise, unmoved by a few gross errors. (Normal noise puts a component
-/// beyond 5 sigmas once in about 600 000 poses.)
-fn suspect_poses(
-    model: &RobotModel,
-    q: &[Vec<f64>],
-    p: &[[f64; 3]],
-) -> Result<Vec<(usize, f64, f64)>> {
-    let fitted = crate::cmd::evaluate::positions(model, q)?;
-    let residual = |f: &[f64; 3], m: &[f64; 3]| [f[0] - m[0], f[1] - m[1], f[2] - m[2]];
-    let mut comps: Vec<f64> = fitted
-        .iter()
-        .zip(p)
-        .flat_map(|(f, m)| residual(f, m).map(f64::abs))
-        .collect();
-    if comps.is_empty() {
-        return Ok(Vec::new());
-    }
-    comps.sort_by(f64::total_cmp);
-    let sigma = 1.4826 * comps[comps.len() / 2];
-    if sigma.is_nan() || sigma <= 0.0 {
-        return Ok(Vec::new());
-    }
-    let mut out: Vec<(usize, f64, f64)> = fitted
-        .iter()
-        .zip(p)
-        .enumerate()
-        .map(|(row, (f, m))| {
-            let r = residual(f, m);
-            let norm = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-            let worst = r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            (row, norm, worst / sigma)
-        })
-        .filter(|&(_, _, s)| s > SUSPECT_SIGMAS)
-        .collect();
-    out.sort_by(|a, b| b.2.total_cmp(&a.2));
-    Ok(out)
-}
-
 /// Runs `calib identify`.
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut nominal = args.source.load()?;
     args.overrides.apply(&mut nominal)?;
-    let meas = data::read(&args.data, &nominal, &args.csv, true)?;
+    let meas = data::read_weighted(
+        &args.data,
+        &nominal,
+        &args.csv,
+        args.position_std.as_deref(),
+    )?;
     let (train_rows, rest_rows) = match args.train {
         Some(n) if n > meas.len() => {
             return Err(CliError::new(format!(
@@ -393,6 +413,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         None => ((0..meas.len()).collect(), Vec::new()),
     };
     let (tq, tp) = pick(&meas, &train_rows);
+    let tw: Vec<f64> = if meas.weights.is_empty() {
+        Vec::new()
+    } else {
+        train_rows.iter().map(|&r| meas.weights[r]).collect()
+    };
     // Compliance terms whose joint carries too small a range of torques are dropped.
     let mut dropped = Vec::new();
     if !nominal.compliant_joints().is_empty() {
@@ -421,6 +446,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         p: tp.clone(),
         joint_columns: Vec::new(),
         lines: Vec::new(),
+        weights: Vec::new(),
     };
     // The starting model: the nominal one, registered onto the measurements when asked.
     let start = match args.base {
@@ -440,6 +466,12 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         allow_underdetermined: args.allow_underdetermined,
         ..Guards::default()
     };
+    if !(args.outlier_sigma > 0.0 && args.outlier_sigma.is_finite()) {
+        return Err(CliError::new(format!(
+            "--outlier-sigma: expected a finite number of robust sigmas > 0, got {}",
+            args.outlier_sigma
+        )));
+    }
     let job = Job {
         model: &start,
         method: args.method,
@@ -449,6 +481,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         folds: args.folds,
         seed: args.seed,
         guards,
+        loss: args.robust.loss(),
+        outlier_sigma: args.outlier_sigma,
+        w: &tw,
         q: &tq,
         p: &tp,
     };
@@ -492,21 +527,26 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     nominal_saved.identification = None;
     nominal_saved.nominal = None;
     calibrated.nominal = Some(Box::new(nominal_saved));
-    let suspects = suspect_poses(&calibrated, &tq, &tp)?;
-    for (k, &(row, e, sigmas)) in suspects.iter().enumerate() {
-        if k == SUSPECTS_SHOWN {
+    let line = |o: &Outlier| meas.lines.get(train_rows[o.index]).copied().unwrap_or(0);
+    // Without a loss, gross errors are only named: the fit has absorbed them.
+    if args.robust == RobustArg::None {
+        for (k, o) in out.suspects.iter().enumerate() {
+            if k == SUSPECTS_SHOWN {
+                warn(&format!(
+                    "{}: and {} more beyond {SUSPECT_SIGMAS} robust sigmas",
+                    meas.path,
+                    count(out.suspects.len() - SUSPECTS_SHOWN, "pose", "poses")
+                ));
+                break;
+            }
             warn(&format!(
-                "{}: and {} more beyond {SUSPECT_SIGMAS} robust sigmas",
+                "{}: line {}: residual {:.3} mm after identification, {:.1} robust sigmas: an outlier? (a wrong reflector, a broken beam, a robot that had not settled; --robust huber down-weights such poses)",
                 meas.path,
-                count(suspects.len() - SUSPECTS_SHOWN, "pose", "poses")
+                line(o),
+                o.residual_mm,
+                o.sigmas
             ));
-            break;
         }
-        warn(&format!(
-            "{}: line {}: residual {e:.3} mm after identification, one axis at {sigmas:.1} robust sigmas: an outlier? (a wrong reflector, a broken beam, a robot that had not settled)",
-            meas.path,
-            meas.lines.get(train_rows[row]).copied().unwrap_or(0)
-        ));
     }
     // Held-out poses: after (calibrated) and before (the registered nominal model).
     let validation = if rest_rows.is_empty() {
@@ -520,6 +560,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             p: vp.clone(),
             joint_columns: Vec::new(),
             lines: Vec::new(),
+            weights: Vec::new(),
         };
         let before_model = match args.base {
             BaseArg::Identify => register(&nominal, &rest_meas)?,
@@ -532,12 +573,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         let mut v = out.json;
         v["out"] = json!(args.out.display().to_string());
         v["compliance_dropped"] = json!(dropped);
-        v["suspect_poses"] = json!(suspects
+        v["outliers"] = json!(out
+            .outliers
             .iter()
-            .map(|&(row, e, sigmas)| json!({
-                "line": meas.lines.get(train_rows[row]),
-                "residual_mm": e,
-                "robust_sigmas": sigmas,
+            .map(|o| json!({
+                "line": line(o),
+                "residual_mm": o.residual_mm,
+                "robust_sigmas": o.sigmas,
+                "weight": o.weight,
             }))
             .collect::<Vec<_>>());
         v["validation"] = match validation {
@@ -551,6 +594,29 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         return print_json(&v);
     }
     outln!("{}", out.text);
+    // With a loss, the down-weighted poses are part of the result.
+    if args.robust != RobustArg::None && !out.outliers.is_empty() {
+        outln!(
+            "outliers: {} beyond {} robust sigmas ({:.4} mm): CSV line, residual, loss weight",
+            count(out.outliers.len(), "training pose", "training poses"),
+            args.outlier_sigma,
+            out.json["robust_sigma_mm"].as_f64().unwrap_or(f64::NAN)
+        );
+        for o in out.outliers.iter().take(SUSPECTS_SHOWN) {
+            outln!(
+                "  line {:>6}: {:9.4} mm  weight {:.3}",
+                line(o),
+                o.residual_mm,
+                o.weight
+            );
+        }
+        if out.outliers.len() > SUSPECTS_SHOWN {
+            outln!(
+                "  and {} more (--json lists them all)",
+                out.outliers.len() - SUSPECTS_SHOWN
+            );
+        }
+    }
     if let Some((b, a)) = validation {
         outln!(
             "held-out poses: {} (not used for training){}",

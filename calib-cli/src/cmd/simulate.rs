@@ -3,6 +3,7 @@
 use core::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use calib::rng::Rng;
 use calib::sim::{preset_errors, ErrorSizes, Simulator};
 use calib::MdhChain;
 use serde_json::json;
@@ -39,28 +40,87 @@ pub(crate) struct Args {
     /// per N m (0 to 1e4).
     #[arg(long, default_value_t = 20.0, value_name = "URAD")]
     pub(crate) compliance_error: f64,
+    /// Replace this fraction of the poses (0 to 0.5, rounded to whole poses) by gross errors:
+    /// each gets an offset of --outlier-mm in a random direction (the other rows are exactly as
+    /// without the option).
+    #[arg(long, default_value_t = 0.0, value_name = "FRACTION")]
+    pub(crate) outliers: f64,
+    /// Size of the gross errors: uniform from a tenth of MM to MM.
+    #[arg(long, default_value_t = 10.0, value_name = "MM")]
+    pub(crate) outlier_mm: f64,
     /// Measurement file to write (columns q1..qN in rad (mm if prismatic), x, y, z in mm).
     /// The true model is written beside it as `<stem>.true.toml`.
     #[arg(long, value_name = "FILE.csv")]
     pub(crate) out: PathBuf,
-    /// Print one JSON object: `poses`, `noise_mm`, `seed`, `out`, `truth`.
+    /// Print one JSON object: `poses`, `noise_mm`, `seed`, `out`, `truth`, `outliers`
+    /// (`{"line", "offset_mm"}` per corrupted row).
     #[arg(long)]
     pub(crate) json: bool,
+}
+
+/// A gross error: the CSV line it is on and its offset (mm).
+struct GrossError {
+    line: usize,
+    offset: [f64; 3],
+}
+
+/// `round(fraction * poses)` distinct rows, each with an offset of uniform length in
+/// `[size / 10, size]` and uniform direction; seeded by `seed` alone, so the rows and their
+/// noise do not change with the option. Sorted by row.
+fn gross_errors(poses: usize, fraction: f64, size: f64, seed: u64) -> Vec<(usize, [f64; 3])> {
+    let mut rng = Rng::seed_from_u64(seed);
+    let k = ((fraction * poses as f64).round() as usize).min(poses);
+    let mut rows: Vec<usize> = (0..poses).collect();
+    for i in 0..k {
+        let j = i + rng.below((poses - i) as u64) as usize;
+        rows.swap(i, j);
+    }
+    let mut out: Vec<(usize, [f64; 3])> = rows[..k]
+        .iter()
+        .map(|&row| {
+            let dir = loop {
+                let v = [0, 1, 2].map(|_| rng.uniform(-1.0, 1.0));
+                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                if n > 1e-3 && n <= 1.0 {
+                    break v.map(|c| c / n);
+                }
+            };
+            let len = rng.uniform(0.1 * size, size);
+            (row, dir.map(|c| c * len))
+        })
+        .collect();
+    out.sort_by_key(|&(row, _)| row);
+    out
 }
 
 fn simulate_n<const N: usize, const P: usize>(
     model: &RobotModel,
     args: &Args,
     sizes: &ErrorSizes,
-) -> Result<(RobotModel, String)> {
+) -> Result<(RobotModel, String, Vec<GrossError>)> {
     let nominal = MdhChain::<N, P>::new(model.fixed::<N>()?)?;
     let truth_x = preset_errors(&nominal, sizes, args.seed);
     let mut sim = Simulator::new(nominal, &truth_x, args.seed.wrapping_add(1), args.noise)?;
     let mut csv = String::new();
     let header: Vec<String> = (1..=N).map(|i| format!("q{i}")).collect();
     let _ = writeln!(csv, "{},x,y,z", header.join(","));
-    for _ in 0..args.poses {
-        let s = sim.sample();
+    let gross = gross_errors(
+        args.poses,
+        args.outliers,
+        args.outlier_mm,
+        args.seed.wrapping_add(2),
+    );
+    let mut next = gross.iter().peekable();
+    let mut lines = Vec::new();
+    for row in 0..args.poses {
+        let mut s = sim.sample();
+        if let Some(&(_, d)) = next.next_if(|(r, _)| *r == row) {
+            s.position += calib::nalgebra::Vector3::from(d);
+            lines.push(GrossError {
+                line: row + 2,
+                offset: d,
+            });
+        }
         let cells: Vec<String> =
             s.q.iter()
                 .chain(s.position.iter())
@@ -73,7 +133,7 @@ fn simulate_n<const N: usize, const P: usize>(
     truth.joints = t.joints.to_vec();
     truth.tool = t.tool;
     truth.base = t.base;
-    Ok((truth, csv))
+    Ok((truth, csv, lines))
 }
 
 /// `<stem>.true.toml` beside `out`.
@@ -122,7 +182,19 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     }
     // Random configurations are drawn inside the limits: they need a finite range.
     model.check_finite_limits("random configurations need one")?;
-    let (truth, csv) = with_robot!(&model, simulate_n(&model, args, &sizes))?;
+    if !(0.0..=0.5).contains(&args.outliers) {
+        return Err(CliError::new(format!(
+            "--outliers: must be a fraction from 0 to 0.5, got {}",
+            args.outliers
+        )));
+    }
+    if !(args.outlier_mm > 0.0 && args.outlier_mm <= 1e6) {
+        return Err(CliError::new(format!(
+            "--outlier-mm: must be above 0 and at most 1e6 mm, got {}",
+            args.outlier_mm
+        )));
+    }
+    let (truth, csv, gross) = with_robot!(&model, simulate_n(&model, args, &sizes))?;
     let tpath = truth_path(&args.out);
     let ttext = truth.encode(&tpath)?;
     write_all_atomic(&[(&args.out, csv.as_bytes()), (&tpath, ttext.as_bytes())])?;
@@ -133,6 +205,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "seed": args.seed,
             "out": args.out.display().to_string(),
             "truth": tpath.display().to_string(),
+            "outliers": gross
+                .iter()
+                .map(|g| json!({"line": g.line, "offset_mm": g.offset}))
+                .collect::<Vec<_>>(),
         }));
     }
     outln!(
@@ -142,5 +218,13 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         args.noise,
         tpath.display()
     );
+    if !gross.is_empty() {
+        let lines: Vec<String> = gross.iter().map(|g| g.line.to_string()).collect();
+        outln!(
+            "gross errors ({} mm at most) on lines {}",
+            args.outlier_mm,
+            lines.join(", ")
+        );
+    }
     Ok(())
 }
