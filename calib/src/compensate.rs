@@ -251,6 +251,13 @@ pub struct CompensateOptions {
     /// iteration steps more per call (about 960 instructions for a ZU18 pose compensation, 460
     /// for a position one).
     pub estimate_sigma_min: bool,
+    /// Largest joint motion of one step (rad; for a prismatic joint, its motion divided by
+    /// [`rotation_scale_mm`](Self::rotation_scale_mm)): a longer step is shortened to it,
+    /// keeping its direction, and the next step gets a fresh Jacobian. Default infinite (a
+    /// compensation moves the joints by a fraction of a degree); [`CompensateOptions::IK`]
+    /// sets 0.5 rad, so that a solve from a distant start follows the linearisation where it
+    /// holds instead of jumping. Must be > 0.
+    pub max_step: f64,
 }
 
 /// Largest `rotation_scale_mm`, `damping` and `singular_threshold` that
@@ -268,11 +275,28 @@ impl Default for CompensateOptions {
             singular_threshold: 10.0,
             rotation_scale_mm: 1000.0,
             estimate_sigma_min: false,
+            max_step: f64::INFINITY,
         }
     }
 }
 
 impl CompensateOptions {
+    /// The options of [`ik`](crate::ik::ik): at most 0.5 rad of joint motion per step, up to
+    /// 100 steps, and damping only very near a singularity (below 0.5 mm/rad, at most 1
+    /// mm/rad): with the step bounded, damping is not needed to keep steps finite, and the
+    /// compensation's (from 10 mm/rad) made the last steps to a goal near a singularity
+    /// converge too slowly (6 of 200 ZU3 pose targets unreached in 100 steps, measured).
+    pub const IK: CompensateOptions = CompensateOptions {
+        tol_mm: 1e-10,
+        tol_rad: 1e-13,
+        max_iter: 100,
+        damping: 1.0,
+        singular_threshold: 0.5,
+        rotation_scale_mm: 1000.0,
+        estimate_sigma_min: false,
+        max_step: 0.5,
+    };
+
     /// Checks every field's range; [`Error::InvalidOption`] names the first one out of range.
     ///
     /// [`compensate()`] calls it on every call: straight-line comparisons, the names only on
@@ -297,6 +321,7 @@ impl CompensateOptions {
             MAX_SCALE,
         )?;
         check("damping", self.damping, true, MAX_SCALE)?;
+        check("max_step", self.max_step, false, f64::INFINITY)?;
         check(
             "singular_threshold",
             self.singular_threshold,
@@ -949,6 +974,13 @@ fn newton<const N: usize, const M: usize>(
                     fresh_next = cn * cn > tol * r;
                 }
             }
+        }
+        // A step longer than `max_step` (in solved units) is shortened; its second-order
+        // prediction no longer holds, so the next step linearises afresh.
+        let longest = dq.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
+        if longest > options.max_step {
+            dq *= options.max_step / longest;
+            fresh_next = true;
         }
         let mut next = q + dq.component_mul(&col);
         // Whether any joint is past a limit, without a branch per joint (held joints sit on

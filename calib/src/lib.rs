@@ -73,6 +73,7 @@ mod error;
 pub mod eval;
 pub mod guard;
 pub mod identify;
+pub mod ik;
 mod lanes;
 mod linalg;
 mod model;

@@ -9,6 +9,7 @@ mod compensate;
 mod compliance;
 mod dims;
 mod identify;
+mod ik;
 mod jacobian;
 mod kinematics;
 mod macro_robot;
