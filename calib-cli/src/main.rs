@@ -53,6 +53,8 @@ enum Command {
     Robots(cmd::robots::Args),
     /// Tool pose at given joint values.
     Fk(cmd::fk::Args),
+    /// Inverse kinematics: joint values that reach a tool position or pose, from a start.
+    Ik(cmd::ik::Args),
     /// The paper's ZU18 experiment: Table 3 for LS and ridge, all/reduced, with and without noise,
     /// and SVG figures of the validation errors.
     Demo(cmd::demo::Args),
@@ -76,6 +78,7 @@ fn run(cli: Cli) -> error::Result<()> {
     match cli.command {
         Command::Robots(a) => cmd::robots::run(&a),
         Command::Fk(a) => cmd::fk::run(&a),
+        Command::Ik(a) => cmd::ik::run(&a),
         Command::Compensate(a) => cmd::compensate::run(&a),
         Command::Demo(a) => cmd::demo::run(&a),
         Command::Evaluate(a) => cmd::evaluate::run(&a),

@@ -12,6 +12,7 @@ use calib::{BetaPlacement, JointKind, Kinematics, MassPoint, MdhChain, MdhJoint,
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CliError, Result};
+use crate::output::count;
 
 /// A robot known at run time: MDH rows, tool, optional base, names, and what identification
 /// wrote about it.
@@ -162,6 +163,31 @@ impl RobotModel {
     }
 
     /// A display name for joint `i` (0-based): its name or `joint{i+1}`.
+    /// Joint values given on the command line with `option` (joint 1 first): one per joint,
+    /// finite, revolute ones converted from degrees when `deg`; in rad (mm if prismatic).
+    pub(crate) fn joint_values(&self, values: &[f64], deg: bool, option: &str) -> Result<Vec<f64>> {
+        if values.len() != self.dof() {
+            return Err(CliError::new(format!(
+                "{option}: {} given, the robot has {}",
+                count(values.len(), "value", "values"),
+                count(self.dof(), "joint", "joints")
+            )));
+        }
+        let mut q = values.to_vec();
+        for (i, (v, j)) in q.iter_mut().zip(&self.joints).enumerate() {
+            if !v.is_finite() {
+                return Err(CliError::new(format!(
+                    "{option}: value {} is not finite",
+                    i + 1
+                )));
+            }
+            if deg && j.kind == JointKind::Revolute {
+                *v = v.to_radians();
+            }
+        }
+        Ok(q)
+    }
+
     pub(crate) fn joint_label(&self, i: usize) -> String {
         self.joint_names
             .get(i)

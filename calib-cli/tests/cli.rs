@@ -3159,3 +3159,111 @@ fn position_std_weights_the_poses() {
         assert!(e.contains("--position-std"), "{e}");
     }
 }
+
+/// `calib ik` inverts `calib fk` (position and pose targets, rad and deg, several robots), and
+/// its errors name the option.
+#[test]
+fn ik_inverts_fk() {
+    for (robot, q, start) in [
+        (
+            "ur10",
+            "0.3,-1.2,1.4,-0.5,1.1,0.2",
+            "0.5,-1.0,1.2,-0.3,1.3,0.0",
+        ),
+        (
+            "jaka-zu18-paper",
+            "0.4,1.2,-0.9,0.6,1.0,-0.3",
+            "0.2,1.4,-0.7,0.4,1.2,-0.1",
+        ),
+        (
+            "panda",
+            "0.2,-0.4,0.1,-2.0,0.3,1.8,0.5",
+            "0.3,-0.3,0.0,-1.8,0.2,1.6,0.6",
+        ),
+    ] {
+        let f = json(&["fk", "--robot", robot, "--q", q, "--json"]);
+        let p: Vec<f64> = f["position_mm"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let rpy: Vec<f64> = f["rpy_deg"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let pose: Vec<String> = p.iter().chain(&rpy).map(|v| format!("{v:?}")).collect();
+        for target in [pose[..3].join(","), pose.join(",")] {
+            let v = json(&[
+                "ik", "--robot", robot, "--target", &target, "--start", start, "--json",
+            ]);
+            assert_eq!(v["converged"], true, "{robot}: {v}");
+            assert!(v["residual_mm"].as_f64().unwrap() < 1e-9, "{v}");
+            let got: Vec<String> = v["q"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| format!("{:?}", x.as_f64().unwrap()))
+                .collect();
+            let back = json(&["fk", "--robot", robot, "--q", &got.join(","), "--json"]);
+            close(&back["position_mm"], &p, 1e-9);
+            if target == pose.join(",") {
+                // A 6-joint arm's pose answer near the start is the configuration itself.
+                close(&back["rpy_deg"], &rpy, 1e-9);
+                if robot != "panda" {
+                    let want: Vec<f64> = q.split(',').map(|x| x.parse().unwrap()).collect();
+                    close(&v["q"], &want, 1e-9);
+                }
+            }
+        }
+    }
+    // Degrees in and out.
+    let v = json(&[
+        "ik",
+        "--robot",
+        "ur10",
+        "--target",
+        "300,-200,600",
+        "--start",
+        "20,-60,70,-30,60,10",
+        "--deg",
+        "--json",
+    ]);
+    let rad: Vec<f64> = v["q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().to_degrees())
+        .collect();
+    close(&v["q_deg"], &rad, 1e-9);
+    for (args, want) in [
+        (
+            &["--target", "300,-200", "--start", "0,-1,1,0,1,0"][..],
+            "--target: expected 3 values",
+        ),
+        (
+            &["--target", "300,-200,600", "--start", "0,-1,1"][..],
+            "--start: 3 values given, the robot has 6 joints",
+        ),
+        (
+            &[
+                "--target",
+                "3000,-200,600",
+                "--start",
+                "0.3,-1.0,1.2,-0.5,1.0,0.2",
+            ][..],
+            "ik: not reached from --start after 100 steps",
+        ),
+        (
+            &["--target", "300,-200,600", "--start", "0,-1,1,0,1,9"][..],
+            "ik: joint 6: the start configuration has 9",
+        ),
+    ] {
+        let mut a = vec!["ik", "--robot", "ur10"];
+        a.extend_from_slice(args);
+        let e = fails(&a);
+        assert!(e.contains(want), "{e}");
+    }
+}

@@ -94,9 +94,8 @@ fn round_trips<const N: usize, const P: usize>(
 #[test]
 fn ik_round_trips_on_every_predefined_robot() {
     for info in ::robots::ROBOTS {
-        let rates = [0.05, 0.3, 1.5].map(|spread| {
-            calib::with_joints!(info.dof, round_trips(info, spread, 500), (0, 0, 1))
-        });
+        let rates = [0.05, 0.3, 1.5]
+            .map(|spread| calib::with_joints!(info.dof, round_trips(info, spread, 500), (0, 0, 1)));
         let pct = |k: usize, n: usize| 100.0 * k as f64 / n as f64;
         println!(
             "ik {}: within 0.05 / 0.3 / 1.5 rad: position {:.1} / {:.1} / {:.1} %, pose {:.1} / {:.1} / {:.1} %",

@@ -1,11 +1,11 @@
 //! `calib fk`: the tool pose at given joint values.
 
-use calib::{JointKind, JointVector, Kinematics};
+use calib::{JointVector, Kinematics};
 use nalgebra::IsometryMatrix3;
 use serde_json::json;
 
 use crate::dispatch::with_robot;
-use crate::error::{CliError, Result};
+use crate::error::Result;
 use crate::model::RobotModel;
 use crate::output::{count, outln, print_json, warn};
 use crate::source::{Overrides, RobotSource};
@@ -52,22 +52,7 @@ pub(crate) fn tool_pose(model: &RobotModel, q: &[f64]) -> Result<IsometryMatrix3
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut model = args.source.load()?;
     args.overrides.apply(&mut model)?;
-    if args.q.len() != model.dof() {
-        return Err(CliError::new(format!(
-            "--q: {} given, the robot has {}",
-            count(args.q.len(), "value", "values"),
-            count(model.dof(), "joint", "joints")
-        )));
-    }
-    let mut q = args.q.clone();
-    for (i, (v, j)) in q.iter_mut().zip(&model.joints).enumerate() {
-        if !v.is_finite() {
-            return Err(CliError::new(format!("--q: value {} is not finite", i + 1)));
-        }
-        if args.deg && j.kind == JointKind::Revolute {
-            *v = v.to_radians();
-        }
-    }
+    let q = model.joint_values(&args.q, args.deg, "--q")?;
     let hint = (!args.deg)
         .then(|| crate::hints::joint_unit(&model, core::slice::from_ref(&q), "--deg"))
         .flatten()

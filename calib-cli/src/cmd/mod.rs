@@ -6,6 +6,7 @@ pub(crate) mod evaluate;
 pub(crate) mod export;
 pub(crate) mod fk;
 pub(crate) mod identify;
+pub(crate) mod ik;
 pub(crate) mod plan;
 pub(crate) mod redundancy;
 pub(crate) mod robots;
