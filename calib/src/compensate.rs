@@ -977,10 +977,13 @@ fn newton<const N: usize, const M: usize>(
         }
         // A step longer than `max_step` (in solved units) is shortened; its second-order
         // prediction no longer holds, so the next step linearises afresh.
-        let longest = dq.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
-        if longest > options.max_step {
-            dq *= options.max_step / longest;
-            fresh_next = true;
+        // (Only looked at when bounded: compensation's steps are not, and skip the scan.)
+        if options.max_step < f64::INFINITY {
+            let longest = dq.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
+            if longest > options.max_step {
+                dq *= options.max_step / longest;
+                fresh_next = true;
+            }
         }
         let mut next = q + dq.component_mul(&col);
         // Whether any joint is past a limit, without a branch per joint (held joints sit on
