@@ -52,6 +52,14 @@
 //! # Ok::<(), calib::Error>(())
 //! ```
 //!
+//! ## In your crate
+//!
+//! The kernels and solvers are generic over the joint and parameter counts, so they are
+//! compiled in the crate that uses them, at its opt-level: set `opt-level = 3` in your
+//! `[profile.dev]` (unoptimised they run about 30 times slower: an adaptive ridge on 60 ZU18
+//! poses took 59 ms against 1.9 ms). Use the re-exported [`nalgebra`] for vectors and
+//! matrices; another version of the crate has types that do not mix with calib's.
+//!
 //! ## Features
 //!
 //! - `std` (default): implies `alloc`; nothing in the kernels needs it.
