@@ -251,10 +251,133 @@ impl RobotModel {
         } else {
             let body = toml::to_string(&file)
                 .map_err(|e| CliError::new(format!("{}: cannot encode: {e}", path.display())))?;
-            format!("{TOML_HEADER}{body}")
+            format!("{TOML_HEADER}{}", tidy_toml(&body))
         };
         Ok(text)
     }
+}
+
+/// Longest line that [`tidy_toml`] leaves an array on.
+const TOML_LINE: usize = 100;
+
+/// The TOML text `body` made readable, with the same values to the bit: every float in its
+/// shortest round-trip form with an exponent where that is how Rust's `{:?}` writes it (`1e-7`
+/// rather than `0.0000001`, `9.999999999999994e-8` rather than `0.00000009999999999999994`),
+/// and an array line longer than [`TOML_LINE`] broken into lines of elements, indented.
+///
+/// Line by line: a body with a multi-line string (never written for a model, whose strings are
+/// names and paths) is returned as it is.
+fn tidy_toml(body: &str) -> String {
+    if body.contains("\"\"\"") || body.contains("'''") {
+        return body.to_owned();
+    }
+    let mut out = String::with_capacity(body.len());
+    for line in body.lines() {
+        let line = tidy_floats(line);
+        match line.split_once(" = [") {
+            Some((key, rest)) if line.len() > TOML_LINE && rest.ends_with(']') => {
+                out.push_str(key);
+                out.push_str(" = [\n");
+                let items = split_top_level(&rest[..rest.len() - 1]);
+                let mut row = String::new();
+                for item in items {
+                    if !row.is_empty() && row.len() + item.len() + 2 > TOML_LINE - 4 {
+                        out.push_str("    ");
+                        out.push_str(row.trim_end());
+                        out.push('\n');
+                        row.clear();
+                    }
+                    row.push_str(item.trim());
+                    row.push_str(", ");
+                }
+                if !row.is_empty() {
+                    out.push_str("    ");
+                    out.push_str(row.trim_end());
+                    out.push('\n');
+                }
+                out.push_str("]\n");
+            }
+            _ => {
+                out.push_str(&line);
+                out.push('\n');
+            }
+        }
+    }
+    out
+}
+
+/// The elements of a flat TOML array's inside, split at the commas outside strings (basic
+/// `"..."` ones with escapes, literal `'...'` ones without).
+fn split_top_level(inner: &str) -> Vec<&str> {
+    let (mut items, mut start) = (Vec::new(), 0);
+    let (mut quote, mut escaped) = (None::<char>, false);
+    for (i, c) in inner.char_indices() {
+        match (quote, c) {
+            (Some(_), _) if escaped => escaped = false,
+            (Some('"'), '\\') => escaped = true,
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, ',') => {
+                items.push(&inner[start..i]);
+                start = i + 1;
+            }
+            (None, _) => {}
+        }
+    }
+    if !inner[start..].trim().is_empty() {
+        items.push(&inner[start..]);
+    }
+    items
+}
+
+/// `line` with every float literal outside strings (basic and literal ones) rewritten as
+/// `{:?}` writes its value.
+fn tidy_floats(line: &str) -> String {
+    let mut out = String::with_capacity(line.len());
+    let chars: Vec<char> = line.chars().collect();
+    let (mut i, mut quote, mut escaped) = (0, None::<char>, false);
+    while i < chars.len() {
+        let c = chars[i];
+        if let Some(q) = quote {
+            out.push(c);
+            if escaped {
+                escaped = false;
+            } else if c == '\\' && q == '"' {
+                escaped = true;
+            } else if c == q {
+                quote = None;
+            }
+            i += 1;
+            continue;
+        }
+        if c == '"' || c == '\'' {
+            quote = Some(c);
+            out.push(c);
+            i += 1;
+            continue;
+        }
+        let starts_value = i == 0 || matches!(chars[i - 1], ' ' | '[' | ',');
+        let numeric = c.is_ascii_digit()
+            || (matches!(c, '-' | '+') && chars.get(i + 1).is_some_and(char::is_ascii_digit));
+        if starts_value && numeric {
+            let mut j = i + 1;
+            while j < chars.len() && matches!(chars[j], '0'..='9' | '.' | 'e' | 'E' | '+' | '-') {
+                j += 1;
+            }
+            let token: String = chars[i..j].iter().collect();
+            let is_float = token.contains(['.', 'e', 'E']);
+            match token.parse::<f64>() {
+                Ok(v) if is_float && v.is_finite() => out.push_str(&format!("{v:?}")),
+                _ => out.push_str(&token),
+            }
+            i = j;
+            continue;
+        }
+        out.push(c);
+        i += 1;
+    }
+    out
 }
 
 const TOML_HEADER: &str = "\
@@ -893,4 +1016,56 @@ fn convert_pose(p: &PoseRow, units: Units, table: &str) -> core::result::Result<
         out.rpy[k] = check_finite(p.rpy[k], &format!("[{table}] key `rpy`[{k}]"))? * units.ang();
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tidy_toml_keeps_every_value_and_breaks_long_arrays() {
+        let grid: Vec<f64> = (0..45)
+            .map(|k| 10f64.powf(-20.0 + 0.5 * k as f64))
+            .collect();
+        let mut table = toml::Table::new();
+        table.insert("a".into(), toml::Value::Float(0.000_000_1));
+        table.insert("b".into(), toml::Value::Float(9.999_999_999_999_994e-8));
+        table.insert("c".into(), toml::Value::Float(-360.0));
+        table.insert("n".into(), toml::Value::Integer(7));
+        table.insert(
+            "s".into(),
+            toml::Value::String("x = [0.0000001, \"quoted\\\" 2.50\"]".into()),
+        );
+        table.insert(
+            "grid".into(),
+            toml::Value::Array(grid.iter().map(|&v| toml::Value::Float(v)).collect()),
+        );
+        table.insert(
+            "names".into(),
+            toml::Value::Array(
+                (0..30)
+                    .map(|k| toml::Value::String(format!("p,{k}")))
+                    .collect(),
+            ),
+        );
+        let body = toml::to_string(&table).unwrap();
+        let tidy = tidy_toml(&body);
+        assert_eq!(
+            toml::from_str::<toml::Table>(&tidy).unwrap(),
+            table,
+            "{tidy}"
+        );
+        assert!(tidy.contains("a = 1e-7\n"), "{tidy}");
+        assert!(tidy.contains("b = 9.999999999999994e-8\n"), "{tidy}");
+        assert!(
+            tidy.contains("c = -360.0\n") && tidy.contains("n = 7\n"),
+            "{tidy}"
+        );
+        assert!(
+            tidy.contains("[0.0000001, \"quoted"),
+            "strings untouched: {tidy}"
+        );
+        assert!(tidy.lines().all(|l| l.len() <= TOML_LINE), "{tidy}");
+        assert!(tidy.contains("grid = [\n    1e-20, "), "{tidy}");
+    }
 }

@@ -2408,7 +2408,7 @@ fn model_file_keeps_masses_and_payload_in_the_tool_frame() {
     let back = p(dir.path(), "back.toml");
     ok(&["export", "--model", s(&turned), "--mdh", s(&back)]);
     let again = std::fs::read_to_string(&back).unwrap();
-    for key in ["mass = 10.0", "c2 = 0.00002", "c3 = 0.00003", "mass = 9.68"] {
+    for key in ["mass = 10.0", "c2 = 2e-5", "c3 = 3e-5", "mass = 9.68"] {
         assert!(again.contains(key), "{key}: {again}");
     }
     assert!(gap(&fk(&back), &t) < 1e-9);
