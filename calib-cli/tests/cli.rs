@@ -1855,6 +1855,14 @@ fn an_eight_joint_urdf_runs_end_to_end() {
 
     let (train, valid, _) =
         simulate_train_valid(dir.path(), &src, ("120", "3"), ("30", "4"), Some("0"));
+    // A URDF source writes its joint names (an MDH file, the validation poses, q1..qN).
+    let header = |f: &Path| {
+        let t = std::fs::read_to_string(f).unwrap();
+        t.lines().next().unwrap().to_owned()
+    };
+    let names: Vec<String> = (1..=8).map(|i| format!("j{i}")).collect();
+    assert_eq!(header(&train), format!("{},x,y,z", names.join(",")));
+    assert!(header(&valid).starts_with("q1,q2,"), "{}", header(&valid));
     let model = p(dir.path(), "cal.toml");
     for method in ["ridge-cv", "ls"] {
         let mut args = [&["identify"][..], &src].concat();

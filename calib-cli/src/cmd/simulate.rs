@@ -48,7 +48,8 @@ pub(crate) struct Args {
     /// Size of the gross errors: uniform from a tenth of MM to MM.
     #[arg(long, default_value_t = 10.0, value_name = "MM")]
     pub(crate) outlier_mm: f64,
-    /// Measurement file to write (columns q1..qN in rad (mm if prismatic), x, y, z in mm).
+    /// Measurement file to write (joint columns in rad (mm if prismatic): the URDF's joint
+    /// names with --urdf, else q1..qN; then x, y, z in mm).
     /// The true model is written beside it as `<stem>.true.toml`.
     #[arg(long, value_name = "FILE.csv")]
     pub(crate) out: PathBuf,
@@ -93,6 +94,16 @@ fn gross_errors(poses: usize, fraction: f64, size: f64, seed: u64) -> Vec<(usize
     out
 }
 
+/// The joint column names: the URDF's joint names for a URDF source (so that the file lines
+/// up with the vendor's tools, and `identify --urdf` finds them by default), else `q1..qN`.
+fn joint_columns(model: &RobotModel, urdf: bool) -> Vec<String> {
+    let names: Option<Vec<String>> = model.joint_names.iter().cloned().collect();
+    match names {
+        Some(n) if urdf && n.len() == model.dof() => n,
+        _ => (1..=model.dof()).map(|i| format!("q{i}")).collect(),
+    }
+}
+
 fn simulate_n<const N: usize, const P: usize>(
     model: &RobotModel,
     args: &Args,
@@ -102,7 +113,7 @@ fn simulate_n<const N: usize, const P: usize>(
     let truth_x = preset_errors(&nominal, sizes, args.seed);
     let mut sim = Simulator::new(nominal, &truth_x, args.seed.wrapping_add(1), args.noise)?;
     let mut csv = String::new();
-    let header: Vec<String> = (1..=N).map(|i| format!("q{i}")).collect();
+    let header = joint_columns(model, args.source.urdf.is_some());
     let _ = writeln!(csv, "{},x,y,z", header.join(","));
     let gross = gross_errors(
         args.poses,
