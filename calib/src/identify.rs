@@ -1185,18 +1185,18 @@ where
             // The Gram-based choice, where the re-validated values (every PRECISE_STRIDE-th
             // below it) start.
             let mut precise_top = None;
-            // The previous lambda, when Gram-based values resolve it, stays against a
-            // Gram-based choice below the threshold that is within LAMBDA_HOLD of it: without
-            // this, the two can alternate, the low one re-validated, the high one not (seen
-            // with a Cauchy loss on the UR10, whose weights move with the estimate).
-            if iterations > 0 && r.rule == CvRule::Min && cv.lambda() <= PRECISE_BELOW * trace {
-                if let Some(k) = (0..cv.len).find(|&k| cv.lambdas[k] == lambda) {
-                    if cv.lambdas[k] > PRECISE_BELOW * trace
-                        && cv.rms[k] <= cv.rms[cv.best] * (1.0 + LAMBDA_HOLD)
-                    {
-                        cv.best = k;
-                    }
-                }
+            // The previous lambda's place on this curve, for the hysteresis (module docs).
+            let previous = (iterations > 0 && r.rule == CvRule::Min)
+                .then(|| (0..cv.len).find(|&k| cv.lambdas[k] == lambda))
+                .flatten();
+            // A previous lambda that Gram-based values resolve stays against a Gram-based
+            // choice below the threshold: without this, the two can alternate, the low one
+            // re-validated, the high one not (seen with a Cauchy loss on the UR10, whose
+            // weights move with the estimate).
+            if cv.lambda() <= PRECISE_BELOW * trace {
+                hold_previous(&mut cv, previous, |cv, k| {
+                    cv.lambdas[k] > PRECISE_BELOW * trace
+                });
             }
             if cv.lambda() <= PRECISE_BELOW * trace {
                 let top = cv.best;
@@ -1221,23 +1221,13 @@ where
                 }
             }
             // The previous lambda stays while it is as good as the best within LAMBDA_HOLD
-            // (compared on the same curve: both Gram-based, or both re-validated).
-            if iterations > 0 && r.rule == CvRule::Min {
-                // Gram-based values below the re-validation threshold are distorted (see
-                // PRECISE_BELOW): never compared.
-                let comparable = |k: usize| match precise_top {
-                    None => cv.lambdas[k] > PRECISE_BELOW * trace,
-                    Some(top) => k <= top && (top - k) % PRECISE_STRIDE == 0,
-                };
-                if let Some(k) = (0..cv.len).find(|&k| cv.lambdas[k] == lambda) {
-                    if k != cv.best
-                        && comparable(k)
-                        && cv.rms[k] <= cv.rms[cv.best] * (1.0 + LAMBDA_HOLD)
-                    {
-                        cv.best = k;
-                    }
-                }
-            }
+            // (compared on the same curve: both Gram-based, or both re-validated). Gram-based
+            // values below the re-validation threshold are distorted (see PRECISE_BELOW):
+            // never compared.
+            hold_previous(&mut cv, previous, |cv, k| match precise_top {
+                None => cv.lambdas[k] > PRECISE_BELOW * trace,
+                Some(top) => k <= top && (top - k) % PRECISE_STRIDE == 0,
+            });
             lambda = cv.lambda();
         }
         // Solvers of this linearisation. Least squares: eigen-decomposition of the Gram
@@ -1448,6 +1438,21 @@ where
         cv,
         history,
     })
+}
+
+/// The `lambda` hysteresis: the previous `lambda` (its index on `cv`, when there is one to
+/// keep) becomes the choice when `comparable` says its value and the best's are of the same
+/// kind and its held-out error is within [`LAMBDA_HOLD`] of the best's.
+fn hold_previous(
+    cv: &mut CvCurve,
+    previous: Option<usize>,
+    comparable: impl Fn(&CvCurve, usize) -> bool,
+) {
+    if let Some(k) = previous {
+        if k != cv.best && comparable(cv, k) && cv.rms[k] <= cv.rms[cv.best] * (1.0 + LAMBDA_HOLD) {
+            cv.best = k;
+        }
+    }
 }
 
 /// The next Levenberg-Marquardt damping of the increment: `1e-6 tr(G) / m` first, then ten

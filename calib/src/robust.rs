@@ -218,11 +218,11 @@ where
 {
     let (loss, sigma) = (id.loss, id.scale);
     samples.iter().enumerate().filter_map(move |(index, s)| {
-        let residual_mm = (s.position - calibrated.position(&s.q)).norm();
-        let u = crate::lanes::sqrt(s.weight) * residual_mm / sigma;
+        let e2 = (s.position - calibrated.position(&s.q)).norm_squared();
+        let u = sigmas(s.weight, e2, sigma);
         (u > threshold).then(|| Outlier {
             index,
-            residual_mm,
+            residual_mm: crate::lanes::sqrt(e2),
             sigmas: u,
             weight: loss.weight(u),
         })
@@ -282,8 +282,14 @@ impl Weighting {
 
     #[inline]
     fn u(&self, w: f64, e2: f64) -> f64 {
-        crate::lanes::sqrt(w * e2) / self.sigma
+        sigmas(w, e2, self.sigma)
     }
+}
+
+/// A pose's error `u` in robust sigmas: weight `w`, squared residual norm `e2` (mm^2).
+#[inline]
+fn sigmas(w: f64, e2: f64, sigma: f64) -> f64 {
+    crate::lanes::sqrt(w * e2) / sigma
 }
 
 #[cfg(test)]

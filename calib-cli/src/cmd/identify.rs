@@ -282,8 +282,18 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         }
     };
     let cal = id.calibrated(&chain)?;
-    let outliers: Vec<Outlier> = robust::outliers(&id, &cal, &train, job.outlier_sigma).collect();
-    let mut suspects: Vec<Outlier> = robust::outliers(&id, &cal, &train, SUSPECT_SIGMAS).collect();
+    // One pass over the training poses for both lists.
+    let beyond: Vec<Outlier> =
+        robust::outliers(&id, &cal, &train, job.outlier_sigma.min(SUSPECT_SIGMAS)).collect();
+    let outliers: Vec<Outlier> = beyond
+        .iter()
+        .filter(|o| o.sigmas > job.outlier_sigma)
+        .copied()
+        .collect();
+    let mut suspects: Vec<Outlier> = beyond
+        .into_iter()
+        .filter(|o| o.sigmas > SUSPECT_SIGMAS)
+        .collect();
     suspects.sort_by(|a, b| b.sigmas.total_cmp(&a.sigmas));
     let mut calibrated = job.model.clone();
     let m = cal.model();
