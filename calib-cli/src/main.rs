@@ -34,6 +34,8 @@ mod model;
 mod output;
 mod registry;
 mod source;
+mod urdf_out;
+mod xml;
 
 use std::process::ExitCode;
 

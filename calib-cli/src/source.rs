@@ -124,26 +124,12 @@ impl RobotSource {
                 ..UrdfOptions::default()
             };
             let c = UrdfChain::from_file(path, &opts).map_err(|e| CliError::new(e.to_string()))?;
-            Ok(RobotModel {
-                robot: Some(c.robot_name.clone()),
-                joint_names: c.joint_names.iter().cloned().map(Some).collect(),
-                link_names: vec![None; c.joints.len()],
-                base_link: Some(c.base_link.clone()),
-                tool_link: Some(c.tip_link.clone()),
-                joints: c.joints,
-                tool: c.tool,
-                base: c.base,
-                beta_placement: c.beta_placement,
-                payload: None,
-                gravity: [0.0, 0.0, -calib::STANDARD_GRAVITY],
-                mass_source: Some(format!(
-                    "{} has no <inertial> mass for link `{{link}}`",
-                    path.display()
-                )),
-                mass_links: c.link_names.clone(),
-                identification: None,
-                nominal: None,
-            })
+            let mut m = crate::urdf_out::model_of_chain(&c);
+            m.mass_source = Some(format!(
+                "{} has no <inertial> mass for link `{{link}}`",
+                path.display()
+            ));
+            Ok(m)
         } else {
             Err(CliError::new(
                 "no robot given: use --robot NAME, --mdh FILE, --model FILE or --urdf FILE",

@@ -937,6 +937,26 @@ fn ur10_series_b_worked_example() {
     ok(&["export", "--model", s(&model), "--urdf", s(&u)]);
     let text = std::fs::read_to_string(&u).unwrap();
     assert!(text.contains("shoulder_pan_joint") && text.contains("wrist_3_joint"));
+    // The vendor's file with the calibration: tool point and measurement frame added.
+    let v = json(&[
+        "export",
+        "--model",
+        s(&model),
+        "--urdf",
+        s(&u),
+        "--patch",
+        s(&urdf),
+        "--json",
+    ]);
+    assert!(v["patch"]["check_mm"].as_f64().unwrap() <= 1e-9, "{v}");
+    assert_eq!(
+        v["patch"]["added"].to_string(),
+        r#"["calibrated_base","calibrated_tool"]"#
+    );
+    let text = std::fs::read_to_string(&u).unwrap();
+    assert!(
+        text.contains("<mesh filename=\"package://ur_description/meshes/ur10/visual/base.dae\"/>")
+    );
 }
 
 /// identify -> compensate: the corrected commands put the calibrated (true) robot on the
@@ -3274,4 +3294,278 @@ fn ik_inverts_fk() {
         let e = fails(&a);
         assert!(e.contains(want), "{e}");
     }
+}
+
+/// `text` with the values of every `xyz="..."` / `rpy="..."` attribute of its `<origin>` tags
+/// emptied, and the elements `export --patch` adds (from its first `<!-- calib:` comment to
+/// the end of the robot) cut: what must be byte for byte the vendor's.
+fn without_origin_values(text: &str) -> String {
+    let text = match text.find("  <!-- calib:") {
+        Some(k) => {
+            let end = text.rfind("</robot>").expect("</robot>");
+            format!("{}{}", &text[..k], &text[end..])
+        }
+        None => text.to_owned(),
+    };
+    let mut out = String::new();
+    let mut rest = text.as_str();
+    while let Some(k) = rest.find("<origin") {
+        out.push_str(&rest[..k]);
+        let tag_end = k + rest[k..].find('>').expect("origin tag closed") + 1;
+        let mut tag = &rest[k..tag_end];
+        while let Some(a) = ["xyz=\"", "rpy=\""]
+            .iter()
+            .filter_map(|n| tag.find(n).map(|p| p + n.len()))
+            .min()
+        {
+            out.push_str(&tag[..a]);
+            let close = a + tag[a..].find('"').expect("quoted");
+            tag = &tag[close..];
+        }
+        out.push_str(tag);
+        rest = &rest[tag_end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The vendor URDFs, each with the tip link its chain ends at (`None`: the default tip).
+const VENDOR_URDFS: &[(&str, Option<&str>)] = &[
+    ("jaka_zu3.urdf", None),
+    ("jaka_zu5.urdf", None),
+    ("jaka_zu7.urdf", None),
+    ("jaka_zu12.urdf", None),
+    ("jaka_zu18.urdf", None),
+    ("jaka_zu20.urdf", None),
+    ("jaka_zu30.urdf", None),
+    ("ur5e.urdf", Some("tool0")),
+    ("ur10.urdf", Some("tool0")),
+    ("franka_panda.urdf", Some("panda_hand")),
+    ("kuka_iiwa14.urdf", Some("iiwa_link_ee")),
+    ("kinova_jaco2_j2n6s300.urdf", Some("j2n6s300_end_effector")),
+    ("kinova_gen3_7dof.urdf", None),
+];
+
+/// `export --patch` on every vendor URDF, with a model of it with preset errors (the true
+/// model `simulate` writes): the file read back has the model's tool poses to 1e-9 mm and
+/// 1e-9 rad over 1000 configurations, every joint and link name, mesh and comment is kept, and
+/// outside the origins of the chain's joints and the added elements it is the vendor's file
+/// byte for byte.
+#[test]
+fn export_patch_writes_the_calibration_into_every_vendor_urdf() {
+    let names: Vec<String> = VENDOR_URDFS
+        .iter()
+        .map(|(f, _)| format!("urdf/{f}"))
+        .collect();
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let Some(root) = shared(&refs) else { return };
+    let dir = tempfile::tempdir().expect("tempdir");
+    for (file, tip) in VENDOR_URDFS {
+        let vendor = root.join("urdf").join(file);
+        let text = std::fs::read_to_string(&vendor).expect("vendor file");
+        // `simulate` samples inside the limits: the Gen3's unlimited joints get +-pi in a copy.
+        let source = if text.contains("type=\"continuous\"") && file.starts_with("kinova_gen3") {
+            let copy = p(dir.path(), "limited.urdf");
+            let limited = text
+                .replace("type=\"continuous\"", "type=\"revolute\"")
+                .replace(
+                    "<limit effort=",
+                    "<limit lower=\"-3.14\" upper=\"3.14\" effort=",
+                );
+            std::fs::write(&copy, limited).expect("write");
+            copy
+        } else {
+            vendor.clone()
+        };
+        let stem = file.trim_end_matches(".urdf");
+        let csv = p(dir.path(), &format!("{stem}.csv"));
+        let mut args = vec!["simulate", "--urdf", s(&source), "--poses", "3"];
+        if let Some(t) = tip {
+            args.extend(["--tip-link", t]);
+        }
+        args.extend(["--out", s(&csv)]);
+        ok(&args);
+        let truth = p(dir.path(), &format!("{stem}.true.toml"));
+        let out = p(dir.path(), &format!("patched-{file}"));
+        let v = json(&[
+            "export",
+            "--model",
+            s(&truth),
+            "--urdf",
+            s(&out),
+            "--patch",
+            s(&vendor),
+            "--json",
+        ]);
+        let patch = &v["patch"];
+        let check = (
+            patch["check_mm"].as_f64().unwrap(),
+            patch["check_rad"].as_f64().unwrap(),
+        );
+        assert!(check.0 <= 1e-9 && check.1 <= 1e-9, "{file}: {check:?}");
+        let written = std::fs::read_to_string(&out).expect("patched file");
+        assert_eq!(
+            without_origin_values(&written),
+            without_origin_values(&text),
+            "{file}: the patched file differs from the vendor's outside the origins"
+        );
+        // The chain's origins changed (the model has errors), and a tool point was added.
+        let chain = calib::urdf::UrdfChain::from_file(
+            &vendor,
+            &calib::urdf::UrdfOptions {
+                tip_link: tip.map(str::to_owned),
+                ..Default::default()
+            },
+        )
+        .expect("vendor chain");
+        let changed: Vec<&str> = patch["changed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap())
+            .collect();
+        assert_eq!(changed, chain.joint_names, "{file}");
+        let added = patch["added"].to_string();
+        assert!(added.contains("calibrated_tool"), "{file}: {added}");
+        // Every name and mesh of the vendor's file is still there.
+        for needle in [
+            "<link name=",
+            "<joint name=",
+            "<mesh ",
+            "<!--",
+            "<transmission",
+        ] {
+            assert_eq!(
+                written.matches(needle).count(),
+                text.matches(needle).count()
+                    + match needle {
+                        "<link name=" | "<joint name=" => added.matches("calibrated_").count(),
+                        "<!--" => added.matches("calibrated_").count(),
+                        _ => 0,
+                    },
+                "{file}: count of {needle}"
+            );
+        }
+        // The patched file reads back to the calibrated chain with the vendor's names.
+        let back = calib::urdf::UrdfChain::from_file(
+            &out,
+            &calib::urdf::UrdfOptions {
+                tip_link: Some("calibrated_tool".into()),
+                parallel_tolerance: 0.05,
+                ..Default::default()
+            },
+        )
+        .expect("patched chain");
+        assert_eq!(back.joint_names, chain.joint_names, "{file}");
+    }
+}
+
+/// `export --patch` with an identified model (its nominal model and an identified base), with
+/// a predefined robot, and the errors: another robot's file, a model far from the file's
+/// robot, a file patched already.
+#[test]
+fn export_patch_models_and_mismatches() {
+    let Some(root) = shared(&[
+        "urdf/jaka_zu18.urdf",
+        "urdf/jaka_zu7.urdf",
+        "urdf/ur10.urdf",
+    ]) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let zu18 = root.join("urdf/jaka_zu18.urdf");
+    let csv = p(dir.path(), "zu18.csv");
+    ok(&[
+        "simulate",
+        "--urdf",
+        s(&zu18),
+        "--poses",
+        "60",
+        "--noise",
+        "0.01",
+        "--out",
+        s(&csv),
+    ]);
+    let model = p(dir.path(), "zu18.toml");
+    ok(&[
+        "identify",
+        "--urdf",
+        s(&zu18),
+        "--data",
+        s(&csv),
+        "--base",
+        "identify",
+        "--out",
+        s(&model),
+    ]);
+    let out = p(dir.path(), "patched.urdf");
+    let export = |model: &Path, vendor: &Path| -> Vec<String> {
+        vec![
+            "export".into(),
+            "--model".into(),
+            s(model).into(),
+            "--urdf".into(),
+            s(&out).into(),
+            "--patch".into(),
+            s(vendor).into(),
+            "--json".into(),
+        ]
+    };
+    let args = export(&model, &zu18);
+    let v = json(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(v["patch"]["check_mm"].as_f64().unwrap() <= 1e-9, "{v}");
+    assert_eq!(
+        v["patch"]["added"].to_string(),
+        r#"["calibrated_base","calibrated_tool"]"#
+    );
+    let back = calib::urdf::UrdfChain::from_file(&out, &calib::urdf::UrdfOptions::default())
+        .expect("patched file");
+    assert_eq!(back.base_link, "calibrated_base");
+
+    // A predefined robot (exact 90 deg): the origins the file writes with `1.5708` change.
+    let v = json(&[
+        "export",
+        "--robot",
+        "jaka-zu18",
+        "--urdf",
+        s(&out),
+        "--patch",
+        s(&zu18),
+        "--json",
+    ]);
+    assert_eq!(
+        v["patch"]["changed"].to_string(),
+        r#"["joint_2","joint_5","joint_6"]"#
+    );
+    assert!(v["patch"]["check_mm"].as_f64().unwrap() <= 1e-9, "{v}");
+    ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+
+    // Patching the file written: refused.
+    let e = fails(
+        &args.iter().map(String::as_str).collect::<Vec<_>>()[..6]
+            .iter()
+            .copied()
+            .chain([s(&out)])
+            .collect::<Vec<_>>(),
+    );
+    assert!(e.contains("already has a `calibrated_tool`"), "{e}");
+
+    // Another robot's file: the joint names differ.
+    let ur10 = root.join("urdf/ur10.urdf");
+    let mut a = export(&model, &ur10);
+    a.extend(["--tip-link".into(), "tool0".into()]);
+    let e = fails(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        e.contains("joint 1 is `shoulder_pan_joint`") && e.contains("`joint_1` in the model"),
+        "{e}"
+    );
+    // A model without its nominal model, far from the file's robot (a Zu 18 on a Zu 7 file).
+    let truth = p(dir.path(), "zu18.true.toml");
+    let zu7 = root.join("urdf/jaka_zu7.urdf");
+    let a = export(&truth, &zu7);
+    let e = fails(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(e.contains("not a calibration of this robot"), "{e}");
+    // --patch needs --urdf.
+    let out = calib(&["export", "--model", s(&model), "--patch", s(&zu18)]);
+    assert!(!out.status.success());
 }

@@ -223,6 +223,32 @@ pub struct UrdfChain {
     pub beta_placement: BetaPlacement,
     /// What was ignored, held, normalised or dropped, one sentence each.
     pub notes: Vec<String>,
+    /// The URDF joints from the base link to the tip link, fixed ones included, as the file
+    /// gives them: for tools that edit the file in place (calib's `export --patch`).
+    pub path: Vec<UrdfJoint>,
+    /// The root link of the file's tree.
+    pub root_link: String,
+    /// The URDF joints from [`root_link`](Self::root_link) down to the base link (empty when
+    /// the base link is the root).
+    pub above_base: Vec<UrdfJoint>,
+}
+
+/// One `<joint>` of a URDF chain, as the file gives it (lengths in mm).
+#[derive(Clone, Debug, PartialEq)]
+pub struct UrdfJoint {
+    /// The joint's name.
+    pub name: String,
+    /// Its parent link.
+    pub parent: String,
+    /// Its child link.
+    pub child: String,
+    /// The joint's motion in the model: `None` for a `fixed` joint and for one held at 0 (a
+    /// `<mimic>` joint).
+    pub kind: Option<JointKind>,
+    /// Its `<origin>`: parent link to joint frame at `q = 0` (mm; `rpy` as in the file).
+    pub origin: Pose6,
+    /// Its `<axis>` in the joint frame, normalised (meaningful when `kind` is `Some`).
+    pub axis: [f64; 3],
 }
 
 impl UrdfChain {
@@ -890,6 +916,17 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
         }
     }
     path.reverse();
+    // Joints from the root down to the base.
+    let mut above = Vec::new();
+    let mut root = base;
+    while let Some(&k) = tree.parent.get(root) {
+        above.push(k);
+        root = robot.joints[k].parent.link.as_str();
+        if above.len() > robot.joints.len() {
+            break; // a cycle; `Tree::new` rejects them
+        }
+    }
+    above.reverse();
 
     let mut notes = Vec::new();
     // Branches off the chain.
@@ -1065,7 +1102,46 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
         base: mdh.base,
         beta_placement: opts.beta_placement,
         notes,
+        path: path.iter().map(|&k| urdf_joint(&robot.joints[k])).collect(),
+        root_link: root.to_owned(),
+        above_base: above
+            .iter()
+            .map(|&k| urdf_joint(&robot.joints[k]))
+            .collect(),
     })
+}
+
+/// A `<joint>` as [`UrdfJoint`] (its values were checked finite by the conversion, or are off
+/// the chain and only carried).
+fn urdf_joint(j: &urdf_rs::Joint) -> UrdfJoint {
+    let kind = match j.joint_type {
+        _ if j.mimic.is_some() => None,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute),
+        urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic),
+        _ => None,
+    };
+    let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
+    let largest = a.amax();
+    let unit = if largest > 0.0 {
+        normalize(a / largest)
+    } else {
+        a
+    };
+    UrdfJoint {
+        name: j.name.clone(),
+        parent: j.parent.link.clone(),
+        child: j.child.link.clone(),
+        kind,
+        origin: Pose6 {
+            xyz: [
+                j.origin.xyz[0] * 1000.0,
+                j.origin.xyz[1] * 1000.0,
+                j.origin.xyz[2] * 1000.0,
+            ],
+            rpy: j.origin.rpy.0,
+        },
+        axis: [unit.x, unit.y, unit.z],
+    }
 }
 
 struct Mdh {
