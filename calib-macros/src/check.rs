@@ -8,7 +8,7 @@ use core::f64::consts::{FRAC_PI_2, PI};
 use calib::urdf::UrdfChain;
 use calib::{BetaPlacement, JointKind, MassPoint, MdhJoint, Pose6};
 use proc_macro2::Span;
-use syn::Ident;
+use syn::{Ident, LitStr};
 
 use crate::model::{Cell, Item, Number, RobotInput, Table};
 use crate::parse::KEYS;
@@ -37,7 +37,7 @@ pub(crate) struct Robot {
     pub(crate) tool: Pose6,
     pub(crate) base: Option<Pose6>,
     pub(crate) placement: BetaPlacement,
-    /// Joint names (URDF joints), or `joint1`, ... for a table.
+    /// Joint names: the URDF's, or for a table its `joint_names` (default `joint1`, ...).
     pub(crate) joint_names: Vec<String>,
     /// Where the model came from, for the generated docs.
     pub(crate) source: String,
@@ -221,6 +221,12 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
             );
         }
     }
+    if let (Some(item), Some(_)) = (find("joint_names"), urdf) {
+        errors.push(
+            item.key().span(),
+            "`joint_names` belongs to a `table` input: a `urdf` input has the joint names of the file",
+        );
+    }
 
     let robot = match (table, urdf) {
         (Some(t), None) => {
@@ -242,12 +248,19 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
                 &mut errors,
             );
             let n = joints.len();
+            let joint_names = match find("joint_names") {
+                Some(Item::Names { key, names }) => {
+                    check_joint_names(key, names, t.rows.len(), &mut errors)
+                }
+                _ => None,
+            };
             Some(Robot {
                 joints,
                 tool: tool.unwrap_or_default(),
                 base,
                 placement: placement.unwrap_or(BetaPlacement::Paper),
-                joint_names: (1..=n).map(|i| format!("joint{i}")).collect(),
+                joint_names: joint_names
+                    .unwrap_or_else(|| (1..=n).map(|i| format!("joint{i}")).collect()),
                 source: "an inline MDH table".to_string(),
                 files: Vec::new(),
             })
@@ -300,6 +313,57 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
     };
     errors.into_result()?;
     robot.ok_or_else(|| syn::Error::new(input.name.span(), "invalid robot description"))
+}
+
+/// The names of `joint_names`, one per row of the table, each non-empty and unique; `None`
+/// (with the errors) otherwise.
+fn check_joint_names(
+    key: &Ident,
+    names: &[LitStr],
+    rows: usize,
+    errors: &mut Errors,
+) -> Option<Vec<String>> {
+    let before = errors.0.len();
+    if names.len() != rows {
+        // On the first name too many, or on the key when names are missing.
+        let span = names.get(rows).map_or(key.span(), LitStr::span);
+        errors.push(
+            span,
+            format!(
+                "`joint_names` has {}, the table has {}",
+                counted(names.len(), "name"),
+                counted(rows, "joint")
+            ),
+        );
+    }
+    let values: Vec<String> = names.iter().map(LitStr::value).collect();
+    for (i, (lit, name)) in names.iter().zip(&values).enumerate() {
+        let joint = i + 1;
+        if name.is_empty() {
+            errors.push(
+                lit.span(),
+                format!("joint {joint}, `joint_names`: the name is empty"),
+            );
+        } else if let Some(first) = values[..i].iter().position(|n| n == name) {
+            errors.push(
+                lit.span(),
+                format!(
+                    "joint {joint}, `joint_names`: `{name}` is already the name of joint {}",
+                    first + 1
+                ),
+            );
+        }
+    }
+    (errors.0.len() == before).then_some(values)
+}
+
+/// "1 name", "6 names".
+fn counted(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
+    }
 }
 
 /// Known columns and whether they are required. `mass` (kg) and `com_x`, `com_y`, `com_z`
@@ -782,6 +846,101 @@ mod tests {
         assert!((robot.joints[1].alpha - core::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert_eq!(robot.joints[2].beta, Some(0.0));
         assert_eq!(robot.tool.xyz, [0.0, 0.0, 15.0]);
+    }
+
+    #[test]
+    fn joint_names_name_the_joints() {
+        let input: RobotInput = parse_quote! {
+            struct Arm;
+            units: mm, deg;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 0, 0, -170..170;
+                0, 0, 90, 0, -170..170;
+            }
+            joint_names: "joint_1", "joint_2",;
+        };
+        let r = check(&input, None).map_err(|e| e.to_string()).unwrap();
+        assert_eq!(r.joint_names, ["joint_1", "joint_2"]);
+
+        // Without the statement: `joint1`, `joint2`, ... as before.
+        let input: RobotInput = parse_quote! {
+            struct Arm;
+            units: mm, deg;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 0, 0, -170..170;
+                0, 0, 90, 0, -170..170;
+            }
+        };
+        let r = check(&input, None).map_err(|e| e.to_string()).unwrap();
+        assert_eq!(r.joint_names, ["joint1", "joint2"]);
+    }
+
+    #[test]
+    fn joint_names_count_must_match_the_table() {
+        let e = errors_of(parse_quote! {
+            struct Arm;
+            units: mm, deg;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 0, 0, -170..170;
+                0, 0, 90, 0, -170..170;
+                0, 0, 0, 0, -170..170;
+            }
+            joint_names: "joint_1", "joint_2";
+        });
+        assert_eq!(e, "`joint_names` has 2 names, the table has 3 joints");
+
+        let e = errors_of(parse_quote! {
+            struct Arm;
+            units: mm, deg;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 0, 0, -170..170;
+            }
+            joint_names: "joint_1", "joint_2";
+        });
+        assert_eq!(e, "`joint_names` has 2 names, the table has 1 joint");
+    }
+
+    #[test]
+    fn joint_names_must_be_non_empty_and_distinct() {
+        let e = errors_of(parse_quote! {
+            struct Arm;
+            units: mm, deg;
+            table {
+                a, d, alpha, theta, range;
+                0, 100, 0, 0, -170..170;
+                0, 0, 90, 0, -170..170;
+                0, 0, 0, 0, -170..170;
+                0, 0, 0, 0, -170..170;
+            }
+            joint_names: "joint_1", "", "joint_1", "joint_1";
+        });
+        assert_eq!(
+            e,
+            "joint 2, `joint_names`: the name is empty\n\
+             joint 3, `joint_names`: `joint_1` is already the name of joint 1\n\
+             joint 4, `joint_names`: `joint_1` is already the name of joint 1"
+        );
+    }
+
+    #[test]
+    fn joint_names_do_not_go_with_a_urdf() {
+        let e = errors_of_in(
+            parse_quote! {
+                struct Arm;
+                urdf: "arm_in_millimetres.urdf";
+                allow: long_lengths;
+                joint_names: "joint_1", "joint_2";
+            },
+            FIXTURES,
+        );
+        assert_eq!(
+            e,
+            "`joint_names` belongs to a `table` input: a `urdf` input has the joint names of the file"
+        );
     }
 
     #[test]

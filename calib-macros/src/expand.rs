@@ -156,7 +156,7 @@ pub(crate) fn expand(input: &RobotInput, robot: &Robot, analysis: &Analysis) -> 
             pub const NOMINAL: [f64; #p] = [#(#nominal),*];
             /// Joint limits `[lower, upper]` (rad for revolute joints, mm for prismatic ones).
             pub const JOINT_LIMITS: [[f64; 2]; #n] = [#(#limits),*];
-            /// Joint names (the URDF's, or `joint1`, `joint2`, ... for a table).
+            /// Joint names (the URDF's; for a table its `joint_names`, or `joint1`, `joint2`, ...).
             pub const JOINT_NAMES: [&'static str; #n] = [#(#joint_names),*];
             /// The nominal model.
             pub const MODEL: ::calib::MdhModel<#n> = ::calib::MdhModel {

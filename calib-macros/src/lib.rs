@@ -15,6 +15,9 @@
 //!         R,    0, 142.65, 0, 0, _, -360..360;     // one row per joint, `;` ends it
 //!         ...
 //!     }
+//!     joint_names: "joint_1", "joint_2", ...;
+//!                                          // optional, one per row (default: joint1, ...):
+//!                                          // the vendor's names, so files match its tools
 //!     tool: x, y, z, rx, ry, rz;           // flange to tool point (default: zeros)
 //!     base: x, y, z, rx, ry, rz;           // optional measurement-frame-to-base transform
 //!     allow: long_lengths, radian_like_angles, degree_like_limits;
@@ -43,6 +46,11 @@
 //! numeric literals. Nominal angles lie in one turn around zero (`[-180, 180]` deg). A beta is
 //! accepted only where the axis is nominally parallel to the previous one
 //! (`alpha_{i-1}` = 0 or 180 deg). At most 8 joints (`calib::dims::MAX_DISPATCH_DOF`).
+//!
+//! `joint_names` (string literals, one per row, non-empty and distinct) names the joints in
+//! `JOINT_NAMES` and the generated docs, as the vendor's URDF names them, so that the CSV columns
+//! and the model and URDF files written for the robot line up with the vendor's tools. A `urdf`
+//! input has the names of its file and takes no `joint_names`.
 //!
 //! For joint compliance (`calib::MdhJoint::mass`), the optional columns `mass` (kg) and `com_x`,
 //! `com_y`, `com_z` (the centre of mass in MDH link frame i, after `T_i`, in the length unit)
@@ -110,11 +118,13 @@
 //!         0,   115,     90,    0,     _,    -360..360;
 //!         0,   103.5,   -90,   0,     _,    -360..360;
 //!     }
+//!     joint_names: "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6";
 //!     tool: 0, 0, 15, 0, 0, 0;
 //! }
 //!
 //! assert_eq!(Zu18::PARAM_COUNT, 32);
 //! assert_eq!(Zu18::PARAM_NAMES[12], "beta3");
+//! assert_eq!(Zu18::JOINT_NAMES[5], "joint_6");
 //! let robot = Zu18::new();
 //! let p = robot.position(&calib::nalgebra::SVector::<f64, 6>::zeros());
 //! assert!((p - calib::nalgebra::Vector3::new(910.0, 35.5, 27.65)).norm() < 1e-9);

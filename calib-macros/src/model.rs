@@ -28,6 +28,8 @@ pub(crate) enum Item {
     Str { key: Ident, value: LitStr },
     /// `allow: long_lengths, radian_like_angles;`: unit plausibility checks turned off.
     Allow { key: Ident, checks: Vec<Ident> },
+    /// `joint_names: "joint_1", "joint_2", ...;`: the names of a table's joints.
+    Names { key: Ident, names: Vec<LitStr> },
     /// `table { header; rows... }`
     Table(Table),
 }
@@ -39,7 +41,8 @@ impl Item {
             | Item::Beta { key, .. }
             | Item::Transform { key, .. }
             | Item::Str { key, .. }
-            | Item::Allow { key, .. } => key,
+            | Item::Allow { key, .. }
+            | Item::Names { key, .. } => key,
             Item::Table(t) => &t.key,
         }
     }

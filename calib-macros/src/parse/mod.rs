@@ -31,8 +31,8 @@ impl Parse for RobotInput {
 }
 
 /// Keys a statement may start with (for the error message on an unknown one).
-pub(crate) const KEYS: &str =
-    "`units`, `beta`, `table`, `tool`, `base`, `urdf`, `base_link`, `tip_link`, `allow`";
+pub(crate) const KEYS: &str = "`units`, `beta`, `table`, `joint_names`, `tool`, `base`, `urdf`, \
+     `base_link`, `tip_link`, `allow`";
 
 fn parse_item(input: ParseStream<'_>) -> syn::Result<Item> {
     let key = Ident::parse_any(input)?;
@@ -77,6 +77,17 @@ fn parse_item(input: ParseStream<'_>) -> syn::Result<Item> {
                 checks.push(Ident::parse_any(input)?);
             }
             Item::Allow { key, checks }
+        }
+        "joint_names" => {
+            let mut names = vec![input.parse()?];
+            while input.peek(Token![,]) {
+                input.parse::<Token![,]>()?;
+                if input.peek(Token![;]) {
+                    break;
+                }
+                names.push(input.parse()?);
+            }
+            Item::Names { key, names }
         }
         _ => {
             return Err(syn::Error::new(
@@ -147,9 +158,38 @@ mod tests {
     }
 
     #[test]
+    fn parses_joint_names() {
+        let input: RobotInput = syn::parse_quote! {
+            struct Arm;
+            joint_names: "joint_1", "joint_2",;
+            joint_names: "shoulder", "";
+        };
+        let names = |item: &Item| match item {
+            Item::Names { key, names } => {
+                assert_eq!(key, "joint_names");
+                names.iter().map(syn::LitStr::value).collect::<Vec<_>>()
+            }
+            _ => panic!("joint_names expected"),
+        };
+        // A trailing comma is allowed; the meaning (counts, empty names) is checked later.
+        assert_eq!(names(&input.items[0]), ["joint_1", "joint_2"]);
+        assert_eq!(names(&input.items[1]), ["shoulder", ""]);
+
+        for bad in [
+            quote::quote! { struct A; joint_names: joint_1, joint_2; },
+            quote::quote! { struct A; joint_names: ; },
+            quote::quote! { struct A; joint_names: "a" "b"; },
+        ] {
+            let r: syn::Result<RobotInput> = syn::parse2(bad);
+            assert!(r.is_err(), "names are comma-separated string literals");
+        }
+    }
+
+    #[test]
     fn unknown_key_is_an_error() {
         let r: syn::Result<RobotInput> = syn::parse2(quote::quote! { struct A; colour: red; });
         let e = r.err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("unknown key `colour`"), "{e}");
+        assert!(e.contains("`joint_names`"), "{e}");
     }
 }
