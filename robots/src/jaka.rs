@@ -15,6 +15,10 @@
 //! Hayati beta (nominal 0, [`BetaPlacement::Hayati`](calib::BetaPlacement::Hayati), the placement
 //! for real calibration). Lengths in mm.
 //!
+//! Joint names: the vendor's `joint_1` .. `joint_6`, in every JAKA type (the tables give them in
+//! `joint_names`, the project's URDFs name their joints so), so that the model and URDF files
+//! written for a JAKA robot, and the CSV columns read by default, line up with JAKA's tools.
+//!
 //! Zu 3, 5, 20 and 30 have offsets that plain MDH rows cannot hold (a joint origin off the
 //! common normal, a base offset off the x axis). They are written into the project's own URDFs
 //! (`robots/urdf/jaka_zu{3,5,20,30}.urdf`, from the same numbers, exact 90 deg) and converted
@@ -88,6 +92,7 @@ calib_macros::robot! {
         0,      113.5,   1.5707963267948966,  0,     _,    -6.28..6.28, 6.3339, -0.002,  -2.8893, -2.3428;
         0,      107,     -1.5707963267948966, 0,     _,    -6.28..6.28, 1.4169, 0.0277,  -0.0138, -21.2454;
     }
+    joint_names: "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6";
 }
 
 calib_macros::robot! {
@@ -114,6 +119,7 @@ calib_macros::robot! {
         0,     115,    1.5707963267948966,  0,     _,    -6.28..6.28, 1,     0.0039,   4.2649,   -1.8433;
         0,     103.5,  -1.5707963267948966, 0,     _,    -6.28..6.28, 0.22,  -0.7861,  0.0387,   -16.3251;
     }
+    joint_names: "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6";
 }
 
 calib_macros::robot! {
@@ -143,6 +149,7 @@ calib_macros::robot! {
         0,   115,    1.5707963267948966,  0,     _,    -6.28..6.28, 1,    0.0004,  1.3456,  -3.1558;
         0,   103.5,  -1.5707963267948966, 0,     _,    -6.28..6.28, 0.22, 0.0223,  0.116,   -21.5574;
     }
+    joint_names: "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6";
 }
 
 calib_macros::robot! {
@@ -202,6 +209,7 @@ calib_macros::robot! {
         0,   115,     90,    0,     _,    -360..360, 1,    0.0004,  1.3456,  -3.1558;
         0,   103.5,   -90,   0,     _,    -360..360, 0.22, 0.0223,  0.116,   -21.5574;
     }
+    joint_names: "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6";
     tool: 0, 0, 15, 0, 0, 0;
 }
 

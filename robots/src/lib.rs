@@ -19,6 +19,10 @@
 //! the parameter list and the redundancy analysis to its docs. Lengths in mm, angles in rad
 //! inside the models.
 //!
+//! **Joint names** (`JOINT_NAMES`, [`RobotInfo::joint_names`]): every JAKA robot, the paper's
+//! ZU18 included, has the vendor's `joint_1` .. `joint_6`, as JAKA's URDFs name them; the UR,
+//! Panda and iiwa tables have `joint1` .. `jointN`.
+//!
 //! **Frames.** A robot that has a vendor URDF uses that URDF's base link as its base frame and
 //! its flange link as its tip, with no tool offset (JAKA: `world` to `Link_6`, named `Link_06`
 //! in the vendor's Zu 20 file and `Empty_Link6` in its Zu 30 file; UR: `base_link`

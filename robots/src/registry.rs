@@ -93,8 +93,8 @@ pub struct RobotInfo {
     pub dof: usize,
     /// Number of parameters `P`.
     pub param_count: usize,
-    /// Joint names, joint 1 first (the robot type's `JOINT_NAMES`: the URDF's joint names,
-    /// or `joint1`, `joint2`, ... for an inline table).
+    /// Joint names, joint 1 first (the robot type's `JOINT_NAMES`: the URDF's joint names, or
+    /// for an inline table its `joint_names`, else `joint1`, `joint2`, ...).
     pub joint_names: &'static [&'static str],
     /// The nominal model (the robot type's `MODEL`).
     pub model: AnyModel,

@@ -136,7 +136,12 @@ fn generated_constants() {
         JakaZu18Paper::JOINT_LIMITS[1],
         [(-85f64).to_radians(), 265f64.to_radians()]
     );
-    assert_eq!(JakaZu18Paper::JOINT_NAMES[0], "joint1");
+    // `joint_names` in the table (JAKA's names); without it, `joint1`, `joint2`, ...
+    assert_eq!(JakaZu18Paper::JOINT_NAMES[0], "joint_1");
+    assert_eq!(
+        PrismaticArm::JOINT_NAMES,
+        ["joint1", "joint2", "joint3", "joint4"]
+    );
     assert_eq!(
         PrismaticArm::MODEL.joints[1].kind,
         calib::JointKind::Prismatic
@@ -214,7 +219,7 @@ fn zu18_from_urdf_matches_generic_path_and_table() {
     // Same structure and parameter layout as the Table 2 type.
     assert_eq!(JakaZu18PaperUrdf::PARAM_NAMES, JakaZu18Paper::PARAM_NAMES);
     assert_eq!(JakaZu18PaperUrdf::RANK, 22);
-    assert_eq!(JakaZu18PaperUrdf::JOINT_NAMES[5], "joint6");
+    assert_eq!(JakaZu18PaperUrdf::JOINT_NAMES, JakaZu18Paper::JOINT_NAMES);
     for (a, b) in JakaZu18PaperUrdf::NOMINAL
         .iter()
         .zip(JakaZu18Paper::NOMINAL)

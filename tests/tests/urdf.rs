@@ -332,7 +332,7 @@ fn paper_table_urdf_round_trips() {
     assert_eq!(chain.tip_link, "tool");
     assert_eq!(
         chain.joint_names,
-        ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6"]
+        ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6"]
     );
     let converted = MdhChain::<6, 32>::new(chain.to_model::<6>().unwrap()).unwrap();
     let paper = MdhChain::<6, 32>::new(robots::jaka_zu18_paper()).unwrap();
