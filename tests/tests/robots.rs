@@ -7,8 +7,8 @@
 //! conversion: a product of 4x4 matrices over the URDF joint origins and axes.
 
 use ::robots::{
-    Iiwa14, JakaZu12, JakaZu18, JakaZu18Paper, JakaZu20, JakaZu3, JakaZu30, JakaZu5, JakaZu7,
-    Panda, Ur10, Ur5e,
+    Iiwa14, JakaZu12, JakaZu18, JakaZu18Paper, JakaZu18PaperUrdf, JakaZu20, JakaZu3, JakaZu30,
+    JakaZu5, JakaZu7, Panda, Ur10, Ur5e,
 };
 use calib::dims::capacity;
 use calib::identify::{adaptive_ridge, IterOptions, ParamSet, RidgeOptions, Sample};
@@ -93,6 +93,17 @@ fn check_vendor<K: Kinematics<N, P>, const N: usize, const P: usize>(
     assert!(dr <= ROT_TOL, "{name}: {dr:e}");
 }
 
+/// The flange link of a vendor JAKA file (the predefined robots' tip link).
+fn jaka_tip(file: &str) -> &'static str {
+    if file.contains("zu20") {
+        "Link_06"
+    } else if file.contains("zu30") {
+        "Empty_Link6"
+    } else {
+        "Link_6"
+    }
+}
+
 /// The JAKA files round 90 deg to `1.5708`; the models use exact 90 deg. Against the file as
 /// it is the difference is that rounding (`max_raw_mm`, measured); against the same text with
 /// exact right angles it is rounding of f64.
@@ -105,13 +116,7 @@ fn check_jaka<K: Kinematics<6, P>, const P: usize>(
     let Some(text) = vendor_text(file) else {
         return;
     };
-    let tip = if file.contains("zu20") {
-        "Link_06"
-    } else if file.contains("zu30") {
-        "Empty_Link6"
-    } else {
-        "Link_6"
-    };
+    let tip = jaka_tip(file);
     let (raw_p, raw_r) = compare(robot, &text, "world", tip);
     let exact = exact_right_angles(&text);
     assert!(exact.len() > text.len(), "{file}: no 1.5708 found");
@@ -143,6 +148,57 @@ fn jaka_flange_matches_vendor_urdfs() {
     check_jaka("jaka-zu18", &JakaZu18::new(), "jaka_zu18.urdf", 5e-3);
     check_jaka("jaka-zu20", &JakaZu20::new(), "jaka_zu20.urdf", 8e-3);
     check_jaka("jaka-zu30", &JakaZu30::new(), "jaka_zu30.urdf", 6e-3);
+}
+
+/// Every JAKA robot has the vendor's joint names, `joint_1` .. `joint_6`, so that the files
+/// written for it line up with JAKA's tools; with `../shared`, they are the names of the movable
+/// joints of the vendor URDF (the paper's ZU18: JAKA's ZU18 file).
+#[test]
+fn jaka_joint_names_are_the_vendors() {
+    const VENDOR: [&str; 6] = [
+        "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6",
+    ];
+    let robots: [(&str, [&str; 6], &str); 9] = [
+        ("JakaZu3", JakaZu3::JOINT_NAMES, "jaka_zu3.urdf"),
+        ("JakaZu5", JakaZu5::JOINT_NAMES, "jaka_zu5.urdf"),
+        ("JakaZu7", JakaZu7::JOINT_NAMES, "jaka_zu7.urdf"),
+        ("JakaZu12", JakaZu12::JOINT_NAMES, "jaka_zu12.urdf"),
+        ("JakaZu18", JakaZu18::JOINT_NAMES, "jaka_zu18.urdf"),
+        ("JakaZu20", JakaZu20::JOINT_NAMES, "jaka_zu20.urdf"),
+        ("JakaZu30", JakaZu30::JOINT_NAMES, "jaka_zu30.urdf"),
+        (
+            "JakaZu18Paper",
+            JakaZu18Paper::JOINT_NAMES,
+            "jaka_zu18.urdf",
+        ),
+        (
+            "JakaZu18PaperUrdf",
+            JakaZu18PaperUrdf::JOINT_NAMES,
+            "jaka_zu18.urdf",
+        ),
+    ];
+    for (name, names, _) in &robots {
+        assert_eq!(*names, VENDOR, "{name}");
+    }
+    let registry: Vec<_> = ::robots::ROBOTS
+        .iter()
+        .filter(|r| r.name.starts_with("jaka-"))
+        .collect();
+    assert_eq!(registry.len(), 8);
+    for info in registry {
+        assert_eq!(info.joint_names, VENDOR, "{}", info.name);
+    }
+    let Some(dir) = shared_urdf() else {
+        return;
+    };
+    for (name, names, file) in robots {
+        let opts = UrdfOptions::default()
+            .with_base_link("world")
+            .with_tip_link(jaka_tip(file));
+        let vendor =
+            UrdfChain::from_file(dir.join(file), &opts).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(vendor.joint_names, names, "{name} against {file}");
+    }
 }
 
 #[test]
