@@ -21,8 +21,9 @@ pub(crate) fn model_of(info: &RobotInfo) -> RobotModel {
         AnyModel::Dof6(m) => RobotModel::from_fixed(Some(info.name), m),
         AnyModel::Dof7(m) => RobotModel::from_fixed(Some(info.name), m),
     };
-    // An inline table's names are `joint1`, `joint2`, ...: what `joint_label` shows for an
-    // unnamed joint anyway, so only real (URDF) names are kept.
+    // An inline table without `joint_names` has `joint1`, `joint2`, ...: what `joint_label`
+    // shows for an unnamed joint anyway, so only real names (a URDF's, or the vendor's names
+    // that a table gives, as the JAKA ones do) are kept.
     model.joint_names = info
         .joint_names
         .iter()

@@ -255,27 +255,39 @@ fn export_urdf_reproduces_forward_kinematics() {
     }
 }
 
-/// A predefined robot built from a URDF keeps that file's joint names in what the CLI writes.
+/// A predefined robot keeps its joint names in what the CLI writes: JAKA's `joint_1` ..
+/// `joint_6`, from the project's URDF (Zu 3) or the table's `joint_names` (Zu 18); a table
+/// without names (UR10: `joint1` ..) writes none in the model file.
 #[test]
 fn predefined_robot_exports_carry_its_joint_names() {
     let dir = tempfile::tempdir().unwrap();
-    let (urdf, mdh) = (p(dir.path(), "zu3.urdf"), p(dir.path(), "zu3.toml"));
-    ok(&[
-        "export",
-        "--robot",
-        "jaka-zu3",
-        "--urdf",
-        s(&urdf),
-        "--mdh",
-        s(&mdh),
-    ]);
-    let urdf = std::fs::read_to_string(&urdf).unwrap();
-    let mdh = std::fs::read_to_string(&mdh).unwrap();
-    for i in 1..=6 {
-        let name = format!("joint_{i}");
-        assert!(urdf.contains(&format!("<joint name=\"{name}\"")), "{urdf}");
-        assert!(mdh.contains(&format!("\"{name}\"")), "{mdh}");
+    let export = |robot: &str| {
+        let (urdf, mdh) = (p(dir.path(), "out.urdf"), p(dir.path(), "out.toml"));
+        ok(&[
+            "export",
+            "--robot",
+            robot,
+            "--urdf",
+            s(&urdf),
+            "--mdh",
+            s(&mdh),
+        ]);
+        (
+            std::fs::read_to_string(&urdf).unwrap(),
+            std::fs::read_to_string(&mdh).unwrap(),
+        )
+    };
+    for robot in ["jaka-zu3", "jaka-zu18"] {
+        let (urdf, mdh) = export(robot);
+        for i in 1..=6 {
+            let name = format!("joint_{i}");
+            assert!(urdf.contains(&format!("<joint name=\"{name}\"")), "{urdf}");
+            assert!(mdh.contains(&format!("name = \"{name}\"")), "{mdh}");
+        }
     }
+    let (urdf, mdh) = export("ur10");
+    assert!(urdf.contains("<joint name=\"joint1\""), "{urdf}");
+    assert!(!mdh.contains("name = \"joint"), "{mdh}");
 }
 
 #[test]
@@ -313,12 +325,12 @@ fn model_file_errors_name_file_and_key() {
         (
             "nan.toml",
             text.replacen("a = 510.0", "a = nan", 1),
-            "row 3, key `a`",
+            "row 3 (`joint_3`), key `a`",
         ),
         (
             "type.toml",
             text.replacen("type = \"revolute\"", "type = \"rotary\"", 1),
-            "row 1, key `type`",
+            "row 1 (`joint_1`), key `type`",
         ),
         ("unknown.toml", text.replacen("d = 0.0", "dd = 0.0", 1), ":"),
         (
@@ -329,7 +341,7 @@ fn model_file_errors_name_file_and_key() {
         (
             "limits.toml",
             text.replacen("limits = [-175.0, 175.0]", "limits = [175.0, -175.0]", 1),
-            "row 3, key `limits`",
+            "row 3 (`joint_3`), key `limits`",
         ),
         (
             "placement.toml",
@@ -449,6 +461,40 @@ fn evaluate_tracker_style_file() {
         assert!(before[key].as_f64().is_some(), "{key}");
     }
     assert!(ok(&["evaluate", "--model", s(&model), "--data", s(&data)]).contains("RMS |d|"));
+}
+
+/// A JAKA robot's joint columns default to its joint names (`joint_1` ..) when the file has
+/// them all, else to `q1` ..: a file with either header reads the same.
+#[test]
+fn jaka_joint_columns_default_to_the_joint_names_or_q() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = p(dir.path(), "plain.csv");
+    tracker_csv(&plain, &configs(8, 5), 0.5);
+    let text = std::fs::read_to_string(&plain).unwrap();
+    let named = p(dir.path(), "named.csv");
+    let header = "joint_1;joint_2;joint_3;joint_4;joint_5;joint_6";
+    std::fs::write(&named, text.replacen("q1;q2;q3;q4;q5;q6", header, 1)).unwrap();
+    // Only some of the names: the default is `q1` .., which the file lacks.
+    let partly = p(dir.path(), "partly.csv");
+    std::fs::write(&partly, text.replacen("q1;q2", "joint_1;joint_2", 1)).unwrap();
+    let model = model_with_a2(dir.path(), 510.5);
+    let eval = |f: &Path| {
+        json(&[
+            "evaluate",
+            "--model",
+            s(&model),
+            "--data",
+            s(f),
+            "--robot",
+            "jaka-zu18-paper",
+            "--json",
+        ])
+    };
+    let (a, b) = (eval(&plain), eval(&named));
+    assert_eq!(a["n"], 8);
+    assert_eq!(a, b);
+    let e = fails(&["evaluate", "--model", s(&model), "--data", s(&partly)]);
+    assert!(e.contains("no column `q1`"), "{e}");
 }
 
 /// The rest of what the reader takes (see `src/data.rs`): a UTF-8 byte-order mark, blank
@@ -1333,9 +1379,9 @@ fn compensate_rows_that_cross_a_joint_limit() {
     let lower = (-85f64).to_radians();
     let upper = 175f64.to_radians();
     let line3 =
-        "line 3: joint 2 at -1.4888 rad (-85.3 deg), below its lower limit -1.4835 rad (-85 deg)";
+        "line 3: joint 2 (`joint_2`) at -1.4888 rad (-85.3 deg), below its lower limit -1.4835 rad (-85 deg)";
     let line5 =
-        "line 5: joint 3 at 3.0613 rad (175.4 deg), above its upper limit 3.0543 rad (175 deg)";
+        "line 5: joint 3 (`joint_3`) at 3.0613 rad (175.4 deg), above its upper limit 3.0543 rad (175 deg)";
 
     // The default: the nominal command, as the file has it, and a warning.
     let out = p(dir.path(), "keep.csv");
@@ -1452,8 +1498,8 @@ fn compensate_rows_that_cross_a_joint_limit() {
     assert_eq!(
         e,
         format!(
-            "error: {}: line 3: the calibrated robot reaches this row's target only with joint 2 at \
-             -1.4888 rad (-85.3 deg), below its lower limit -1.4835 rad (-85 deg) (2 such rows in \
+            "error: {}: line 3: the calibrated robot reaches this row's target only with joint 2 \
+             (`joint_2`) at -1.4888 rad (-85.3 deg), below its lower limit -1.4835 rad (-85 deg) (2 such rows in \
              this file; --on-limit keep writes the nominal command, clamp the limit)",
             s(&traj)
         )
@@ -1493,7 +1539,7 @@ fn compensate_rows_that_cross_a_joint_limit() {
     std::fs::write(&many, "q1,q2,q3,q4,q5,q6\n10,20,174.9,40,50,60\n").unwrap();
     let e = fails(&a);
     assert!(
-        e.contains("line 2: the calibrated robot reaches this row's target only with joint 3 at ")
+        e.contains("line 2: the calibrated robot reaches this row's target only with joint 3 (`joint_3`) at ")
             && e.contains(
                 "above its upper limit 3.0543 rad (175 deg) (approximate: the compensation did not \
                  reach the tolerance; near a singularity?) (1 such row in this file;"
@@ -1516,8 +1562,8 @@ fn compensate_rows_that_cross_a_joint_limit() {
     let e = fails(&a);
     assert!(
         e.ends_with(
-            "outside.csv: line 3: the row's nominal command has joint 2 at -1.4923 rad (-85.5 \
-             deg), below its lower limit -1.4835 rad (-85 deg); fix the trajectory or the model's \
+            "outside.csv: line 3: the row's nominal command has joint 2 (`joint_2`) at -1.4923 \
+             rad (-85.5 deg), below its lower limit -1.4835 rad (-85 deg); fix the trajectory or the model's \
              limits"
         ),
         "{e}"
