@@ -25,6 +25,7 @@
 //! `2` a usage error (from the argument parser). A closed standard output (`calib ... | head`)
 //! ends the command quietly with `0`.
 
+mod analysis;
 mod cmd;
 mod data;
 mod dispatch;
@@ -32,7 +33,9 @@ mod error;
 mod hints;
 mod model;
 mod output;
+mod plot;
 mod registry;
+mod report;
 mod source;
 mod urdf_out;
 mod xml;

@@ -235,11 +235,6 @@ impl RobotModel {
             .map_err(|e| CliError::new(format!("{}: {e}", path.display())))
     }
 
-    /// Writes this model as TOML, or JSON when `path` ends in `.json`, atomically.
-    pub(crate) fn save(&self, path: &Path) -> Result<()> {
-        crate::output::write_all_atomic(&[(path, self.encode(path)?.as_bytes())])
-    }
-
     /// The text of this model's file: TOML, or JSON when `path` ends in `.json`.
     pub(crate) fn encode(&self, path: &Path) -> Result<String> {
         let file = ModelFile::from_model(self);
@@ -628,6 +623,9 @@ pub(crate) struct IdentificationSection {
     pub(crate) iterations: usize,
     /// Training RMS of the Euclidean position error (mm).
     pub(crate) train_rms_mm: f64,
+    /// Training RMS (mm) at the start of each Gauss-Newton iteration, then at the result.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) rms_per_iteration_mm: Vec<f64>,
     /// Seed of the training subset (when `--train` picked one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) seed: Option<u64>,

@@ -133,7 +133,18 @@ pub(crate) fn count(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
-/// Prints a warning on stderr.
+/// The warnings of this run, for the report.
+static WARNINGS: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Prints a warning on stderr (and keeps it for [`warnings`]).
 pub(crate) fn warn(msg: &str) {
     eprintln!("warning: {msg}");
+    if let Ok(mut w) = WARNINGS.lock() {
+        w.push(msg.to_owned());
+    }
+}
+
+/// Every warning printed so far by this run.
+pub(crate) fn warnings() -> Vec<String> {
+    WARNINGS.lock().map(|w| w.clone()).unwrap_or_default()
 }

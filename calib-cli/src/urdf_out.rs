@@ -12,7 +12,7 @@ use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::xml;
+use crate::xml::{self, escape as esc};
 
 fn rx(a: f64) -> IsometryMatrix3<f64> {
     IsometryMatrix3::from_parts(
@@ -63,13 +63,6 @@ fn split_link(
         post *= ry(beta);
     }
     (pre, post)
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 /// The `xyz` (m) and `rpy` (rad) attribute values of an origin given in mm, each number in

@@ -43,6 +43,14 @@ impl Element {
     }
 }
 
+/// `s` escaped for an XML (or HTML) attribute value or text.
+pub(crate) fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
 /// 1-based line and column of byte `at` of `text`.
 pub(crate) fn line_col(text: &str, at: usize) -> (usize, usize) {
     let before = &text[..at.min(text.len())];

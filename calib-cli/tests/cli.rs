@@ -3615,3 +3615,179 @@ fn export_patch_models_and_mismatches() {
     let out = calib(&["export", "--model", s(&model), "--patch", s(&zu18)]);
     assert!(!out.status.success());
 }
+
+/// The chromium binary of the browser test: `$CALIB_CHROMIUM`, else `chromium` on the `PATH`.
+/// `None` (the test is skipped) when there is none, unless `CALIB_REQUIRE_BROWSER` is set (as
+/// CI sets it, after installing Debian's chromium): then the test fails.
+fn chromium() -> Option<PathBuf> {
+    let candidate = std::env::var_os("CALIB_CHROMIUM")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("PATH").and_then(|paths| {
+                std::env::split_paths(&paths)
+                    .map(|d| d.join("chromium"))
+                    .find(|p| p.is_file())
+            })
+        });
+    if candidate.is_none() {
+        assert!(
+            std::env::var_os("CALIB_REQUIRE_BROWSER").is_none(),
+            "chromium not found, and CALIB_REQUIRE_BROWSER asks for the browser test"
+        );
+        println!("skipped: chromium not found");
+    }
+    candidate
+}
+
+/// A headless chromium screenshot of `page` in a `size` window: RGB pixels, and chromium's
+/// log (console messages included).
+fn screenshot(browser: &Path, page: &Path, size: (u32, u32), dir: &Path) -> (Vec<[u8; 3]>, String) {
+    let png = dir.join("shot.png");
+    let _ = std::fs::remove_file(&png);
+    let profile = tempfile::tempdir_in(dir).expect("profile dir");
+    let out = Command::new("timeout")
+        .arg("120")
+        .arg(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            "--no-first-run",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .arg(format!("--window-size={},{}", size.0, size.1))
+        .arg(format!("--screenshot={}", png.display()))
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("run chromium");
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "chromium failed: {log}");
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&png).expect("screenshot written"),
+    ));
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("PNG frame");
+    let step = info.color_type.samples();
+    assert!(step >= 3, "{:?}", info.color_type);
+    let pixels = buf[..info.buffer_size()]
+        .chunks(step)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    (pixels, log)
+}
+
+/// Pixels within a few units of `rgb`.
+fn colour_count(pixels: &[[u8; 3]], rgb: [u8; 3]) -> usize {
+    pixels
+        .iter()
+        .filter(|p| p.iter().zip(rgb).all(|(a, b)| a.abs_diff(b) <= 6))
+        .count()
+}
+
+/// The report of `identify` and `evaluate`: one self-contained page (no script, no external
+/// resource) that a real browser (headless chromium) renders without a console message, with
+/// every figure drawn (the before and after colours in each).
+#[test]
+fn report_renders_in_a_headless_browser() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let csv = p(dir.path(), "zu18.csv");
+    ok(&[
+        "simulate",
+        "--robot",
+        "jaka-zu18",
+        "--poses",
+        "80",
+        "--noise",
+        "0.02",
+        "--out",
+        s(&csv),
+    ]);
+    let model = p(dir.path(), "m.toml");
+    let id_dir = p(dir.path(), "identify-report");
+    let v = json(&[
+        "identify",
+        "--robot",
+        "jaka-zu18",
+        "--data",
+        s(&csv),
+        "--train",
+        "50",
+        "--out",
+        s(&model),
+        "--report",
+        s(&id_dir),
+        "--json",
+    ]);
+    let id_page = PathBuf::from(v["report"].as_str().expect("report path"));
+    assert_eq!(id_page, id_dir.join("report.html"));
+    let ev_dir = p(dir.path(), "evaluate-report");
+    let v = json(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "--data",
+        s(&csv),
+        "--report",
+        s(&ev_dir),
+        "--json",
+    ]);
+    let ev_page = PathBuf::from(v["report"].as_str().expect("report path"));
+    for (page, figures) in [(&id_page, 5), (&ev_page, 5)] {
+        let html = std::fs::read_to_string(page).expect("report written");
+        assert_eq!(html.matches("<svg").count(), figures, "{}", page.display());
+        for banned in ["<script", " src=", " href=", "url(", "@import"] {
+            assert!(!html.contains(banned), "{}: {banned}", page.display());
+        }
+        for section in [
+            "Summary",
+            "Accuracy",
+            "Parameters",
+            "Worst poses",
+            "Warnings",
+        ] {
+            assert!(html.contains(&format!("<h2>{section}")), "{section}");
+        }
+        assert!(html.contains("Cross-validation curve") && html.contains("Convergence"));
+        assert!(html.contains(">redundant<") && html.contains(">estimated<"));
+    }
+    let Some(browser) = chromium() else { return };
+    for page in [&id_page, &ev_page] {
+        let (pixels, log) = screenshot(&browser, page, (1100, 6000), dir.path());
+        for bad in ["CONSOLE", "Uncaught", "net::ERR"] {
+            assert!(
+                !log.contains(bad),
+                "{}: {bad} in chromium's log: {log}",
+                page.display()
+            );
+        }
+        let white = colour_count(&pixels, [255, 255, 255]);
+        assert!(white < pixels.len(), "blank page");
+        let before = colour_count(&pixels, [214, 39, 40]);
+        let after = colour_count(&pixels, [31, 119, 180]);
+        assert!(before > 500 && after > 500, "{before} / {after}");
+        // Each figure on its own: its series are drawn.
+        let html = std::fs::read_to_string(page).unwrap();
+        for (k, svg) in html.split("<svg").skip(1).enumerate() {
+            let svg = format!("<svg{}", &svg[..svg.find("</svg>").unwrap() + 6]);
+            let file = dir.path().join(format!("figure{k}.svg"));
+            std::fs::write(&file, svg).unwrap();
+            let (pixels, _) = screenshot(&browser, &file, (1000, 800), dir.path());
+            // Coloured pixels (not white, grey or black): the series, bars blended or not.
+            let blue = pixels
+                .iter()
+                .filter(|p| p[2] > p[0].saturating_add(60))
+                .count();
+            let red = pixels
+                .iter()
+                .filter(|p| p[0] > p[2].saturating_add(60))
+                .count();
+            assert!(blue > 100, "{}: figure {k}: {blue} pixels", page.display());
+            // The first three figures show the nominal model too; CV and convergence do not.
+            assert_eq!(red > 100, k < 3, "{}: figure {k}: {red}", page.display());
+        }
+    }
+}

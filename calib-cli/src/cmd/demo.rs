@@ -10,11 +10,11 @@ use calib::{
     RidgeOptions, Sample,
 };
 use nalgebra::Vector3;
-use plotters::prelude::*;
 use serde_json::{json, Value};
 
 use crate::error::{CliError, Result};
 use crate::output::{outln, print_json, write_all_atomic};
+use crate::plot::{self, Chart, Series, Style};
 
 /// Arguments of `calib demo`.
 #[derive(Clone, Debug, clap::Args)]
@@ -87,63 +87,30 @@ fn per_point<K: Kinematics<6, 32>>(k: &K, valid: &[Sample<6>]) -> Vec<[f64; 4]> 
 
 /// One figure: four panels (x, y, z, norm), validation point on x, |error| (mm, log) on y.
 fn figure(title: &str, before: &[[f64; 4]], after: &[[f64; 4]]) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 900)).into_drawing_area();
-        let plot_err = |e: String| CliError::new(format!("figure {title}: {e}"));
-        root.fill(&WHITE).map_err(|e| plot_err(e.to_string()))?;
-        let (top, rest) = root.split_vertically(40);
-        top.titled(title, ("sans-serif", 20))
-            .map_err(|e| plot_err(e.to_string()))?;
-        let panels = rest.split_evenly((4, 1));
-        let floor = 1e-16;
-        for (k, (panel, name)) in panels
-            .iter()
-            .zip(["|dx|", "|dy|", "|dz|", "|d|"])
-            .enumerate()
-        {
-            let all = before.iter().chain(after).map(|v| v[k].max(floor));
-            let hi = all.clone().fold(floor, f64::max) * 3.0;
-            let lo = all.fold(f64::INFINITY, f64::min).max(floor) / 3.0;
-            let n = before.len().max(1);
-            let mut chart = ChartBuilder::on(panel)
-                .margin(8)
-                .x_label_area_size(28)
-                .y_label_area_size(70)
-                .build_cartesian_2d(0.5f64..n as f64 + 0.5, (lo..hi).log_scale())
-                .map_err(|e| plot_err(e.to_string()))?;
-            chart
-                .configure_mesh()
-                .x_desc("validation point")
-                .y_desc(format!("{name} [mm]"))
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .draw()
-                .map_err(|e| plot_err(e.to_string()))?;
-            for (data, color, label) in [(before, RED, "before"), (after, BLUE, "after")] {
-                let pts: Vec<(f64, f64)> = data
-                    .iter()
+    let panels: Vec<Chart> = ["|dx|", "|dy|", "|dz|", "|d|"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let pts = |data: &[[f64; 4]]| -> Vec<(f64, f64)> {
+                data.iter()
                     .enumerate()
-                    .map(|(i, v)| ((i + 1) as f64, v[k].max(floor)))
-                    .collect();
-                chart
-                    .draw_series(LineSeries::new(pts.clone(), color))
-                    .map_err(|e| plot_err(e.to_string()))?
-                    .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                    .map_err(|e| plot_err(e.to_string()))?;
+                    .map(|(i, v)| ((i + 1) as f64, v[k]))
+                    .collect()
+            };
+            Chart {
+                x_label: "validation point".into(),
+                y_label: format!("{name} [mm]"),
+                y_log: true,
+                x_integer: true,
+                series: vec![
+                    Series::new("before", pts(before), plot::BEFORE, Style::LinePoints),
+                    Series::new("after", pts(after), plot::AFTER, Style::LinePoints),
+                ],
+                ..Chart::default()
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| plot_err(e.to_string()))?;
-        }
-        root.present().map_err(|e| plot_err(e.to_string()))?;
-    }
-    Ok(svg)
+        })
+        .collect();
+    plot::svg((900, 1000), Some(title), &panels)
 }
 
 /// Runs `calib demo`.

@@ -2,19 +2,15 @@
 
 use std::path::PathBuf;
 
-use calib::eval::{ErrorStats, Evaluation};
-use calib::rigid::fit_rigid;
-use calib::Pose6;
-use calib::{JointVector, Kinematics, Sample};
-use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 use serde_json::{json, Value};
 
+use crate::analysis::{print_table, register, stats, stats_json};
 use crate::data::{self, CsvOptions, Measurements};
-use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
-use crate::output::{count, out, outln, print_json};
+use crate::output::{count, outln, print_json, write_all_atomic};
 use crate::registry;
+use crate::report::{self, Accuracy, PoseErrors, Report};
 
 /// Arguments of `calib evaluate`.
 #[derive(Clone, Debug, clap::Args)]
@@ -37,98 +33,13 @@ pub(crate) struct Args {
     pub(crate) refit_base: bool,
     #[command(flatten)]
     pub(crate) csv: CsvOptions,
+    /// Also write an HTML report into this folder (`report.html`: summary, figures, parameter
+    /// table, worst poses, warnings).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) report: Option<PathBuf>,
     /// Print one JSON object (see the crate docs for the keys).
     #[arg(long)]
     pub(crate) json: bool,
-}
-
-/// The JSON object of error statistics (mm).
-pub(crate) fn stats_json(s: &ErrorStats) -> Value {
-    let axis = |k: usize| json!({"mean_abs_mm": s.mean_abs[k], "max_abs_mm": s.max[k].abs()});
-    json!({
-        "n": s.poses,
-        "rms_mm": s.rms,
-        "mean_mm": s.mean_abs[3],
-        "max_mm": s.max[3],
-        "axes": {"x": axis(0), "y": axis(1), "z": axis(2)},
-    })
-}
-
-fn stats_n<const N: usize, const P: usize>(
-    model: &RobotModel,
-    q: &[Vec<f64>],
-    p: &[[f64; 3]],
-) -> Result<ErrorStats> {
-    let chain = model.chain::<N, P>()?;
-    let samples = samples::<N>(q, p);
-    Ok(ErrorStats::of(&chain, &samples)?)
-}
-
-/// Library samples from rows of joint values and positions (all rows have `N` joints).
-pub(crate) fn samples<const N: usize>(q: &[Vec<f64>], p: &[[f64; 3]]) -> Vec<Sample<N>> {
-    q.iter()
-        .zip(p)
-        .map(|(qr, pr)| Sample::new(JointVector::<N>::from_column_slice(qr), Vector3::from(*pr)))
-        .collect()
-}
-
-/// Error statistics (mm) of a run-time model on rows of joint values and measured positions.
-pub(crate) fn stats(model: &RobotModel, q: &[Vec<f64>], p: &[[f64; 3]]) -> Result<ErrorStats> {
-    with_robot!(model, stats_n(model, q, p))
-}
-
-fn positions_n<const N: usize, const P: usize>(
-    model: &RobotModel,
-    q: &[Vec<f64>],
-) -> Result<Vec<[f64; 3]>> {
-    let chain = model.chain::<N, P>()?;
-    Ok(q.iter()
-        .map(|qr| {
-            let p = chain.position(&JointVector::<N>::from_column_slice(qr));
-            [p.x, p.y, p.z]
-        })
-        .collect())
-}
-
-/// Tool positions (mm) of `model` at every row of `q`.
-pub(crate) fn positions(model: &RobotModel, q: &[Vec<f64>]) -> Result<Vec<[f64; 3]>> {
-    with_robot!(model, positions_n(model, q))
-}
-
-/// `model` with the measurement frame registered by a rigid fit (Kabsch) of its tool positions
-/// onto the measurements: the new base is the fit composed with the model's base (identity when
-/// it has none), so a base the model needs (e.g. from a URDF) is kept inside it.
-pub(crate) fn register(model: &RobotModel, meas: &Measurements) -> Result<RobotModel> {
-    let a: Vec<Vector3<f64>> = positions(model, &meas.q)?
-        .iter()
-        .map(|p| Vector3::from(*p))
-        .collect();
-    let b: Vec<Vector3<f64>> = meas.p.iter().map(|p| Vector3::from(*p)).collect();
-    let fit = fit_rigid(&a, &b).ok_or_else(|| {
-        CliError::new(format!(
-            "{}: cannot register the measurement frame: the tool positions of these {} are collinear or too few (3 needed)",
-            meas.path,
-            count(meas.len(), "pose", "poses")
-        ))
-    })?;
-    let iso = |p: &Pose6| {
-        IsometryMatrix3::from_parts(
-            Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
-            Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
-        )
-    };
-    let base = match &model.base {
-        Some(b) => iso(&fit.pose6()) * iso(b),
-        None => iso(&fit.pose6()),
-    };
-    let (r, pi, y) = base.rotation.euler_angles();
-    let t = base.translation.vector;
-    let mut m = model.clone();
-    m.base = Some(Pose6 {
-        xyz: [t.x, t.y, t.z],
-        rpy: [r, pi, y],
-    });
-    Ok(m)
 }
 
 /// The nominal model for the 'before' figures: the model file's own [nominal] section, or the
@@ -169,17 +80,61 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     // is registered onto them by a rigid fit, so that 'before' is its accuracy, not the frame
     // offset.
     let registered = model.base.is_some();
-    let before = match &nominal {
-        Some(n) => {
-            let n = if registered {
-                register(n, &meas)?
-            } else {
-                n.clone()
-            };
-            Some(stats(&n, &meas.q, &meas.p)?)
+    let before_model = match &nominal {
+        Some(n) if registered => Some(register(n, &meas)?),
+        Some(n) => Some(n.clone()),
+        None => None,
+    };
+    let before = match &before_model {
+        Some(n) => Some(stats(n, &meas.q, &meas.p)?),
+        None => None,
+    };
+    let page = match &args.report {
+        Some(dir) => {
+            let mut summary = vec![
+                ("robot".to_owned(), model.robot.clone().unwrap_or_default()),
+                ("model file".into(), args.model.display().to_string()),
+                ("data".into(), meas.path.clone()),
+                ("poses".into(), meas.len().to_string()),
+            ];
+            if args.refit_base {
+                summary.push((
+                    "base".into(),
+                    "re-registered onto these measurements (--refit-base)".into(),
+                ));
+            }
+            if registered && before.is_some() {
+                summary.push((
+                    "before".into(),
+                    "nominal model registered onto the measurements by a rigid fit".into(),
+                ));
+            }
+            let page = report::render(&Report {
+                command: "evaluate",
+                summary,
+                accuracy: vec![Accuracy {
+                    set: "measurements".into(),
+                    before,
+                    after,
+                }],
+                poses: PoseErrors::new(
+                    "measurements",
+                    meas.lines.clone(),
+                    before_model.as_ref(),
+                    &model,
+                    &meas.q,
+                    &meas.p,
+                )?,
+                model: &model,
+                warnings: crate::output::warnings(),
+            })?;
+            Some((report::page_path(dir)?, page))
         }
         None => None,
     };
+    if let Some((path, page)) = &page {
+        write_all_atomic(&[(path.as_path(), page.as_bytes())])?;
+    }
     if args.json {
         let mut v = stats_json(&after);
         v["before"] = before.map_or(Value::Null, |b| {
@@ -187,30 +142,18 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             b["registered"] = Value::Bool(registered);
             b
         });
+        v["report"] = page
+            .as_ref()
+            .map_or(Value::Null, |(p, _)| json!(p.display().to_string()));
         return print_json(&v);
     }
     outln!("{} poses from {}", meas.len(), meas.path);
     if registered && before.is_some() {
         outln!("before: nominal model registered onto the measurements by a rigid fit");
     }
-    print_table(before, after)
-}
-
-/// Prints before / after in the layout of the paper's Table 3 (mm), plus the RMS.
-pub(crate) fn print_table(before: Option<ErrorStats>, after: ErrorStats) -> Result<()> {
-    match before {
-        Some(b) => out!("{}", Evaluation { before: b, after }),
-        None => {
-            outln!("{:<10} {:>12} {:>12}", "[mm]", "max", "mean |.|");
-            for (k, name) in ["dx", "dy", "dz", "|d|"].iter().enumerate() {
-                outln!(
-                    "{name:<10} {:>12.4e} {:>12.4e}",
-                    after.max[k],
-                    after.mean_abs[k]
-                );
-            }
-            outln!("{:<10} {:>12.4e}", "RMS |d|", after.rms);
-        }
+    print_table(before, after)?;
+    if let Some((p, _)) = &page {
+        outln!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -12,13 +12,14 @@ use calib::{
 };
 use serde_json::{json, Value};
 
-use crate::cmd::evaluate::{register, samples, stats, stats_json};
+use crate::analysis::{register, samples, stats, stats_json};
 use crate::cmd::redundancy;
 use crate::data::{self, CsvOptions, JointUnit, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
-use crate::output::{count, outln, print_json, warn};
+use crate::output::{count, outln, print_json, warn, write_all_atomic};
+use crate::report::{self, Accuracy, PoseErrors, Report};
 use crate::source::{Overrides, RobotSource};
 
 /// `--method` values.
@@ -146,6 +147,10 @@ pub(crate) struct Args {
     /// (a wrist) cannot tell its compliance from the geometry, and its term would fit noise.
     #[arg(long, value_name = "NM", default_value_t = 10.0)]
     pub(crate) min_torque_range: f64,
+    /// Also write an HTML report of the run into this folder (`report.html`: summary,
+    /// figures, parameter table, worst poses, warnings).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) report: Option<PathBuf>,
     /// Print one JSON object (see the crate docs for the keys).
     #[arg(long)]
     pub(crate) json: bool,
@@ -331,6 +336,7 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         train_poses: id.poses,
         iterations: id.iterations,
         train_rms_mm: id.rms,
+        rms_per_iteration_mm: id.history().iter().map(|h| h.rms).chain([id.rms]).collect(),
         seed: None,
         standard_errors: std_errors,
         redundant: redundant.clone(),
@@ -559,11 +565,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         }
     }
     // Held-out poses: after (calibrated) and before (the registered nominal model).
-    let validation = if rest_rows.is_empty() {
+    let held_out = if rest_rows.is_empty() {
         None
     } else {
         let (vq, vp) = pick(&meas, &rest_rows);
-        let after = stats(&calibrated, &vq, &vp)?;
         let rest_meas = Measurements {
             path: meas.path.clone(),
             q: vq.clone(),
@@ -576,12 +581,154 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             BaseArg::Identify => register(&nominal, &rest_meas)?,
             BaseArg::None => nominal.clone(),
         };
-        Some((stats(&before_model, &vq, &vp)?, after))
+        Some((before_model, vq, vp))
     };
-    calibrated.save(&args.out)?;
+    let validation = match &held_out {
+        Some((before_model, vq, vp)) => {
+            Some((stats(before_model, vq, vp)?, stats(&calibrated, vq, vp)?))
+        }
+        None => None,
+    };
+    let model_text = calibrated.encode(&args.out)?;
+    let mut files: Vec<(PathBuf, String)> = vec![(args.out.clone(), model_text)];
+    if let Some(dir) = &args.report {
+        let lines_of = |rows: &[usize]| -> Vec<usize> {
+            rows.iter()
+                .map(|&r| meas.lines.get(r).copied().unwrap_or(0))
+                .collect()
+        };
+        let train_stats = (stats(&start, &tq, &tp)?, stats(&calibrated, &tq, &tp)?);
+        let mut accuracy = vec![Accuracy {
+            set: "training".into(),
+            before: Some(train_stats.0),
+            after: train_stats.1,
+        }];
+        let poses = match &held_out {
+            Some((before_model, vq, vp)) => {
+                if let Some((b, a)) = validation {
+                    accuracy.push(Accuracy {
+                        set: "held-out".into(),
+                        before: Some(b),
+                        after: a,
+                    });
+                }
+                PoseErrors::new(
+                    "held-out poses",
+                    lines_of(&rest_rows),
+                    Some(before_model),
+                    &calibrated,
+                    vq,
+                    vp,
+                )?
+            }
+            None => PoseErrors::new(
+                "training poses",
+                lines_of(&train_rows),
+                Some(&start),
+                &calibrated,
+                &tq,
+                &tp,
+            )?,
+        };
+        let j = &out.json;
+        let v = |k: &str| j[k].to_string();
+        let mut summary = vec![
+            (
+                "robot".to_owned(),
+                calibrated.robot.clone().unwrap_or_default(),
+            ),
+            ("data".into(), meas.path.clone()),
+            (
+                "poses".into(),
+                format!(
+                    "{} training, {} held out{}",
+                    train_rows.len(),
+                    rest_rows.len(),
+                    args.train
+                        .map_or(String::new(), |_| format!(" (seed {})", args.seed))
+                ),
+            ),
+            (
+                "method".into(),
+                j["method"].as_str().unwrap_or("").to_owned(),
+            ),
+            (
+                "parameters".into(),
+                format!("{} estimated of {}", v("estimated"), v("parameters")),
+            ),
+            ("rank".into(), v("rank")),
+            (
+                "lambda".into(),
+                format!("{:.3e}", j["lambda"].as_f64().unwrap_or(f64::NAN)),
+            ),
+            (
+                "iterations".into(),
+                format!(
+                    "{}{}",
+                    v("iterations"),
+                    if j["stalled"] == true {
+                        " (stalled)"
+                    } else {
+                        ""
+                    }
+                ),
+            ),
+            (
+                "training RMS".into(),
+                format!(
+                    "{:.4} mm before, {:.4} mm after",
+                    j["initial_rms_mm"].as_f64().unwrap_or(f64::NAN),
+                    j["train_rms_mm"].as_f64().unwrap_or(f64::NAN)
+                ),
+            ),
+            (
+                "base".into(),
+                match args.base {
+                    BaseArg::Identify => "measurement frame registered, base identified",
+                    BaseArg::None => "measurements in the robot's base frame",
+                }
+                .into(),
+            ),
+            ("loss".into(), v("loss").trim_matches('"').to_owned()),
+        ];
+        if args.robust != RobustArg::None {
+            summary.push((
+                "outliers".into(),
+                format!(
+                    "{} beyond {} robust sigmas (robust sigma {:.4} mm): CSV lines {}",
+                    out.outliers.len(),
+                    args.outlier_sigma,
+                    j["robust_sigma_mm"].as_f64().unwrap_or(f64::NAN),
+                    out.outliers
+                        .iter()
+                        .map(|o| line(o).to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+        summary.push(("model file".into(), args.out.display().to_string()));
+        let page = report::render(&Report {
+            command: "identify",
+            summary,
+            accuracy,
+            poses,
+            model: &calibrated,
+            warnings: crate::output::warnings(),
+        })?;
+        files.push((report::page_path(dir)?, page));
+    }
+    let refs: Vec<(&std::path::Path, &[u8])> = files
+        .iter()
+        .map(|(p, t)| (p.as_path(), t.as_bytes()))
+        .collect();
+    write_all_atomic(&refs)?;
     if args.json {
         let mut v = out.json;
         v["out"] = json!(args.out.display().to_string());
+        v["report"] = files
+            .get(1)
+            .map_or(Value::Null, |(p, _)| json!(p.display().to_string()));
         v["compliance_dropped"] = json!(dropped);
         v["outliers"] = json!(out
             .outliers
@@ -637,8 +784,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 ""
             }
         );
-        crate::cmd::evaluate::print_table(Some(b), a)?;
+        crate::analysis::print_table(Some(b), a)?;
     }
     outln!("wrote {}", args.out.display());
+    if let Some((p, _)) = files.get(1) {
+        outln!("wrote {}", p.display());
+    }
     Ok(())
 }

@@ -7,7 +7,6 @@ use calib::plan::{indices, predict, select, Candidate, Design, Indices, PlanOpti
 use calib::redundancy::{analyze_at, RedundancyOptions};
 use calib::rng::Rng;
 use calib::{JointKind, JointVector, Pose6};
-use plotters::prelude::*;
 use serde_json::{json, Value};
 
 use crate::cmd::identify::BaseArg;
@@ -16,6 +15,7 @@ use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
 use crate::output::{count, outln, print_json, write_all_atomic};
+use crate::plot::{self, Chart, Mark, Series, Style};
 use crate::source::{Overrides, RobotSource};
 
 /// Arguments of `calib plan`.
@@ -240,60 +240,33 @@ fn plan_csv(source: &Source, q: &[Vec<f64>], chosen: &[usize], args: &Args) -> R
 /// The figure: predicted RMS error against the number of poses, the selection and the target
 /// marked.
 fn figure(curve: &[(usize, f64)], select: usize, target: Option<f64>) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
-        let plot_err = |e: String| CliError::new(format!("plan figure: {e}"));
-        root.fill(&WHITE).map_err(|e| plot_err(e.to_string()))?;
-        let x_hi = curve.last().map_or(1, |c| c.0) as f64 + 1.0;
-        let ys = curve.iter().map(|c| c.1).chain(target);
-        let y_hi = ys.clone().fold(0.0, f64::max) * 1.1;
-        let y_lo = ys.fold(f64::INFINITY, f64::min).min(y_hi) * 0.9;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "predicted RMS error against the number of poses",
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..x_hi, (y_lo.max(1e-9)..y_hi.max(1e-8)).log_scale())
-            .map_err(|e| plot_err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("poses (greedy D-optimal order)")
-            .y_desc("predicted RMS error [mm]")
-            .draw()
-            .map_err(|e| plot_err(e.to_string()))?;
-        let pts: Vec<(f64, f64)> = curve.iter().map(|&(m, c)| (m as f64, c)).collect();
-        chart
-            .draw_series(LineSeries::new(pts, BLUE))
-            .map_err(|e| plot_err(e.to_string()))?
-            .label("predicted")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-        if let Some(&(_, c)) = curve.iter().find(|c| c.0 == select) {
-            chart
-                .draw_series([Circle::new((select as f64, c), 5, RED.filled())])
-                .map_err(|e| plot_err(e.to_string()))?
-                .label("selected")
-                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
-        }
-        if let Some(t) = target {
-            chart
-                .draw_series(LineSeries::new([(0.0, t), (x_hi, t)], BLACK.mix(0.5)))
-                .map_err(|e| plot_err(e.to_string()))?
-                .label("target")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| plot_err(e.to_string()))?;
-        root.present().map_err(|e| plot_err(e.to_string()))?;
+    let pts: Vec<(f64, f64)> = curve.iter().map(|&(m, c)| (m as f64, c)).collect();
+    let mut series = vec![Series::new("predicted", pts, plot::AFTER, Style::Line)];
+    if let Some(&(_, c)) = curve.iter().find(|c| c.0 == select) {
+        series.push(Series::new(
+            format!("selected ({select} poses)"),
+            vec![(select as f64, c)],
+            plot::ACCENT,
+            Style::Points,
+        ));
     }
-    Ok(svg)
+    let chart = Chart {
+        x_label: "poses (greedy D-optimal order)".into(),
+        y_label: "predicted RMS error [mm]".into(),
+        y_log: true,
+        x_integer: true,
+        series,
+        marks: target
+            .map(|t| Mark::Horizontal(t, format!("target {t} mm")))
+            .into_iter()
+            .collect(),
+        ..Chart::default()
+    };
+    plot::svg(
+        (800, 500),
+        Some("predicted RMS error against the number of poses"),
+        &[chart],
+    )
 }
 
 fn indices_json(i: &Indices) -> Value {
