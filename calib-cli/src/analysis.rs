@@ -1,9 +1,11 @@
-//! Position errors of a model on measurements: statistics, per-pose errors, the rigid
-//! registration of the measurement frame. Shared by `identify`, `evaluate`, `plan` and the
-//! report.
+//! What the commands compute about a model and its measurements: position error statistics,
+//! per-pose errors, the rigid registration of the measurement frame, the redundancy analysis.
+//! Shared by the commands and the report, so that every `cmd/*` file is a leaf.
 
 use calib::eval::{ErrorStats, Evaluation};
+use calib::redundancy::{analyze, RedundancyOptions};
 use calib::rigid::fit_rigid;
+use calib::JointKind;
 use calib::Pose6;
 use calib::{JointVector, Kinematics, Sample};
 use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
@@ -12,7 +14,7 @@ use serde_json::{json, Value};
 use crate::data::Measurements;
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
-use crate::model::RobotModel;
+use crate::model::{RedundancySection, RobotModel};
 use crate::output::{count, out, outln};
 
 /// The JSON object of error statistics (mm).
@@ -130,4 +132,66 @@ pub(crate) fn print_table(before: Option<ErrorStats>, after: ErrorStats) -> Resu
         }
     }
     Ok(())
+}
+
+/// The redundancy analysis of a model, without its const sizes.
+#[derive(Clone, Debug)]
+pub(crate) struct RedundancyReport {
+    /// The numbers for files and JSON.
+    pub(crate) section: RedundancySection,
+    /// `(name, reason)` of each redundant parameter.
+    pub(crate) reasons: Vec<(String, String)>,
+    /// Condition number of the kept set.
+    pub(crate) condition_number: f64,
+    /// Singular values of the unit-scaled Jacobian, descending.
+    pub(crate) singular_values: Vec<f64>,
+    /// The library's table.
+    pub(crate) text: String,
+}
+
+fn analyze_n<const N: usize, const P: usize>(
+    model: &RobotModel,
+    opts: &RedundancyOptions,
+) -> Result<RedundancyReport> {
+    let mut fixed = model.fixed::<N>()?;
+    // A continuous revolute joint (no finite limits, as URDF `continuous` joints have) is
+    // sampled over one turn, which holds every configuration it can take.
+    for j in &mut fixed.joints {
+        let [lo, hi] = j.limits;
+        if j.kind == JointKind::Revolute && !(hi - lo).is_finite() {
+            j.limits = [-core::f64::consts::PI, core::f64::consts::PI];
+        }
+    }
+    let r = analyze::<N, P>(&fixed, opts)?;
+    let names = |keep: bool| -> Vec<String> {
+        r.names()
+            .iter()
+            .zip(&r.kept)
+            .filter(|(_, k)| **k == keep)
+            .map(|(id, _)| id.to_string())
+            .collect()
+    };
+    Ok(RedundancyReport {
+        section: RedundancySection {
+            parameters: r.param_count,
+            rank: r.rank,
+            identifiable: names(true),
+            redundant: names(false),
+        },
+        reasons: r
+            .redundant_params()
+            .map(|(id, d)| (id.to_string(), d.reason.to_string()))
+            .collect(),
+        condition_number: r.condition_number,
+        singular_values: r.singular_values[..r.param_count].to_vec(),
+        text: r.to_string(),
+    })
+}
+
+/// The redundancy analysis of a run-time model.
+pub(crate) fn redundancy_report(
+    model: &RobotModel,
+    opts: &RedundancyOptions,
+) -> Result<RedundancyReport> {
+    with_robot!(model, analyze_n(model, opts))
 }

@@ -1,7 +1,9 @@
-//! Where the robot comes from: `--robot NAME`, `--mdh FILE`, `--model FILE`, with overrides.
+//! Where the robot comes from: `--robot NAME`, `--mdh FILE`, `--model FILE`, `--urdf FILE`, with
+//! overrides; and the other options several commands share (`--base`, the preset error sizes).
 
 use std::path::PathBuf;
 
+use calib::sim::ErrorSizes;
 use calib::urdf::{UrdfChain, UrdfOptions};
 use calib::{BetaPlacement, Pose6};
 use nalgebra::{Rotation3, Vector3};
@@ -265,4 +267,35 @@ pub(crate) fn check_masses(m: &RobotModel, option: &str) -> Result<()> {
         link,
         i + 1
     )))
+}
+
+/// `--base` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum BaseArg {
+    /// Register the measurement frame (rigid fit of the nominal model), then identify the six
+    /// base parameters with the rest.
+    Identify,
+    /// Measurements are in the robot's base frame (or the model's own base, kept as a parameter
+    /// if it has one).
+    None,
+}
+
+/// The preset error sizes of `--length-error MM` and `--angle-error DEG`, checked: from 0 to
+/// 1e6 mm (a kilometre) and to 180 deg, so that every perturbed parameter stays finite.
+pub(crate) fn error_sizes(length_mm: f64, angle_deg: f64) -> Result<ErrorSizes> {
+    for (v, name, max, unit) in [
+        (length_mm, "--length-error", 1e6, "mm"),
+        (angle_deg, "--angle-error", 180.0, "deg"),
+    ] {
+        if !(0.0..=max).contains(&v) {
+            return Err(CliError::new(format!(
+                "{name}: must be from 0 to {max} {unit}, got {v}"
+            )));
+        }
+    }
+    Ok(ErrorSizes {
+        length: length_mm,
+        angle: angle_deg.to_radians(),
+        ..ErrorSizes::default()
+    })
 }

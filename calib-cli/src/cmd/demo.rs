@@ -119,7 +119,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         return Err(CliError::new("--train and --valid must be at least 1"));
     }
     let nominal = MdhChain::<6, 32>::new(robots::jaka_zu18_paper())?;
-    let sizes = crate::cmd::simulate::error_sizes(args.length_error, args.angle_error)?;
+    let sizes = crate::source::error_sizes(args.length_error, args.angle_error)?;
     let truth = preset_errors(&nominal, &sizes, args.seed);
     let red = analyze::<6, 32>(nominal.model(), &RedundancyOptions::default())?;
     let reduced = ParamSet::Mask(red.kept);

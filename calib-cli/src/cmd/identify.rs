@@ -12,15 +12,14 @@ use calib::{
 };
 use serde_json::{json, Value};
 
-use crate::analysis::{register, samples, stats, stats_json};
-use crate::cmd::redundancy;
+use crate::analysis::{redundancy_report, register, samples, stats, stats_json};
 use crate::data::{self, CsvOptions, JointUnit, Measurements};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
 use crate::output::{count, outln, print_json, warn, write_all_atomic};
 use crate::report::{self, Accuracy, PoseErrors, Report};
-use crate::source::{Overrides, RobotSource};
+use crate::source::{BaseArg, Overrides, RobotSource};
 
 /// `--method` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -60,17 +59,6 @@ impl RobustArg {
             RobustArg::Cauchy => Loss::CAUCHY,
         }
     }
-}
-
-/// `--base` values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum BaseArg {
-    /// Register the measurement frame (rigid fit of the nominal model), then identify the six
-    /// base parameters with the rest.
-    Identify,
-    /// Measurements are in the robot's base frame (or the model's own base, kept as a parameter
-    /// if it has one).
-    None,
 }
 
 /// Arguments of `calib identify`.
@@ -473,7 +461,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         MethodArg::RidgeCv => ParamsArg::All,
         MethodArg::Ls => ParamsArg::Reduced,
     });
-    let red = redundancy::report(&start, &RedundancyOptions::default())?;
+    let red = redundancy_report(&start, &RedundancyOptions::default())?;
     let reduced = (params == ParamsArg::Reduced).then(|| red.section.identifiable.clone());
     let guards = Guards {
         max_deviation_mm: args.max_deviation_mm,

@@ -9,14 +9,13 @@ use calib::rng::Rng;
 use calib::{JointKind, JointVector, Pose6};
 use serde_json::{json, Value};
 
-use crate::cmd::identify::BaseArg;
 use crate::data::{self, CsvOptions, JointUnit, Table};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
 use crate::output::{count, outln, print_json, write_all_atomic};
 use crate::plot::{self, Chart, Mark, Series, Style};
-use crate::source::{Overrides, RobotSource};
+use crate::source::{BaseArg, Overrides, RobotSource};
 
 /// Arguments of `calib plan`.
 #[derive(Clone, Debug, clap::Args)]

@@ -12,7 +12,7 @@ use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
 use crate::output::{count, outln, print_json, write_all_atomic};
-use crate::source::{Overrides, RobotSource};
+use crate::source::{error_sizes, Overrides, RobotSource};
 
 /// Arguments of `calib simulate`.
 #[derive(Clone, Debug, clap::Args)]
@@ -154,26 +154,6 @@ fn truth_path(out: &Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "simulated".into());
     out.with_file_name(format!("{stem}.true.toml"))
-}
-
-/// The preset error sizes of `--length-error MM` and `--angle-error DEG`, checked: from 0 to
-/// 1e6 mm (a kilometre) and to 180 deg, so that every perturbed parameter stays finite.
-pub(crate) fn error_sizes(length_mm: f64, angle_deg: f64) -> Result<ErrorSizes> {
-    for (v, name, max, unit) in [
-        (length_mm, "--length-error", 1e6, "mm"),
-        (angle_deg, "--angle-error", 180.0, "deg"),
-    ] {
-        if !(0.0..=max).contains(&v) {
-            return Err(CliError::new(format!(
-                "{name}: must be from 0 to {max} {unit}, got {v}"
-            )));
-        }
-    }
-    Ok(ErrorSizes {
-        length: length_mm,
-        angle: angle_deg.to_radians(),
-        ..ErrorSizes::default()
-    })
 }
 
 /// Runs `calib simulate`.
