@@ -957,7 +957,10 @@ fn ur10_series_b_worked_example() {
     let urdf = shared.join("urdf/ur10.urdf");
     let dir = tempfile::tempdir().unwrap();
     let model = p(dir.path(), "ur10.toml");
-    let v = ur10_identify(&urdf, &data, &model, &[]);
+    let report = p(dir.path(), "ur10-report");
+    let v = ur10_identify(&urdf, &data, &model, &["--report", s(&report)]);
+    let page = std::fs::read_to_string(report.join("report.html")).expect("report written");
+    assert!(page.contains("1195") && page.contains("held-out poses"));
     let val = &v["validation"];
     assert_eq!(val["n"], 1195);
     let after = val["rms_mm"].as_f64().unwrap();

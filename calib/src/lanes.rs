@@ -5,9 +5,8 @@
 //! packing components of different vectors into registers, and spends about as many
 //! instructions again on shuffles and register copies. Fixing the `(x, y)` pair of every
 //! operation removes most of them: a six-joint frame propagation (two elementary rotations and
-//! two translations per joint) modelled alone takes 464 instructions and 101 cycles as the
-//! compiler writes it, 353 and 76 with these (`llvm-mca`, Zen 3). The counts of the kernels
-//! themselves are in `robots/benches/kinematics.rs`.
+//! two translations per joint) modelled alone takes about a quarter fewer instructions and
+//! cycles with these (`llvm-mca`, Zen 3).
 //!
 //! Each function performs the same IEEE operations, in the same order, as the plain expression
 //! in its documentation, so the results are the same to the bit on every target (tested against
@@ -19,11 +18,9 @@
 //! build's in the last bits; tested to the bit against `libm::fma` forms of the same
 //! expressions), the vector `sin_cos` kernel of [`crate::trig`], and [`Fast3`], one 4-lane
 //! register per 3-vector for the identification Jacobians. Rust never fuses on its own, so
-//! without this module such a build gains little. Measured on the ZU18
-//! (`robots/benches/kinematics.rs`): the tool position in 347 instead of 589 instructions
-//! (33.8-34.4 ns instead of 51.8-52.7 ns, quietly), the 3 x 32 Jacobian in 502 instead of
-//! 1 213 (61.5 ns at best on a contended host, where the baseline build took 105 ns), and in
-//! 466 written in place (`Vec3::set_lin_over`: 54.9-59.7 ns).
+//! without this module such a build gains little: with it, the ZU18's tool position and
+//! Jacobians take about half the instructions (the README's Performance section, and
+//! `calib/RESULTS.md`).
 
 use nalgebra::{SMatrix, Vector3};
 
@@ -134,7 +131,7 @@ impl Vec3 for Vector3<f64> {
 }
 
 /// How the identification Jacobians hold their 3-vectors: one 4-lane register in AVX2 builds
-/// (the ZU18's 3 x 32 Jacobian in 563 instead of 842 instructions there), `Vector3` elsewhere.
+/// (it spares the shuffles of `(x, y) + z` there), `Vector3` elsewhere.
 #[cfg(all(
     target_arch = "x86_64",
     target_feature = "avx2",
