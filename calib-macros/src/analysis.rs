@@ -3,7 +3,7 @@
 use calib::redundancy::{analyze, RedundancyOptions};
 use calib::{JointKind, MdhJoint, MdhModel};
 
-use crate::check::Robot;
+use crate::model::Robot;
 
 /// What the generated type carries of the analysis.
 pub(crate) struct Analysis {

@@ -1,92 +1,21 @@
 //! The meaning of the input: units, columns, angle ranges, beta only on parallel axes, the
-//! number of joints, and the plausibility of the numbers in their units. Every mistake becomes a
+//! number of joints, and the plausibility of the numbers in their units (`plausible.rs`; a
+//! `urdf:` input is loaded and checked by `urdf.rs`). Every mistake becomes a
 //! `syn::Error` on the offending token, naming the joint and the column, and all of them are
 //! reported together.
 
-use core::f64::consts::{FRAC_PI_2, PI};
-
-use calib::urdf::UrdfChain;
 use calib::{BetaPlacement, JointKind, MassPoint, MdhJoint, Pose6};
-use proc_macro2::Span;
 use syn::{Ident, LitStr};
 
-use crate::model::{Cell, Item, Number, RobotInput, Table};
+use crate::model::{Cell, Errors, Item, Number, Robot, RobotInput, Table};
 use crate::parse::KEYS;
+use crate::plausible::{Guard, Units};
 
 /// The largest number of joints the macro accepts (calib has compiled analyses up to it).
 pub(crate) const MAX_DOF: usize = calib::dims::MAX_DISPATCH_DOF;
 
 /// Tolerance (deg) for "alpha is 0 or 180": beta needs a nominally parallel pair of axes.
 const PARALLEL_TOL_DEG: f64 = 1e-9;
-
-/// Longest plausible length (mm), 20 m: several times the reach of the largest serial arms, while
-/// any length over 20 mm written in mm under `units: m` exceeds it.
-const MAX_LENGTH_MM: f64 = 20_000.0;
-
-/// How close a number under `deg` may come to pi/2 or pi (in absolute value) before it is taken
-/// for radians: 1.5708 and 3.1416 are what pi/2 and pi look like, not plausible nominal degrees.
-const RADIAN_LIKE_TOL: f64 = 1e-3;
-
-/// Largest plausible joint limit (rad) under `rad`, 4 pi (two turns each way, twice the common
-/// +-360 deg), while a limit of 13 or more written in degrees exceeds it.
-const MAX_LIMIT_RAD: f64 = 4.0 * PI;
-
-/// A checked robot description, in calib's units (mm, rad).
-pub(crate) struct Robot {
-    pub(crate) joints: Vec<MdhJoint>,
-    pub(crate) tool: Pose6,
-    pub(crate) base: Option<Pose6>,
-    pub(crate) placement: BetaPlacement,
-    /// Joint names: the URDF's, or for a table its `joint_names` (default `joint1`, ...).
-    pub(crate) joint_names: Vec<String>,
-    /// Where the model came from, for the generated docs.
-    pub(crate) source: String,
-    /// Files the expansion read (emitted as `include_bytes!` so that Cargo rebuilds).
-    pub(crate) files: Vec<String>,
-}
-
-/// Collects errors so that one expansion reports every mistake.
-#[derive(Default)]
-pub(crate) struct Errors(Vec<syn::Error>);
-
-impl Errors {
-    pub(crate) fn push(&mut self, span: Span, msg: impl core::fmt::Display) {
-        self.0.push(syn::Error::new(span, msg));
-    }
-    pub(crate) fn into_result(self) -> Result<(), syn::Error> {
-        let mut it = self.0.into_iter();
-        match it.next() {
-            None => Ok(()),
-            Some(mut first) => {
-                for e in it {
-                    first.combine(e);
-                }
-                Err(first)
-            }
-        }
-    }
-}
-
-#[derive(Clone, Copy)]
-struct Units {
-    /// mm per length unit.
-    length: f64,
-    /// rad per angle unit.
-    angle: f64,
-    angle_name: &'static str,
-    length_name: &'static str,
-}
-
-impl Units {
-    /// The likely mistake behind an implausibly long length in these units.
-    fn length_cause(self) -> &'static str {
-        if self.length_name == "m" {
-            "millimetres written under `units: m`?"
-        } else {
-            "a smaller unit than millimetres, or a typo?"
-        }
-    }
-}
 
 /// Checks the input and builds the robot, or returns every error found.
 pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Robot, syn::Error> {
@@ -282,10 +211,10 @@ pub(crate) fn check(input: &RobotInput, manifest_dir: Option<&str>) -> Result<Ro
                 Some(Item::Str { value, .. }) => Some(value),
                 _ => None,
             };
-            crate::parse::urdf::load(
+            crate::urdf::load(
                 value,
                 manifest_dir,
-                crate::parse::urdf::Links {
+                crate::urdf::Links {
                     base: link("base_link"),
                     tip: link("tip_link"),
                 },
@@ -323,7 +252,7 @@ fn check_joint_names(
     rows: usize,
     errors: &mut Errors,
 ) -> Option<Vec<String>> {
-    let before = errors.0.len();
+    let before = errors.len();
     if names.len() != rows {
         // On the first name too many, or on the key when names are missing.
         let span = names.get(rows).map_or(key.span(), LitStr::span);
@@ -354,7 +283,7 @@ fn check_joint_names(
             );
         }
     }
-    (errors.0.len() == before).then_some(values)
+    (errors.len() == before).then_some(values)
 }
 
 /// "1 name", "6 names".
@@ -628,174 +557,6 @@ fn check_angle(joint: usize, column: &str, n: Number, u: Units, guard: Guard, er
         );
     }
     guard.degrees(&format!("joint {joint}, column `{column}`"), n, u, errors);
-}
-
-/// The `allow:` names of the plausibility checks, in the order of [`Guard`]'s fields.
-const ALLOW_NAMES: [&str; 3] = ["long_lengths", "radian_like_angles", "degree_like_limits"];
-
-/// Which plausibility checks of the numbers run; `allow: <name>, ...;` turns each off.
-#[derive(Clone, Copy)]
-pub(crate) struct Guard {
-    /// Lengths beyond [`MAX_LENGTH_MM`] (`long_lengths`).
-    lengths: bool,
-    /// Angles under `deg` near pi/2 or pi (`radian_like_angles`).
-    radian_like: bool,
-    /// Joint limits under `rad` beyond [`MAX_LIMIT_RAD`] (`degree_like_limits`).
-    limits: bool,
-}
-
-impl Guard {
-    /// No check: for numbers whose unit is unknown (its own error is reported).
-    const OFF: Guard = Guard {
-        lengths: false,
-        radian_like: false,
-        limits: false,
-    };
-
-    /// Every check, but those named in `allow`; an unknown name is an error.
-    fn new(allow: &[Ident], errors: &mut Errors) -> Guard {
-        let mut on = [true; 3];
-        for name in allow {
-            match ALLOW_NAMES.iter().position(|n| name == n) {
-                Some(k) => on[k] = false,
-                None => errors.push(
-                    name.span(),
-                    format!(
-                        "unknown check `{name}` in `allow`: expected one of `{}`",
-                        ALLOW_NAMES.join("`, `")
-                    ),
-                ),
-            }
-        }
-        Guard {
-            lengths: on[0],
-            radian_like: on[1],
-            limits: on[2],
-        }
-    }
-
-    /// A length of `mm` millimetres, shown to the user as `shown`; `cause` is the likely mistake.
-    fn length(
-        self,
-        span: Span,
-        place: &str,
-        mm: f64,
-        shown: &str,
-        cause: &str,
-        errors: &mut Errors,
-    ) {
-        if self.lengths && mm.abs() > MAX_LENGTH_MM {
-            errors.push(
-                span,
-                format!(
-                    "{place}: {shown} is beyond the {} m bound on lengths, likely a unit mistake ({cause}); add `allow: long_lengths;` if it is meant",
-                    MAX_LENGTH_MM / 1000.0
-                ),
-            );
-        }
-    }
-
-    /// A number written under `units: <length>, deg`.
-    fn degrees(self, place: &str, n: Number, u: Units, errors: &mut Errors) {
-        if !self.radian_like || u.angle_name != "deg" {
-            return;
-        }
-        let near = |x: f64| (n.value.abs() - x).abs() <= RADIAN_LIKE_TOL;
-        let (name, deg) = if near(FRAC_PI_2) {
-            ("pi/2", 90)
-        } else if near(PI) {
-            ("pi", 180)
-        } else {
-            return;
-        };
-        let sign = if n.value < 0.0 { "-" } else { "" };
-        errors.push(
-            n.span,
-            format!(
-                "{place}: {} is within {RADIAN_LIKE_TOL} of {sign}{name}, which looks like radians written under `units: {}, deg`; write degrees ({sign}{name} rad = {sign}{deg} deg), or add `allow: radian_like_angles;` if {} deg is meant",
-                n.value, u.length_name, n.value
-            ),
-        );
-    }
-
-    /// A revolute joint limit of `rad` radians; `cause` says where degrees would come from.
-    fn limit(self, span: Span, place: &str, rad: f64, cause: &str, errors: &mut Errors) {
-        // An infinite limit is an unlimited (URDF `continuous`) joint.
-        if self.limits && rad.is_finite() && rad.abs() > MAX_LIMIT_RAD {
-            errors.push(
-                span,
-                format!(
-                    "{place}: limit {} is beyond 4 pi ({:.3}, two turns), which looks like degrees {cause}; write radians, or add `allow: degree_like_limits;` if it is meant",
-                    shown(rad),
-                    MAX_LIMIT_RAD
-                ),
-            );
-        }
-    }
-}
-
-/// A computed value for a message: at most 6 decimals, without trailing zeros.
-fn shown(x: f64) -> String {
-    let s = format!("{x:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
-    }
-}
-
-/// The plausibility of a URDF's converted chain, in the file's units (m, rad); errors go on
-/// `span` (the path literal) and name the URDF joint.
-pub(crate) fn check_urdf_chain(
-    chain: &UrdfChain,
-    rel: &str,
-    span: Span,
-    guard: Guard,
-    errors: &mut Errors,
-) {
-    let cause = "millimetres in the file, whose lengths are metres? or nearly parallel axes whose common normal lies far away?";
-    let length = |place: &str, mm: f64, errors: &mut Errors| {
-        let place = format!("URDF `{rel}`, {place}");
-        guard.length(
-            span,
-            &place,
-            mm,
-            &format!("{} m", shown(mm / 1000.0)),
-            cause,
-            errors,
-        );
-    };
-    for (i, (j, name)) in chain.joints.iter().zip(&chain.joint_names).enumerate() {
-        let row = i + 1;
-        length(&format!("joint `{name}` (MDH row {row}), `a`"), j.a, errors);
-        length(&format!("joint `{name}` (MDH row {row}), `d`"), j.d, errors);
-        if j.kind == JointKind::Revolute {
-            for lim in j.limits {
-                guard.limit(
-                    span,
-                    &format!("URDF `{rel}`, joint `{name}`"),
-                    lim,
-                    "in the file, whose angles are radians",
-                    errors,
-                );
-            }
-        }
-    }
-    let frames = [
-        (
-            Some(&chain.tool),
-            format!("the tool (tip link `{}`)", chain.tip_link),
-        ),
-        (chain.base.as_ref(), "the base transform".to_string()),
-    ];
-    for (pose, what) in frames {
-        if let Some(p) = pose {
-            for (axis, mm) in ["x", "y", "z"].iter().zip(p.xyz) {
-                length(&format!("{what}, `{axis}`"), mm, errors);
-            }
-        }
-    }
 }
 
 #[cfg(test)]

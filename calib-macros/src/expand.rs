@@ -9,7 +9,7 @@ use proc_macro2::TokenStream;
 use quote::quote;
 
 use crate::analysis::Analysis;
-use crate::check::Robot;
+use crate::model::Robot;
 use crate::model::RobotInput;
 
 /// A float as a token: a suffixed literal, or `f64::INFINITY` / `NEG_INFINITY`.

@@ -135,6 +135,8 @@ mod check;
 mod expand;
 mod model;
 mod parse;
+mod plausible;
+mod urdf;
 
 use proc_macro::TokenStream;
 

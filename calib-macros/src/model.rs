@@ -1,6 +1,8 @@
 //! The macro's intermediate representation: what was written, with the span of every token,
-//! before any meaning is given to it (that is `check.rs`).
+//! before any meaning is given to it (that is `check.rs`), and the checked robot ([`Robot`])
+//! with the errors collected on the way ([`Errors`]).
 
+use calib::{BetaPlacement, MdhJoint, Pose6};
 use proc_macro2::Span;
 use syn::{Attribute, Ident, LitStr, Visibility};
 
@@ -88,6 +90,46 @@ impl Cell {
             Cell::Number(n) => n.span,
             Cell::Word(w) => w.span(),
             Cell::Range(a, b) => a.span.join(b.span).unwrap_or(a.span),
+        }
+    }
+}
+
+/// A checked robot description, in calib's units (mm, rad).
+pub(crate) struct Robot {
+    pub(crate) joints: Vec<MdhJoint>,
+    pub(crate) tool: Pose6,
+    pub(crate) base: Option<Pose6>,
+    pub(crate) placement: BetaPlacement,
+    /// Joint names: the URDF's, or for a table its `joint_names` (default `joint1`, ...).
+    pub(crate) joint_names: Vec<String>,
+    /// Where the model came from, for the generated docs.
+    pub(crate) source: String,
+    /// Files the expansion read (emitted as `include_bytes!` so that Cargo rebuilds).
+    pub(crate) files: Vec<String>,
+}
+
+/// Collects errors so that one expansion reports every mistake.
+#[derive(Default)]
+pub(crate) struct Errors(Vec<syn::Error>);
+
+impl Errors {
+    pub(crate) fn push(&mut self, span: Span, msg: impl core::fmt::Display) {
+        self.0.push(syn::Error::new(span, msg));
+    }
+    /// How many errors were collected so far.
+    pub(crate) fn len(&self) -> usize {
+        self.0.len()
+    }
+    pub(crate) fn into_result(self) -> Result<(), syn::Error> {
+        let mut it = self.0.into_iter();
+        match it.next() {
+            None => Ok(()),
+            Some(mut first) => {
+                for e in it {
+                    first.combine(e);
+                }
+                Err(first)
+            }
         }
     }
 }

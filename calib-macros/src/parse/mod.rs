@@ -2,7 +2,6 @@
 //! No meaning is given to names and numbers here; see `check.rs`.
 
 mod table;
-pub(crate) mod urdf;
 
 use syn::ext::IdentExt;
 use syn::parse::{Parse, ParseStream};

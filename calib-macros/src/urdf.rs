@@ -1,13 +1,16 @@
 //! `urdf: "file.urdf";` input: the file is read at expansion time, relative to the crate's
-//! manifest directory, and converted by calib's URDF import (`calib::urdf`), the same code the
-//! run-time path uses.
+//! manifest directory, converted by calib's URDF import (`calib::urdf`, the same code the
+//! run-time path uses), and its numbers checked for plausibility.
 
 use calib::nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 use calib::urdf::{UrdfChain, UrdfErrorKind, UrdfOptions};
+use calib::JointKind;
 use calib::{BetaPlacement, Pose6};
+use proc_macro2::Span;
 use syn::LitStr;
 
-use crate::check::{check_urdf_chain, Errors, Guard, Robot};
+use crate::model::{Errors, Robot};
+use crate::plausible::{shown, Guard};
 
 /// The link names given with the URDF, with their literals (for error spans).
 pub(crate) struct Links<'a> {
@@ -93,5 +96,52 @@ fn compose(a: &Pose6, b: &Pose6) -> Pose6 {
     Pose6 {
         xyz: [v.x, v.y, v.z],
         rpy: [r, p, y],
+    }
+}
+
+/// The plausibility of a URDF's converted chain, in the file's units (m, rad); errors go on
+/// `span` (the path literal) and name the URDF joint.
+fn check_urdf_chain(chain: &UrdfChain, rel: &str, span: Span, guard: Guard, errors: &mut Errors) {
+    let cause = "millimetres in the file, whose lengths are metres? or nearly parallel axes whose common normal lies far away?";
+    let length = |place: &str, mm: f64, errors: &mut Errors| {
+        let place = format!("URDF `{rel}`, {place}");
+        guard.length(
+            span,
+            &place,
+            mm,
+            &format!("{} m", shown(mm / 1000.0)),
+            cause,
+            errors,
+        );
+    };
+    for (i, (j, name)) in chain.joints.iter().zip(&chain.joint_names).enumerate() {
+        let row = i + 1;
+        length(&format!("joint `{name}` (MDH row {row}), `a`"), j.a, errors);
+        length(&format!("joint `{name}` (MDH row {row}), `d`"), j.d, errors);
+        if j.kind == JointKind::Revolute {
+            for lim in j.limits {
+                guard.limit(
+                    span,
+                    &format!("URDF `{rel}`, joint `{name}`"),
+                    lim,
+                    "in the file, whose angles are radians",
+                    errors,
+                );
+            }
+        }
+    }
+    let frames = [
+        (
+            Some(&chain.tool),
+            format!("the tool (tip link `{}`)", chain.tip_link),
+        ),
+        (chain.base.as_ref(), "the base transform".to_string()),
+    ];
+    for (pose, what) in frames {
+        if let Some(p) = pose {
+            for (axis, mm) in ["x", "y", "z"].iter().zip(p.xyz) {
+                length(&format!("{what}, `{axis}`"), mm, errors);
+            }
+        }
     }
 }
