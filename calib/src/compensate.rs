@@ -6,16 +6,16 @@
 //! is off by the identified errors (about a millimetre on an arm like the ZU18). Compensation
 //! finds `q_cal` with `FK_calibrated(q_cal) = target`, near `q_nom`.
 //!
-//! | entry point | what it solves | cost on the ZU18 (median, see `benches/compensate.rs`) |
+//! | entry point | what it solves | typical cost per call |
 //! |---|---|---|
-//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | position 0.65 us, pose 1.15-1.16 us (6 282 / 9 655 instructions) |
-//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | position 0.61 us, pose 1.06 us (pose 8 579 instructions) |
-//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | position 0.30 us, pose 0.45 us |
+//! | [`Compensator::compensate`] | target from the nominal model at `q_nom`, then [`compensate()`] from `q_nom` | one forward kinematics of the nominal model, then [`compensate()`] |
+//! | [`compensate()`] | Newton / damped least squares on the calibrated model to a given [`Target`] | two joint Jacobians, two Gram factorisations and one forward kinematics (the check) |
+//! | [`FirstOrder::compensate`] | one linearised step `q_nom - J_nom^+ (J_err dx)`, no calibrated model | one identification Jacobian of the nominal model and one factorisation |
 //!
-//! (Medians of two runs in a quiet window, on a 2-core shared 2.45 GHz AMD EPYC VM, x86-64
-//! baseline target, with the generic runtime chain [`MdhChain`](crate::MdhChain). A robot type
-//! of the `robot!` macro is faster: its pose compensation given the target took 0.989-0.995 us
-//! in the same window, 7 916 instructions; see the `robots` crate's kinematics bench.)
+//! The kinematics of a robot type of the `robot!` macro are cheaper than those of the generic
+//! runtime chain [`MdhChain`](crate::MdhChain), and so is its compensation. Measured times and
+//! instruction counts (`benches/compensate.rs`, and the `robots` crate's kinematics bench) are
+//! in `calib/RESULTS.md` and `robots/RESULTS.md`.
 //!
 //! # Newton / damped least squares
 //!
@@ -130,14 +130,10 @@
 //! tolerance); a check one forward kinematics; with
 //! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min), the final `sigma` a few
 //! power-iteration steps.
-//! On the ZU18, callgrind counts about 11 000 instructions for a pose compensation through
-//! [`Compensator`] with the generic [`MdhChain`](crate::MdhChain) (including the nominal
-//! forward kinematics of the target; a joint Jacobian is about 1 300, a pose 1 050) and 6 560
-//! for a position one (11 950 and 7 020 with
-//! [`estimate_sigma_min`](CompensateOptions::estimate_sigma_min)); with the macro-generated
-//! robot (a joint Jacobian about 1 070, a pose 860) about 10 180 and 5 700, at the
-//! configurations of the workspace's `robots/benches/kinematics.rs` (not the same ones). See
-//! `benches/compensate.rs` for times and for what was tried.
+//! For a pose target through [`Compensator`] with the generic [`MdhChain`](crate::MdhChain),
+//! the kinematics (the nominal target, two joint Jacobians and the check) are a little under
+//! half of the work, the solver the rest. The measured counts and times, and what was tried,
+//! are in `calib/RESULTS.md`.
 //!
 //! For a square task (pose target, six joints) the Newton step is `J^-1 e`, and factoring `J`
 //! (LU) looks cheaper than `J J^T` and its Cholesky factor. It is not, once the damping
@@ -147,9 +143,8 @@
 //! `1 / (|U^-1|_F |L^-1|_F)` from the triangular factors falls below the threshold at 220 of
 //! 2000 random configurations of a perturbed ZU18 whose `sigma` is above it (the Cholesky one
 //! at none); and the power iteration on `J^-T J^-1` costs more per step than on `X^T X`.
-//! Measured: 12 351 to 13 280 instructions per pose compensation with a Gauss-Jordan path,
-//! against 12 319 for the Cholesky one (when every call still estimated `sigma` for its
-//! report).
+//! Measured, a Gauss-Jordan path took more instructions per pose compensation than the
+//! Cholesky one (`calib/RESULTS.md`).
 //!
 //! The large locals are the joint Jacobian (`6 N` f64: 288 bytes for `N = 6`), the Gram matrix
 //! and its factor (`M^2` f64 each, 288 bytes for a pose target), and, in [`FirstOrder`], the
@@ -248,8 +243,7 @@ pub struct CompensateOptions {
     /// damping decision needs `sigma`) the estimate; [`Conditioning::sigma_min_kind`] says
     /// which. The option changes only the report, never a step. `true` reports the
     /// estimate everywhere, for logging how far a path stays from singularities: a few power
-    /// iteration steps more per call (about 960 instructions for a ZU18 pose compensation, 460
-    /// for a position one).
+    /// iteration steps more per call (two triangular products each).
     pub estimate_sigma_min: bool,
     /// Largest joint motion of one step (rad; for a prismatic joint, its motion divided by
     /// [`rotation_scale_mm`](Self::rotation_scale_mm)): a longer step is shortened to it,
@@ -873,7 +867,7 @@ fn newton<const N: usize, const M: usize>(
     // The joint Jacobian of the last fresh linearisation, the task Jacobian made from it
     // (scaled, held joints zeroed), its column factors, and (`lin`: which slot) its factor.
     // Both matrices are written whole before they are read (the first pass linearises): NaN
-    // stores, not a zeroing (`memset` calls, 113 instructions per ZU18 pose compensation).
+    // stores, not a zeroing (a `memset` call per matrix).
     let mut jj = SMatrix::<f64, 6, N>::from_element(f64::NAN);
     let mut j = SMatrix::<f64, M, N>::from_element(f64::NAN);
     let mut col = JointVector::<N>::from_element(1.0);
@@ -1129,7 +1123,7 @@ fn inverse_diagonal<const D: usize>(x: &SMatrix<f64, D, D>) -> [f64; D] {
 /// When the start vector is nearly orthogonal to the weakest direction, the quotient can
 /// settle near the next eigenvalue first: the unit test `sigma_min_matches_svd` measures the
 /// error. (Lanczos steps from the same vector, exact for `D <= 4` and five times as accurate
-/// for `D = 6`, cost more time on the ZU18; see `benches/compensate.rs`.)
+/// for `D = 6`, cost more time on the ZU18; see `calib/RESULTS.md`.)
 #[inline(always)]
 fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
     let diag = inverse_diagonal(x);
@@ -1201,8 +1195,8 @@ impl<const M: usize, const N: usize> Factor<M, N> {
     /// Storage for [`refactor`](Self::refactor), not yet a factor.
     #[inline(always)]
     fn empty() -> Self {
-        // NaN, never read before it is written (and filled with stores: zeros were a `memset`
-        // call per matrix).
+        // NaN, never read before it is written (and filled with stores: zeros would be a
+        // `memset` call per matrix).
         Factor {
             x: if N >= M {
                 Gram::Row(SMatrix::from_element(f64::NAN))

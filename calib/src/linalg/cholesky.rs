@@ -30,11 +30,11 @@ pub(crate) fn factor_owned<const D: usize>(
 /// `L = L1 D^1/2`. One division per row, and the square roots are off the dependency chain:
 /// each pivot waits for a division, two multiplications and a subtraction, not for a square
 /// root as well. A fixed-size loop, written out column by column ([`unrolled`]: left to
-/// itself, LLVM kept the factorisation's column loop as a loop for `D = 6`, with its inner
-/// loops' trip counts tested at run time; written out, a ZU18 pose compensation, which
-/// factors twice, takes 9 391 instructions instead of 10 183). For the 3 x 3 and 6 x 6 Gram
-/// matrices of compensation it is several times cheaper than `nalgebra::Cholesky` and an
-/// inversion (measured with callgrind), and it runs up to `max_iter` times per control cycle.
+/// itself, LLVM keeps the factorisation's column loop as a loop for `D = 6`, with its inner
+/// loops' trip counts tested at run time, and a pose compensation, which factors twice, takes
+/// more instructions). For the 3 x 3 and 6 x 6 Gram matrices of compensation it is several
+/// times cheaper than `nalgebra::Cholesky` and an inversion (callgrind), and it runs up to
+/// `max_iter` times per control cycle.
 #[inline(always)]
 pub(crate) fn factor<const D: usize>(
     g: &SMatrix<f64, D, D>,
