@@ -1123,7 +1123,7 @@ impl<const N: usize, const P: usize, S: Structure<N>> MdhChain<N, P, S> {
     /// column stores, where [`lanes::Fast3`] has them (AVX2 builds). Elsewhere entry by
     /// entry into a matrix of its own, which the compiler keeps in registers, then copied:
     /// written entry by entry into the caller's matrix, the kernel spilled more registers and
-    /// ran slower (`robots/benches/kinematics.rs` has the figures).
+    /// ran slower (`robots/RESULTS.md` has the figures).
     #[inline(always)]
     fn jacobian_in_place<const R: usize>(
         &self,
@@ -1239,8 +1239,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     fn position_jacobian(&self, q: &JointVector<N>) -> (Vector3<f64>, PositionJacobian<P>) {
         // Built in the return value, entry by entry: the compiler then keeps the matrix in
         // registers and writes it out once. The in-place form's 4-lane stores across columns
-        // would make it build the matrix on the stack and copy it out (the ZU18's 3 x 32
-        // Jacobian took 80 ns instead of 60 in the AVX2 build).
+        // would make it build the matrix on the stack and copy it out: slower, in the AVX2
+        // build.
         let mut out = (Vector3::zeros(), PositionJacobian::<P>::zeros());
         out.0 = self
             .jacobian_into::<lanes::Fast3, 3, false>(q, &mut out.1)
@@ -1281,9 +1281,8 @@ impl<const N: usize, const P: usize, S: Structure<N>> Kinematics<N, P> for MdhCh
     }
 
     // A hint, not `inline(always)`: forced, the kernel was also inlined into compensation's
-    // loop for this generic chain, which then took more instructions (a ZU18 pose
-    // compensation given its target 9 013 instead of 8 774). Called, it costs the by-value
-    // `joint_jacobian` a zeroing and a copy: 1 068 -> 1 166 instructions on the ZU18.
+    // loop for this generic chain, which then took more instructions. Called, it costs the
+    // by-value `joint_jacobian` a zeroing and a copy.
     #[inline]
     fn joint_jacobian_into(
         &self,

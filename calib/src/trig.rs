@@ -15,8 +15,8 @@
 //! multiply-adds (the `lanes` module), the reduction's last two parts of `pi / 2` folded into
 //! one fused step. Their results can differ from the baseline build's in the last bit; the same
 //! test bounds both against `libm` (worst over its samples: 1.00 ulp in the AVX2 build, 1.04
-//! in the baseline one). With the fused 3-vector operations of `lanes`, this path takes the
-//! ZU18's tool position from 51.8-52.7 ns to 33.8-34.4 ns (`robots/benches/kinematics.rs`).
+//! in the baseline one). With the fused 3-vector operations of `lanes`, this path makes the
+//! ZU18's tool position markedly faster than in the baseline build (`robots/RESULTS.md`).
 
 // The constants are fdlibm's published values, kept digit for digit.
 #![allow(clippy::excessive_precision)]
