@@ -106,17 +106,16 @@
 //! workspace; their cost is in the crate's `RESULTS.md`. The loop itself:
 //!
 //! One identification of the paper's experiment (40 poses, 32 parameters, 5 folds, the default
-//! grid; the criterion bench `calib/benches/ridge.rs`, whose header has the figures and their
-//! history): 7.08 M instructions with sigma 0.02 mm (3 iterations, the second one accelerated),
-//! 14.9 M noise-free (4 iterations). Per iteration (measured with 5 of them, before the
-//! acceleration), with noise the cross-validation takes about half of the instructions
-//! (per fold and iteration a tridiagonalisation, the held-out factor moved into its basis,
-//! about 27 shifted solves and held-out evaluations), the accumulation of the fold factors and
-//! normal equations 29 %; noise-free the precise re-validation takes another third. An
-//! accelerated attempt costs, besides the trial evaluation that every attempt has, a pass of
-//! Jacobians and one of forward kinematics over the poses and a shifted solve (a damped one
-//! also its own ridge solve): about 120 k instructions on the ZU18 (40 poses), 5 % of an
-//! iteration.
+//! grid; the criterion bench `calib/benches/ridge.rs`, its figures in `calib/RESULTS.md`) takes
+//! 3 iterations with sigma 0.02 mm (the second one accelerated) and 4 noise-free. Per
+//! iteration (profiled without the acceleration), with noise the cross-validation takes about
+//! half of the instructions (per fold and iteration a tridiagonalisation, the held-out factor
+//! moved into its basis, about 27 shifted solves and held-out evaluations), the accumulation
+//! of the fold factors and normal equations under a third; noise-free the precise
+//! re-validation takes another third. An accelerated attempt costs, besides the trial
+//! evaluation that every attempt has, a pass of Jacobians and one of forward kinematics over
+//! the poses and a shifted solve (a damped one also its own ridge solve): about 5 % of an
+//! iteration on the ZU18 (40 poses).
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
