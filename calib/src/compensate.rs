@@ -204,7 +204,7 @@
 use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
-use crate::lanes;
+use crate::float;
 use crate::linalg::cholesky::factor as inverse_factor_into;
 use crate::params::ParamKind;
 use crate::Error;
@@ -527,12 +527,12 @@ where
             options.tol_mm,
             |q| {
                 let e = t - calibrated.position(q);
-                (e, lanes::norm(&e), 0.0)
+                (e, float::norm(&e), 0.0)
             },
             |q, jj| {
                 let pose = calibrated.joint_jacobian_into(q, jj);
                 let e = t - pose.translation.vector;
-                (e, lanes::norm(&e), 0.0)
+                (e, float::norm(&e), 0.0)
             },
             |jj, dq, _| second_order(jj, dq).0 * 0.5,
         ),
@@ -552,7 +552,7 @@ where
                     er.y * scale,
                     er.z * scale,
                 );
-                (e, lanes::norm(&ep), lanes::norm(&er))
+                (e, float::norm(&ep), float::norm(&er))
             };
             newton::<N, 6>(
                 q_start,
@@ -905,7 +905,7 @@ fn newton<const N: usize, const M: usize>(
                 }
             }
             let converged = pos <= options.tol_mm && rot <= options.tol_rad;
-            if converged || iterations >= options.max_iter || !lanes::norm(&e).is_finite() {
+            if converged || iterations >= options.max_iter || !float::norm(&e).is_finite() {
                 if conditioning.is_none() {
                     // No step taken: report the conditioning here.
                     conditioning =
@@ -925,7 +925,7 @@ fn newton<const N: usize, const M: usize>(
         } else {
             residual(&q)
         };
-        let r = lanes::norm(&e);
+        let r = float::norm(&e);
         if !r.is_finite() {
             break;
         }
@@ -956,7 +956,7 @@ fn newton<const N: usize, const M: usize>(
             } else {
                 // Held joints have zero columns, hence zero steps.
                 let c = correction(&jj, &dq.component_mul(&col), &e);
-                let cn = lanes::norm(&c);
+                let cn = float::norm(&c);
                 // A predictor only: skipped when it is not small against the residual, and not
                 // solved for when it is below a tenth of the tolerance (it would change the
                 // residual at the next point by about its size).
@@ -1158,7 +1158,7 @@ fn sigma_min<const D: usize>(x: &SMatrix<f64, D, D>) -> f64 {
         u = y * inv;
     }
     if mu > 0.0 && mu.is_finite() {
-        crate::lanes::sqrt(1.0 / mu)
+        crate::float::sqrt(1.0 / mu)
     } else {
         0.0
     }
@@ -1171,7 +1171,7 @@ fn damping_for(sigma: f64, options: &CompensateOptions) -> f64 {
         0.0
     } else {
         let ratio = sigma / s;
-        options.damping * crate::lanes::sqrt((1.0 - ratio * ratio).max(0.0))
+        options.damping * crate::float::sqrt((1.0 - ratio * ratio).max(0.0))
     }
 }
 
@@ -1287,7 +1287,7 @@ fn factor_gram<const D: usize>(
             trace += x[(r, c)] * x[(r, c)];
         }
     }
-    let bound = crate::lanes::sqrt(1.0 / trace);
+    let bound = crate::float::sqrt(1.0 / trace);
     if bound >= options.singular_threshold {
         // No damping, whatever is reported.
         return if estimate {
@@ -1329,7 +1329,7 @@ fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
         r[(0, 2)] - r[(2, 0)],
         r[(1, 0)] - r[(0, 1)],
     ) * 0.5;
-    let s = lanes::norm(&w);
+    let s = float::norm(&w);
     let c = 0.5 * (r.trace() - 1.0);
     if c > 0.0 && s < 1e-2 * c {
         // Small angles (compensation's residuals): angle = atan(t), t = s / c, by its series
@@ -1355,7 +1355,7 @@ fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
             .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
             .unwrap_or(0);
         let col: Vector3<f64> = b.column(k).into_owned();
-        let mut axis = col / lanes::norm(&col);
+        let mut axis = col / float::norm(&col);
         if axis.dot(&w) < 0.0 {
             axis = -axis;
         }
@@ -1545,7 +1545,7 @@ mod sigma_tests {
             estimate >= lo * (1.0 - rounding),
             "{estimate} < {lo} ({rounding:e})"
         );
-        let top = lo * crate::lanes::sqrt(D as f64) * (1.0 + rounding);
+        let top = lo * crate::float::sqrt(D as f64) * (1.0 + rounding);
         assert!(estimate <= top, "{estimate} > sqrt({D}) {lo}");
         if lo <= 0.1 * second {
             (estimate - lo) / lo

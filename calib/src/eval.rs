@@ -38,7 +38,7 @@ impl ErrorStats {
         let mut sq = 0.0;
         for s in samples {
             let e = s.position - robot.position(&s.q);
-            let n = crate::lanes::norm(&e);
+            let n = crate::float::norm(&e);
             let v = [e.x, e.y, e.z, n];
             for a in 0..4 {
                 if libm::fabs(v[a]) > libm::fabs(max[a]) {
@@ -52,7 +52,7 @@ impl ErrorStats {
         Ok(ErrorStats {
             max,
             mean_abs: sum.map(|s| s / k),
-            rms: crate::lanes::sqrt(sq / k),
+            rms: crate::float::sqrt(sq / k),
             poses: samples.len(),
         })
     }

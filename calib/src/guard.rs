@@ -276,9 +276,9 @@ pub(crate) fn check_initial<K: Kinematics<N, P>, const N: usize, const P: usize>
         let p = robot.position(&s.q);
         ee += s.weight * (s.position - p).norm_squared();
         w += s.weight;
-        reach = reach.max(crate::lanes::sqrt((p - origin).norm_squared()));
+        reach = reach.max(crate::float::sqrt((p - origin).norm_squared()));
     }
-    let rms = crate::lanes::sqrt(ee / w);
+    let rms = crate::float::sqrt(ee / w);
     if !(rms <= guards.max_initial_rms_fraction * reach) {
         return Err(Error::ImplausibleInitialError {
             rms,
@@ -417,7 +417,7 @@ pub(crate) fn undetermined<const P: usize>(
     let mut cols = [[0.0; P]; P];
     for a in 0..m {
         for k in 0..m {
-            cols[idx[a]][k] = crate::lanes::sqrt(eig.values[k].max(0.0)) * eig.vectors[k][a];
+            cols[idx[a]][k] = crate::float::sqrt(eig.values[k].max(0.0)) * eig.vectors[k][a];
         }
     }
     // The structurally identifiable columns first, in the structural pick's order.
@@ -430,7 +430,7 @@ pub(crate) fn undetermined<const P: usize>(
             n += 1;
         }
     }
-    let (sel, _) = select(&cols, &order, crate::lanes::sqrt(tol), data_rank);
+    let (sel, _) = select(&cols, &order, crate::float::sqrt(tol), data_rank);
     for k in 0..P {
         undetermined[k] = determinacy.kept[k] && !sel.kept[k];
     }

@@ -1006,7 +1006,7 @@ where
     }
     let mut s_max: f64 = 0.0;
     for k in 0..m {
-        scale[k] = crate::lanes::sqrt(acc[0].gram[k][k].max(0.0));
+        scale[k] = crate::float::sqrt(acc[0].gram[k][k].max(0.0));
         s_max = s_max.max(scale[k]);
     }
     // Columns that vanish at the nominal model (tool rotations; theta6 with the tool point on
@@ -1035,7 +1035,7 @@ where
         if zero[k] {
             let u = unit(k);
             scale[k] = if cnt[u] > 0 {
-                crate::lanes::sqrt(typ[u] / cnt[u] as f64)
+                crate::float::sqrt(typ[u] / cnt[u] as f64)
             } else {
                 1.0
             };
@@ -1122,7 +1122,7 @@ where
         for a in &acc[1..n_folds] {
             total.add_scaled(a, 1.0);
         }
-        let rms = crate::lanes::sqrt(total.ee / total.weight);
+        let rms = crate::float::sqrt(total.ee / total.weight);
         if iterations == 0 {
             initial_rms = rms;
         }
@@ -1300,7 +1300,7 @@ where
                 probe.set_params(&probe_x)?;
                 let g = curvature_rhs(&chain, &probe, samples, &wt, &idx, live, &scale, &v);
                 let a = shifted_solve(&g, lambda + mu);
-                let norm = |w: &[f64; P]| crate::lanes::sqrt(dot(&w[..m], &w[..m]));
+                let norm = |w: &[f64; P]| crate::float::sqrt(dot(&w[..m], &w[..m]));
                 if 2.0 * norm(&a) <= ACCEL_RATIO * norm(&v) {
                     for k in 0..m {
                         u[k] -= 0.5 * a[k];
@@ -1346,10 +1346,10 @@ where
             // At rounding level (a tiny plain step that cannot decrease the objective) this is
             // convergence, otherwise a stall.
             stalled =
-                !(crate::lanes::sqrt(plain.1 / total.weight) <= opts.step_tol.max(1e-8 * rms));
+                !(crate::float::sqrt(plain.1 / total.weight) <= opts.step_tol.max(1e-8 * rms));
             break;
         };
-        let step = crate::lanes::sqrt(pred / total.weight);
+        let step = crate::float::sqrt(pred / total.weight);
         history[iterations] = IterRecord {
             rms,
             step,
@@ -1410,7 +1410,7 @@ where
         std_errors[idx[k]] = if redundant[idx[k]] || undetermined[idx[k]] {
             f64::NAN
         } else {
-            crate::lanes::sqrt(sigma2 * var[k]) / scale[k]
+            crate::float::sqrt(sigma2 * var[k]) / scale[k]
         };
     }
     Ok(Identification {
@@ -1425,8 +1425,8 @@ where
         undetermined,
         iterations,
         initial_rms,
-        rms: crate::lanes::sqrt(total.ee / total.weight),
-        sigma: crate::lanes::sqrt(sigma2 / mean_w),
+        rms: crate::float::sqrt(total.ee / total.weight),
+        sigma: crate::float::sqrt(sigma2 / mean_w),
         dof,
         lambda,
         loss: opts.loss,

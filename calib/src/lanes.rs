@@ -1,5 +1,4 @@
-//! 3-vector arithmetic for the frame kernels, with `x, y` in one SSE2 register and `z` alone;
-//! and the crate's square root ([`sqrt`]), which must not mix instruction encodings.
+//! 3-vector arithmetic for the frame kernels, with `x, y` in one SSE2 register and `z` alone.
 //!
 //! Left to itself, the compiler vectorises the 3-vector code of the kinematic kernels by
 //! packing components of different vectors into registers, and spends about as many
@@ -16,8 +15,8 @@
 //! x86-64) use the `avx2` module instead: the same operations with each `a * b + c` fused into
 //! one multiply-add (one rounding instead of two, so results can differ from the baseline
 //! build's in the last bits; tested to the bit against `libm::fma` forms of the same
-//! expressions), the vector `sin_cos` kernel of [`crate::trig`], and [`Fast3`], one 4-lane
-//! register per 3-vector for the identification Jacobians. Rust never fuses on its own, so
+//! expressions), and [`Fast3`], one 4-lane register per 3-vector for the identification
+//! Jacobians (the vector `sin_cos` of these builds is [`crate::trig`]'s). Rust never fuses on its own, so
 //! without this module such a build gains little: with it, the ZU18's tool position and
 //! Jacobians take about half the instructions (the README's Performance section, and
 //! `calib/RESULTS.md`).
@@ -47,15 +46,6 @@ pub(crate) use plain::{lin2, lin2_sub, scaled};
     target_feature = "fma"
 )))]
 pub(crate) use plain::affine;
-
-/// `sin_cos` of four and of two reduced-range arguments at once (AVX2 builds only, see
-/// [`crate::trig`]).
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-))]
-pub(crate) use avx2::sin_cos_lanes;
 
 /// A 3-vector as the frame kernels of `chain` hold it: the operations they need, on
 /// nalgebra's `Vector3` (through the functions of this module) or, in AVX2 builds, on one
@@ -147,29 +137,6 @@ pub(crate) type Fast3 = avx2::Lanes4;
     target_feature = "fma"
 )))]
 pub(crate) type Fast3 = Vector3<f64>;
-
-/// The correctly rounded square root (IEEE 754), the one the crate uses everywhere:
-/// `libm::sqrt`, except in builds with AVX enabled (for example `-C target-cpu=native` on a
-/// current x86-64), where it is the compiler's `vsqrtpd`.
-///
-/// On x86-64, `libm::sqrt` is an inline-assembly `sqrtsd`, which keeps its legacy SSE encoding
-/// in a build whose other vector instructions are AVX (VEX) encoded. Mixing the two encodings
-/// is slow on the machine of the benches: with that `sqrtsd`, a `target-cpu=native` build of
-/// the ZU18 position compensation took 1.7-2.0 us against 0.63-0.72 us for the baseline build
-/// in the same runs; with `vsqrtpd`, 0.68-0.92 us (a contended host; see
-/// `robots/benches/kinematics.rs`). The result is the same to the bit (both are the IEEE
-/// square root; tested against `libm`).
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-pub(crate) use sse2::sqrt;
-
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-pub(crate) use libm::sqrt;
-
-/// The Euclidean norm of `v` through [`sqrt`] (nalgebra's `norm()` takes `libm::sqrt`).
-#[inline(always)]
-pub(crate) fn norm<const D: usize>(v: &nalgebra::SVector<f64, D>) -> f64 {
-    sqrt(v.norm_squared())
-}
 
 /// The plain expressions: the reference of the tests, and the code on targets without SSE2.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "sse2"), allow(dead_code))]
@@ -274,8 +241,6 @@ mod sse2 {
         __m128d, _mm_add_pd, _mm_cvtsd_f64, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_sub_pd,
         _mm_unpackhi_pd,
     };
-    #[cfg(target_feature = "avx")]
-    use core::arch::x86_64::{_mm_set_sd, _mm_sqrt_pd};
     use nalgebra::Vector3;
 
     /// `(v.x, v.y)` in one register.
@@ -315,14 +280,6 @@ mod sse2 {
         join(p, a.z * s - b.z * t)
     }
 
-    /// `sqrt(x)`, through the compiler's square root instruction (see [`super::sqrt`]).
-    #[cfg(target_feature = "avx")]
-    #[inline(always)]
-    pub(crate) fn sqrt(x: f64) -> f64 {
-        // SAFETY: as above.
-        unsafe { _mm_cvtsd_f64(_mm_sqrt_pd(_mm_set_sd(x))) }
-    }
-
     /// `a + b * t`.
     #[inline(always)]
     pub(crate) fn scaled(a: &Vector3<f64>, b: &Vector3<f64>, t: f64) -> Vector3<f64> {
@@ -340,15 +297,11 @@ mod sse2 {
 #[allow(unsafe_code)]
 mod avx2 {
     //! The AVX2 build's kernels, with fused multiply-adds: the `Vector3` operations of the
-    //! SSE2 module, [`Lanes4`] (a 3-vector in one `__m256d`), and the `sin_cos` kernel of
-    //! [`crate::trig`] on four lanes (`__m256d`) and two (`__m128d`). Every `unsafe` block
-    //! calls AVX2 / FMA intrinsics, which this module's `cfg` guarantees are enabled at
-    //! compile time; the loads and stores of `sin_cos_lanes` stay inside the arrays they are
-    //! given (checked by the loop bounds), and the 4-lane column store of
-    //! `Lanes4::set_lin_over` inside its matrix (checked against its size); the rest takes and
-    //! returns register values only.
+    //! SSE2 module and [`Lanes4`] (a 3-vector in one `__m256d`). Every `unsafe` block calls
+    //! AVX2 / FMA intrinsics, which this module's `cfg` guarantees are enabled at compile
+    //! time; the 4-lane column store of `Lanes4::set_lin_over` stays inside its matrix
+    //! (checked against its size); the rest takes and returns register values only.
 
-    use crate::trig::kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P23, S};
     use core::arch::x86_64::*;
     // The (x, y) pair and scalar z of a `Vector3`, as in the SSE2 module.
     use super::sse2::{join, splat, xy};
@@ -403,94 +356,6 @@ mod avx2 {
         };
         join(p, fma1(x.z, v.x, o.z) + fma1(y.z, v.y, z.z * v.z))
     }
-
-    macro_rules! kernel {
-        ($name:ident, $t:ty, $set1:ident, $mul:ident, $add:ident, $sub:ident, $fma:ident,
-         $fnma:ident, $as_int:ident, $as_f64:ident, $and:ident, $xor_f64:ident, $blend:ident,
-         $shl:ident, $add_int:ident, $set1_int:ident) => {
-            /// sin and cos of every lane (`|x| < trig::REDUCTION_LIMIT`): the reduction by
-            /// `pi / 2` in two fused steps, fdlibm's polynomials in Estrin's scheme (summed in
-            /// the order of `trig::polynomials`, each step fused), the quadrant applied by a
-            /// blend and a sign flip (what `trig::select_quadrant` does on the bits).
-            #[inline(always)]
-            fn $name(x: $t) -> ($t, $t) {
-                // SAFETY: register values only; AVX2 and FMA are enabled (module cfg).
-                unsafe {
-                    let shifted = $fma(x, $set1(FRAC_2_PI), $set1(MAGIC));
-                    let k = $sub(shifted, $set1(MAGIC));
-                    let r = $fnma(k, $set1(P23), $fnma(k, $set1(P1), x));
-                    let z = $mul(r, r);
-                    let z2 = $mul(z, z);
-                    let z4 = $mul(z2, z2);
-                    let c = |i: usize| $set1(S[i]);
-                    let ps = $fma(
-                        z4,
-                        $fma(z, c(5), c(4)),
-                        $fma(z2, $fma(z, c(3), c(2)), $fma(z, c(1), c(0))),
-                    );
-                    let sin = $fma($mul(r, z), ps, r);
-                    let hz = $mul($set1(0.5), z);
-                    let w = $sub($set1(1.0), hz);
-                    let c = |i: usize| $set1(C[i]);
-                    let pc = $fma(
-                        z4,
-                        $fma(z, c(5), c(4)),
-                        $fma(z2, $fma(z, c(3), c(2)), $fma(z, c(1), c(0))),
-                    );
-                    let cos = $add(w, $fma(z2, pc, $sub($sub($set1(1.0), w), hz)));
-                    // Odd quadrants swap sine and cosine; 2, 3 negate the sine, 1, 2 the cosine.
-                    // The masks come from the quadrant alone, so they are ready before the
-                    // polynomials: a blend and a sign flip follow them, two steps of one cycle.
-                    let quadrant = $as_int(shifted);
-                    let two = $set1_int(2);
-                    let swap = $as_f64($shl::<63>(quadrant));
-                    let sin_sign = $as_f64($shl::<62>($and(quadrant, two)));
-                    let cos_sign = $as_f64($shl::<62>($and($add_int(quadrant, $set1_int(1)), two)));
-                    (
-                        $xor_f64($blend(sin, cos, swap), sin_sign),
-                        $xor_f64($blend(cos, sin, swap), cos_sign),
-                    )
-                }
-            }
-        };
-    }
-
-    kernel!(
-        four,
-        __m256d,
-        _mm256_set1_pd,
-        _mm256_mul_pd,
-        _mm256_add_pd,
-        _mm256_sub_pd,
-        _mm256_fmadd_pd,
-        _mm256_fnmadd_pd,
-        _mm256_castpd_si256,
-        _mm256_castsi256_pd,
-        _mm256_and_si256,
-        _mm256_xor_pd,
-        _mm256_blendv_pd,
-        _mm256_slli_epi64,
-        _mm256_add_epi64,
-        _mm256_set1_epi64x
-    );
-    kernel!(
-        two,
-        __m128d,
-        _mm_set1_pd,
-        _mm_mul_pd,
-        _mm_add_pd,
-        _mm_sub_pd,
-        _mm_fmadd_pd,
-        _mm_fnmadd_pd,
-        _mm_castpd_si128,
-        _mm_castsi128_pd,
-        _mm_and_si128,
-        _mm_xor_pd,
-        _mm_blendv_pd,
-        _mm_slli_epi64,
-        _mm_add_epi64,
-        _mm_set1_epi64x
-    );
 
     /// A 3-vector in one register, `(x, y, z, 0)`: the frame kernels' [`super::Vec3`] in the
     /// AVX2 build's identification Jacobians. Every operation is one instruction per term (the
@@ -598,43 +463,6 @@ mod avx2 {
                 Self::set_lin(m, c, v);
             }
         }
-    }
-
-    /// Sines and cosines of `x`, every entry in the fast reduction's range: four lanes at a
-    /// time, then two, then the last one in a two-lane register.
-    #[inline(always)]
-    pub(crate) fn sin_cos_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
-        let mut sin = [0.0; N];
-        let mut cos = [0.0; N];
-        let (xp, sp, cp) = (x.as_ptr(), sin.as_mut_ptr(), cos.as_mut_ptr());
-        let mut i = 0;
-        while i + 4 <= N {
-            // SAFETY: i + 4 <= N, so the four entries from i are inside the three arrays.
-            unsafe {
-                let (s, c) = four(_mm256_loadu_pd(xp.add(i)));
-                _mm256_storeu_pd(sp.add(i), s);
-                _mm256_storeu_pd(cp.add(i), c);
-            }
-            i += 4;
-        }
-        if i + 2 <= N {
-            // SAFETY: i + 2 <= N.
-            unsafe {
-                let (s, c) = two(_mm_loadu_pd(xp.add(i)));
-                _mm_storeu_pd(sp.add(i), s);
-                _mm_storeu_pd(cp.add(i), c);
-            }
-            i += 2;
-        }
-        if i < N {
-            // SAFETY: i < N: one entry, moved by value.
-            unsafe {
-                let (s, c) = two(_mm_set_sd(x[i]));
-                sin[i] = _mm_cvtsd_f64(s);
-                cos[i] = _mm_cvtsd_f64(c);
-            }
-        }
-        (sin, cos)
     }
 }
 
@@ -787,14 +615,7 @@ mod tests {
                 &affine(&o, &a, &b, &st, &w),
                 &reference::affine(&o, &a, &b, &st, &w)
             ));
-            // Over many binades (about 1e-304 to 1e304; a subnormal in the list below).
-            let x = libm::exp(st.x * 0.7);
-            assert_eq!(sqrt(x).to_bits(), libm::sqrt(x).to_bits(), "{x:e}");
         }
-        for x in [0.0, -0.0, -1.0, f64::INFINITY, f64::MIN_POSITIVE / 8.0] {
-            assert_eq!(sqrt(x).to_bits(), libm::sqrt(x).to_bits(), "{x:e}");
-        }
-        assert!(sqrt(f64::NAN).is_nan() && sqrt(-f64::INFINITY).is_nan());
         // Non-finite inputs: the same infinities, zeros and NaNs come out.
         let odd = Vector3::new(f64::INFINITY, f64::NAN, -0.0);
         let one = Vector3::new(1.0, -1.0, 0.0);

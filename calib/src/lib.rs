@@ -79,6 +79,7 @@ pub mod compensate;
 pub mod dims;
 mod error;
 pub mod eval;
+mod float;
 pub mod guard;
 pub mod identify;
 pub mod ik;

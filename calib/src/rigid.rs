@@ -107,7 +107,7 @@ pub fn fit_rigid(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<RigidFit> {
     Some(RigidFit {
         rotation,
         translation,
-        rms: crate::lanes::sqrt(ss / nf),
+        rms: crate::float::sqrt(ss / nf),
     })
 }
 

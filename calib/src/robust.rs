@@ -148,7 +148,7 @@ where
     let mut n = 0;
     for s in samples.iter().step_by(stride) {
         let e = s.position - robot.position(&s.q);
-        let sw = crate::lanes::sqrt(s.weight);
+        let sw = crate::float::sqrt(s.weight);
         for v in e.iter() {
             let c = libm::fabs(sw * v);
             if !c.is_finite() {
@@ -222,7 +222,7 @@ where
         let u = sigmas(s.weight, e2, sigma);
         (u > threshold).then(|| Outlier {
             index,
-            residual_mm: crate::lanes::sqrt(e2),
+            residual_mm: crate::float::sqrt(e2),
             sigmas: u,
             weight: loss.weight(u),
         })
@@ -289,7 +289,7 @@ impl Weighting {
 /// A pose's error `u` in robust sigmas: weight `w`, squared residual norm `e2` (mm^2).
 #[inline]
 fn sigmas(w: f64, e2: f64, sigma: f64) -> f64 {
-    crate::lanes::sqrt(w * e2) / sigma
+    crate::float::sqrt(w * e2) / sigma
 }
 
 #[cfg(test)]

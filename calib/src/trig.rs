@@ -21,7 +21,7 @@
 // The constants are fdlibm's published values, kept digit for digit.
 #![allow(clippy::excessive_precision)]
 
-/// The kernel's constants, shared with the vector kernel of the `lanes` module.
+/// The kernel's constants, shared by the scalar and the vector (`simd`) kernels.
 pub(crate) mod kernel_constants {
     /// `2 / pi`.
     pub(crate) const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
@@ -109,7 +109,7 @@ fn kernel(x: f64) -> (f64, f64) {
 /// `sin_cos` of every entry, all below `REDUCTION_LIMIT` in magnitude; branch-free.
 ///
 /// In builds with AVX2 and FMA (`-C target-cpu=x86-64-v3` or `native` on a current x86-64),
-/// the vector kernel of the `lanes` module: the same steps on four lanes at a time, with
+/// the vector kernel of `simd`: the same steps on four lanes at a time, with
 /// fused multiply-adds (their single rounding makes some results differ from the other
 /// builds' in the last bit; both are tested against `libm`).
 #[cfg(all(
@@ -119,7 +119,7 @@ fn kernel(x: f64) -> (f64, f64) {
 ))]
 #[inline(always)]
 fn reduced_range<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
-    crate::lanes::sin_cos_lanes(x)
+    simd::sin_cos_lanes(x)
 }
 
 /// `sin_cos` of every entry, all below `REDUCTION_LIMIT` in magnitude; branch-free.
@@ -197,6 +197,148 @@ fn select_quadrant(s: f64, c: f64, quadrant: u64) -> (f64, f64) {
         f64::from_bits(sin ^ sin_sign),
         f64::from_bits(cos ^ cos_sign),
     )
+}
+
+/// The vector `sin_cos` of AVX2 and FMA builds: `reduced_range`'s steps on four lanes
+/// (`__m256d`) and two (`__m128d`) at a time, each `a * b + c` fused.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+#[allow(unsafe_code)]
+mod simd {
+    // Every `unsafe` block calls AVX2 / FMA intrinsics, which this module's `cfg` guarantees
+    // are enabled at compile time; the loads and stores of `sin_cos_lanes` stay inside the
+    // arrays they are given (checked by the loop bounds).
+
+    use super::kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P23, S};
+    use core::arch::x86_64::*;
+
+    macro_rules! kernel {
+        ($name:ident, $t:ty, $set1:ident, $mul:ident, $add:ident, $sub:ident, $fma:ident,
+         $fnma:ident, $as_int:ident, $as_f64:ident, $and:ident, $xor_f64:ident, $blend:ident,
+         $shl:ident, $add_int:ident, $set1_int:ident) => {
+            /// sin and cos of every lane (`|x| < trig::REDUCTION_LIMIT`): the reduction by
+            /// `pi / 2` in two fused steps, fdlibm's polynomials in Estrin's scheme (summed in
+            /// the order of `trig::polynomials`, each step fused), the quadrant applied by a
+            /// blend and a sign flip (what `trig::select_quadrant` does on the bits).
+            #[inline(always)]
+            fn $name(x: $t) -> ($t, $t) {
+                // SAFETY: register values only; AVX2 and FMA are enabled (module cfg).
+                unsafe {
+                    let shifted = $fma(x, $set1(FRAC_2_PI), $set1(MAGIC));
+                    let k = $sub(shifted, $set1(MAGIC));
+                    let r = $fnma(k, $set1(P23), $fnma(k, $set1(P1), x));
+                    let z = $mul(r, r);
+                    let z2 = $mul(z, z);
+                    let z4 = $mul(z2, z2);
+                    let c = |i: usize| $set1(S[i]);
+                    let ps = $fma(
+                        z4,
+                        $fma(z, c(5), c(4)),
+                        $fma(z2, $fma(z, c(3), c(2)), $fma(z, c(1), c(0))),
+                    );
+                    let sin = $fma($mul(r, z), ps, r);
+                    let hz = $mul($set1(0.5), z);
+                    let w = $sub($set1(1.0), hz);
+                    let c = |i: usize| $set1(C[i]);
+                    let pc = $fma(
+                        z4,
+                        $fma(z, c(5), c(4)),
+                        $fma(z2, $fma(z, c(3), c(2)), $fma(z, c(1), c(0))),
+                    );
+                    let cos = $add(w, $fma(z2, pc, $sub($sub($set1(1.0), w), hz)));
+                    // Odd quadrants swap sine and cosine; 2, 3 negate the sine, 1, 2 the cosine.
+                    // The masks come from the quadrant alone, so they are ready before the
+                    // polynomials: a blend and a sign flip follow them, two steps of one cycle.
+                    let quadrant = $as_int(shifted);
+                    let two = $set1_int(2);
+                    let swap = $as_f64($shl::<63>(quadrant));
+                    let sin_sign = $as_f64($shl::<62>($and(quadrant, two)));
+                    let cos_sign = $as_f64($shl::<62>($and($add_int(quadrant, $set1_int(1)), two)));
+                    (
+                        $xor_f64($blend(sin, cos, swap), sin_sign),
+                        $xor_f64($blend(cos, sin, swap), cos_sign),
+                    )
+                }
+            }
+        };
+    }
+
+    kernel!(
+        four,
+        __m256d,
+        _mm256_set1_pd,
+        _mm256_mul_pd,
+        _mm256_add_pd,
+        _mm256_sub_pd,
+        _mm256_fmadd_pd,
+        _mm256_fnmadd_pd,
+        _mm256_castpd_si256,
+        _mm256_castsi256_pd,
+        _mm256_and_si256,
+        _mm256_xor_pd,
+        _mm256_blendv_pd,
+        _mm256_slli_epi64,
+        _mm256_add_epi64,
+        _mm256_set1_epi64x
+    );
+    kernel!(
+        two,
+        __m128d,
+        _mm_set1_pd,
+        _mm_mul_pd,
+        _mm_add_pd,
+        _mm_sub_pd,
+        _mm_fmadd_pd,
+        _mm_fnmadd_pd,
+        _mm_castpd_si128,
+        _mm_castsi128_pd,
+        _mm_and_si128,
+        _mm_xor_pd,
+        _mm_blendv_pd,
+        _mm_slli_epi64,
+        _mm_add_epi64,
+        _mm_set1_epi64x
+    );
+
+    /// Sines and cosines of `x`, every entry in the fast reduction's range: four lanes at a
+    /// time, then two, then the last one in a two-lane register.
+    #[inline(always)]
+    pub(crate) fn sin_cos_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+        let mut sin = [0.0; N];
+        let mut cos = [0.0; N];
+        let (xp, sp, cp) = (x.as_ptr(), sin.as_mut_ptr(), cos.as_mut_ptr());
+        let mut i = 0;
+        while i + 4 <= N {
+            // SAFETY: i + 4 <= N, so the four entries from i are inside the three arrays.
+            unsafe {
+                let (s, c) = four(_mm256_loadu_pd(xp.add(i)));
+                _mm256_storeu_pd(sp.add(i), s);
+                _mm256_storeu_pd(cp.add(i), c);
+            }
+            i += 4;
+        }
+        if i + 2 <= N {
+            // SAFETY: i + 2 <= N.
+            unsafe {
+                let (s, c) = two(_mm_loadu_pd(xp.add(i)));
+                _mm_storeu_pd(sp.add(i), s);
+                _mm_storeu_pd(cp.add(i), c);
+            }
+            i += 2;
+        }
+        if i < N {
+            // SAFETY: i < N: one entry, moved by value.
+            unsafe {
+                let (s, c) = two(_mm_set_sd(x[i]));
+                sin[i] = _mm_cvtsd_f64(s);
+                cos[i] = _mm_cvtsd_f64(c);
+            }
+        }
+        (sin, cos)
+    }
 }
 
 #[cfg(test)]

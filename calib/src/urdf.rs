@@ -687,13 +687,13 @@ fn matrix_rpy(r: &Matrix3<f64>) -> [f64; 3] {
 }
 
 fn normalize(v: Vector3<f64>) -> Vector3<f64> {
-    v / crate::lanes::norm(&v)
+    v / crate::float::norm(&v)
 }
 
 /// `v` with its component along the unit vector `z` removed, normalised; `None` if too short.
 fn perp_unit(v: &Vector3<f64>, z: &Vector3<f64>) -> Option<Vector3<f64>> {
     let w = v - z * v.dot(z);
-    let n = crate::lanes::norm(&w);
+    let n = crate::float::norm(&w);
     (n > 1e-6).then(|| w / n)
 }
 
@@ -997,7 +997,7 @@ fn convert(robot: &urdf_rs::Robot, opts: &UrdfOptions) -> Result<UrdfChain, Urdf
         }
         let scaled = axis / largest;
         let unit = normalize(scaled);
-        let norm = largest * crate::lanes::norm(&scaled);
+        let norm = largest * crate::float::norm(&scaled);
         if (norm - 1.0).abs() > 1e-9 {
             notes.push(format!(
                 "joint `{}`: axis ({}, {}, {}) normalised (length {norm})",
@@ -1231,7 +1231,7 @@ fn to_mdh(
             let (zn, pn) = (axes[i + 1].z, axes[i + 1].p);
             let cross = zi.cross(&zn);
             let dot = zi.dot(&zn);
-            let tilt = libm::atan2(crate::lanes::norm(&cross), dot.abs());
+            let tilt = libm::atan2(crate::float::norm(&cross), dot.abs());
             if tilt <= tol {
                 // Nominally parallel: o_i at the URDF joint origin (the file's own split of the
                 // offsets along the parallel axes is kept), x_i towards axis i+1.
@@ -1241,7 +1241,7 @@ fn to_mdh(
                 let q = pn + zn * t;
                 let w = q - o;
                 let w = w - zi * w.dot(&zi);
-                let mut x = if crate::lanes::norm(&w) > COINCIDENT_EPS {
+                let mut x = if crate::float::norm(&w) > COINCIDENT_EPS {
                     normalize(w)
                 } else {
                     perp_unit(&x_ref, &zi).unwrap_or(x_ref)
@@ -1263,7 +1263,7 @@ fn to_mdh(
                             axes[i].name,
                             axes[i + 1].name,
                             axes[i + 1].name,
-                            libm::atan2(crate::lanes::norm(&z_model.cross(&zn)), z_model.dot(&zn))
+                            libm::atan2(crate::float::norm(&z_model.cross(&zn)), z_model.dot(&zn))
                         ));
                         axes[i + 1].z = z_model;
                         // The model's axis i+1 passes through q, on the true one.
@@ -1361,10 +1361,10 @@ fn read_row(
     let zyz = z.y * z.y + z.z * z.z;
     let d = (p.y * z.y + p.z * z.z) / zyz;
     let a = p.x - d * z.x;
-    let residual_pos = (p.y * z.z - p.z * z.y).abs() / crate::lanes::sqrt(zyz);
+    let residual_pos = (p.y * z.z - p.z * z.y).abs() / crate::float::sqrt(zyz);
     let m = ry(beta).transpose() * rx(alpha).transpose() * rel.r;
     let theta = libm::atan2(m[(1, 0)], m[(0, 0)]);
-    let scale = 1.0 + crate::lanes::norm(&p);
+    let scale = 1.0 + crate::float::norm(&p);
     let residual = residual_dir.max(residual_pos / scale);
     // NaN (from overflowing input) fails too.
     if residual.is_nan() || residual > 1e-12 {

@@ -59,7 +59,7 @@ pub(crate) fn factor<const D: usize>(
         }
         let inv = 1.0 / d;
         // 1 / L_cc: off the chain of pivots.
-        scale[c] = crate::lanes::sqrt(inv);
+        scale[c] = crate::float::sqrt(inv);
         inv_pivots *= scale[c];
         for r in c + 1..D {
             let mut v = g[(r, c)];

@@ -24,13 +24,13 @@ pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P], n: usize)
             for q in p + 1..n {
                 let (cp, cq) = (&cols[p][..n], &cols[q][..n]);
                 let (alpha, beta, gamma) = (dot(cp, cp), dot(cq, cq), dot(cp, cq));
-                if gamma == 0.0 || gamma.abs() <= 1e-15 * crate::lanes::sqrt(alpha * beta) {
+                if gamma == 0.0 || gamma.abs() <= 1e-15 * crate::float::sqrt(alpha * beta) {
                     continue;
                 }
                 rotated = true;
                 let zeta = (beta - alpha) / (2.0 * gamma);
                 let t = zeta.signum() / (zeta.abs() + libm::hypot(1.0, zeta));
-                let c = 1.0 / crate::lanes::sqrt(1.0 + t * t);
+                let c = 1.0 / crate::float::sqrt(1.0 + t * t);
                 let s = c * t;
                 for i in 0..n {
                     let (ap, aq) = (cols[p][i], cols[q][i]);
@@ -44,7 +44,7 @@ pub(crate) fn singular_values<const P: usize>(mut cols: [[f64; P]; P], n: usize)
         }
     }
     let mut sv: [f64; P] =
-        core::array::from_fn(|j| crate::lanes::sqrt(dot(&cols[j][..n], &cols[j][..n])));
+        core::array::from_fn(|j| crate::float::sqrt(dot(&cols[j][..n], &cols[j][..n])));
     sv.sort_unstable_by(|a, b| b.total_cmp(a));
     sv
 }

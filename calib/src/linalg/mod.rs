@@ -76,7 +76,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// cost. The callers' entries are unit-scaled or in mm and rad, far from `1e+-154`.
 #[inline(always)]
 pub(crate) fn norm2(x: f64, y: f64) -> f64 {
-    crate::lanes::sqrt(x * x + y * y)
+    crate::float::sqrt(x * x + y * y)
 }
 
 /// Rotation matrix about x by `a` (rad).

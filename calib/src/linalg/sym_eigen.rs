@@ -131,7 +131,7 @@ fn tred2<const P: usize>(w: &mut Square<P>, d: &mut [f64; P], e: &mut [f64; P], 
                 h += *dk * *dk;
             }
             let mut f = d[i - 1];
-            let mut g = crate::lanes::sqrt(h);
+            let mut g = crate::float::sqrt(h);
             if f > 0.0 {
                 g = -g;
             }

@@ -51,7 +51,7 @@ impl<const P: usize> Tridiagonal<P> {
                 off[k] = x0;
                 continue;
             }
-            let mu = crate::lanes::sqrt(x0 * x0 + sigma);
+            let mu = crate::float::sqrt(x0 * x0 + sigma);
             let v0 = if x0 <= 0.0 {
                 x0 - mu
             } else {

@@ -435,11 +435,11 @@ pub(crate) fn rank_cut<const P: usize>(
     }
     if best.1 >= min_gap {
         let k = best.0;
-        return Ok((k + 1, crate::lanes::sqrt(c(k) * c(k + 1)), best.1));
+        return Ok((k + 1, crate::float::sqrt(c(k) * c(k + 1)), best.1));
     }
     let last = c(n - 1) / floor;
     if last >= min_gap {
-        return Ok((n, crate::lanes::sqrt(c(n - 1) * floor), last));
+        return Ok((n, crate::float::sqrt(c(n - 1) * floor), last));
     }
     Err(Error::AmbiguousRank {
         largest_gap: best.1,
@@ -591,7 +591,7 @@ fn finish<const N: usize, const P: usize>(
     } else {
         kept_sv[0] / kept_sv[sel.count - 1]
     };
-    let root = crate::lanes::sqrt(configurations as f64);
+    let root = crate::float::sqrt(configurations as f64);
     let x = chain.params();
     let rounded = core::array::from_fn(|k| {
         let target = crate::model::rounded_right_angle(x[k], options.angle_tol);

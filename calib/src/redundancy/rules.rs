@@ -454,7 +454,7 @@ pub(crate) fn apply<const N: usize, const P: usize>(
             for b in basis.iter().take(nb) {
                 w -= b * b.dot(&w);
             }
-            if nb >= 3 || crate::lanes::norm(&w) <= tol.angle {
+            if nb >= 3 || crate::float::norm(&w) <= tol.angle {
                 hit(
                     Rule::Base {
                         param: ParamId::joint(kind, 1),
@@ -462,7 +462,7 @@ pub(crate) fn apply<const N: usize, const P: usize>(
                     &mut hits,
                 );
             } else {
-                basis[nb] = w / crate::lanes::norm(&w);
+                basis[nb] = w / crate::float::norm(&w);
                 nb += 1;
             }
         }
@@ -619,7 +619,7 @@ fn prismatic<const N: usize, const P: usize>(
             // translation, then the tool translations (flange axes).
             let tool_t = Vector3::from(model.tool.xyz);
             let w = r * Vector3::z().cross(&tool_t);
-            if crate::lanes::norm(&w) > tol.length && !paper_beta_last(model) {
+            if crate::float::norm(&w) > tol.length && !paper_beta_last(model) {
                 push(ParamId::joint(ParamKind::Theta, N as u8), w, &mut m);
             }
             for (k, kind) in [ParamKind::ToolX, ParamKind::ToolY, ParamKind::ToolZ]
@@ -641,10 +641,10 @@ fn prismatic<const N: usize, const P: usize>(
             for b in basis.iter().take(nb) {
                 w -= b * b.dot(&w);
             }
-            let dependent = crate::lanes::norm(&w) <= 1e-9 * crate::lanes::norm(&v).max(1.0);
+            let dependent = crate::float::norm(&w) <= 1e-9 * crate::float::norm(&v).max(1.0);
             if hits[k].is_some() {
                 if !dependent && nb < 3 {
-                    basis[nb] = w / crate::lanes::norm(&w);
+                    basis[nb] = w / crate::float::norm(&w);
                     nb += 1;
                 }
             } else if dependent {
@@ -653,7 +653,7 @@ fn prismatic<const N: usize, const P: usize>(
                     param: id,
                 });
             } else if nb < 3 {
-                basis[nb] = w / crate::lanes::norm(&w);
+                basis[nb] = w / crate::float::norm(&w);
                 nb += 1;
             }
         }
@@ -681,7 +681,7 @@ fn prismatic<const N: usize, const P: usize>(
                 for c in k.saturating_sub(1)..=(k + 1).min(N - 1) {
                     if c < lo
                         || c - lo >= axis.len()
-                        || crate::lanes::norm(&u.cross(&axis[c - lo])) > tol.angle
+                        || crate::float::norm(&u.cross(&axis[c - lo])) > tol.angle
                     {
                         continue;
                     }

@@ -40,7 +40,7 @@ impl<const P: usize> Triangular<P> {
             for i in 0..=j {
                 s += self.r[i][j] * self.r[i][j];
             }
-            crate::lanes::sqrt(s)
+            crate::float::sqrt(s)
         })
     }
 
@@ -150,7 +150,7 @@ pub(crate) fn select<const P: usize>(
     let mut sel = Selection::empty();
     for &j in order {
         let (t, w) = sel.project(&cols[j]);
-        let rho = crate::lanes::sqrt(dot(&w, &w));
+        let rho = crate::float::sqrt(dot(&w, &w));
         if rho > tau && sel.count < rank {
             sel.accept(j, t, w, rho);
         } else {
@@ -170,14 +170,14 @@ pub(crate) fn select<const P: usize>(
                 continue;
             }
             let (_, w) = sel.project(col);
-            let rho = crate::lanes::sqrt(dot(&w, &w));
+            let rho = crate::float::sqrt(dot(&w, &w));
             if best.is_none_or(|(_, b)| rho > b) {
                 best = Some((j, rho));
             }
         }
         if let Some((j, _)) = best {
             let (t, w) = sel.project(&cols[j]);
-            let rho = crate::lanes::sqrt(dot(&w, &w));
+            let rho = crate::float::sqrt(dot(&w, &w));
             if rho == 0.0 {
                 break;
             }
@@ -188,7 +188,7 @@ pub(crate) fn select<const P: usize>(
         if !sel.kept[j] {
             let (t, w) = sel.project(col);
             sel.coef[j] = t;
-            sel.residual[j] = crate::lanes::sqrt(dot(&w, &w));
+            sel.residual[j] = crate::float::sqrt(dot(&w, &w));
         }
     }
     (sel, false)

@@ -381,7 +381,7 @@ pub fn cross_validate<const P: usize>(
                 .map(|m| (m[best] - mean) * (m[best] - mean))
                 .sum::<f64>()
                 / (k.max(2) - 1) as f64;
-            curve.rms[best] * (1.0 + CV_TIE) + crate::lanes::sqrt(var / k as f64)
+            curve.rms[best] * (1.0 + CV_TIE) + crate::float::sqrt(var / k as f64)
         }
     };
     curve.best = (best..grid.count)
@@ -389,7 +389,7 @@ pub fn cross_validate<const P: usize>(
         .find(|&k| curve.rms[k] <= limit)
         .unwrap_or(best);
     for v in curve.rms[..grid.count].iter_mut() {
-        *v = crate::lanes::sqrt(*v);
+        *v = crate::float::sqrt(*v);
     }
     Ok(curve)
 }
@@ -510,7 +510,7 @@ pub fn cross_validate_precise<const P: usize>(
     all.absorb(&upper_all);
     let weight = weight.max(f64::MIN_POSITIVE);
     for (s, &k) in ss.iter().zip(picks) {
-        curve.rms[k] = crate::lanes::sqrt(s / weight);
+        curve.rms[k] = crate::float::sqrt(s / weight);
     }
     let mut best = picks[picks.len() - 1];
     for &k in picks.iter().rev() {
@@ -625,7 +625,7 @@ mod tests {
                     let u = train.unwrap().ridge_solve(&prior, curve.lambdas[p]);
                     ss += folds[f].residual_after(&u);
                 }
-                let want = crate::lanes::sqrt(ss / weight);
+                let want = crate::float::sqrt(ss / weight);
                 assert!((curve.rms[p] / want - 1.0).abs() < 1e-12, "k {k} pick {p}");
             }
             let mut merged = folds[0];

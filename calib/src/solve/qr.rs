@@ -76,7 +76,7 @@ fn fold_rows<const P: usize, const M: usize>(
         // = -v0 / mu; one division gives both 1 / v0 and tau (v0 = -sigma / (x0 + mu) without
         // cancellation for x0 > 0).
         let x0 = r[k][k];
-        let mu = crate::lanes::sqrt(x0 * x0 + sigma);
+        let mu = crate::float::sqrt(x0 * x0 + sigma);
         let (tau, inv) = if x0 <= 0.0 {
             let v0 = x0 - mu;
             let d = 1.0 / (v0 * mu);
@@ -213,7 +213,7 @@ impl<const P: usize> QrAccumulator<P> {
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
     pub fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
         let n = self.n;
-        let sw = crate::lanes::sqrt(w);
+        let sw = crate::float::sqrt(w);
         let mut a = [[0.0; P]; 3];
         for (ar, row) in a.iter_mut().zip(jac) {
             for (x, y) in ar[..n].iter_mut().zip(&row[..n]) {
@@ -301,7 +301,7 @@ impl<const P: usize> QrAccumulator<P> {
         let (lambda, mu) = (lambda.max(0.0), mu.max(0.0));
         let s2 = lambda + mu;
         let t = if s2 > 0.0 {
-            -crate::lanes::sqrt(s2) * (lambda / s2)
+            -crate::float::sqrt(s2) * (lambda / s2)
         } else {
             0.0
         };
@@ -353,7 +353,7 @@ impl<const P: usize> QrAccumulator<P> {
     fn fold_shift(&self, r: &mut Square<P>, z: &mut [f64; P], s2: f64, t: f64, prior: &[f64; P]) {
         let n = self.n;
         if s2 > 0.0 {
-            let s = crate::lanes::sqrt(s2);
+            let s = crate::float::sqrt(s2);
             for i0 in (0..n).step_by(ABSORB_ROWS) {
                 let mut a = [[0.0; P]; ABSORB_ROWS];
                 let mut b = [0.0; ABSORB_ROWS];
