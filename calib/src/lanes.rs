@@ -12,7 +12,7 @@
 //! [`plain`]). Other targets (32-bit x86 included) use [`plain`].
 //!
 //! Builds with AVX2 and FMA enabled (`-C target-cpu=x86-64-v3`, or `native` on a current
-//! x86-64) use the `avx2` module instead: the same operations with each `a * b + c` fused into
+//! x86-64; the build script then sets `cfg(calib_fused)`) use the `avx2` module instead: the same operations with each `a * b + c` fused into
 //! one multiply-add (one rounding instead of two, so results can differ from the baseline
 //! build's in the last bits; tested to the bit against `libm::fma` forms of the same
 //! expressions), and [`Fast3`], one 4-lane register per 3-vector for the identification
@@ -23,28 +23,16 @@
 
 use nalgebra::{SMatrix, Vector3};
 
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "sse2",
-    not(all(target_feature = "avx2", target_feature = "fma"))
-))]
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2", not(calib_fused)))]
 pub(crate) use sse2::{lin2, lin2_sub, scaled};
 
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-))]
+#[cfg(calib_fused)]
 pub(crate) use avx2::{affine, lin2, lin2_sub, scaled};
 
 #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
 pub(crate) use plain::{lin2, lin2_sub, scaled};
 
-#[cfg(not(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-)))]
+#[cfg(not(calib_fused))]
 pub(crate) use plain::affine;
 
 /// A 3-vector as the frame kernels of `chain` hold it: the operations they need, on
@@ -122,20 +110,12 @@ impl Vec3 for Vector3<f64> {
 
 /// How the identification Jacobians hold their 3-vectors: one 4-lane register in AVX2 builds
 /// (it spares the shuffles of `(x, y) + z` there), `Vector3` elsewhere.
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-))]
+#[cfg(calib_fused)]
 pub(crate) type Fast3 = avx2::Lanes4;
 
 /// How the identification Jacobians hold their 3-vectors: one 4-lane register in AVX2
 /// builds, `Vector3` elsewhere.
-#[cfg(not(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-)))]
+#[cfg(not(calib_fused))]
 pub(crate) type Fast3 = Vector3<f64>;
 
 /// The plain expressions: the reference of the tests, and the code on targets without SSE2.
@@ -180,12 +160,7 @@ pub(crate) mod plain {
 
 /// The fused forms of the [`plain`] expressions, the reference of the AVX2 build's tests:
 /// each `a * b + c` there is one `libm::fma` (one rounding) here.
-#[cfg(all(
-    test,
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-))]
+#[cfg(all(test, calib_fused))]
 pub(crate) mod fused {
     use nalgebra::Vector3;
 
@@ -230,7 +205,7 @@ pub(crate) mod fused {
 }
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-#[cfg_attr(all(target_feature = "avx2", target_feature = "fma"), allow(dead_code))]
+#[cfg_attr(calib_fused, allow(dead_code))]
 #[allow(unsafe_code)]
 mod sse2 {
     //! Every `unsafe` block here calls SSE2 intrinsics, which this module's `cfg` guarantees
@@ -289,11 +264,7 @@ mod sse2 {
     }
 }
 
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-))]
+#[cfg(calib_fused)]
 #[allow(unsafe_code)]
 mod avx2 {
     //! The AVX2 build's kernels, with fused multiply-adds: the `Vector3` operations of the
@@ -472,17 +443,9 @@ mod tests {
     use crate::rng::Rng;
 
     // The reference: the plain expressions, or their fused forms in AVX2 builds.
-    #[cfg(all(
-        target_arch = "x86_64",
-        target_feature = "avx2",
-        target_feature = "fma"
-    ))]
+    #[cfg(calib_fused)]
     use super::fused as reference;
-    #[cfg(not(all(
-        target_arch = "x86_64",
-        target_feature = "avx2",
-        target_feature = "fma"
-    )))]
+    #[cfg(not(calib_fused))]
     use super::plain as reference;
 
     /// Every operation of [`Fast3`], the identification Jacobians' 3-vector, gives the bits of
@@ -521,17 +484,9 @@ mod tests {
                 &Fast3::affine(&f(&a), &f(&b), &f(&c), &f(&d), &e).to_vector(),
                 &reference::affine(&a, &b, &c, &d, &e)
             ));
-            #[cfg(all(
-                target_arch = "x86_64",
-                target_feature = "avx2",
-                target_feature = "fma"
-            ))]
+            #[cfg(calib_fused)]
             let cross = fused::cross_sub(&a, &b, &c);
-            #[cfg(not(all(
-                target_arch = "x86_64",
-                target_feature = "avx2",
-                target_feature = "fma"
-            )))]
+            #[cfg(not(calib_fused))]
             let cross = a.cross(&(b - c));
             assert!(same(
                 &Fast3::cross_sub(&f(&a), &f(&b), &f(&c)).to_vector(),

@@ -34,14 +34,7 @@ pub(crate) mod kernel_constants {
     pub(crate) const P3: f64 = 2.022_266_248_711_166_455_80e-21;
     /// `P2 + P3` rounded, the second part of the fused two-step reduction (its rounding error,
     /// below `7e-27`, times `|k| < 6.4e4` stays under `5e-22` rad).
-    #[cfg_attr(
-        not(all(
-            target_arch = "x86_64",
-            target_feature = "avx2",
-            target_feature = "fma"
-        )),
-        allow(dead_code)
-    )]
+    #[cfg_attr(not(calib_fused), allow(dead_code))]
     pub(crate) const P23: f64 = P2 + P3;
 
     /// Sine coefficients `S1..S6` (of `r^3 .. r^13`).
@@ -63,11 +56,7 @@ pub(crate) mod kernel_constants {
         -1.135_964_755_778_819_482_65e-11,
     ];
 }
-#[cfg(not(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-)))]
+#[cfg(not(calib_fused))]
 use kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P2, P3, S};
 
 /// Sine and cosine of `x` (radians), `(sin x, cos x)`.
@@ -112,11 +101,7 @@ fn kernel(x: f64) -> (f64, f64) {
 /// the vector kernel of `simd`: the same steps on four lanes at a time, with
 /// fused multiply-adds (their single rounding makes some results differ from the other
 /// builds' in the last bit; both are tested against `libm`).
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-))]
+#[cfg(calib_fused)]
 #[inline(always)]
 fn reduced_range<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     simd::sin_cos_lanes(x)
@@ -126,11 +111,7 @@ fn reduced_range<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
 ///
 /// Stage by stage over the whole array: each loop is a plain element-wise operation that the
 /// compiler turns into vector instructions.
-#[cfg(not(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-)))]
+#[cfg(not(calib_fused))]
 #[inline(always)]
 fn reduced_range<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     let mut sin = [0.0; N];
@@ -159,11 +140,7 @@ fn reduced_range<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
 /// `z^4`) instead of Horner's: the same terms, but about half the dependency chain, which is
 /// what limits forward kinematics. The reordering only changes the rounding of the tail terms,
 /// which are below `r^3 / 6`, so the result keeps its accuracy (see the tests).
-#[cfg(not(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-)))]
+#[cfg(not(calib_fused))]
 #[inline(always)]
 fn polynomials(r: f64) -> (f64, f64) {
     let z = r * r;
@@ -180,11 +157,7 @@ fn polynomials(r: f64) -> (f64, f64) {
 
 /// Odd quadrants swap sine and cosine; quadrants 2, 3 negate the sine, 1, 2 the cosine.
 /// Done on the bits so that it stays exact and branch-free.
-#[cfg(not(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-)))]
+#[cfg(not(calib_fused))]
 #[inline(always)]
 fn select_quadrant(s: f64, c: f64, quadrant: u64) -> (f64, f64) {
     let swap = 0u64.wrapping_sub(quadrant & 1);
@@ -201,11 +174,7 @@ fn select_quadrant(s: f64, c: f64, quadrant: u64) -> (f64, f64) {
 
 /// The vector `sin_cos` of AVX2 and FMA builds: `reduced_range`'s steps on four lanes
 /// (`__m256d`) and two (`__m128d`) at a time, each `a * b + c` fused.
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma"
-))]
+#[cfg(calib_fused)]
 #[allow(unsafe_code)]
 mod simd {
     // Every `unsafe` block calls AVX2 / FMA intrinsics, which this module's `cfg` guarantees
