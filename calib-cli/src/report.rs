@@ -311,8 +311,8 @@ fn num(v: f64) -> String {
     }
 }
 
-/// The page.
-fn html(r: &Report<'_>) -> Result<String> {
+/// The page of `r`.
+pub(crate) fn render(r: &Report<'_>) -> Result<String> {
     let mut s = String::new();
     let robot = r.model.robot.as_deref().unwrap_or("robot");
     let _ = write!(
@@ -419,11 +419,6 @@ fn html(r: &Report<'_>) -> Result<String> {
         env!("CARGO_PKG_VERSION")
     );
     Ok(s)
-}
-
-/// The page of `r`.
-pub(crate) fn render(r: &Report<'_>) -> Result<String> {
-    html(r)
 }
 
 /// The page's path in the report folder `dir`, which is created if missing.

@@ -395,6 +395,94 @@ const SUSPECT_SIGMAS: f64 = 5.0;
 /// At most this many suspect poses are named one by one.
 const SUSPECTS_SHOWN: usize = 10;
 
+/// The summary lines of `identify`'s report: `json` is the run's JSON object, `rows` the
+/// (training, held-out) pose counts, `outlier_lines` the CSV lines of the outliers.
+fn report_summary(
+    args: &Args,
+    data: &str,
+    robot: &str,
+    json: &Value,
+    rows: (usize, usize),
+    outlier_lines: &[usize],
+) -> Vec<(String, String)> {
+    let j = json;
+    let v = |k: &str| j[k].to_string();
+    let mut summary = vec![
+        ("robot".to_owned(), robot.to_owned()),
+        ("data".into(), data.to_owned()),
+        (
+            "poses".into(),
+            format!(
+                "{} training, {} held out{}",
+                rows.0,
+                rows.1,
+                args.train
+                    .map_or(String::new(), |_| format!(" (seed {})", args.seed))
+            ),
+        ),
+        (
+            "method".into(),
+            j["method"].as_str().unwrap_or("").to_owned(),
+        ),
+        (
+            "parameters".into(),
+            format!("{} estimated of {}", v("estimated"), v("parameters")),
+        ),
+        ("rank".into(), v("rank")),
+        (
+            "lambda".into(),
+            format!("{:.3e}", j["lambda"].as_f64().unwrap_or(f64::NAN)),
+        ),
+        (
+            "iterations".into(),
+            format!(
+                "{}{}",
+                v("iterations"),
+                if j["stalled"] == true {
+                    " (stalled)"
+                } else {
+                    ""
+                }
+            ),
+        ),
+        (
+            "training RMS".into(),
+            format!(
+                "{:.4} mm before, {:.4} mm after",
+                j["initial_rms_mm"].as_f64().unwrap_or(f64::NAN),
+                j["train_rms_mm"].as_f64().unwrap_or(f64::NAN)
+            ),
+        ),
+        (
+            "base".into(),
+            match args.base {
+                BaseArg::Identify => "measurement frame registered, base identified",
+                BaseArg::None => "measurements in the robot's base frame",
+            }
+            .into(),
+        ),
+        ("loss".into(), v("loss").trim_matches('"').to_owned()),
+    ];
+    if args.robust != RobustArg::None {
+        summary.push((
+            "outliers".into(),
+            format!(
+                "{} beyond {} robust sigmas (robust sigma {:.4} mm): CSV lines {}",
+                outlier_lines.len(),
+                args.outlier_sigma,
+                j["robust_sigma_mm"].as_f64().unwrap_or(f64::NAN),
+                outlier_lines
+                    .iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    summary.push(("model file".into(), args.out.display().to_string()));
+    summary
+}
+
 /// Runs `calib identify`.
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut nominal = args.source.load()?;
@@ -618,84 +706,15 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 &tp,
             )?,
         };
-        let j = &out.json;
-        let v = |k: &str| j[k].to_string();
-        let mut summary = vec![
-            (
-                "robot".to_owned(),
-                calibrated.robot.clone().unwrap_or_default(),
-            ),
-            ("data".into(), meas.path.clone()),
-            (
-                "poses".into(),
-                format!(
-                    "{} training, {} held out{}",
-                    train_rows.len(),
-                    rest_rows.len(),
-                    args.train
-                        .map_or(String::new(), |_| format!(" (seed {})", args.seed))
-                ),
-            ),
-            (
-                "method".into(),
-                j["method"].as_str().unwrap_or("").to_owned(),
-            ),
-            (
-                "parameters".into(),
-                format!("{} estimated of {}", v("estimated"), v("parameters")),
-            ),
-            ("rank".into(), v("rank")),
-            (
-                "lambda".into(),
-                format!("{:.3e}", j["lambda"].as_f64().unwrap_or(f64::NAN)),
-            ),
-            (
-                "iterations".into(),
-                format!(
-                    "{}{}",
-                    v("iterations"),
-                    if j["stalled"] == true {
-                        " (stalled)"
-                    } else {
-                        ""
-                    }
-                ),
-            ),
-            (
-                "training RMS".into(),
-                format!(
-                    "{:.4} mm before, {:.4} mm after",
-                    j["initial_rms_mm"].as_f64().unwrap_or(f64::NAN),
-                    j["train_rms_mm"].as_f64().unwrap_or(f64::NAN)
-                ),
-            ),
-            (
-                "base".into(),
-                match args.base {
-                    BaseArg::Identify => "measurement frame registered, base identified",
-                    BaseArg::None => "measurements in the robot's base frame",
-                }
-                .into(),
-            ),
-            ("loss".into(), v("loss").trim_matches('"').to_owned()),
-        ];
-        if args.robust != RobustArg::None {
-            summary.push((
-                "outliers".into(),
-                format!(
-                    "{} beyond {} robust sigmas (robust sigma {:.4} mm): CSV lines {}",
-                    out.outliers.len(),
-                    args.outlier_sigma,
-                    j["robust_sigma_mm"].as_f64().unwrap_or(f64::NAN),
-                    out.outliers
-                        .iter()
-                        .map(|o| line(o).to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            ));
-        }
-        summary.push(("model file".into(), args.out.display().to_string()));
+        let outlier_lines: Vec<usize> = out.outliers.iter().map(line).collect();
+        let summary = report_summary(
+            args,
+            &meas.path,
+            calibrated.robot.as_deref().unwrap_or_default(),
+            &out.json,
+            (train_rows.len(), rest_rows.len()),
+            &outlier_lines,
+        );
         let page = report::render(&Report {
             command: "identify",
             summary,
