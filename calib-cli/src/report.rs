@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use calib::eval::ErrorStats;
 use calib::Kinematics;
+use nalgebra::Vector3;
 
 use crate::analysis::pose_errors;
 use crate::dispatch::with_robot;
@@ -50,7 +51,7 @@ impl PoseErrors {
         q: &[Vec<f64>],
         p: &[[f64; 3]],
     ) -> Result<Self> {
-        let origin = after.base.map_or([0.0; 3], |b| b.xyz);
+        let origin = Vector3::from(after.base.map_or([0.0; 3], |b| b.xyz));
         Ok(PoseErrors {
             set: set.to_owned(),
             lines,
@@ -58,10 +59,7 @@ impl PoseErrors {
             after: pose_errors(after, q, p)?,
             distance: p
                 .iter()
-                .map(|v| {
-                    let d = [v[0] - origin[0], v[1] - origin[1], v[2] - origin[2]];
-                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-                })
+                .map(|v| (Vector3::from(*v) - origin).norm())
                 .collect(),
         })
     }
@@ -142,14 +140,6 @@ fn param_rows_n<const N: usize, const P: usize>(model: &RobotModel) -> Result<Ve
             }
         })
         .collect())
-}
-
-/// Statistics of a list of error norms: mean, RMS, max.
-fn moments(v: &[f64]) -> (f64, f64, f64) {
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let rms = (v.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
-    (mean, rms, v.iter().copied().fold(0.0, f64::max))
 }
 
 /// The figures of the report, each an SVG document.
@@ -379,15 +369,11 @@ pub(crate) fn render(r: &Report<'_>) -> Result<String> {
     let e = &r.poses;
     let mut worst: Vec<usize> = (0..e.after.len()).collect();
     worst.sort_by(|&a, &b| e.after[b].total_cmp(&e.after[a]));
-    let (mean, rms, max) = moments(&e.after);
     let _ = writeln!(
         s,
-        "<h2>Worst poses</h2>\n<p class=\"muted\">The {} largest calibrated errors of the {} (mean {}, RMS {}, max {} mm).</p>\n<table>\n<tr><th>CSV line</th><th>after [mm]</th><th>before [mm]</th><th>distance from base [mm]</th></tr>",
+        "<h2>Worst poses</h2>\n<p class=\"muted\">The {} largest calibrated errors of the {} (their statistics: the accuracy table).</p>\n<table>\n<tr><th>CSV line</th><th>after [mm]</th><th>before [mm]</th><th>distance from base [mm]</th></tr>",
         WORST.min(worst.len()),
-        esc(&e.set),
-        num(mean),
-        num(rms),
-        num(max)
+        esc(&e.set)
     );
     for &k in worst.iter().take(WORST) {
         let _ = writeln!(

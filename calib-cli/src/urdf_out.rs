@@ -428,14 +428,23 @@ pub(crate) fn patch(model: &RobotModel, vendor: &Path, text: &str) -> Result<Pat
             )));
         }
     }
+    // The file's elements, and no calibrated link already there.
+    let body_start = text.len() - text.trim_start_matches('\u{feff}').len();
+    let elements = xml::scan(&text[body_start..], &source)?;
+    let at = |r: &core::ops::Range<usize>| r.start + body_start..r.end + body_start;
+    let robot = elements
+        .iter()
+        .position(|e| e.parent.is_none() && e.name == "robot")
+        .ok_or_else(|| fail("no <robot> element".into()))?;
+    let body = &text[body_start..];
     for link in [TOOL_LINK, BASE_LINK] {
-        let taken = chain
-            .path
-            .iter()
-            .chain(&chain.above_base)
-            .any(|j| j.child == link)
-            || chain.root_link == link;
-        if taken || text.contains(&format!("\"{link}\"")) {
+        let joint = format!("{link}_joint");
+        if elements.iter().any(|e| {
+            e.parent == Some(robot)
+                && matches!(e.name.as_str(), "link" | "joint")
+                && e.attr(body, "name")
+                    .is_some_and(|n| n == link || n == joint)
+        }) {
             return Err(fail(format!(
                 "it already has a `{link}`: patch the vendor's original file"
             )));
@@ -523,14 +532,6 @@ pub(crate) fn patch(model: &RobotModel, vendor: &Path, text: &str) -> Result<Pat
     }
 
     // Edits of the text: (range, replacement), applied back to front.
-    let body_start = text.len() - text.trim_start_matches('\u{feff}').len();
-    let elements = xml::scan(&text[body_start..], &source)?;
-    let at = |r: &core::ops::Range<usize>| r.start + body_start..r.end + body_start;
-    let robot = elements
-        .iter()
-        .position(|e| e.parent.is_none() && e.name == "robot")
-        .ok_or_else(|| fail("no <robot> element".into()))?;
-    let body = &text[body_start..];
     let mut edits: Vec<(core::ops::Range<usize>, String)> = Vec::new();
     let mut changed = Vec::new();
     for (vj, o) in movable.iter().zip(&origins) {
