@@ -201,12 +201,13 @@
 //! # Ok::<(), calib::Error>(())
 //! ```
 
-use nalgebra::{IsometryMatrix3, Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{IsometryMatrix3, SMatrix, SVector, Vector3};
 
 use crate::chain::{joint_param_columns, JointVector, Kinematics, ParamVector};
 use crate::float;
 use crate::linalg::cholesky::factor as inverse_factor_into;
 use crate::params::ParamKind;
+use crate::rotation::rotation_error;
 use crate::Error;
 
 /// Tolerances, iteration limit and damping of [`compensate()`] and [`FirstOrder`].
@@ -539,11 +540,7 @@ where
         Target::Pose(t) => {
             let pose_residual = |pose: &IsometryMatrix3<f64>| {
                 let ep = t.translation.vector - pose.translation.vector;
-                // R_target R^T, entry by entry (no intermediate zeroing).
-                let (rt, rp) = (t.rotation.matrix(), pose.rotation.matrix());
-                let er = rotation_vector(&Matrix3::from_fn(|a, b| {
-                    rt[(a, 0)] * rp[(b, 0)] + rt[(a, 1)] * rp[(b, 1)] + rt[(a, 2)] * rp[(b, 2)]
-                }));
+                let er = rotation_error(t.rotation.matrix(), pose.rotation.matrix());
                 let e = SVector::<f64, 6>::new(
                     ep.x,
                     ep.y,
@@ -1320,74 +1317,10 @@ fn factor<const M: usize, const N: usize>(
     f.refactor(j, options, estimate).then_some(f)
 }
 
-/// The rotation vector (axis times angle, rad) of the rotation matrix `r`, accurate for every
-/// angle in `[0, pi]`.
-fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
-    // sin(angle) * axis, from the antisymmetric part.
-    let w = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    ) * 0.5;
-    let s = float::norm(&w);
-    let c = 0.5 * (r.trace() - 1.0);
-    if c > 0.0 && s < 1e-2 * c {
-        // Small angles (compensation's residuals): angle = atan(t), t = s / c, by its series
-        // atan(t) / t = 1 - t^2/3 + t^4/5 - t^6/7 + t^8/9 (next term below 1e-21).
-        let t = s / c;
-        let t2 = t * t;
-        let ratio = 1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0 - t2 / 9.0)));
-        return w * (ratio / c);
-    }
-    let angle = libm::atan2(s, c);
-    if c > 0.0 {
-        // Below 90 degrees: w is well conditioned; angle / s -> 1 as s -> 0.
-        if s == 0.0 {
-            Vector3::zeros()
-        } else {
-            w * (angle / s)
-        }
-    } else {
-        // Near 180 degrees w vanishes: take the axis from the symmetric part,
-        // (r + r^T) / 2 - c I = (1 - c) axis axis^T, through its largest column.
-        let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * c;
-        let k = (0..3)
-            .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
-            .unwrap_or(0);
-        let col: Vector3<f64> = b.column(k).into_owned();
-        let mut axis = col / float::norm(&col);
-        if axis.dot(&w) < 0.0 {
-            axis = -axis;
-        }
-        axis * angle
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Rotation3, Unit};
-
-    #[test]
-    fn rotation_vector_inverts_exp_at_all_angles() {
-        let axis = Unit::new_normalize(Vector3::new(0.3, -0.8, 0.5));
-        for angle in [
-            0.0,
-            1e-12,
-            1e-6,
-            0.3,
-            1.5,
-            1.6,
-            3.0,
-            core::f64::consts::PI - 1e-5,
-            core::f64::consts::PI,
-        ] {
-            let r = Rotation3::from_axis_angle(&axis, angle);
-            let v = rotation_vector(r.matrix());
-            let err = (v - axis.into_inner() * angle).norm();
-            assert!(err < 1e-15 + 1e-13 * angle, "angle {angle}: error {err}");
-        }
-    }
+    use crate::rotation::rotation_vector;
 
     /// Checks [`second_order`] at `q` along `dir`: what remains of the forward kinematics after
     /// the linear and second-order terms is third order in the step.

@@ -459,6 +459,11 @@ impl fmt::Display for Error {
                     SampleField::Joint(_) => "joint values must be finite",
                     SampleField::Position(_) => "positions must be finite",
                     SampleField::Weight => "weights must be finite and positive",
+                    SampleField::Target(_) => "target points must be finite",
+                    SampleField::Orientation => "orientations must be finite",
+                    SampleField::RotationWeight => {
+                        "rotation weights (mm per rad) must be finite and positive"
+                    }
                 };
                 write!(f, "samples[{index}]: {field} is {value}; {rule}")
             }

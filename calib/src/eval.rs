@@ -10,7 +10,8 @@ use core::fmt;
 use crate::identify::Sample;
 use crate::{Error, Kinematics};
 
-/// Position errors `measured - predicted` of one model over a set of poses (mm).
+/// Position errors `measured - predicted` of one model over a set of poses (mm), and the
+/// orientation errors of the full-pose ones.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ErrorStats {
     /// Signed error of largest magnitude per axis `x, y, z`, and the largest Euclidean norm.
@@ -19,7 +20,22 @@ pub struct ErrorStats {
     pub mean_abs: [f64; 4],
     /// RMS of the Euclidean norm: `sqrt(mean |e|^2)`.
     pub rms: f64,
-    /// Number of poses.
+    /// Number of samples (one per target and pose, see [`crate::measure`]).
+    pub poses: usize,
+    /// Orientation errors of the full-pose samples (`None` when there are none).
+    pub rotation: Option<AngleStats>,
+}
+
+/// Orientation errors of the full-pose samples (rad): the angle of `R_measured R^T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngleStats {
+    /// Largest angle.
+    pub max: f64,
+    /// Mean angle.
+    pub mean: f64,
+    /// RMS angle.
+    pub rms: f64,
+    /// Number of full-pose samples.
     pub poses: usize,
 }
 
@@ -36,8 +52,16 @@ impl ErrorStats {
         let mut max = [0.0f64; 4];
         let mut sum = [0.0f64; 4];
         let mut sq = 0.0;
+        let (mut rot_max, mut rot_sum, mut rot_sq, mut rot_n) = (0.0f64, 0.0, 0.0, 0);
         for s in samples {
-            let e = s.position - robot.position(&s.q);
+            let error = s.error(robot);
+            if let Some(a) = error.angle() {
+                rot_max = rot_max.max(a);
+                rot_sum += a;
+                rot_sq += a * a;
+                rot_n += 1;
+            }
+            let e = error.position;
             let n = crate::float::norm(&e);
             let v = [e.x, e.y, e.z, n];
             for a in 0..4 {
@@ -54,6 +78,12 @@ impl ErrorStats {
             mean_abs: sum.map(|s| s / k),
             rms: crate::float::sqrt(sq / k),
             poses: samples.len(),
+            rotation: (rot_n > 0).then(|| AngleStats {
+                max: rot_max,
+                mean: rot_sum / rot_n as f64,
+                rms: crate::float::sqrt(rot_sq / rot_n as f64),
+                poses: rot_n,
+            }),
         })
     }
 }
@@ -96,7 +126,7 @@ impl fmt::Display for Evaluation {
 ///
 /// ```
 /// # use calib::eval::{ErrorStats, Evaluation, Table3};
-/// # let s = ErrorStats { max: [1.0, -2.0, 0.5, 2.3], mean_abs: [0.5, 0.6, 0.2, 0.9], rms: 1.0, poses: 20 };
+/// # let s = ErrorStats { max: [1.0, -2.0, 0.5, 2.3], mean_abs: [0.5, 0.6, 0.2, 0.9], rms: 1.0, poses: 20, rotation: None };
 /// # let e = Evaluation { before: s, after: s };
 /// let table = Table3 { columns: &[("all parameters", &e), ("redundancy removed", &e)] };
 /// println!("{table}");
@@ -154,6 +184,26 @@ impl fmt::Display for Table3<'_> {
                 e.before.rms, e.after.rms, "", ""
             )?;
         }
-        writeln!(f)
+        writeln!(f)?;
+        // Full-pose samples: the orientation error's angle (deg), maximum and mean.
+        if self.columns.iter().any(|(_, e)| e.after.rotation.is_some()) {
+            write!(f, "{:<8}", "rot[deg]")?;
+            for (_, e) in self.columns {
+                let deg = |a: Option<AngleStats>, pick: fn(&AngleStats) -> f64| {
+                    a.map_or(f64::NAN, |a| pick(&a).to_degrees())
+                };
+                let (b, a) = (e.before.rotation, e.after.rotation);
+                write!(
+                    f,
+                    " | {:>W$.4e} {:>W$.4e} {:>W$.4e} {:>W$.4e}",
+                    deg(b, |r| r.max),
+                    deg(a, |r| r.max),
+                    deg(b, |r| r.mean),
+                    deg(a, |r| r.mean)
+                )?;
+            }
+            writeln!(f)?;
+        }
+        Ok(())
     }
 }

@@ -79,8 +79,9 @@ use core::fmt;
 
 use crate::identify::Sample;
 use crate::linalg::SymEigen;
+use crate::measure::Shape;
 use crate::params::{ParamId, ParamKind};
-use crate::redundancy::{numerical, push, select, Triangular};
+use crate::redundancy::{numerical, select, Triangular};
 use crate::rng::Rng;
 use crate::{Error, JointVector, Kinematics, ParamVector};
 use nalgebra::Vector3;
@@ -273,8 +274,9 @@ pub(crate) fn check_initial<K: Kinematics<N, P>, const N: usize, const P: usize>
     let (mut reach, origin) = lengths_and_origin(robot);
     let (mut ee, mut w) = (0.0, 0.0);
     for s in samples {
-        let p = robot.position(&s.q);
-        ee += s.weight * (s.position - p).norm_squared();
+        let e = s.error(robot);
+        let p = s.position - e.position;
+        ee += s.weight * e.norm_squared();
         w += s.weight;
         reach = reach.max(crate::float::sqrt((p - origin).norm_squared()));
     }
@@ -328,7 +330,8 @@ pub(crate) fn check_deviation<const P: usize>(
 #[inline(never)]
 pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
     robot: &K,
-    poses: usize,
+    rows: usize,
+    shape: &Shape,
     mask: &[bool; P],
     guards: &Guards,
 ) -> Result<Determinacy<P>, Error> {
@@ -354,7 +357,9 @@ pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
     let mut tri = Triangular::<P>::new(robot.param_count());
     for _ in 0..STRUCTURE_CONFIGURATIONS.max(tri.n) {
         let q = JointVector::<N>::from_fn(|i, _| rng.uniform(limits[i][0], limits[i][1]));
-        push(robot, &q, mask, &mut tri);
+        shape.for_each_row(robot, &q, |row| {
+            tri.push_row(core::array::from_fn(|c| if mask[c] { row[c] } else { 0.0 }));
+        });
     }
     // Not estimated columns are zero: they go last and are never picked.
     let not_estimated = mask.map(|m| !m);
@@ -378,7 +383,7 @@ pub(crate) fn determinacy<K: Kinematics<N, P>, const N: usize, const P: usize>(
         }
     }
 
-    let equations = poses.saturating_mul(3);
+    let equations = rows;
     if equations < rank && !guards.allow_underdetermined {
         return Err(Error::Underdetermined { equations, rank });
     }

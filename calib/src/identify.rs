@@ -2,6 +2,11 @@
 //! least squares on a chosen parameter set, and the adaptive ridge whose `lambda` is chosen by
 //! k-fold cross-validation at every iteration (the paper's eq. 13 and fig. 2).
 //!
+//! A [`Sample`] measures the tool point, another point of the tool (one of several targets of
+//! a pose), or a full pose; [`crate::measure`] gives each its rows. Below, "pose" means a
+//! sample's three position rows (six with an orientation), and the folds of the
+//! cross-validation are by pose, never splitting the targets of one.
+//!
 //! # The loop (both methods)
 //!
 //! Gauss-Newton, re-linearised at the current estimate `x`: for every pose, the residual
@@ -122,16 +127,17 @@
 
 use core::fmt;
 
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 
 use crate::guard::{self, Determinacy, Guards};
 use crate::linalg::dot;
+use crate::measure::{self, Orientation};
 use crate::robust::{self, Loss, Weighting};
 use crate::solve::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid,
     NormalEquations, QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
 };
-use crate::{Error, JointVector, Kinematics, ParamId, ParamVector};
+use crate::{Error, JointVector, Kinematics, ParamId, ParamVector, PoseJacobian};
 
 /// The low end of the CV curve is re-validated from the triangular factors when the Gram-based
 /// choice is at most `1e-8 tr(G)`: the Gram-based errors there are distorted by the rounding of
@@ -183,31 +189,57 @@ pub const RANK_TOL: f64 = 1e-10;
 /// the largest column norm is treated as exactly zero there (rank loss for least squares).
 const ZERO_COLUMN_TOL: f64 = 1e-12;
 
-/// One measurement: joint values, measured tool position, weight.
+/// One measurement: joint values, the measured position of a point of the tool (and, for a
+/// full-pose measurement, the tool frame's orientation), and a weight. What it measures, and
+/// how several targets of one pose are given, is described in [`crate::measure`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample<const N: usize> {
     /// Joint values (rad, or mm for prismatic joints).
     pub q: JointVector<N>,
-    /// Measured tool position (mm) in the measurement frame.
+    /// Measured position (mm, measurement frame) of the point [`target`](Self::target).
     pub position: Vector3<f64>,
-    /// Weight of the pose's three rows (finite, > 0; 1 for equally trusted poses; the inverse
+    /// Weight of the sample's rows (finite, > 0; 1 for equally trusted poses; the inverse
     /// of the measurement variance for a proper weighted fit).
     pub weight: f64,
+    /// The measured point in the tool frame (mm): zero (the default) for the tool point itself,
+    /// else for example one reflector of several on a tool plate ([`crate::measure`]).
+    pub target: Vector3<f64>,
+    /// The measured orientation of the tool frame, for a full-pose measurement (`None`, the
+    /// default, for a position).
+    pub orientation: Option<Orientation>,
 }
 
 impl<const N: usize> Sample<N> {
-    /// A sample with weight 1.
+    /// A sample of the tool point's position, with weight 1.
     pub fn new(q: JointVector<N>, position: Vector3<f64>) -> Self {
         Sample {
             q,
             position,
             weight: 1.0,
+            target: Vector3::zeros(),
+            orientation: None,
         }
     }
 
     /// The same sample with another weight.
     pub fn with_weight(mut self, weight: f64) -> Self {
         self.weight = weight;
+        self
+    }
+
+    /// The same sample measuring the point `target` of the tool frame (mm).
+    pub fn with_target(mut self, target: Vector3<f64>) -> Self {
+        self.target = target;
+        self
+    }
+
+    /// The same sample with a measured orientation of the tool frame (see
+    /// [`Orientation::mm_per_rad`] for the weight).
+    pub fn with_orientation(mut self, rotation: Rotation3<f64>, mm_per_rad: f64) -> Self {
+        self.orientation = Some(Orientation {
+            rotation,
+            mm_per_rad,
+        });
         self
     }
 
@@ -227,6 +259,17 @@ impl<const N: usize> Sample<N> {
             .find(|(_, v)| !v.is_finite())
         {
             return Some((SampleField::Position(a), v));
+        }
+        if let Some((a, &v)) = self.target.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Some((SampleField::Target(a), v));
+        }
+        if let Some(o) = &self.orientation {
+            if let Some(&v) = o.rotation.matrix().iter().find(|v| !v.is_finite()) {
+                return Some((SampleField::Orientation, v));
+            }
+            if !(o.mm_per_rad.is_finite() && o.mm_per_rad > 0.0) {
+                return Some((SampleField::RotationWeight, o.mm_per_rad));
+            }
         }
         (!(self.weight.is_finite() && self.weight > 0.0))
             .then_some((SampleField::Weight, self.weight))
@@ -255,6 +298,12 @@ pub enum SampleField {
     Position(usize),
     /// The weight.
     Weight,
+    /// Coordinate of the target point in the tool frame: 0 = x, 1 = y, 2 = z.
+    Target(usize),
+    /// An entry of the measured orientation's rotation matrix.
+    Orientation,
+    /// The orientation's weight, [`Orientation::mm_per_rad`].
+    RotationWeight,
 }
 
 impl fmt::Display for SampleField {
@@ -266,6 +315,12 @@ impl fmt::Display for SampleField {
                 write!(f, "position {axis}")
             }
             SampleField::Weight => f.write_str("weight"),
+            SampleField::Target(a) => {
+                let axis = ["x", "y", "z"].get(a).copied().unwrap_or("?");
+                write!(f, "target {axis}")
+            }
+            SampleField::Orientation => f.write_str("orientation"),
+            SampleField::RotationWeight => f.write_str("rotation weight (mm per rad)"),
         }
     }
 }
@@ -583,8 +638,11 @@ pub struct Identification<const P: usize> {
     /// Numerical rank: least squares, the checked rank at the nominal model (= estimated
     /// count); ridge, the informative directions of the final normal matrix.
     pub rank: usize,
-    /// Number of training poses.
+    /// Number of training poses (the targets of one pose count once, see
+    /// [`crate::measure::pose_count`]).
     pub poses: usize,
+    /// Number of training samples (one per target and pose).
+    pub samples: usize,
     /// `true` when the loop ended because Gauss-Newton stalled rather than on a tolerance: a
     /// step needed damping to decrease the objective and changed the training RMS by less than
     /// `1e-4` of itself, or no damped step decreased it at all although the plain step was not
@@ -839,28 +897,41 @@ where
     }
     let mut tail_zero = true;
     let mut jc = [[0.0; P]; 3];
+    let mut jac = PoseJacobian::<P>::zeros();
     let mut inv_scale = [0.0; P];
     for (v, &sc) in inv_scale[..m].iter_mut().zip(&scale[..m]) {
         *v = 1.0 / sc;
     }
+    // Folds are by pose: consecutive samples with the same joint values are one pose.
+    let mut poses = measure::PoseIndex::default();
     for (i, s) in samples.iter().enumerate() {
-        let (p, jac) = chain.position_jacobian(&s.q);
-        let e = s.position - p;
-        for (k, (&c, &inv)) in idx[..live].iter().zip(&inv_scale[..live]).enumerate() {
-            jc[0][k] = jac[(0, c)] * inv;
-            jc[1][k] = jac[(1, c)] * inv;
-            jc[2][k] = jac[(2, c)] * inv;
-        }
-        for &c in &idx[live..m] {
-            tail_zero &= jac[(0, c)] == 0.0 && jac[(1, c)] == 0.0 && jac[(2, c)] == 0.0;
-        }
-        let f = folds.map_or(0, |fa| fa.fold_of(i));
-        let e2 = e.norm_squared();
+        let pose = poses.of(samples, i);
+        let (e, rows) = measure::rows(chain, s, &mut jac);
+        let f = folds.map_or(0, |fa| fa.fold_of(pose));
+        let e2 = Vector3::new(e[0], e[1], e[2]).norm_squared()
+            + Vector3::new(e[3], e[4], e[5]).norm_squared();
         let w = wt.weight(s.weight, e2);
         objective += wt.objective(s.weight, e2);
-        acc[f].add_pose(&jc, &[e.x, e.y, e.z], w);
-        if let Some(q) = qr.get_mut(f) {
-            q.add_pose(&jc, &[e.x, e.y, e.z], w);
+        for block in (0..rows).step_by(3) {
+            for (k, (&c, &inv)) in idx[..live].iter().zip(&inv_scale[..live]).enumerate() {
+                jc[0][k] = jac[(block, c)] * inv;
+                jc[1][k] = jac[(block + 1, c)] * inv;
+                jc[2][k] = jac[(block + 2, c)] * inv;
+            }
+            for &c in &idx[live..m] {
+                tail_zero &= jac[(block, c)] == 0.0
+                    && jac[(block + 1, c)] == 0.0
+                    && jac[(block + 2, c)] == 0.0;
+            }
+            let eb = [e[block], e[block + 1], e[block + 2]];
+            if block == 0 {
+                acc[f].add_pose(&jc, &eb, w);
+            } else {
+                acc[f].add_rows(&jc, &eb, w);
+            }
+            if let Some(q) = qr.get_mut(f) {
+                q.add_pose(&jc, &eb, w);
+            }
         }
     }
     for a in acc.iter_mut() {
@@ -897,7 +968,11 @@ where
     let folds = match ridge {
         Some(r) => {
             r.lambdas.validate()?;
-            Some(FoldAssignment::new(samples.len(), r.folds, r.seed)?)
+            Some(FoldAssignment::new(
+                measure::pose_count(samples),
+                r.folds,
+                r.seed,
+            )?)
         }
         None => None,
     };
@@ -914,10 +989,12 @@ where
             value: 0.0,
         });
     }
+    // Equations: three per position, six per full pose; counted in poses of three rows.
+    let rows = measure::row_count(samples);
     let need = wanted.div_ceil(3).max(1);
-    if folds.is_none() && samples.len() < need {
+    if folds.is_none() && rows.div_ceil(3) < need {
         return Err(Error::TooFewSamples {
-            got: samples.len(),
+            got: rows.div_ceil(3),
             need,
         });
     }
@@ -925,7 +1002,8 @@ where
         return Err(Error::TooFewSamples { got: 0, need: 1 });
     }
     guard::check_initial(robot, samples, &opts.guards)?;
-    let determinacy = guard::determinacy(robot, samples.len(), &mask, &opts.guards)?;
+    let shape = measure::Shape::of(samples);
+    let determinacy = guard::determinacy(robot, rows, &shape, &mask, &opts.guards)?;
     Ok(Prepared {
         folds,
         mask,
@@ -1320,7 +1398,7 @@ where
             chain.set_params(&x_new)?;
             let ee: f64 = samples
                 .iter()
-                .map(|s| wt.objective(s.weight, (s.position - chain.position(&s.q)).norm_squared()))
+                .map(|s| wt.objective(s.weight, s.error(&chain).norm_squared()))
                 .sum();
             let xi_term = if method == Method::AdaptiveRidge {
                 xi_new
@@ -1396,7 +1474,7 @@ where
                 .count(),
         ),
     };
-    let redundancy = (3 * samples.len()) as f64 - dof;
+    let redundancy = measure::row_count(samples) as f64 - dof;
     // Variance of unit weight; the weights are relative inverse variances of the poses.
     let sigma2 = if redundancy > 0.0 {
         total.ee / redundancy
@@ -1432,7 +1510,8 @@ where
         loss: opts.loss,
         scale: robust::robust_scale(&chain, samples),
         rank,
-        poses: samples.len(),
+        poses: measure::pose_count(samples),
+        samples: samples.len(),
         stalled,
         cv,
         history,
@@ -1493,24 +1572,53 @@ where
     K: Kinematics<N, P>,
 {
     let mut g = [0.0; P];
+    let mut jac = PoseJacobian::<P>::zeros();
     for s in samples {
-        let (p0, jac) = chain.position_jacobian(&s.q);
-        let ph = probe.position(&s.q);
-        let mut jv = [0.0; 3];
+        // The change of the predicted rows from `x` to `x + h v`, and the sample's squared
+        // error at `x`.
+        let (change, rows, e2) = if s.is_tool_point() {
+            let (p0, j) = chain.position_jacobian(&s.q);
+            jac.fixed_rows_mut::<3>(0).copy_from(&j);
+            let ph = probe.position(&s.q);
+            let d = ph - p0;
+            let e2 = (s.position - p0).norm_squared();
+            ([d.x, d.y, d.z, 0.0, 0.0, 0.0], 3, e2)
+        } else {
+            let (e0, rows) = measure::rows(chain, s, &mut jac);
+            let eh = s.error(probe);
+            let k = eh.mm_per_rad;
+            let rh = eh.rotation.unwrap_or_default() * k;
+            let eh = [
+                eh.position.x,
+                eh.position.y,
+                eh.position.z,
+                rh.x,
+                rh.y,
+                rh.z,
+            ];
+            let e2: f64 = e0.iter().map(|v| v * v).sum();
+            (core::array::from_fn(|r| e0[r] - eh[r]), rows, e2)
+        };
+        let w = wt.weight(s.weight, e2);
+        let mut jv = [0.0; 6];
         for k in 0..live {
             let c = v[k] / scale[k];
-            for (r, t) in jv.iter_mut().enumerate() {
+            for (r, t) in jv[..rows].iter_mut().enumerate() {
                 *t += jac[(r, idx[k])] * c;
             }
         }
-        let w = wt.weight(s.weight, (s.position - p0).norm_squared());
-        let mut pvv = [0.0; 3];
-        for (r, t) in pvv.iter_mut().enumerate() {
-            *t = w * (2.0 / ACCEL_H) * ((ph[r] - p0[r]) / ACCEL_H - jv[r]);
+        let mut pvv = [0.0; 6];
+        for (r, t) in pvv[..rows].iter_mut().enumerate() {
+            *t = w * (2.0 / ACCEL_H) * (change[r] / ACCEL_H - jv[r]);
         }
         for k in 0..live {
             let c = idx[k];
-            g[k] += (jac[(0, c)] * pvv[0] + jac[(1, c)] * pvv[1] + jac[(2, c)] * pvv[2]) / scale[k];
+            for block in (0..rows).step_by(3) {
+                g[k] += (jac[(block, c)] * pvv[block]
+                    + jac[(block + 1, c)] * pvv[block + 1]
+                    + jac[(block + 2, c)] * pvv[block + 2])
+                    / scale[k];
+            }
         }
     }
     g

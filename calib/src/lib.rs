@@ -85,6 +85,7 @@ pub mod identify;
 pub mod ik;
 mod lanes;
 mod linalg;
+pub mod measure;
 mod model;
 pub mod params;
 pub mod plan;
@@ -92,6 +93,7 @@ pub mod redundancy;
 pub mod rigid;
 pub mod rng;
 pub mod robust;
+mod rotation;
 pub mod sim;
 pub mod solve;
 pub mod trig;
@@ -113,6 +115,7 @@ pub use identify::{
     adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
     Sample,
 };
+pub use measure::Orientation;
 pub use model::{
     layout_entries, BetaPlacement, JointKind, MassPoint, MdhJoint, MdhModel, MdhTable, Pose6,
     STANDARD_GRAVITY,

@@ -9,7 +9,10 @@
 //! the robust scale `sigma` ([`robust_scale`]: a per-axis standard deviation of a pose of
 //! weight `w = 1`). For normal noise of standard deviation `sigma` per axis, `u` is the norm of
 //! a 3-D standard normal vector: a clean pose exceeds `u = 3` with probability 2.9 %, `u = 5`
-//! once in about 64 000 poses.
+//! once in about 64 000 poses. Each target of a pose is its own sample, so a wrong reflector
+//! is flagged alone. A full-pose sample's `e` has six components, its rotation's in mm
+//! ([`crate::measure`]): with its rows weighted by their noise, a clean one exceeds `u = 3`
+//! with probability 17 % and `u = 5` once in about 2 900, so use a higher threshold for them.
 //!
 //! With a [`Loss`] other than [`Loss::None`], [`crate::least_squares`] and
 //! [`crate::adaptive_ridge`] minimise `sum sigma^2 2 rho(u_i)` (plus the ridge penalty) by
@@ -143,13 +146,22 @@ where
     if samples.is_empty() {
         return f64::NAN;
     }
-    let stride = samples.len().div_ceil(MAX_SCALE_POSES);
+    // Full poses have six components (the rotation's in mm, see `crate::measure`): half as
+    // many of them fit.
+    let per = if samples.iter().any(|s| s.orientation.is_some()) {
+        2
+    } else {
+        1
+    };
+    let stride = samples.len().div_ceil(MAX_SCALE_POSES / per);
     let mut comps = [0.0f64; 3 * MAX_SCALE_POSES];
     let mut n = 0;
     for s in samples.iter().step_by(stride) {
-        let e = s.position - robot.position(&s.q);
+        let e = s.error(robot);
+        let r = e.rotation.unwrap_or_default() * e.mm_per_rad;
         let sw = crate::float::sqrt(s.weight);
-        for v in e.iter() {
+        let rows = s.rows();
+        for v in e.position.iter().chain(r.iter()).take(rows) {
             let c = libm::fabs(sw * v);
             if !c.is_finite() {
                 return f64::NAN;
@@ -218,7 +230,7 @@ where
 {
     let (loss, sigma) = (id.loss, id.scale);
     samples.iter().enumerate().filter_map(move |(index, s)| {
-        let e2 = (s.position - calibrated.position(&s.q)).norm_squared();
+        let e2 = s.error(calibrated).norm_squared();
         let u = sigmas(s.weight, e2, sigma);
         (u > threshold).then(|| Outlier {
             index,

@@ -136,6 +136,62 @@ impl<K: Kinematics<N, P>, const N: usize, const P: usize> Simulator<K, N, P> {
         Sample::new(*q, p)
     }
 
+    /// A measurement of the point `target` of the tool frame (mm) at configuration `q`, with
+    /// the position noise. Several targets of one pose: call it once per target with the same
+    /// `q` (see [`crate::measure`]).
+    pub fn measure_target(&mut self, q: &JointVector<N>, target: &Vector3<f64>) -> Sample<N> {
+        let pose = self.truth.pose(q);
+        let p = pose.translation.vector + pose.rotation * target;
+        let noise = self.position_noise();
+        Sample::new(*q, p + noise).with_target(*target)
+    }
+
+    /// A full-pose measurement at `q`: the position of `target` (with the position noise) and
+    /// the tool frame's orientation, turned by a random small rotation whose rotation vector
+    /// has `sigma_rad` per axis, weighted by `mm_per_rad` ([`crate::Orientation`]).
+    pub fn measure_pose(
+        &mut self,
+        q: &JointVector<N>,
+        target: &Vector3<f64>,
+        sigma_rad: f64,
+        mm_per_rad: f64,
+    ) -> Sample<N> {
+        let mut s = self.measure_target(q, target);
+        let mut rotation = self.truth.pose(q).rotation;
+        if sigma_rad > 0.0 {
+            let v = Vector3::new(
+                sigma_rad * self.noise.normal(),
+                sigma_rad * self.noise.normal(),
+                sigma_rad * self.noise.normal(),
+            );
+            rotation = nalgebra::Rotation3::new(v) * rotation;
+        }
+        s.orientation = Some(crate::Orientation {
+            rotation,
+            mm_per_rad,
+        });
+        s
+    }
+
+    fn position_noise(&mut self) -> Vector3<f64> {
+        let s = self.sigma;
+        if s > 0.0 {
+            Vector3::new(
+                s * self.noise.normal(),
+                s * self.noise.normal(),
+                s * self.noise.normal(),
+            )
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// A random configuration inside the joint limits, from the simulator's configuration
+    /// stream (the one [`sample`](Self::sample) uses).
+    pub fn configuration(&mut self) -> JointVector<N> {
+        random_configuration(&mut self.configs, &self.truth.joint_limits())
+    }
+
     /// A measurement at a new random configuration inside the joint limits.
     pub fn sample(&mut self) -> Sample<N> {
         let q = random_configuration(&mut self.configs, &self.truth.joint_limits());

@@ -13,6 +13,7 @@ mod ik;
 mod jacobian;
 mod kinematics;
 mod macro_robot;
+mod measure;
 mod plan;
 mod redundancy;
 mod robots;

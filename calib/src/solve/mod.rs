@@ -81,6 +81,15 @@ impl<const P: usize> NormalEquations<P> {
     /// Only the upper triangle of `gram` is updated.
     #[inline]
     pub fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
+        self.add_rows(jac, e, w);
+        self.weight += w;
+        self.poses += 1;
+    }
+
+    /// Adds three more rows of the last pose added (its orientation rows), weight `w`, without
+    /// counting another pose or its weight again.
+    #[inline]
+    pub fn add_rows(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
         let n = self.n;
         let [j0, j1, j2] = jac;
         for a in 0..n {
@@ -92,8 +101,6 @@ impl<const P: usize> NormalEquations<P> {
             self.rhs[a] += x0 * e[0] + x1 * e[1] + x2 * e[2];
         }
         self.ee += w * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-        self.weight += w;
-        self.poses += 1;
     }
 
     /// Copies the upper triangle of `gram` into the lower one.
