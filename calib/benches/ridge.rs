@@ -7,7 +7,10 @@
 //! The group `zu18_identification_compliance` times ridge-CV with joint compliance on joints 2
 //! and 3 against the same robot rigid; `RIDGE_COMPLIANCE=<rounds>` prints that pair's ratio
 //! from one interleaved run. The group `zu18_identification_robust` times ridge-CV with the
-//! Huber and Cauchy losses against none, on clean poses and with two gross errors. Results in
+//! Huber and Cauchy losses against none, on clean poses and with two gross errors. The group
+//! `zu18_identification_targets` times ridge-CV on the same 40 configurations measured at the
+//! tool point, at three targets of a tool plate, and as full poses; `RIDGE_TARGETS=<rounds>`
+//! prints their ratios to one target from one interleaved run. Results in
 //! `calib/RESULTS.md`; the targets are 1 ms for the 40-pose ridge-CV and 20 ms for the
 //! 1500-pose least squares.
 //!
@@ -230,11 +233,98 @@ fn robust(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, identification, compliance, robust);
+/// Three reflectors on a tool plate (mm, tool frame), 60 mm from the tool point.
+const PLATE: [[f64; 3]; 3] = [
+    [60.0, 0.0, 0.0],
+    [-30.0, 51.961_524_227_066_32, 0.0],
+    [-30.0, -51.961_524_227_066_32, 5.0],
+];
+
+/// The 40 configurations of [`samples`], measured (sigma 0.02 mm) at the tool point, at the
+/// three targets of [`PLATE`] (120 samples), and as full poses of the tool point (orientation
+/// noise 0.1 mrad, weighted 200 mm per rad: the ratio of the two noise levels).
+fn target_inputs() -> [(&'static str, Vec<Sample<6>>); 3] {
+    let truth = zu18::chain().params();
+    let mut sim = Simulator::new(nominal(), &truth, 3, 0.02).expect("valid");
+    let configs: Vec<JointVector<6>> = (0..40).map(|_| sim.configuration()).collect();
+    let one = configs.iter().map(|q| sim.measure(q)).collect();
+    let three = configs
+        .iter()
+        .flat_map(|q| PLATE.map(|t| (*q, Vector3::from(t))))
+        .map(|(q, t)| sim.measure_target(&q, &t))
+        .collect();
+    let full = configs
+        .iter()
+        .map(|q| sim.measure_pose(q, &Vector3::zeros(), 1e-4, 200.0))
+        .collect();
+    [("1_target", one), ("3_targets", three), ("full_pose", full)]
+}
+
+/// Ridge-CV on all 32 parameters with 40 poses: one target, three targets, full poses.
+fn targets(c: &mut Criterion) {
+    let nom = nominal();
+    let (it, ro) = (IterOptions::default(), RidgeOptions::default());
+    let mut g = c.benchmark_group("zu18_identification_targets");
+    for (name, data) in target_inputs() {
+        g.bench_function(format!("ridge_cv_all32_40poses_sigma0.02_{name}"), |b| {
+            b.iter(|| adaptive_ridge(&nom, black_box(&data), &ParamSet::All, &it, &ro).expect("ok"))
+        });
+    }
+    g.finish();
+}
+
+/// `RIDGE_TARGETS=<rounds>`: the inputs of [`targets`] without criterion, interleaved (the
+/// median of 15 identifications of each per round), printing the median time of each and the
+/// median per-round ratio to one target.
+fn time_targets(rounds: &str) {
+    let rounds: usize = rounds.parse().expect("RIDGE_TARGETS=<rounds>");
+    let inputs = target_inputs();
+    let nom = nominal();
+    let (it, ro) = (IterOptions::default(), RidgeOptions::default());
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let mut ms = vec![Vec::new(); inputs.len()];
+    let mut ratios = vec![Vec::new(); inputs.len()];
+    for _ in 0..rounds {
+        let mut t = vec![0.0; inputs.len()];
+        for (k, (_, data)) in inputs.iter().enumerate() {
+            let mut each: Vec<f64> = (0..15)
+                .map(|_| {
+                    let start = std::time::Instant::now();
+                    let id = adaptive_ridge(&nom, black_box(data), &ParamSet::All, &it, &ro);
+                    black_box(id.expect("ok"));
+                    start.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            t[k] = median(&mut each);
+            ms[k].push(t[k]);
+        }
+        for k in 0..inputs.len() {
+            ratios[k].push(t[k] / t[0]);
+        }
+    }
+    for (k, (name, data)) in inputs.iter().enumerate() {
+        let id = adaptive_ridge(&nom, data, &ParamSet::All, &it, &ro).expect("ok");
+        println!(
+            "ridge_cv_40poses_{name}: {:.3} ms, ratio to 1 target {:.3}, {} iterations (medians of {rounds} rounds)",
+            median(&mut ms[k]),
+            median(&mut ratios[k]),
+            id.iterations
+        );
+    }
+}
+
+criterion_group!(benches, identification, compliance, robust, targets);
 
 fn main() {
     if let Ok(rounds) = std::env::var("RIDGE_COMPLIANCE") {
         time_compliance(&rounds);
+        return;
+    }
+    if let Ok(rounds) = std::env::var("RIDGE_TARGETS") {
+        time_targets(&rounds);
         return;
     }
     benches();
