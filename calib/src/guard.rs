@@ -225,6 +225,7 @@ impl fmt::Display for ParamList {
 }
 
 /// What the structural analysis found for the estimated set.
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Determinacy<const P: usize> {
     /// Whether the analysis ran ([`Guards::analyse`]).
     analysed: bool,

@@ -90,20 +90,22 @@
 //! # Memory
 //!
 //! No heap allocation (checked with a counting allocator in the workspace tests). Memory is
-//! fixed by `P` and [`MAX_FOLDS`], never by the number of poses. The solver state lives on the
-//! stack: per fold one [`NormalEquations`] and one [`QrAccumulator`] (`MAX_FOLDS` of each,
-//! `8 P^2` bytes apiece), plus about a dozen more `P x P` arrays alive at the deepest point (the
-//! total, a training copy, the tridiagonal reduction and its work copy, the held-out fold's
-//! factor in its basis, merged and augmented triangular factors, `log2 k` more in the
-//! divide-and-conquer merges of [`cross_validate_precise`], the final eigen-decomposition for
-//! the statistics) and the report (about 5 kB). In bytes, roughly
-//! `8 P^2 (2 MAX_FOLDS + 13) + 8 kB`: for the ZU18 (`P = 32`) about 280 kB. Measured: the
-//! `P = 32`, 5-fold ridge runs on a 320 KiB thread and overflows a 288 KiB one (opt-level 3,
-//! sigma 0.02 mm and noise-free, which takes the precise re-validation). That fits the 2 MiB
-//! of a test thread and the 8 MiB of a main thread; on a small embedded stack, run it on a
-//! dedicated thread or task with at least 512 KiB. Least squares uses the same state. A
-//! [`Loss`] adds the robust scale's array (24 KiB, [`robust::MAX_SCALE_POSES`]) while the
-//! scale is computed, outside the deepest point; the 512 KiB test runs with Huber as well.
+//! fixed by `P` and the number of folds, never by the number of poses. The per-fold state, one
+//! [`NormalEquations`] and one [`QrAccumulator`] per fold (`8 P^2` bytes apiece), is an
+//! [`IdentifyWorkspace`]: [`least_squares`] (one fold) and [`adaptive_ridge`] (5 folds when 5
+//! or fewer are asked for, else [`MAX_FOLDS`]) make it on their stack after the guards'
+//! analysis has returned, so the two never add up; [`least_squares_in`] and
+//! [`adaptive_ridge_in`] take the caller's. The rest is on the stack: about a dozen more
+//! `P x P` arrays at the deepest point (the total, a training copy, the tridiagonal reduction
+//! and its work copy, the held-out fold's factor in its basis, merged and augmented triangular
+//! factors, `log2 k` more in the divide-and-conquer merges of [`cross_validate_precise`]), the
+//! loop's state (a total and a copy of the robot) and the report (about 5 kB). In bytes,
+//! roughly `16 P^2 F + 8 P^2 13 + 16 kB` for `F` folds of workspace: for the ZU18 (`P = 32`)
+//! with 5 folds about 200 kB, with 10 about 280 kB. The stack the paper's experiment needs is
+//! measured in the crate's `RESULTS.md`; the workspace test runs it (with a Huber loss too) on
+//! a 256 KiB thread. On a small embedded stack, run it on a dedicated thread or task, or keep
+//! the workspace in a `static`. A [`Loss`] adds the robust scale's array (24 KiB,
+//! [`robust::MAX_SCALE_POSES`]) while the scale is computed, outside the deepest point.
 //!
 //! # Cost
 //!
@@ -821,7 +823,61 @@ where
     K: Kinematics<N, P> + Clone,
 {
     let prepared = prepare(robot, samples, set, opts, None)?;
-    run(robot, samples, opts, None, prepared)
+    // The workspace is made after the guards' analysis, whose stack is then released.
+    with_workspace::<K, N, P, 1>(robot, samples, opts, None, prepared)
+}
+
+/// [`run`] over a workspace for `F` folds made on this frame, after [`prepare`] returned.
+#[inline(never)]
+fn with_workspace<K, const N: usize, const P: usize, const F: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    opts: &IterOptions,
+    ridge: Option<&RidgeOptions>,
+    prepared: Prepared<P>,
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    let mut ws = IdentifyWorkspace::<P, F>::new();
+    run(
+        robot,
+        samples,
+        opts,
+        ridge,
+        prepared,
+        (&mut ws.acc, &mut ws.qr),
+    )
+}
+
+/// [`least_squares`] over a caller's [`IdentifyWorkspace`] (any `F >= 1`), with the same
+/// results.
+pub fn least_squares_in<K, const N: usize, const P: usize, const F: usize>(
+    workspace: &mut IdentifyWorkspace<P, F>,
+    robot: &K,
+    samples: &[Sample<N>],
+    set: &ParamSet<P>,
+    opts: &IterOptions,
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    if F == 0 {
+        return Err(Error::InvalidOption {
+            option: "workspace folds F (>= 1)",
+            value: 0.0,
+        });
+    }
+    let prepared = prepare(robot, samples, set, opts, None)?;
+    let ws = workspace;
+    run(
+        robot,
+        samples,
+        opts,
+        None,
+        prepared,
+        (&mut ws.acc, &mut ws.qr),
+    )
 }
 
 /// Adaptive-ridge identification (Gauss-Newton, `lambda` chosen by k-fold cross-validation at
@@ -865,7 +921,43 @@ where
     K: Kinematics<N, P> + Clone,
 {
     let prepared = prepare(robot, samples, set, opts, Some(ridge))?;
-    run(robot, samples, opts, Some(ridge), prepared)
+    // The scratch for the folds asked for: 5 or fewer (the default), or up to MAX_FOLDS.
+    if ridge.folds <= 5 {
+        with_workspace::<K, N, P, 5>(robot, samples, opts, Some(ridge), prepared)
+    } else {
+        with_workspace::<K, N, P, MAX_FOLDS>(robot, samples, opts, Some(ridge), prepared)
+    }
+}
+
+/// [`adaptive_ridge`] over a caller's [`IdentifyWorkspace`], with the same results. Fails with
+/// [`Error::InvalidOption`] when `ridge.folds` exceeds the workspace's `F`.
+pub fn adaptive_ridge_in<K, const N: usize, const P: usize, const F: usize>(
+    workspace: &mut IdentifyWorkspace<P, F>,
+    robot: &K,
+    samples: &[Sample<N>],
+    set: &ParamSet<P>,
+    opts: &IterOptions,
+    ridge: &RidgeOptions,
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    let prepared = prepare(robot, samples, set, opts, Some(ridge))?;
+    if ridge.folds > F {
+        return Err(Error::InvalidOption {
+            option: "folds (at most the workspace's F)",
+            value: ridge.folds as f64,
+        });
+    }
+    let ws = workspace;
+    run(
+        robot,
+        samples,
+        opts,
+        Some(ridge),
+        prepared,
+        (&mut ws.acc, &mut ws.qr),
+    )
 }
 
 /// Accumulates the scaled, compacted normal equations of every pose into its fold, on the
@@ -1011,181 +1103,317 @@ where
     })
 }
 
-/// The identification loop on inputs [`prepare`] checked. Not inlined either, so that its
-/// state and the guards' analysis never share a frame.
-#[inline(never)]
-fn run<K, const N: usize, const P: usize>(
-    robot: &K,
-    samples: &[Sample<N>],
-    opts: &IterOptions,
-    ridge: Option<&RidgeOptions>,
-    prepared: Prepared<P>,
-) -> Result<Identification<P>, Error>
+/// The scratch of an identification that grows with the number of cross-validation folds: per
+/// fold one [`NormalEquations`] and one [`QrAccumulator`] (`16 P^2` bytes and a little more),
+/// for at most `F` folds ([`MAX_FOLDS`] by default; least squares uses one).
+///
+/// [`least_squares`] and [`adaptive_ridge`] make one on their stack, sized for the folds asked
+/// for (5 or fewer, else [`MAX_FOLDS`]); [`least_squares_in`] and [`adaptive_ridge_in`] take
+/// yours, for example a `static` of an embedded controller:
+///
+/// ```
+/// use calib::identify::IdentifyWorkspace;
+/// static mut WS: IdentifyWorkspace<32, 5> = IdentifyWorkspace::new(); // the ZU18, 5 folds
+/// assert!(IdentifyWorkspace::<32, 5>::BYTES < 90_000);
+/// ```
+///
+/// Everything else the loop needs (about `13 P^2` doubles at its deepest point, see the
+/// [module docs](self)) stays on the stack of the call.
+#[derive(Clone, Debug)]
+pub struct IdentifyWorkspace<const P: usize, const F: usize = MAX_FOLDS> {
+    acc: [NormalEquations<P>; F],
+    qr: [QrAccumulator<P>; F],
+}
+
+impl<const P: usize, const F: usize> IdentifyWorkspace<P, F> {
+    /// Size in bytes.
+    pub const BYTES: usize = core::mem::size_of::<Self>();
+
+    /// An empty workspace (usable in a `static`).
+    pub const fn new() -> Self {
+        IdentifyWorkspace {
+            acc: [NormalEquations::zeros(0); F],
+            qr: [QrAccumulator::zeros(0); F],
+        }
+    }
+}
+
+impl<const P: usize, const F: usize> Default for IdentifyWorkspace<P, F> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// What one linearisation gave: the training RMS at the estimate and the objective the step
+/// control compares (the robust one under a loss).
+#[derive(Clone, Copy, Debug)]
+struct Linearised {
+    rms: f64,
+    objective: f64,
+}
+
+/// A step that decreased the objective: the new estimate, the squared prediction change, the
+/// damping it needed and whether it carried the acceleration.
+#[derive(Clone, Copy, Debug)]
+struct Step<const P: usize> {
+    x: ParamVector<P>,
+    predicted: f64,
+    mu: f64,
+    accelerated: bool,
+}
+
+/// The Gauss-Newton loop of both methods (module docs), as its phases: [`new`](Self::new)
+/// (column order and scales at the nominal model), [`decide_rank`](Self::decide_rank),
+/// [`linearise`](Self::linearise), [`converged`](Self::converged),
+/// [`choose_lambda`](Self::choose_lambda), [`step`](Self::step) and
+/// [`statistics`](Self::statistics). [`run`] strings them together.
+#[derive(Clone)]
+struct GaussNewton<'a, K, const N: usize, const P: usize> {
+    samples: &'a [Sample<N>],
+    opts: &'a IterOptions,
+    ridge: Option<&'a RidgeOptions>,
+    folds: Option<FoldAssignment>,
+    n_folds: usize,
+    determinacy: Determinacy<P>,
+    method: Method,
+    layout: [ParamId; P],
+    nominal: ParamVector<P>,
+    /// The robot at the current estimate (or at a trial one inside [`step`](Self::step)).
+    chain: K,
+    /// The robot at `x + h v`, for the geodesic acceleration.
+    probe: K,
+    /// Compact index of the estimated parameters (`m` of them; the first `live` are solved for).
+    idx: [usize; P],
+    m: usize,
+    live: usize,
+    /// Column scales at the nominal model, and which columns were zero there.
+    scale: [f64; P],
+    zero: [bool; P],
+    undetermined: [bool; P],
+    x: ParamVector<P>,
+    history: [IterRecord; MAX_ITER],
+    iterations: usize,
+    initial_rms: f64,
+    prev_rms: f64,
+    last_step: f64,
+    /// The step before the last one, when both were undamped and neither was the first (NaN
+    /// otherwise).
+    prev_step: f64,
+    last_mu: f64,
+    stalled: bool,
+    cv: CvCurve,
+    lambda: f64,
+    /// The equations of all folds at the last linearisation.
+    total: NormalEquations<P>,
+}
+
+impl<'a, K, const N: usize, const P: usize> GaussNewton<'a, K, N, P>
 where
     K: Kinematics<N, P> + Clone,
 {
-    let Prepared {
-        folds,
-        mask,
-        determinacy,
-    } = prepared;
-    let n_folds = folds.map_or(1, |f| f.folds());
+    /// Preparation: the estimated columns, in the order the solvers use, and their scales at
+    /// the nominal model (from one accumulation into `acc[0]`).
+    #[inline(never)]
+    fn new(
+        robot: &K,
+        samples: &'a [Sample<N>],
+        opts: &'a IterOptions,
+        ridge: Option<&'a RidgeOptions>,
+        prepared: Prepared<P>,
+        acc: &mut [NormalEquations<P>],
+    ) -> Self {
+        let Prepared {
+            folds,
+            mask,
+            determinacy,
+        } = prepared;
+        let nominal = robot.params();
+        let layout = *robot.layout();
+        let chain = robot.clone();
 
-    let nominal = robot.params();
-    let layout = *robot.layout();
-    let mut chain = robot.clone();
-
-    // Compact index of the estimated parameters; column scales at the nominal model.
-    let mut idx = [0usize; P];
-    let mut m = 0;
-    for (k, _) in mask.iter().enumerate().filter(|(_, &b)| b) {
-        idx[m] = k;
-        m += 1;
-    }
-    let mut scale = [1.0; P];
-    let mut acc = [NormalEquations::<P>::zeros(m); MAX_FOLDS];
-    accumulate(
-        &chain,
-        samples,
-        &Weighting::PLAIN,
-        &idx,
-        (m, m),
-        &scale,
-        None,
-        &mut acc[..1],
-        &mut [],
-    );
-    // Columns that are exactly zero on every pose at the nominal model (tool rotations under
-    // position measurements) go last, and the solvers work on the `live` columns before them
-    // while they stay exactly zero (checked on every accumulation): the solution leaves them at
-    // the prior anyway, and they would only cost time (`(29/32)^3` on the ZU18). Where a column
-    // is already in place (the ZU18's tool rotations end the layout) nothing is reordered.
-    let mut order = [0usize; P];
-    let (mut count, mut live) = (0, 0);
-    for nonzero in [true, false] {
+        // Compact index of the estimated parameters; column scales at the nominal model.
+        let mut idx = [0usize; P];
+        let mut m = 0;
+        for (k, _) in mask.iter().enumerate().filter(|(_, &b)| b) {
+            idx[m] = k;
+            m += 1;
+        }
+        let mut scale = [1.0; P];
+        accumulate(
+            &chain,
+            samples,
+            &Weighting::PLAIN,
+            &idx,
+            (m, m),
+            &scale,
+            None,
+            &mut acc[..1],
+            &mut [],
+        );
+        // Columns that are exactly zero on every pose at the nominal model (tool rotations
+        // under position measurements) go last, and the solvers work on the `live` columns
+        // before them while they stay exactly zero (checked on every accumulation): the
+        // solution leaves them at the prior anyway, and they would only cost time (`(29/32)^3`
+        // on the ZU18). Where a column is already in place (the ZU18's tool rotations end the
+        // layout) nothing is reordered.
+        let mut order = [0usize; P];
+        let (mut count, mut live) = (0, 0);
+        for nonzero in [true, false] {
+            for k in 0..m {
+                if (acc[0].gram[k][k] != 0.0) == nonzero {
+                    order[count] = k;
+                    count += 1;
+                }
+            }
+            if nonzero {
+                live = count;
+            }
+        }
+        if order[..m].iter().enumerate().any(|(k, &o)| k != o) {
+            let (old_idx, old) = (idx, acc[0]);
+            for a in 0..m {
+                idx[a] = old_idx[order[a]];
+                for b in 0..m {
+                    acc[0].gram[a][b] = old.gram[order[a]][order[b]];
+                }
+            }
+        }
+        let mut s_max: f64 = 0.0;
         for k in 0..m {
-            if (acc[0].gram[k][k] != 0.0) == nonzero {
-                order[count] = k;
-                count += 1;
-            }
+            scale[k] = crate::float::sqrt(acc[0].gram[k][k].max(0.0));
+            s_max = s_max.max(scale[k]);
         }
-        if nonzero {
-            live = count;
-        }
-    }
-    if order[..m].iter().enumerate().any(|(k, &o)| k != o) {
-        let (old_idx, old) = (idx, acc[0]);
-        for a in 0..m {
-            idx[a] = old_idx[order[a]];
-            for b in 0..m {
-                acc[0].gram[a][b] = old.gram[order[a]][order[b]];
-            }
-        }
-    }
-    let mut s_max: f64 = 0.0;
-    for k in 0..m {
-        scale[k] = crate::float::sqrt(acc[0].gram[k][k].max(0.0));
-        s_max = s_max.max(scale[k]);
-    }
-    // Columns that vanish at the nominal model (tool rotations; theta6 with the tool point on
-    // axis 6): rounding-level entries, treated as exactly zero there. They keep a typical scale
-    // (the RMS scale of the non-zero columns of the same unit) for the later iterations.
-    let mut zero = [false; P];
-    let (mut typ, mut cnt) = ([0.0f64; 3], [0usize; 3]);
-    // Unit classes: lengths, angles, compliance terms.
-    let unit = |k: usize| {
-        let kind = layout[idx[k]].kind;
-        if kind.is_compliance() {
-            2
-        } else {
-            usize::from(kind.is_angle())
-        }
-    };
-    for k in 0..m {
-        zero[k] = !(scale[k] > ZERO_COLUMN_TOL * s_max);
-        if !zero[k] {
-            let u = unit(k);
-            typ[u] += scale[k] * scale[k];
-            cnt[u] += 1;
-        }
-    }
-    for k in 0..m {
-        if zero[k] {
-            let u = unit(k);
-            scale[k] = if cnt[u] > 0 {
-                crate::float::sqrt(typ[u] / cnt[u] as f64)
+        // Columns that vanish at the nominal model (tool rotations; theta6 with the tool point
+        // on axis 6): rounding-level entries, treated as exactly zero there. They keep a
+        // typical scale (the RMS scale of the non-zero columns of the same unit) for the later
+        // iterations.
+        let mut zero = [false; P];
+        let (mut typ, mut cnt) = ([0.0f64; 3], [0usize; 3]);
+        // Unit classes: lengths, angles, compliance terms.
+        let unit = |k: usize| {
+            let kind = layout[idx[k]].kind;
+            if kind.is_compliance() {
+                2
             } else {
-                1.0
-            };
+                usize::from(kind.is_angle())
+            }
+        };
+        for k in 0..m {
+            zero[k] = !(scale[k] > ZERO_COLUMN_TOL * s_max);
+            if !zero[k] {
+                let u = unit(k);
+                typ[u] += scale[k] * scale[k];
+                cnt[u] += 1;
+            }
         }
-    }
-    let method = if folds.is_some() {
-        Method::AdaptiveRidge
-    } else {
-        Method::LeastSquares
-    };
-    let mut undetermined = [false; P];
-    if method == Method::LeastSquares || opts.guards.analyse {
-        // Rank of the estimated set on these poses, decided once, here: least squares needs it
-        // full, and the guards compare it with the rank over the workspace.
-        let mut g = acc[0].gram;
-        for a in 0..m {
-            for b in 0..m {
-                g[a][b] = if zero[a] || zero[b] {
-                    0.0
+        for k in 0..m {
+            if zero[k] {
+                let u = unit(k);
+                scale[k] = if cnt[u] > 0 {
+                    crate::float::sqrt(typ[u] / cnt[u] as f64)
                 } else {
-                    g[a][b] / (scale[a] * scale[b])
+                    1.0
                 };
             }
         }
-        let eig = SymEigen::new(&g, m)?;
-        undetermined = guard::undetermined(&determinacy, &eig, (&idx, m), &layout, &opts.guards)?;
-        let tol = RANK_TOL * eig.max_value();
-        let rank = eig.values[..m].iter().filter(|&&w| w > tol).count();
-        if method == Method::LeastSquares && rank < m {
-            return Err(Error::RankDeficient { rank, expected: m });
+        let method = if folds.is_some() {
+            Method::AdaptiveRidge
+        } else {
+            Method::LeastSquares
+        };
+        GaussNewton {
+            samples,
+            opts,
+            ridge,
+            folds,
+            n_folds: folds.map_or(1, |f| f.folds()),
+            determinacy,
+            method,
+            layout,
+            nominal,
+            probe: robot.clone(),
+            chain,
+            idx,
+            m,
+            live,
+            scale,
+            zero,
+            undetermined: [false; P],
+            x: nominal,
+            history: [IterRecord::ZERO; MAX_ITER],
+            iterations: 0,
+            initial_rms: 0.0,
+            prev_rms: f64::NAN,
+            last_step: f64::INFINITY,
+            prev_step: f64::NAN,
+            last_mu: 0.0,
+            stalled: false,
+            cv: CvCurve::EMPTY,
+            lambda: 0.0,
+            total: NormalEquations::zeros(0),
         }
     }
 
-    let mut estimated = [false; P];
-    for &k in &idx[..m] {
-        estimated[k] = true;
+    /// Rank decision, once, at the nominal model, from the normal equations
+    /// [`new`](Self::new) left in `nominal`: least squares needs the estimated set at full rank
+    /// ([`RANK_TOL`]), and the guards compare it with the rank over the workspace (the
+    /// parameters these poses cannot determine, [`guard::undetermined`]).
+    #[inline(never)]
+    fn decide_rank(&mut self, nominal: &NormalEquations<P>) -> Result<(), Error> {
+        let (m, scale, zero) = (self.m, &self.scale, &self.zero);
+        if self.method == Method::LeastSquares || self.opts.guards.analyse {
+            let mut g = nominal.gram;
+            for a in 0..m {
+                for b in 0..m {
+                    g[a][b] = if zero[a] || zero[b] {
+                        0.0
+                    } else {
+                        g[a][b] / (scale[a] * scale[b])
+                    };
+                }
+            }
+            let eig = SymEigen::new(&g, m)?;
+            self.undetermined = guard::undetermined(
+                &self.determinacy,
+                &eig,
+                (&self.idx, m),
+                &self.layout,
+                &self.opts.guards,
+            )?;
+            let tol = RANK_TOL * eig.max_value();
+            let rank = eig.values[..m].iter().filter(|&&w| w > tol).count();
+            if self.method == Method::LeastSquares && rank < m {
+                return Err(Error::RankDeficient { rank, expected: m });
+            }
+        }
+        Ok(())
     }
-    let mut x = nominal;
-    let mut history = [IterRecord::ZERO; MAX_ITER];
-    let mut initial_rms = 0.0;
-    let mut prev_rms = f64::NAN;
-    let mut last_step = f64::INFINITY;
-    // The step before the last one, when both were undamped and neither was the first (NaN
-    // otherwise).
-    let mut prev_step = f64::NAN;
-    let mut cv = CvCurve::EMPTY;
-    let mut lambda = 0.0;
-    let mut iterations = 0;
-    let mut total;
-    let mut qr = [QrAccumulator::<P>::zeros(m); MAX_FOLDS];
-    let mut last_mu = 0.0;
-    let mut stalled = false;
-    // The robot at `x + h v` and its parameters, for the geodesic acceleration.
-    let mut probe = robot.clone();
-    let mut probe_x = nominal;
-    loop {
+
+    /// Linearisation at the current estimate: the loss's weights (IRLS), the per-fold normal
+    /// equations and factors, their total, and the divergence check.
+    #[inline(never)]
+    fn linearise(
+        &mut self,
+        acc: &mut [NormalEquations<P>],
+        qr: &mut [QrAccumulator<P>],
+    ) -> Result<(Linearised, Weighting), Error> {
+        let n = self.n_folds;
         // IRLS: the loss's weights at this estimate, from the robust scale of its residuals.
-        let wt = Weighting::at(opts.loss, &chain, samples);
+        let wt = Weighting::at(self.opts.loss, &self.chain, self.samples);
         let mut accumulated = false;
-        let mut robust_objective = 0.0;
+        let mut objective = 0.0;
         while !accumulated {
-            (accumulated, robust_objective) = accumulate(
-                &chain,
-                samples,
+            (accumulated, objective) = accumulate(
+                &self.chain,
+                self.samples,
                 &wt,
-                &idx,
-                (live, m),
-                &scale,
-                folds.as_ref(),
-                &mut acc[..n_folds],
-                if method == Method::AdaptiveRidge {
-                    &mut qr[..n_folds]
+                &self.idx,
+                (self.live, self.m),
+                &self.scale,
+                self.folds.as_ref(),
+                &mut acc[..n],
+                if self.method == Method::AdaptiveRidge {
+                    &mut qr[..n]
                 } else {
                     &mut []
                 },
@@ -1193,25 +1421,33 @@ where
             // A column that was exactly zero at the nominal model no longer is: solve on all
             // columns from here on.
             if !accumulated {
-                live = m;
+                self.live = self.m;
             }
         }
-        total = acc[0];
-        for a in &acc[1..n_folds] {
-            total.add_scaled(a, 1.0);
+        self.total = acc[0];
+        for a in &acc[1..n] {
+            self.total.add_scaled(a, 1.0);
         }
-        let rms = crate::float::sqrt(total.ee / total.weight);
-        if iterations == 0 {
-            initial_rms = rms;
+        let rms = crate::float::sqrt(self.total.ee / self.total.weight);
+        if self.iterations == 0 {
+            self.initial_rms = rms;
         }
-        if !rms.is_finite() || rms > opts.divergence * initial_rms.max(1e-9) {
+        if !rms.is_finite() || rms > self.opts.divergence * self.initial_rms.max(1e-9) {
             return Err(Error::Diverged {
-                iteration: iterations,
+                iteration: self.iterations,
                 residual: rms,
-                initial: initial_rms,
+                initial: self.initial_rms,
             });
         }
-        let change = libm::fabs(prev_rms - rms);
+        Ok((Linearised { rms, objective }, wt))
+    }
+
+    /// The stopping rules of the module docs at training RMS `rms`: `Ok(true)` when the loop
+    /// ends (converged, or [`stalled`](Identification::stalled), which it records), an error at
+    /// the iteration limit.
+    fn converged(&mut self, rms: f64) -> Result<bool, Error> {
+        let (opts, last_step, last_mu) = (self.opts, self.last_step, self.last_mu);
+        let change = libm::fabs(self.prev_rms - rms);
         // The relative rule only for an undamped step: a heavily damped step is small without
         // being near the fixed point.
         let rel = if last_mu == 0.0 {
@@ -1223,90 +1459,125 @@ where
         // Two undamped steps that shrink by `rho = last / previous` converge linearly (or
         // faster): the steps still to come move the predictions by about
         // `last * rho / (1 - rho)`, which the relative rule may judge in place of the last step.
-        let ahead = if last_mu == 0.0 && last_step < prev_step {
-            let rho = last_step / prev_step;
+        let ahead = if last_mu == 0.0 && last_step < self.prev_step {
+            let rho = last_step / self.prev_step;
             last_step * rho / (1.0 - rho)
         } else {
             f64::INFINITY
         };
-        let converged = iterations > 0
+        let converged = self.iterations > 0
             && (last_step <= step_limit || ahead <= rel || change <= opts.residual_tol * rms);
-        if iterations > 0 && !converged && last_mu > 0.0 && change <= STALL_TOL * rms {
-            stalled = true;
+        if self.iterations > 0 && !converged && last_mu > 0.0 && change <= STALL_TOL * rms {
+            self.stalled = true;
         }
-        if converged || stalled {
-            break;
+        if converged || self.stalled {
+            return Ok(true);
         }
-        if iterations == opts.max_iter {
+        if self.iterations == opts.max_iter {
             return Err(Error::NotConverged {
-                iterations,
+                iterations: self.iterations,
                 step: last_step,
                 residual: rms,
             });
         }
-        let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
-        // The factor of all folds, for the ridge step (the precise re-validation merges it).
+        Ok(false)
+    }
+
+    /// `xi = D (x - x_nominal)` at the current estimate (zero for least squares).
+    fn prior(&self) -> [f64; P] {
+        scaled_deviation(
+            &self.x,
+            &self.nominal,
+            &self.idx,
+            &self.scale,
+            self.m,
+            self.method,
+        )
+    }
+
+    /// Lambda choice (ridge only): the CV curve of this linearisation, its low end re-validated
+    /// from the fold factors below [`PRECISE_BELOW`], and the hysteresis of the module docs.
+    /// Returns the merged factor of all folds when the re-validation made one.
+    #[inline(never)]
+    fn choose_lambda(
+        &mut self,
+        acc: &[NormalEquations<P>],
+        qr: &[QrAccumulator<P>],
+        prior: &[f64; P],
+    ) -> Result<Option<QrAccumulator<P>>, Error> {
+        let Some(r) = self.ridge else {
+            return Ok(None);
+        };
+        let n = self.n_folds;
+        let total = &self.total;
         let mut merged = None;
-        if let Some(r) = ridge {
-            cv = cross_validate(
-                &acc[..n_folds],
-                &qr[..n_folds],
-                &total,
-                &prior,
-                &r.lambdas,
-                r.rule,
-            )?;
-            // Below the Gram matrix's resolution the curve above is blind to the weakest
-            // directions: re-validate the low end from the triangular factors.
-            let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
-            // The Gram-based choice, where the re-validated values (every PRECISE_STRIDE-th
-            // below it) start.
-            let mut precise_top = None;
-            // The previous lambda's place on this curve, for the hysteresis (module docs).
-            let previous = (iterations > 0 && r.rule == CvRule::Min)
-                .then(|| (0..cv.len).find(|&k| cv.lambdas[k] == lambda))
-                .flatten();
-            // A previous lambda that Gram-based values resolve stays against a Gram-based
-            // choice below the threshold: without this, the two can alternate, the low one
-            // re-validated, the high one not (seen with a Cauchy loss on the UR10, whose
-            // weights move with the estimate).
-            if cv.lambda() <= PRECISE_BELOW * trace {
-                hold_previous(&mut cv, previous, |cv, k| {
-                    cv.lambdas[k] > PRECISE_BELOW * trace
-                });
-            }
-            if cv.lambda() <= PRECISE_BELOW * trace {
-                let top = cv.best;
-                let mut picks = [0usize; MAX_LAMBDAS];
-                let mut count = 0;
-                let mut k = cv.best as isize;
-                while k >= 0 {
-                    picks[count] = k as usize;
-                    count += 1;
-                    k -= PRECISE_STRIDE as isize;
-                }
-                picks[..count].reverse();
-                merged = cross_validate_precise(
-                    &qr[..n_folds],
-                    &prior,
-                    total.weight,
-                    &mut cv,
-                    &picks[..count],
-                );
-                if merged.is_some() {
-                    precise_top = Some(top);
-                }
-            }
-            // The previous lambda stays while it is as good as the best within LAMBDA_HOLD
-            // (compared on the same curve: both Gram-based, or both re-validated). Gram-based
-            // values below the re-validation threshold are distorted (see PRECISE_BELOW):
-            // never compared.
-            hold_previous(&mut cv, previous, |cv, k| match precise_top {
-                None => cv.lambdas[k] > PRECISE_BELOW * trace,
-                Some(top) => k <= top && (top - k) % PRECISE_STRIDE == 0,
+        let mut cv = cross_validate(&acc[..n], &qr[..n], total, prior, &r.lambdas, r.rule)?;
+        // Below the Gram matrix's resolution the curve above is blind to the weakest
+        // directions: re-validate the low end from the triangular factors.
+        let trace: f64 = (0..self.m).map(|k| total.gram[k][k]).sum();
+        // The Gram-based choice, where the re-validated values (every PRECISE_STRIDE-th below
+        // it) start.
+        let mut precise_top = None;
+        // The previous lambda's place on this curve, for the hysteresis (module docs).
+        let previous = (self.iterations > 0 && r.rule == CvRule::Min)
+            .then(|| (0..cv.len).find(|&k| cv.lambdas[k] == self.lambda))
+            .flatten();
+        // A previous lambda that Gram-based values resolve stays against a Gram-based choice
+        // below the threshold: without this, the two can alternate, the low one re-validated,
+        // the high one not (seen with a Cauchy loss on the UR10, whose weights move with the
+        // estimate).
+        if cv.lambda() <= PRECISE_BELOW * trace {
+            hold_previous(&mut cv, previous, |cv, k| {
+                cv.lambdas[k] > PRECISE_BELOW * trace
             });
-            lambda = cv.lambda();
         }
+        if cv.lambda() <= PRECISE_BELOW * trace {
+            let top = cv.best;
+            let mut picks = [0usize; MAX_LAMBDAS];
+            let mut count = 0;
+            let mut k = cv.best as isize;
+            while k >= 0 {
+                picks[count] = k as usize;
+                count += 1;
+                k -= PRECISE_STRIDE as isize;
+            }
+            picks[..count].reverse();
+            merged =
+                cross_validate_precise(&qr[..n], prior, total.weight, &mut cv, &picks[..count]);
+            if merged.is_some() {
+                precise_top = Some(top);
+            }
+        }
+        // The previous lambda stays while it is as good as the best within LAMBDA_HOLD
+        // (compared on the same curve: both Gram-based, or both re-validated). Gram-based
+        // values below the re-validation threshold are distorted (see PRECISE_BELOW): never
+        // compared.
+        hold_previous(&mut cv, previous, |cv, k| match precise_top {
+            None => cv.lambdas[k] > PRECISE_BELOW * trace,
+            Some(top) => k <= top && (top - k) % PRECISE_STRIDE == 0,
+        });
+        self.lambda = cv.lambda();
+        self.cv = cv;
+        Ok(merged)
+    }
+
+    /// The step of this linearisation under the step control of the module docs: the plain
+    /// Gauss-Newton (or ridge) step, else the accelerated one, undamped then damped. `None`
+    /// when no step decreases the objective (the loop then stops; [`stalled`] is set unless the
+    /// plain step was at rounding level). `chain` is back at the current estimate on return.
+    ///
+    /// [`stalled`]: Identification::stalled
+    #[inline(never)]
+    fn step(
+        &mut self,
+        qr: &[QrAccumulator<P>],
+        merged: Option<QrAccumulator<P>>,
+        prior: &[f64; P],
+        lin: Linearised,
+        wt: &Weighting,
+    ) -> Result<Option<Step<P>>, Error> {
+        let (m, live, lambda, method) = (self.m, self.live, self.lambda, self.method);
+        let (samples, total) = (self.samples, &self.total);
         // Solvers of this linearisation. Least squares: eigen-decomposition of the Gram
         // matrix (full rank, checked at nominal). Ridge: the triangular factor, which resolves
         // directions that the Gram matrix has lost to rounding (see `solve::QrAccumulator`).
@@ -1314,7 +1585,7 @@ where
             let eig = SymEigen::new(&total.gram, m)?;
             if m > 0 && !(eig.values[0] > 0.0) {
                 return Err(Error::SingularNormalEquations {
-                    iteration: iterations,
+                    iteration: self.iterations,
                 });
             }
             Some(eig)
@@ -1322,17 +1593,17 @@ where
             None
         };
         // (Least squares has one fold, whose factor is not used.)
-        let all = merged.unwrap_or_else(|| QrAccumulator::merged(&qr[..n_folds]));
+        let all = merged.unwrap_or_else(|| QrAccumulator::merged(&qr[..self.n_folds]));
         let solve = |mu: f64| -> ([f64; P], f64) {
             match &eig {
                 Some(eig) => {
                     // Least squares has no prior: `lambda = mu` damps the increment.
-                    let rs = RidgeSolve::new(eig, &total.rhs, &prior, 0.0);
+                    let rs = RidgeSolve::new(eig, &total.rhs, prior, 0.0);
                     let c = rs.coefficients(mu);
                     (eig.combine(&c), rs.predicted_change_sq(&c))
                 }
                 None => {
-                    let u = all.ridge_solve_damped(&prior, lambda, mu);
+                    let u = all.ridge_solve_damped(prior, lambda, mu);
                     (u, all.predicted_change_sq(&u))
                 }
             }
@@ -1344,9 +1615,9 @@ where
         // whenever the plain step is accepted, so the fixed point is the undamped one.
         let objective =
             |ee: f64, xi: &[f64; P]| ee + lambda * xi[..m].iter().map(|v| v * v).sum::<f64>();
-        let f_old = match opts.loss {
-            Loss::None => objective(total.ee, &prior),
-            _ => objective(robust_objective, &prior),
+        let f_old = match self.opts.loss {
+            Loss::None => objective(total.ee, prior),
+            _ => objective(lin.objective, prior),
         };
         let trace: f64 = (0..m).map(|k| total.gram[k][k]).sum();
         // `|J_s u|^2`, and `(J_s^T W J_s + shift I)^-1 g`, on this linearisation.
@@ -1358,6 +1629,8 @@ where
             Some(eig) => RidgeSolve::new(eig, g, &[0.0; P], 0.0).solve(shift),
             None => all.shifted_normal_solve(g, shift),
         };
+        let (x, idx, scale) = (self.x, self.idx, self.scale);
+        let mut probe_x = self.nominal;
         let mut mu = 0.0;
         let mut accelerate = false;
         let mut accepted = None;
@@ -1374,9 +1647,18 @@ where
                 for k in 0..m {
                     probe_x[idx[k]] = x[idx[k]] + ACCEL_H * v[k] / scale[k];
                 }
-                chain.set_params(&x)?;
-                probe.set_params(&probe_x)?;
-                let g = curvature_rhs(&chain, &probe, samples, &wt, &idx, live, &scale, &v);
+                self.chain.set_params(&x)?;
+                self.probe.set_params(&probe_x)?;
+                let g = curvature_rhs(
+                    &self.chain,
+                    &self.probe,
+                    samples,
+                    wt,
+                    &idx,
+                    live,
+                    &scale,
+                    &v,
+                );
                 let a = shifted_solve(&g, lambda + mu);
                 let norm = |w: &[f64; P]| crate::float::sqrt(dot(&w[..m], &w[..m]));
                 if 2.0 * norm(&a) <= ACCEL_RATIO * norm(&v) {
@@ -1390,15 +1672,15 @@ where
                 }
             }
             let mut x_new = x;
-            let mut xi_new = prior;
+            let mut xi_new = *prior;
             for k in 0..m {
                 x_new[idx[k]] += u[k] / scale[k];
                 xi_new[k] += u[k];
             }
-            chain.set_params(&x_new)?;
+            self.chain.set_params(&x_new)?;
             let ee: f64 = samples
                 .iter()
-                .map(|s| wt.objective(s.weight, s.error(&chain).norm_squared()))
+                .map(|s| wt.objective(s.weight, s.error(&self.chain).norm_squared()))
                 .sum();
             let xi_term = if method == Method::AdaptiveRidge {
                 xi_new
@@ -1408,7 +1690,12 @@ where
             let f_new = objective(ee, &xi_term);
             if f_new.is_finite() && f_new <= f_old * (1.0 + 1e-12) {
                 let pred = if accelerate { predicted(&u) } else { pred_v };
-                accepted = Some((x_new, pred));
+                accepted = Some(Step {
+                    x: x_new,
+                    predicted: pred,
+                    mu,
+                    accelerated: accelerate,
+                });
                 break;
             }
             if accelerate {
@@ -1417,105 +1704,160 @@ where
                 accelerate = true;
             }
         }
-        let Some((x_new, pred)) = accepted else {
+        if accepted.is_none() {
             // No step decreases the objective: a minimum within what the linear model can
             // find. Stop at the current estimate.
-            chain.set_params(&x)?;
+            self.chain.set_params(&x)?;
             // At rounding level (a tiny plain step that cannot decrease the objective) this is
             // convergence, otherwise a stall.
-            stalled =
-                !(crate::float::sqrt(plain.1 / total.weight) <= opts.step_tol.max(1e-8 * rms));
-            break;
-        };
-        let step = crate::float::sqrt(pred / total.weight);
-        history[iterations] = IterRecord {
+            self.stalled = !(crate::float::sqrt(plain.1 / total.weight)
+                <= self.opts.step_tol.max(1e-8 * lin.rms));
+        }
+        Ok(accepted)
+    }
+
+    /// Records an accepted step taken from the estimate whose training RMS was `rms`, and moves
+    /// the estimate to it (`chain` is there already).
+    fn accept(&mut self, step: Step<P>, rms: f64) {
+        let size = crate::float::sqrt(step.predicted / self.total.weight);
+        self.history[self.iterations] = IterRecord {
             rms,
-            step,
-            lambda,
-            cv_rms: cv.best_rms(),
-            damping: mu,
-            accelerated: accelerate,
+            step: size,
+            lambda: self.lambda,
+            cv_rms: self.cv.best_rms(),
+            damping: step.mu,
+            accelerated: step.accelerated,
         };
-        x = x_new;
-        prev_rms = rms;
+        self.x = step.x;
+        self.prev_rms = rms;
         // The first step (from the nominal model) is not part of the convergence: its size is
         // that of the preset errors, and its ratio to the second one says nothing about the
         // steps to come.
-        prev_step = if iterations > 1 && last_mu == 0.0 && mu == 0.0 {
-            last_step
+        self.prev_step = if self.iterations > 1 && self.last_mu == 0.0 && step.mu == 0.0 {
+            self.last_step
         } else {
             f64::NAN
         };
-        last_step = step;
-        last_mu = mu;
-        iterations += 1;
+        self.last_step = size;
+        self.last_mu = step.mu;
+        self.iterations += 1;
     }
 
-    let redundant = determinacy.redundant;
-    guard::check_deviation(&layout, &nominal, &x, &redundant, &opts.guards)?;
+    /// Statistics at the final estimate (the last linearisation): the deviation guard, the
+    /// standard errors, the degrees of freedom, the rank and the report.
+    #[inline(never)]
+    fn statistics(&self, param_count: usize) -> Result<Identification<P>, Error> {
+        let (m, idx, scale, method, lambda) =
+            (self.m, self.idx, self.scale, self.method, self.lambda);
+        let (total, samples, x) = (&self.total, self.samples, self.x);
+        let redundant = self.determinacy.redundant;
+        let undetermined = self.undetermined;
+        guard::check_deviation(
+            &self.layout,
+            &self.nominal,
+            &x,
+            &redundant,
+            &self.opts.guards,
+        )?;
 
-    // Statistics at the final estimate.
-    let prior = scaled_deviation(&x, &nominal, &idx, &scale, m, method);
-    // On the live columns; the others are null directions (standard error 0).
-    let eig = SymEigen::new(&total.gram, total.n)?;
-    let null_tol = if method == Method::LeastSquares {
-        0.0
-    } else {
-        NULL_TOL
-    };
-    let rs = RidgeSolve::new(&eig, &total.rhs, &prior, null_tol);
-    let (dof, rank) = match method {
-        Method::LeastSquares => (m as f64, m),
-        Method::AdaptiveRidge => (
-            rs.effective_dof(lambda),
-            eig.values[..eig.n]
-                .iter()
-                .filter(|&&w| w > NULL_TOL * eig.max_value())
-                .count(),
-        ),
-    };
-    let redundancy = measure::row_count(samples) as f64 - dof;
-    // Variance of unit weight; the weights are relative inverse variances of the poses.
-    let sigma2 = if redundancy > 0.0 {
-        total.ee / redundancy
-    } else {
-        f64::NAN
-    };
-    let mean_w = total.weight / samples.len() as f64;
-    let var = rs.variance_diag(lambda);
-    let mut std_errors = ParamVector::<P>::zeros();
-    for k in 0..m {
-        std_errors[idx[k]] = if redundant[idx[k]] || undetermined[idx[k]] {
-            f64::NAN
+        let prior = self.prior();
+        // On the live columns; the others are null directions (standard error 0).
+        let eig = SymEigen::new(&total.gram, total.n)?;
+        let null_tol = if method == Method::LeastSquares {
+            0.0
         } else {
-            crate::float::sqrt(sigma2 * var[k]) / scale[k]
+            NULL_TOL
         };
+        let rs = RidgeSolve::new(&eig, &total.rhs, &prior, null_tol);
+        let (dof, rank) = match method {
+            Method::LeastSquares => (m as f64, m),
+            Method::AdaptiveRidge => (
+                rs.effective_dof(lambda),
+                eig.values[..eig.n]
+                    .iter()
+                    .filter(|&&w| w > NULL_TOL * eig.max_value())
+                    .count(),
+            ),
+        };
+        let redundancy = measure::row_count(samples) as f64 - dof;
+        // Variance of unit weight; the weights are relative inverse variances of the poses.
+        let sigma2 = if redundancy > 0.0 {
+            total.ee / redundancy
+        } else {
+            f64::NAN
+        };
+        let mean_w = total.weight / samples.len() as f64;
+        let var = rs.variance_diag(lambda);
+        let mut std_errors = ParamVector::<P>::zeros();
+        for k in 0..m {
+            std_errors[idx[k]] = if redundant[idx[k]] || undetermined[idx[k]] {
+                f64::NAN
+            } else {
+                crate::float::sqrt(sigma2 * var[k]) / scale[k]
+            };
+        }
+        let mut estimated = [false; P];
+        for &k in &idx[..m] {
+            estimated[k] = true;
+        }
+        Ok(Identification {
+            method,
+            layout: self.layout,
+            param_count,
+            nominal: self.nominal,
+            params: x,
+            std_errors,
+            estimated,
+            redundant,
+            undetermined,
+            iterations: self.iterations,
+            initial_rms: self.initial_rms,
+            rms: crate::float::sqrt(total.ee / total.weight),
+            sigma: crate::float::sqrt(sigma2 / mean_w),
+            dof,
+            lambda,
+            loss: self.opts.loss,
+            scale: robust::robust_scale(&self.chain, samples),
+            rank,
+            poses: measure::pose_count(samples),
+            samples: samples.len(),
+            stalled: self.stalled,
+            cv: self.cv,
+            history: self.history,
+        })
     }
-    Ok(Identification {
-        method,
-        layout,
-        param_count: robot.param_count(),
-        nominal,
-        params: x,
-        std_errors,
-        estimated,
-        redundant,
-        undetermined,
-        iterations,
-        initial_rms,
-        rms: crate::float::sqrt(total.ee / total.weight),
-        sigma: crate::float::sqrt(sigma2 / mean_w),
-        dof,
-        lambda,
-        loss: opts.loss,
-        scale: robust::robust_scale(&chain, samples),
-        rank,
-        poses: measure::pose_count(samples),
-        samples: samples.len(),
-        stalled,
-        cv,
-        history,
-    })
+}
+
+/// The identification loop on inputs [`prepare`] checked, over the per-fold scratch of `acc`
+/// and `qr` (at least as many as the folds). Not inlined either, so that its state and the
+/// guards' analysis never share a frame.
+#[inline(never)]
+fn run<K, const N: usize, const P: usize>(
+    robot: &K,
+    samples: &[Sample<N>],
+    opts: &IterOptions,
+    ridge: Option<&RidgeOptions>,
+    prepared: Prepared<P>,
+    (acc, qr): (&mut [NormalEquations<P>], &mut [QrAccumulator<P>]),
+) -> Result<Identification<P>, Error>
+where
+    K: Kinematics<N, P> + Clone,
+{
+    let mut gn = GaussNewton::new(robot, samples, opts, ridge, prepared, acc);
+    gn.decide_rank(&acc[0])?;
+    loop {
+        let (lin, wt) = gn.linearise(acc, qr)?;
+        if gn.converged(lin.rms)? {
+            break;
+        }
+        let prior = gn.prior();
+        let merged = gn.choose_lambda(acc, qr, &prior)?;
+        match gn.step(qr, merged, &prior, lin, &wt)? {
+            Some(step) => gn.accept(step, lin.rms),
+            None => break,
+        }
+    }
+    gn.statistics(robot.param_count())
 }
 
 /// The `lambda` hysteresis: the previous `lambda` (its index on `cv`, when there is one to
@@ -1822,5 +2164,352 @@ mod tests {
                 assert!((g - want).abs() < 1e-8, "{at:?}: {got:?}");
             }
         }
+    }
+
+    /// Rosenbrock's valley as a "robot": the position `(10 (a^2 - b), a - 1, 0)` at every
+    /// joint value, so that a measurement at the origin has the residuals
+    /// `(10 (b - a^2), 1 - a)`, whose sum of squares is Rosenbrock's function. From
+    /// `(-1.2, 1)` the plain Gauss-Newton step lands at `(1, -3.84)`, where the objective is
+    /// about a hundred times larger: a curved valley that only the accelerated, damped step
+    /// follows.
+    #[derive(Clone)]
+    struct Valley {
+        layout: [ParamId; 2],
+        x: ParamVector<2>,
+    }
+
+    impl Valley {
+        fn new(a: f64, b: f64) -> Self {
+            let id = |s: &str| ParamId::parse(s).expect("name");
+            Valley {
+                layout: [id("a0"), id("d1")],
+                x: ParamVector::<2>::new(a, b),
+            }
+        }
+    }
+
+    impl Kinematics<1, 2> for Valley {
+        fn layout(&self) -> &[ParamId; 2] {
+            &self.layout
+        }
+        fn params(&self) -> ParamVector<2> {
+            self.x
+        }
+        fn set_params(&mut self, x: &ParamVector<2>) -> Result<(), Error> {
+            self.x = *x;
+            Ok(())
+        }
+        fn joint_limits(&self) -> [[f64; 2]; 1] {
+            [[-1.0, 1.0]]
+        }
+        fn position(&self, q: &JointVector<1>) -> Vector3<f64> {
+            self.position_jacobian(q).0
+        }
+        fn pose(&self, q: &JointVector<1>) -> IsometryMatrix3<f64> {
+            IsometryMatrix3::from_parts(Translation3::from(self.position(q)), Default::default())
+        }
+        fn position_jacobian(&self, _: &JointVector<1>) -> (Vector3<f64>, PositionJacobian<2>) {
+            let (a, b) = (self.x[0], self.x[1]);
+            let p = Vector3::new(10.0 * (a * a - b), a - 1.0, 0.0);
+            let mut j = PositionJacobian::<2>::zeros();
+            j[(0, 0)] = 20.0 * a;
+            j[(0, 1)] = -10.0;
+            j[(1, 0)] = 1.0;
+            (p, j)
+        }
+        fn pose_jacobian(&self, q: &JointVector<1>) -> (IsometryMatrix3<f64>, PoseJacobian<2>) {
+            let (_, jp) = self.position_jacobian(q);
+            let mut j = PoseJacobian::<2>::zeros();
+            j.fixed_view_mut::<3, 2>(0, 0).copy_from(&jp);
+            (self.pose(q), j)
+        }
+    }
+
+    fn valley_options() -> IterOptions {
+        IterOptions {
+            max_iter: MAX_ITER,
+            guards: Guards::OFF,
+            ..IterOptions::default()
+        }
+    }
+
+    #[test]
+    fn the_step_control_follows_a_curved_valley() {
+        let start = Valley::new(-1.2, 1.0);
+        let samples = [Sample::new(JointVector::<1>::new(0.0), Vector3::zeros())];
+        let opts = valley_options();
+        // The plain step alone: it increases the objective about a hundredfold.
+        let mut ws = IdentifyWorkspace::<2, 1>::new();
+        let prepared = prepare(&start, &samples, &ParamSet::All, &opts, None).unwrap();
+        let mut gn = GaussNewton::new(&start, &samples, &opts, None, prepared, &mut ws.acc);
+        let (lin, wt) = gn.linearise(&mut ws.acc, &mut ws.qr).unwrap();
+        assert!((lin.rms - libm::sqrt(4.4 * 4.4 + 2.2 * 2.2)).abs() < 1e-12);
+        let step = gn
+            .step(&ws.qr, None, &gn.prior(), lin, &wt)
+            .unwrap()
+            .expect("a step that decreases the objective");
+        assert!(step.accelerated && step.mu > 0.0, "{step:?}");
+        let (a, b) = (step.x[0], step.x[1]);
+        let rosenbrock = |a: f64, b: f64| 100.0 * (b - a * a).powi(2) + (1.0 - a).powi(2);
+        assert!(rosenbrock(a, b) < rosenbrock(-1.2, 1.0));
+        assert!(rosenbrock(1.0, -3.84) > 90.0 * rosenbrock(-1.2, 1.0));
+        // The whole fit reaches the minimum (1, 1), through accelerated steps.
+        let id = least_squares(&start, &samples, &ParamSet::All, &opts).unwrap();
+        assert!(id.history()[0].accelerated, "{id}");
+        assert!(
+            (id.params[0] - 1.0).abs() < 1e-8 && (id.params[1] - 1.0).abs() < 1e-8,
+            "{id}"
+        );
+        assert!(id.rms < 1e-8, "{id}");
+    }
+
+    #[test]
+    fn preparation_orders_and_scales_the_columns() {
+        // `c` (zero at the nominal model) goes behind the others and gets the typical scale of
+        // the other lengths; the others get their column norms over the poses.
+        let at = [1, 2, 0];
+        let nominal = Toy::new([1.0, 2.0, 0.0], at);
+        let samples: [Sample<1>; 4] = core::array::from_fn(|i| {
+            Sample::new(
+                JointVector::<1>::new(0.3 + 0.7 * i as f64),
+                Vector3::zeros(),
+            )
+        });
+        let opts = IterOptions {
+            guards: Guards::OFF,
+            ..IterOptions::default()
+        };
+        let mut ws = IdentifyWorkspace::<3, 1>::new();
+        let prepared = prepare(&nominal, &samples, &ParamSet::All, &opts, None).unwrap();
+        let gn = GaussNewton::new(&nominal, &samples, &opts, None, prepared, &mut ws.acc);
+        assert_eq!((gn.m, gn.live), (3, 2));
+        assert_eq!(gn.idx, [1, 2, 0]);
+        assert_eq!(gn.zero, [false, false, true]);
+        let norm = |k: usize| {
+            let ss: f64 = samples
+                .iter()
+                .map(|s| nominal.position_jacobian(&s.q).1.column(k).norm_squared())
+                .sum();
+            libm::sqrt(ss)
+        };
+        let (sa, sb) = (norm(1), norm(2));
+        assert!((gn.scale[0] - sa).abs() < 1e-12 && (gn.scale[1] - sb).abs() < 1e-12);
+        assert!((gn.scale[2] - libm::sqrt((sa * sa + sb * sb) / 2.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rank_decision_refuses_a_deficient_least_squares_set() {
+        // `c` has a zero column at the nominal model: least squares on all three is rank 2.
+        let nominal = Toy::new([1.0, 2.0, 0.0], [0, 1, 2]);
+        let samples: [Sample<1>; 4] = core::array::from_fn(|i| {
+            Sample::new(
+                JointVector::<1>::new(0.3 + 0.7 * i as f64),
+                Vector3::zeros(),
+            )
+        });
+        let opts = IterOptions {
+            guards: Guards::OFF,
+            ..IterOptions::default()
+        };
+        let err = least_squares(&nominal, &samples, &ParamSet::All, &opts).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::RankDeficient {
+                    rank: 2,
+                    expected: 3
+                }
+            ),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn stopping_rules() {
+        let start = Valley::new(-1.2, 1.0);
+        let samples = [Sample::new(JointVector::<1>::new(0.0), Vector3::zeros())];
+        let opts = valley_options();
+        let mut ws = IdentifyWorkspace::<2, 1>::new();
+        let prepared = prepare(&start, &samples, &ParamSet::All, &opts, None).unwrap();
+        let fresh = GaussNewton::new(&start, &samples, &opts, None, prepared, &mut ws.acc);
+        let rms = 1.0;
+        // Never before the first step; the iteration limit is an error.
+        let mut gn = fresh.clone();
+        assert!(!gn.converged(rms).unwrap());
+        gn.iterations = MAX_ITER;
+        gn.last_step = 1.0;
+        assert!(matches!(
+            gn.converged(rms),
+            Err(Error::NotConverged {
+                iterations: MAX_ITER,
+                ..
+            })
+        ));
+        // An undamped step below step_rel * rms converges.
+        let mut gn = fresh.clone();
+        gn.iterations = 2;
+        gn.last_step = 0.9e-3 * rms;
+        assert!(gn.converged(rms).unwrap() && !gn.stalled);
+        // ... a damped one of that size does not: it is small without being near the fixed
+        // point; with the RMS unchanged (within 1e-4) it stalls.
+        gn.last_mu = 1.0;
+        gn.prev_rms = 0.5;
+        assert!(!gn.converged(rms).unwrap());
+        gn.prev_rms = rms * (1.0 + 0.5e-4);
+        assert!(gn.converged(rms).unwrap() && gn.stalled);
+        // Two undamped steps shrinking by rho: the steps to come, last rho / (1 - rho).
+        let mut gn = fresh.clone();
+        gn.iterations = 3;
+        gn.prev_step = 4e-3;
+        gn.last_step = 2e-3; // rho 0.5: 2e-3 still to come, above 1e-3
+        assert!(!gn.converged(rms).unwrap());
+        gn.last_step = 1.5e-3; // rho 0.375: 0.9e-3 to come, within 1e-3
+        assert!(gn.converged(rms).unwrap());
+    }
+
+    #[test]
+    fn statistics_are_the_least_squares_formulas_on_a_linear_model() {
+        // The toy with `c` zero and fixed: p = (a cos q, a sin q + b, b cos q), linear in (a, b).
+        let truth = Toy::new([1.3, 2.2, 0.0], [0, 1, 2]);
+        let mut rng = crate::rng::Rng::seed_from_u64(11);
+        let samples: [Sample<1>; 9] = core::array::from_fn(|i| {
+            let q = JointVector::<1>::new(-2.0 + 0.5 * i as f64);
+            let noise = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.01;
+            Sample::new(q, truth.position(&q) + noise)
+        });
+        let nominal = Toy::new([1.0, 2.0, 0.0], [0, 1, 2]);
+        let set = ParamSet::Mask([true, true, false]);
+        let opts = IterOptions {
+            guards: Guards::OFF,
+            ..IterOptions::default()
+        };
+        let id = least_squares(&nominal, &samples, &set, &opts).unwrap();
+        // Direct least squares on the stacked 27 x 2 system.
+        let mut j = nalgebra::SMatrix::<f64, 27, 2>::zeros();
+        let mut e = nalgebra::SVector::<f64, 27>::zeros();
+        for (i, s) in samples.iter().enumerate() {
+            let (p, jac) = nominal.position_jacobian(&s.q);
+            for r in 0..3 {
+                j[(3 * i + r, 0)] = jac[(r, 0)];
+                j[(3 * i + r, 1)] = jac[(r, 1)];
+                e[3 * i + r] = s.position[r] - p[r];
+            }
+        }
+        let g = j.transpose() * j;
+        let ginv = g.try_inverse().unwrap();
+        let u = ginv * (j.transpose() * e);
+        let res = e - j * u;
+        let sigma2 = res.norm_squared() / (27.0 - 2.0);
+        for k in 0..2 {
+            assert!(
+                (id.params[k] - nominal.params()[k] - u[k]).abs() < 1e-12,
+                "{id}"
+            );
+            let se = libm::sqrt(sigma2 * ginv[(k, k)]);
+            assert!(
+                (id.std_errors[k] - se).abs() < 1e-9 * se,
+                "{k}: {} vs {se}",
+                id.std_errors[k]
+            );
+        }
+        assert!((id.sigma - libm::sqrt(sigma2)).abs() < 1e-12);
+        assert_eq!((id.dof, id.rank, id.poses), (2.0, 2, 9));
+        assert_eq!(id.std_errors[2], 0.0);
+    }
+
+    #[test]
+    fn the_lambda_choice_is_the_k_fold_curve_of_the_linearisation() {
+        // The linear toy (a, b; `c` fixed): every value of the CV curve of the first iteration
+        // is the held-out error of ridge solves done directly, fold by fold, in unit-scaled
+        // coordinates, and the choice is its minimum.
+        let truth = Toy::new([1.3, 2.2, 0.0], [0, 1, 2]);
+        let mut rng = crate::rng::Rng::seed_from_u64(12);
+        let samples: [Sample<1>; 9] = core::array::from_fn(|i| {
+            let q = JointVector::<1>::new(-2.0 + 0.5 * i as f64);
+            let noise = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.05;
+            Sample::new(q, truth.position(&q) + noise)
+        });
+        let nominal = Toy::new([1.0, 2.0, 0.0], [0, 1, 2]);
+        let set = ParamSet::Mask([true, true, false]);
+        let opts = IterOptions {
+            guards: Guards::OFF,
+            ..IterOptions::default()
+        };
+        let ridge = RidgeOptions {
+            folds: 3,
+            seed: 4,
+            ..RidgeOptions::default()
+        };
+        let mut ws = IdentifyWorkspace::<3, 3>::new();
+        let prepared = prepare(&nominal, &samples, &set, &opts, Some(&ridge)).unwrap();
+        let folds = prepared.folds.unwrap();
+        let mut gn = GaussNewton::new(
+            &nominal,
+            &samples,
+            &opts,
+            Some(&ridge),
+            prepared,
+            &mut ws.acc,
+        );
+        gn.linearise(&mut ws.acc, &mut ws.qr).unwrap();
+        let prior = gn.prior();
+        gn.choose_lambda(&ws.acc, &ws.qr, &prior).unwrap();
+        let cv = gn.cv;
+        let rows = |i: usize| {
+            let (p, j) = nominal.position_jacobian(&samples[i].q);
+            let js = nalgebra::SMatrix::<f64, 3, 2>::from_fn(|r, c| j[(r, c)] / gn.scale[c]);
+            (js, samples[i].position - p)
+        };
+        let brute = |lambda: f64| {
+            let mut held = 0.0;
+            for f in 0..3 {
+                let mut g = nalgebra::Matrix2::<f64>::identity() * lambda;
+                let mut b = nalgebra::Vector2::<f64>::zeros();
+                for i in (0..9).filter(|&i| folds.fold_of(i) != f) {
+                    let (js, e) = rows(i);
+                    g += js.transpose() * js;
+                    b += js.transpose() * e;
+                }
+                let u = g.try_inverse().unwrap() * b;
+                for i in (0..9).filter(|&i| folds.fold_of(i) == f) {
+                    let (js, e) = rows(i);
+                    held += (e - js * u).norm_squared();
+                }
+            }
+            libm::sqrt(held / 9.0)
+        };
+        let mut best = 0;
+        for k in 0..cv.len {
+            let want = brute(cv.lambdas[k]);
+            assert!(
+                (cv.rms[k] - want).abs() <= 1e-9 * want,
+                "lambda {:e}: {} against {want}",
+                cv.lambdas[k],
+                cv.rms[k]
+            );
+            if cv.rms[k] < cv.rms[best] {
+                best = k;
+            }
+        }
+        assert!(cv.rms[cv.best] <= cv.rms[best] * (1.0 + crate::solve::CV_TIE));
+        assert_eq!(gn.lambda, cv.lambdas[cv.best]);
+    }
+
+    #[test]
+    fn the_previous_lambda_is_held_within_its_tolerance() {
+        let mut cv = CvCurve::EMPTY;
+        cv.len = 3;
+        cv.lambdas[..3].copy_from_slice(&[1e-4, 1e-3, 1e-2]);
+        cv.rms[..3].copy_from_slice(&[1.0, 1.0 + 0.5 * LAMBDA_HOLD, 1.0 + 2.0 * LAMBDA_HOLD]);
+        cv.best = 0;
+        let mut held = cv;
+        hold_previous(&mut held, Some(1), |_, _| true);
+        assert_eq!(held.best, 1);
+        let mut far = cv;
+        hold_previous(&mut far, Some(2), |_, _| true);
+        assert_eq!(far.best, 0);
+        let mut other_kind = cv;
+        hold_previous(&mut other_kind, Some(1), |_, _| false);
+        assert_eq!(other_kind.best, 0);
     }
 }

@@ -56,8 +56,8 @@
 //!
 //! The kernels and solvers are generic over the joint and parameter counts, so they are
 //! compiled in the crate that uses them, at its opt-level: set `opt-level = 3` in your
-//! `[profile.dev]` (unoptimised they run about 30 times slower: an adaptive ridge on 60 ZU18
-//! poses took 59 ms against 1.9 ms). Use the re-exported [`nalgebra`] for vectors and
+//! `[profile.dev]` (unoptimised they run about 30 times slower; the measurements are in the
+//! crate's `RESULTS.md`). Use the re-exported [`nalgebra`] for vectors and
 //! matrices; another version of the crate has types that do not mix with calib's.
 //!
 //! ## Features
@@ -112,8 +112,8 @@ pub use compensate::{
 pub use error::Error;
 pub use guard::Guards;
 pub use identify::{
-    adaptive_ridge, least_squares, Identification, IterOptions, Method, ParamSet, RidgeOptions,
-    Sample,
+    adaptive_ridge, adaptive_ridge_in, least_squares, least_squares_in, Identification,
+    IdentifyWorkspace, IterOptions, Method, ParamSet, RidgeOptions, Sample,
 };
 pub use measure::Orientation;
 pub use model::{

@@ -177,10 +177,10 @@ fn solvers_allocate_nothing() {
 #[test]
 fn ridge_with_32_parameters_runs_on_a_small_stack() {
     // The whole solver state is on the stack (see `calib::identify`, "Memory"): run the
-    // P = 32, 5-fold ridge on a thread with 512 KiB of stack.
+    // P = 32, 5-fold ridge on a thread with 256 KiB of stack.
     let x = experiment(5, 40, 0.02, ErrorSizes::default());
     let r = std::thread::Builder::new()
-        .stack_size(512 * 1024)
+        .stack_size(256 * 1024)
         .spawn(move || {
             let huber = IterOptions {
                 loss: Loss::HUBER,
@@ -592,4 +592,33 @@ fn guard_rails_refuse_implausible_data_and_results() {
         adaptive_ridge(&x.nominal, &x.train, &all, &bad, &ro),
         Err(Error::InvalidOption { .. })
     ));
+}
+
+#[test]
+fn a_callers_workspace_gives_the_same_identification() {
+    // The per-fold scratch in a workspace the caller keeps (on the heap here; a `static` in a
+    // controller), used twice: the results are those of the entry points, to the bit.
+    let x = experiment(6, 40, 0.02, ErrorSizes::default());
+    let (it, ro) = (IterOptions::default(), RidgeOptions::default());
+    let mut ws = Box::new(calib::IdentifyWorkspace::<32, 5>::new());
+    for _ in 0..2 {
+        let a = calib::adaptive_ridge_in(&mut ws, &x.nominal, &x.train, &ParamSet::All, &it, &ro)
+            .unwrap();
+        let b = adaptive_ridge(&x.nominal, &x.train, &ParamSet::All, &it, &ro).unwrap();
+        assert_eq!((a.params, a.rms.to_bits()), (b.params, b.rms.to_bits()));
+        let set = reduced(&x.nominal);
+        let a = calib::least_squares_in(&mut ws, &x.nominal, &x.train, &set, &it).unwrap();
+        let b = least_squares(&x.nominal, &x.train, &set, &it).unwrap();
+        assert_eq!((a.params, a.rms.to_bits()), (b.params, b.rms.to_bits()));
+    }
+    // More folds than the workspace holds is an option error, not a panic.
+    let ten = RidgeOptions {
+        folds: 10,
+        ..RidgeOptions::default()
+    };
+    let err = calib::adaptive_ridge_in(&mut ws, &x.nominal, &x.train, &ParamSet::All, &it, &ten)
+        .unwrap_err();
+    assert!(matches!(err, Error::InvalidOption { .. }), "{err}");
+    // Ten folds through the entry point, which makes a workspace for them.
+    assert!(adaptive_ridge(&x.nominal, &x.train, &ParamSet::All, &it, &ten).is_ok());
 }

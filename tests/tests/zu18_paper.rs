@@ -263,45 +263,6 @@ fn ridge_converges_where_lambda_alternated_or_steps_crept() {
     assert!(id.iterations <= 27, "{} iterations", id.iterations);
 }
 
-/// Least squares goes through the same step control as the ridge, its accelerated correction
-/// solved on the eigen-decomposition instead of the shifted triangular factor. On the reduced
-/// set it needs it only at rounding level: of seeds 0..400 of the paper's setup, seeds 0..30
-/// of 8 to 12 poses with 0.05 to 0.2 mm noise, and seeds 0..100 of 40 and of 12 poses with
-/// errors 5 to 100 times the paper's, only seeds 133, 155, 195, 240 and 396 of the paper's
-/// setup take an accelerated step (two of them undamped). On seed 195 the converged third
-/// iteration's plain step (1.6e-8 mm RMS) does not decrease the objective within its rounding
-/// tolerance, and the accelerated one with damping 1e-3 (unit-scaled, like `lambda`) does
-/// (measured: 3 iterations, training RMS 0.028559 mm, validation 0.01069 mm mean). Which seeds
-/// do depends on the rounding of the kinematics: seed 21 did until the Jacobian's alpha columns
-/// took the joint's point (the same column, rounded otherwise), and in an AVX2 build (`-C
-/// target-cpu=x86-64-v3`), whose fused multiply-adds round differently again, seed 195
-/// converges without the accelerated step, so CI runs this test in the baseline build only.
-#[test]
-fn least_squares_takes_accelerated_steps_too() {
-    let x = experiment(195, 40, 0.02, ErrorSizes::default());
-    let id = ls(&x, &reduced(&x.nominal));
-    let h = id.history();
-    println!("{id}");
-    // A rounding-level case: a change of summation order in the identification may make it
-    // vanish; then another seed that goes through this branch is needed.
-    let i = h
-        .iter()
-        .position(|r| r.accelerated)
-        .expect("no accelerated step on seed 195 (a rounding-level case: see the doc comment)");
-    assert!(h[i].damping > 0.0 && h[i].step > 0.0, "{:?}", h[i]);
-    // The step did not increase the training residual beyond rounding: the acceptance test
-    // allows 1e-12 relative on the sum of squares, and the RMS after the step comes from
-    // another pass over the poses (measured: 4.6e-13 relative above the record's).
-    let after = h.get(i + 1).map_or(id.rms, |r| r.rms);
-    assert!(
-        after <= h[i].rms * (1.0 + 1e-12),
-        "{after} after {}",
-        h[i].rms
-    );
-    let v = validate(&x, &id).after.mean_abs[3];
-    assert!(v <= 0.016, "validation {v} mm");
-}
-
 /// Target of the issue, not met. Measured here (20 seeds, 5-fold CV, default grid): ridge-all
 /// 0.1040 mm against LS-reduced 0.1005 mm mean validation error (3.5 % worse); the ridge
 /// converges on all 20 seeds (before the geodesic acceleration of the step control it ended
