@@ -14,7 +14,7 @@
 //! estimated parameters, in unit-scaled columns (`J_s = J D^-1`, `D = diag(s)`, `s_j` the norm of
 //! column `j` over the training poses **at the nominal model**, fixed for the whole run). The
 //! normal equations `G = J_s^T W J_s`, `b = J_s^T W e` are accumulated pose by pose
-//! ([`NormalEquations`]), so memory does not grow with the number of poses.
+//! (`NormalEquations`), so memory does not grow with the number of poses.
 //!
 //! - **Least squares** ([`least_squares`]): the rank of the estimated set is decided **once**, at
 //!   the nominal model: eigenvalues of the unit-scaled Gram matrix above [`RANK_TOL`]` * w_max`.
@@ -26,7 +26,7 @@
 //!   not a damping of the increment (damping the increment lets weakly identifiable directions
 //!   drift from one iteration to the next). `lambda` is chosen on a log grid ([`LambdaGrid`],
 //!   default `1e-20 ..= 1e2`, two per decade) by k-fold cross-validation over poses
-//!   ([`cross_validate`]: one Householder tridiagonalisation of the training Gram matrix per
+//!   (`cross_validate`: one Householder tridiagonalisation of the training Gram matrix per
 //!   fold, then every `lambda` in `O(P)` for the tridiagonal solve plus `O(P^2)` for the
 //!   held-out error, which comes from the fold's triangular factor rotated into that basis).
 //!   Directions that the data do not determine (tool rotations under position measurements,
@@ -34,9 +34,9 @@
 //!   `J^T J` squares the condition number, and the weakest identifiable direction of the ZU18
 //!   (singular value ~`2e-8` of the largest, a third-order effect of the "redundant"
 //!   parameters) is lost in it; so the step itself is solved on a triangular factor `R`
-//!   accumulated by Householder reflections ([`QrAccumulator`]), and when the Gram-based choice
+//!   accumulated by Householder reflections (`QrAccumulator`), and when the Gram-based choice
 //!   falls at or below `1e-8 tr(G)` the low end of the curve is re-validated from per-fold factors
-//!   ([`cross_validate_precise`]). Noise-free data are then fitted to ~`1e-12` mm instead of
+//!   (`cross_validate_precise`). Noise-free data are then fitted to ~`1e-12` mm instead of
 //!   ~`1e-7` mm.
 //!
 //! Step control: a step that increases the regularised objective `sum w |e|^2 + lambda |xi|^2`
@@ -91,14 +91,14 @@
 //!
 //! No heap allocation (checked with a counting allocator in the workspace tests). Memory is
 //! fixed by `P` and the number of folds, never by the number of poses. The per-fold state, one
-//! [`NormalEquations`] and one [`QrAccumulator`] per fold (`8 P^2` bytes apiece), is an
+//! `NormalEquations` and one `QrAccumulator` per fold (`8 P^2` bytes apiece), is an
 //! [`IdentifyWorkspace`]: [`least_squares`] (one fold) and [`adaptive_ridge`] (5 folds when 5
 //! or fewer are asked for, else [`MAX_FOLDS`]) make it on their stack after the guards'
 //! analysis has returned, so the two never add up; [`least_squares_in`] and
 //! [`adaptive_ridge_in`] take the caller's. The rest is on the stack: about a dozen more
 //! `P x P` arrays at the deepest point (the total, a training copy, the tridiagonal reduction
 //! and its work copy, the held-out fold's factor in its basis, merged and augmented triangular
-//! factors, `log2 k` more in the divide-and-conquer merges of [`cross_validate_precise`]), the
+//! factors, `log2 k` more in the divide-and-conquer merges of `cross_validate_precise`), the
 //! loop's state (a total and a copy of the robot) and the report (about 5 kB). In bytes,
 //! roughly `16 P^2 F + 8 P^2 13 + 16 kB` for `F` folds of workspace: for the ZU18 (`P = 32`)
 //! with 5 folds about 200 kB, with 10 about 280 kB. The stack the paper's experiment needs is
@@ -1104,7 +1104,7 @@ where
 }
 
 /// The scratch of an identification that grows with the number of cross-validation folds: per
-/// fold one [`NormalEquations`] and one [`QrAccumulator`] (`16 P^2` bytes and a little more),
+/// fold one `NormalEquations` and one `QrAccumulator` (`16 P^2` bytes and a little more),
 /// for at most `F` folds ([`MAX_FOLDS`] by default; least squares uses one).
 ///
 /// [`least_squares`] and [`adaptive_ridge`] make one on their stack, sized for the folds asked
@@ -2511,5 +2511,85 @@ mod tests {
         let mut other_kind = cv;
         hold_previous(&mut other_kind, Some(1), |_, _| false);
         assert_eq!(other_kind.best, 0);
+    }
+
+    /// Two parameters moving the point along fixed unit directions `u` and `w` at an angle
+    /// `theta`: the unit-scaled Gram matrix of one pose is `[[1, cos], [cos, 1]]`, with
+    /// eigenvalues `1 +- cos theta`, whose ratio is `tan^2(theta / 2)`.
+    #[derive(Clone)]
+    struct Lines {
+        layout: [ParamId; 2],
+        x: ParamVector<2>,
+        theta: f64,
+    }
+
+    impl Kinematics<1, 2> for Lines {
+        fn layout(&self) -> &[ParamId; 2] {
+            &self.layout
+        }
+        fn params(&self) -> ParamVector<2> {
+            self.x
+        }
+        fn set_params(&mut self, x: &ParamVector<2>) -> Result<(), Error> {
+            self.x = *x;
+            Ok(())
+        }
+        fn joint_limits(&self) -> [[f64; 2]; 1] {
+            [[-1.0, 1.0]]
+        }
+        fn position(&self, q: &JointVector<1>) -> Vector3<f64> {
+            self.position_jacobian(q).0
+        }
+        fn pose(&self, q: &JointVector<1>) -> IsometryMatrix3<f64> {
+            IsometryMatrix3::from_parts(Translation3::from(self.position(q)), Default::default())
+        }
+        fn position_jacobian(&self, _: &JointVector<1>) -> (Vector3<f64>, PositionJacobian<2>) {
+            let u = Vector3::new(1.0, 0.0, 0.0);
+            let w = Vector3::new(libm::cos(self.theta), libm::sin(self.theta), 0.0);
+            let mut j = PositionJacobian::<2>::zeros();
+            j.set_column(0, &u);
+            j.set_column(1, &w);
+            (u * self.x[0] + w * self.x[1], j)
+        }
+        fn pose_jacobian(&self, q: &JointVector<1>) -> (IsometryMatrix3<f64>, PoseJacobian<2>) {
+            let (_, jp) = self.position_jacobian(q);
+            let mut j = PoseJacobian::<2>::zeros();
+            j.fixed_view_mut::<3, 2>(0, 0).copy_from(&jp);
+            (self.pose(q), j)
+        }
+    }
+
+    #[test]
+    fn the_rank_decision_sits_at_its_tolerance() {
+        // Eigenvalue ratios of the unit-scaled Gram matrix just above and just below RANK_TOL.
+        let id = |s: &str| ParamId::parse(s).expect("name");
+        let opts = IterOptions {
+            guards: Guards::OFF,
+            ..IterOptions::default()
+        };
+        for (ratio, full) in [(2.0 * RANK_TOL, true), (0.5 * RANK_TOL, false)] {
+            let theta = 2.0 * libm::atan(libm::sqrt(ratio));
+            let robot = Lines {
+                layout: [id("a0"), id("d1")],
+                x: ParamVector::<2>::zeros(),
+                theta,
+            };
+            let mut truth = robot.clone();
+            truth.x = ParamVector::<2>::new(0.3, -0.2);
+            let q = JointVector::<1>::new(0.0);
+            let samples = [Sample::new(q, truth.position(&q))];
+            let r = least_squares(&robot, &samples, &ParamSet::All, &opts);
+            match (full, r) {
+                (true, Ok(fit)) => assert!((fit.params - truth.x).norm() < 1e-3, "{fit}"),
+                (
+                    false,
+                    Err(Error::RankDeficient {
+                        rank: 1,
+                        expected: 2,
+                    }),
+                ) => {}
+                (_, other) => panic!("ratio {ratio:e}: {other:?}"),
+            }
+        }
     }
 }

@@ -96,7 +96,7 @@ pub mod robust;
 mod rotation;
 pub mod sim;
 pub mod solve;
-pub mod trig;
+mod trig;
 mod unroll;
 #[cfg(feature = "urdf")]
 pub mod urdf;

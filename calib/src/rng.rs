@@ -2,7 +2,8 @@
 //!
 //! Sampling configurations and simulated errors must be repeatable across platforms and
 //! dependency versions, and must work in `no_std`; this generator is both. It is not for
-//! cryptography.
+//! cryptography. Public because [`crate::sim::random_configuration`] draws from it: a user
+//! reproduces the simulator's configurations, or draws their own the same way, with it.
 
 /// Seeded pseudo-random generator: xoshiro256++ (Blackman and Vigna).
 #[derive(Clone, Debug)]
@@ -70,6 +71,50 @@ impl Rng {
 #[cfg(test)]
 mod tests {
     use super::Rng;
+
+    #[test]
+    fn known_answers() {
+        // Seed 0: the state is SplitMix64's published first four outputs for seed 0; the
+        // outputs are xoshiro256++ of that state, computed from the algorithm's definition
+        // independently of this code.
+        let mut r = Rng::seed_from_u64(0);
+        assert_eq!(
+            r.s,
+            [
+                0xe220_a839_7b1d_cdaf,
+                0x6e78_9e6a_a1b9_65f4,
+                0x06c4_5d18_8009_454f,
+                0xf88b_b8a8_724c_81ec
+            ]
+        );
+        assert_eq!(
+            [r.next_u64(), r.next_u64(), r.next_u64()],
+            [
+                0x5317_5d61_490b_23df,
+                0x61da_6f3d_c380_d507,
+                0x5c0f_df91_ec9a_7bfc
+            ]
+        );
+        let mut r = Rng::seed_from_u64(42);
+        assert_eq!(
+            [r.next_u64(), r.next_u64(), r.next_u64()],
+            [
+                0xd076_4d4f_4476_689f,
+                0x519e_4174_576f_3791,
+                0xfbe0_7cfb_0c24_ed8c
+            ]
+        );
+        // The derived draws: 53 bits to [0, 1), and Lemire's multiply-shift.
+        let mut r = Rng::seed_from_u64(0);
+        assert_eq!(
+            r.next_f64(),
+            (0x5317_5d61_490b_23df_u64 >> 11) as f64 / 2f64.powi(53)
+        );
+        assert_eq!(
+            r.below(1000),
+            ((0x61da_6f3d_c380_d507_u128 * 1000) >> 64) as u64
+        );
+    }
 
     #[test]
     fn seeded_and_repeatable() {

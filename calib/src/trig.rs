@@ -61,7 +61,7 @@ use kernel_constants::{C, FRAC_2_PI, MAGIC, P1, P2, P3, S};
 
 /// Sine and cosine of `x` (radians), `(sin x, cos x)`.
 #[inline]
-pub fn sin_cos(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() >= REDUCTION_LIMIT {
         return (libm::sin(x), libm::cos(x));
     }
@@ -73,7 +73,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// The same results as [`sin_cos`] entry by entry; written without branches so that the
 /// compiler can evaluate several entries at once in vector registers.
 #[inline(always)]
-pub fn sin_cos_array<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+pub(crate) fn sin_cos_array<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     if !x.iter().all(|v| v.abs() < REDUCTION_LIMIT) {
         let mut sin = [0.0; N];
         let mut cos = [0.0; N];

@@ -67,4 +67,48 @@ mod tests {
             assert!((a - b).abs() < 1e-14);
         }
     }
+
+    /// Graded singular values 1 ... 1e-12 (one decade apart): exact, to high relative
+    /// accuracy, for orthogonal columns scaled by them, and as nalgebra's SVD (to its absolute
+    /// accuracy) for a general matrix with those singular values.
+    #[test]
+    fn graded_singular_values() {
+        const P: usize = 13;
+        let mut rng = crate::rng::Rng::seed_from_u64(21);
+        let random = |rng: &mut crate::rng::Rng| {
+            nalgebra::SMatrix::<f64, P, P>::from_fn(|_, _| rng.uniform(-1.0, 1.0))
+        };
+        let d: [f64; P] = core::array::from_fn(|k| libm::pow(10.0, -(k as f64)));
+        let q = random(&mut rng).qr().q();
+        let v = random(&mut rng).qr().q();
+        // Q D: column j is q_j d_j.
+        let cols: [[f64; P]; P] =
+            core::array::from_fn(|j| core::array::from_fn(|i| q[(i, j)] * d[j]));
+        let sv = singular_values(cols, P);
+        for k in 0..P {
+            assert!(
+                (sv[k] - d[k]).abs() <= 1e-13 * d[k],
+                "{k}: {} vs {}",
+                sv[k],
+                d[k]
+            );
+        }
+        // Q D V^T against nalgebra.
+        let a = q
+            * nalgebra::SMatrix::<f64, P, P>::from_diagonal(&nalgebra::SVector::from(d))
+            * v.transpose();
+        let cols: [[f64; P]; P] = core::array::from_fn(|j| core::array::from_fn(|i| a[(i, j)]));
+        let sv = singular_values(cols, P);
+        let mut want: [f64; P] = a.singular_values().into();
+        want.sort_unstable_by(|x, y| y.total_cmp(x));
+        for k in 0..P {
+            assert!(
+                (sv[k] - want[k]).abs() <= 1e-14,
+                "{k}: {} vs {}",
+                sv[k],
+                want[k]
+            );
+            assert!((sv[k] - d[k]).abs() <= 1e-14, "{k}: {} vs {}", sv[k], d[k]);
+        }
+    }
 }

@@ -42,11 +42,11 @@ pub(crate) mod jacobi;
 mod sym_eigen;
 mod tridiag;
 
-pub use sym_eigen::SymEigen;
-pub use tridiag::Tridiagonal;
+pub(crate) use sym_eigen::SymEigen;
+pub(crate) use tridiag::Tridiagonal;
 
 /// A `P x P` row-major matrix on the stack.
-pub type Square<const P: usize> = [[f64; P]; P];
+pub(crate) type Square<const P: usize> = [[f64; P]; P];
 
 /// Dot product of two slices (over the shorter length).
 ///

@@ -18,7 +18,7 @@ use crate::Error;
 ///
 /// Only the leading `n x n` block is used; entries outside it are zero.
 #[derive(Clone, Copy, Debug)]
-pub struct SymEigen<const P: usize> {
+pub(crate) struct SymEigen<const P: usize> {
     /// Size of the decomposed block.
     pub n: usize,
     /// Eigenvalues `w_0 <= w_1 <= ... <= w_{n-1}` (entries `n..P` are zero).
@@ -34,7 +34,7 @@ impl<const P: usize> SymEigen<P> {
     /// Fails with [`Error::EigenNotConverged`] if the QL iteration needs more than `30 n`
     /// sweeps in total (not observed on finite input) or meets NaN, and with
     /// [`Error::InvalidOption`] if `n > P`.
-    pub fn new(a: &Square<P>, n: usize) -> Result<Self, Error> {
+    pub(crate) fn new(a: &Square<P>, n: usize) -> Result<Self, Error> {
         if n > P {
             return Err(Error::InvalidOption {
                 option: "eigen-decomposition size",
@@ -74,7 +74,7 @@ impl<const P: usize> SymEigen<P> {
     }
 
     /// The largest eigenvalue (0 for an empty block).
-    pub fn max_value(&self) -> f64 {
+    pub(crate) fn max_value(&self) -> f64 {
         if self.n == 0 {
             0.0
         } else {
@@ -83,7 +83,7 @@ impl<const P: usize> SymEigen<P> {
     }
 
     /// `V x`: the coordinates `v_i . x` of `x` in the eigenbasis (first `n` entries).
-    pub fn project(&self, x: &[f64; P]) -> [f64; P] {
+    pub(crate) fn project(&self, x: &[f64; P]) -> [f64; P] {
         let mut out = [0.0; P];
         for (o, vi) in out.iter_mut().zip(self.vectors.iter()).take(self.n) {
             *o = dot(&vi[..self.n], &x[..self.n]);
@@ -92,7 +92,7 @@ impl<const P: usize> SymEigen<P> {
     }
 
     /// `V^T c = sum_i c_i v_i`: back from eigen-coordinates.
-    pub fn combine(&self, c: &[f64; P]) -> [f64; P] {
+    pub(crate) fn combine(&self, c: &[f64; P]) -> [f64; P] {
         let mut out = [0.0; P];
         let n = self.n;
         for (ci, vi) in c.iter().zip(self.vectors.iter()).take(n) {
@@ -405,5 +405,31 @@ mod tests {
         let eig = SymEigen::new(&a, 3).unwrap();
         assert_eq!(&eig.values[..3], &[-1.0, 0.0, 3.0]);
         assert!(SymEigen::new(&a, 5).is_err());
+    }
+
+    /// A graded symmetric matrix, eigenvalues 1 ... 1e-12: the same values as nalgebra's
+    /// symmetric eigen-decomposition, to the absolute accuracy `1e-14` of the largest.
+    #[test]
+    fn graded_eigenvalues_match_nalgebra() {
+        const P: usize = 13;
+        let mut rng = Rng::seed_from_u64(22);
+        let q = nalgebra::SMatrix::<f64, P, P>::from_fn(|_, _| rng.uniform(-1.0, 1.0))
+            .qr()
+            .q();
+        let d = nalgebra::SVector::<f64, P>::from_fn(|k, _| libm::pow(10.0, -(k as f64)));
+        let a = q * nalgebra::SMatrix::<f64, P, P>::from_diagonal(&d) * q.transpose();
+        let a = (a + a.transpose()) * 0.5;
+        let rows: Square<P> = core::array::from_fn(|i| core::array::from_fn(|j| a[(i, j)]));
+        let eig = SymEigen::new(&rows, P).unwrap();
+        let mut want: [f64; P] = a.symmetric_eigenvalues().into();
+        want.sort_unstable_by(f64::total_cmp);
+        for k in 0..P {
+            assert!(
+                (eig.values[k] - want[k]).abs() <= 1e-14,
+                "{k}: {} vs {}",
+                eig.values[k],
+                want[k]
+            );
+        }
     }
 }

@@ -6,7 +6,7 @@
 //! need `(A + lambda I)^-1` for many `lambda` but not the spectrum itself (the ridge
 //! cross-validation): after the reduction every `lambda` costs `O(n)` in the basis of `Q`, and
 //! vectors move into and out of that basis in `2 n^2` flops each
-//! ([`to_basis`](Tridiagonal::to_basis), [`from_basis`](Tridiagonal::from_basis)).
+//! ([`to_basis`](Tridiagonal::to_basis), and its inverse `from_basis` in the tests).
 //!
 //! Stack: `8 P^2 + 24 P + 8` bytes (the reflectors, diagonal, off-diagonal and their scales)
 //! plus one `P x P` work copy while it runs.
@@ -16,7 +16,7 @@ use super::{dot, Square};
 /// `A = Q T Q^T` with `T` symmetric tridiagonal and `Q = H_0 H_1 ... H_{n-3}` a product of
 /// Householder reflectors `H_k = I - tau_k v_k v_k^T` acting on entries `k+1..n`.
 #[derive(Clone, Copy, Debug)]
-pub struct Tridiagonal<const P: usize> {
+pub(crate) struct Tridiagonal<const P: usize> {
     /// Size of the reduced block.
     pub n: usize,
     /// Diagonal of `T` (first `n` entries).
@@ -32,7 +32,7 @@ pub struct Tridiagonal<const P: usize> {
 impl<const P: usize> Tridiagonal<P> {
     /// Reduces the leading `n x n` block of the symmetric `a` (both triangles are read and must
     /// agree); `n` is clamped to `P`.
-    pub fn new(a: &Square<P>, n: usize) -> Self {
+    pub(crate) fn new(a: &Square<P>, n: usize) -> Self {
         let n = n.min(P);
         // The work copy; once column `k` is reduced, row `k` of it (entries `k+1..n`) holds
         // `v_k`, so the reflectors need no storage (and no zeroing) of their own.
@@ -103,7 +103,9 @@ impl<const P: usize> Tridiagonal<P> {
     }
 
     /// `x <- Q^T x` (first `n` entries): coordinates of `x` in the basis of `T`.
-    pub fn to_basis(&self, x: &mut [f64]) {
+    // By reference: `self` is `8 P^2` bytes.
+    #[allow(clippy::wrong_self_convention)]
+    pub(crate) fn to_basis(&self, x: &mut [f64]) {
         let n = self.n.min(x.len());
         for k in 0..n.saturating_sub(2) {
             let t = self.tau[k];
@@ -120,7 +122,9 @@ impl<const P: usize> Tridiagonal<P> {
     /// `x <- Q^T x` for the first `cols` columns of the block `xt` stored transposed (`xt[j][c]`
     /// is entry `j` of column `c`): [`to_basis`](Self::to_basis) of many vectors at once, with
     /// the inner loops running along the columns (no horizontal sums, the same flops).
-    pub fn to_basis_columns(&self, xt: &mut Square<P>, cols: usize) {
+    // By reference: `self` is `8 P^2` bytes.
+    #[allow(clippy::wrong_self_convention)]
+    pub(crate) fn to_basis_columns(&self, xt: &mut Square<P>, cols: usize) {
         let n = self.n;
         let cols = cols.min(P);
         for k in 0..n.saturating_sub(2) {
@@ -159,8 +163,10 @@ impl<const P: usize> Tridiagonal<P> {
         }
     }
 
+    #[cfg(test)]
     /// `y <- Q y` (first `n` entries): back from the basis of `T`.
-    pub fn from_basis(&self, y: &mut [f64]) {
+    #[allow(clippy::wrong_self_convention)]
+    pub(crate) fn from_basis(&self, y: &mut [f64]) {
         let n = self.n.min(y.len());
         for k in (0..n.saturating_sub(2)).rev() {
             let t = self.tau[k];
@@ -176,7 +182,7 @@ impl<const P: usize> Tridiagonal<P> {
 
     /// Gershgorin bound `max_i |t_ii| + |t_i,i-1| + |t_i,i+1|` on the spectral radius of `T`
     /// (and of `A`): at least the largest `|eigenvalue|`, at most three times it.
-    pub fn spectral_bound(&self) -> f64 {
+    pub(crate) fn spectral_bound(&self) -> f64 {
         let n = self.n;
         let mut g: f64 = 0.0;
         for i in 0..n {
@@ -195,17 +201,19 @@ impl<const P: usize> Tridiagonal<P> {
         g
     }
 
+    #[cfg(test)]
     /// Solves `(T + lambda I) y = r` (first `n` entries) by the `L D L^T` factorisation of the
     /// tridiagonal matrix, `8 n` flops. Returns `None` when a pivot is not positive (`T + lambda
     /// I` is not positive definite to working precision) or not finite (or the pivots add up to
     /// more than `f64::MAX`).
-    pub fn solve_shifted(&self, lambda: f64, r: &[f64; P]) -> Option<[f64; P]> {
+    pub(crate) fn solve_shifted(&self, lambda: f64, r: &[f64; P]) -> Option<[f64; P]> {
         self.solve_shifted_difference(lambda, r, &[0.0; P], 0.0)
     }
 
+    #[cfg(test)]
     /// Solves `(T + lambda I) y = a - t b` (first `n` entries), as
     /// [`solve_shifted`](Self::solve_shifted) without forming the right-hand side.
-    pub fn solve_shifted_difference(
+    pub(crate) fn solve_shifted_difference(
         &self,
         lambda: f64,
         a: &[f64; P],
@@ -223,7 +231,7 @@ impl<const P: usize> Tridiagonal<P> {
     /// t_{i,i+1}^2 / d_i`), so one solve waits on the latency of a division per entry; `K`
     /// interleaved solves fill those waits, and the results are bit for bit those of `K` single
     /// solves.
-    pub fn solve_shifted_differences<const K: usize>(
+    pub(crate) fn solve_shifted_differences<const K: usize>(
         &self,
         lambdas: &[f64; K],
         a: &[f64; P],

@@ -32,7 +32,7 @@ const SHIFTS: usize = 4;
 /// permutation (a four-round Feistel network with cycle walking), computed per index in `O(1)`
 /// time and memory.
 #[derive(Clone, Copy, Debug)]
-pub struct FoldAssignment {
+pub(crate) struct FoldAssignment {
     poses: usize,
     folds: usize,
     half_bits: u32,
@@ -51,7 +51,7 @@ impl FoldAssignment {
     ///
     /// Fails with [`Error::InvalidOption`] unless `2 <= folds <= MAX_FOLDS`, and with
     /// [`Error::TooFewSamples`] when there are fewer poses than folds.
-    pub fn new(poses: usize, folds: usize, seed: u64) -> Result<Self, Error> {
+    pub(crate) fn new(poses: usize, folds: usize, seed: u64) -> Result<Self, Error> {
         if !(2..=MAX_FOLDS).contains(&folds) {
             return Err(Error::InvalidOption {
                 option: "folds (2 ..= 10)",
@@ -81,12 +81,12 @@ impl FoldAssignment {
     }
 
     /// Number of folds.
-    pub fn folds(&self) -> usize {
+    pub(crate) fn folds(&self) -> usize {
         self.folds
     }
 
     /// Position of pose `i` in the permutation (a bijection of `0..poses`).
-    pub fn permute(&self, i: usize) -> usize {
+    pub(crate) fn permute(&self, i: usize) -> usize {
         let mask = (1u64 << self.half_bits) - 1;
         let mut x = i as u64;
         loop {
@@ -104,7 +104,7 @@ impl FoldAssignment {
     }
 
     /// Fold of pose `i` (`0..folds`).
-    pub fn fold_of(&self, i: usize) -> usize {
+    pub(crate) fn fold_of(&self, i: usize) -> usize {
         self.permute(i) % self.folds
     }
 }
@@ -265,7 +265,7 @@ impl CvCurve {
 /// eigenvalue) are evaluated at that floor, so the curve is flat there, and along numerically
 /// null directions the solution stays at the prior. [`cross_validate_precise`] resolves the low
 /// end from the triangular factors when the choice falls that low.
-pub fn cross_validate<const P: usize>(
+pub(crate) fn cross_validate<const P: usize>(
     folds: &[NormalEquations<P>],
     factors: &[QrAccumulator<P>],
     total: &NormalEquations<P>,
@@ -485,7 +485,7 @@ impl<'a, const P: usize> HeldOut<'a, P> {
 ///
 /// Returns the factor of all folds merged (from the two halves, one merge), which the caller
 /// needs for the step anyway; `None` for fewer than two folds (the curve is then unchanged).
-pub fn cross_validate_precise<const P: usize>(
+pub(crate) fn cross_validate_precise<const P: usize>(
     folds: &[QrAccumulator<P>],
     prior: &[f64; P],
     weight: f64,

@@ -8,11 +8,11 @@
 //!
 //! | piece | file | stack |
 //! |---|---|---|
-//! | [`NormalEquations`] (`J^T W J`, `J^T W e`, `e^T W e`) | `solve/mod.rs` | `8 P^2 + 8 P + 32` bytes |
-//! | [`SymEigen`] | `linalg/sym_eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
-//! | [`RidgeSolve`] (one eigen-decomposition, any `lambda`) | `solve/ridge.rs` | `16 P` bytes + a reference |
-//! | [`QrAccumulator`] (`R` with `R^T R = J^T W J`, Householder reflections pose by pose; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
-//! | [`FoldAssignment`], [`cross_validate`] | `solve/kfold.rs` | a training copy, a [`Tridiagonal`] reduction and its work copy, the held-out factor in its basis (`8 P^2` bytes each); the caller holds the per-fold [`NormalEquations`] and [`QrAccumulator`]s |
+//! | `NormalEquations` (`J^T W J`, `J^T W e`, `e^T W e`) | `solve/mod.rs` | `8 P^2 + 8 P + 32` bytes |
+//! | `SymEigen` | `linalg/sym_eigen.rs` | `8 P^2 + 8 P + 8` bytes (+ the same again while it runs) |
+//! | `RidgeSolve` (one eigen-decomposition, any `lambda`) | `solve/ridge.rs` | `16 P` bytes + a reference |
+//! | `QrAccumulator` (`R` with `R^T R = J^T W J`, Householder reflections pose by pose; precise ridge solve) | `solve/qr.rs` | `8 P^2 + 8 P + 16` bytes (+ the same while solving) |
+//! | `FoldAssignment`, `cross_validate` | `solve/kfold.rs` | a training copy, a `Tridiagonal` reduction and its work copy, the held-out factor in its basis (`8 P^2` bytes each); the caller holds the per-fold `NormalEquations` and `QrAccumulator`s |
 
 // `!(x > 0.0)` rejects NaN as well, on purpose; index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
@@ -21,14 +21,13 @@ mod kfold;
 mod qr;
 mod ridge;
 
-pub use crate::linalg::{Square, SymEigen, Tridiagonal};
-pub use kfold::{
-    cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid, CV_TIE,
-    MAX_FOLDS, MAX_LAMBDAS,
-};
-pub use qr::QrAccumulator;
-pub use ridge::{RidgeSolve, NULL_TOL};
+pub(crate) use crate::linalg::{Square, SymEigen};
+pub(crate) use kfold::{cross_validate, cross_validate_precise, FoldAssignment};
+pub use kfold::{CvCurve, CvRule, LambdaGrid, CV_TIE, MAX_FOLDS, MAX_LAMBDAS};
+pub(crate) use qr::QrAccumulator;
+pub(crate) use ridge::{RidgeSolve, NULL_TOL};
 
+#[cfg(test)]
 pub(crate) use crate::linalg::dot;
 
 /// Normal equations of a weighted linear least-squares problem `min sum_i w_i |J_i u - e_i|^2`,
@@ -39,7 +38,7 @@ pub(crate) use crate::linalg::dot;
 /// last pose. Sums and differences of accumulators (k-fold cross-validation trains each fold on
 /// the total minus that fold) are plain entry-wise operations.
 #[derive(Clone, Copy, Debug)]
-pub struct NormalEquations<const P: usize> {
+pub(crate) struct NormalEquations<const P: usize> {
     /// Number of unknowns in use (the leading block).
     pub n: usize,
     /// `J^T W J` (leading `n x n` block).
@@ -56,7 +55,7 @@ pub struct NormalEquations<const P: usize> {
 
 impl<const P: usize> NormalEquations<P> {
     /// Empty equations on the leading `n <= P` unknowns (`n` is clamped to `P`).
-    pub const fn zeros(n: usize) -> Self {
+    pub(crate) const fn zeros(n: usize) -> Self {
         NormalEquations {
             n: if n > P { P } else { n },
             gram: [[0.0; P]; P],
@@ -80,7 +79,7 @@ impl<const P: usize> NormalEquations<P> {
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
     /// Only the upper triangle of `gram` is updated.
     #[inline]
-    pub fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
+    pub(crate) fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
         self.add_rows(jac, e, w);
         self.weight += w;
         self.poses += 1;
@@ -89,7 +88,7 @@ impl<const P: usize> NormalEquations<P> {
     /// Adds three more rows of the last pose added (its orientation rows), weight `w`, without
     /// counting another pose or its weight again.
     #[inline]
-    pub fn add_rows(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
+    pub(crate) fn add_rows(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
         let n = self.n;
         let [j0, j1, j2] = jac;
         for a in 0..n {
@@ -104,7 +103,7 @@ impl<const P: usize> NormalEquations<P> {
     }
 
     /// Copies the upper triangle of `gram` into the lower one.
-    pub fn symmetrize(&mut self) {
+    pub(crate) fn symmetrize(&mut self) {
         for a in 0..self.n {
             for b in 0..a {
                 self.gram[a][b] = self.gram[b][a];
@@ -112,17 +111,20 @@ impl<const P: usize> NormalEquations<P> {
         }
     }
 
+    #[cfg(test)]
     /// `self + other` (both symmetric, same `n`).
-    pub fn plus(&self, other: &Self) -> Self {
+    pub(crate) fn plus(&self, other: &Self) -> Self {
         self.combine(other, 1.0)
     }
 
+    #[cfg(test)]
     /// `self - other` (both symmetric, same `n`): the equations of the poses in `self` that are
     /// not in `other`.
-    pub fn minus(&self, other: &Self) -> Self {
+    pub(crate) fn minus(&self, other: &Self) -> Self {
         self.combine(other, -1.0)
     }
 
+    #[cfg(test)]
     fn combine(&self, other: &Self, sign: f64) -> Self {
         let mut out = *self;
         out.add_scaled(other, sign);
@@ -150,9 +152,10 @@ impl<const P: usize> NormalEquations<P> {
         };
     }
 
+    #[cfg(test)]
     /// `u^T G u - 2 rhs^T u + ee`: the weighted squared residual `sum w |e - J u|^2` of these
     /// poses after the linear step `u` (used for held-out folds).
-    pub fn residual_after(&self, u: &[f64; P]) -> f64 {
+    pub(crate) fn residual_after(&self, u: &[f64; P]) -> f64 {
         let n = self.n;
         let mut quad = 0.0;
         for (ua, row) in u[..n].iter().zip(&self.gram) {

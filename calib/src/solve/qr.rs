@@ -167,7 +167,7 @@ fn update_columns<const P: usize>(
 /// `R` (upper triangular, leading `n x n`), `z = Q^T W^(1/2) e` and the squared residual left
 /// over after the rotations.
 #[derive(Clone, Copy, Debug)]
-pub struct QrAccumulator<const P: usize> {
+pub(crate) struct QrAccumulator<const P: usize> {
     /// Number of unknowns in use.
     pub n: usize,
     /// Upper-triangular factor.
@@ -180,7 +180,7 @@ pub struct QrAccumulator<const P: usize> {
 
 impl<const P: usize> QrAccumulator<P> {
     /// Empty factor on the leading `n <= P` unknowns (`n` clamped to `P`).
-    pub const fn zeros(n: usize) -> Self {
+    pub(crate) const fn zeros(n: usize) -> Self {
         QrAccumulator {
             n: if n > P { P } else { n },
             r: [[0.0; P]; P],
@@ -211,7 +211,7 @@ impl<const P: usize> QrAccumulator<P> {
     }
 
     /// Adds one pose: three rows `jac[r][0..n]` with residuals `e[r]`, weight `w`.
-    pub fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
+    pub(crate) fn add_pose(&mut self, jac: &[[f64; P]; 3], e: &[f64; 3], w: f64) {
         let n = self.n;
         let sw = crate::float::sqrt(w);
         let mut a = [[0.0; P]; 3];
@@ -227,7 +227,7 @@ impl<const P: usize> QrAccumulator<P> {
 
     /// Adds the rows of another factor (the same problem's other poses): afterwards `self`
     /// is the factor of the union of both row sets.
-    pub fn absorb(&mut self, other: &Self) {
+    pub(crate) fn absorb(&mut self, other: &Self) {
         let n = self.n;
         // The non-empty rows of `other` (row `i` is zero before column `i`), folded in four
         // at a time; an empty row only adds its right-hand side to the residual.
@@ -263,7 +263,7 @@ impl<const P: usize> QrAccumulator<P> {
 
     /// `|z - R u|^2 + rest = sum w |e - J u|^2`: the weighted squared residual of these rows
     /// after the linear step `u` (used for held-out folds).
-    pub fn residual_after(&self, u: &[f64; P]) -> f64 {
+    pub(crate) fn residual_after(&self, u: &[f64; P]) -> f64 {
         let n = self.n;
         let mut s = self.rest;
         for k in 0..n {
@@ -274,7 +274,7 @@ impl<const P: usize> QrAccumulator<P> {
     }
 
     /// `|R u|^2 = u^T J^T W J u`.
-    pub fn predicted_change_sq(&self, u: &[f64; P]) -> f64 {
+    pub(crate) fn predicted_change_sq(&self, u: &[f64; P]) -> f64 {
         let n = self.n;
         (0..n)
             .map(|k| {
@@ -288,13 +288,13 @@ impl<const P: usize> QrAccumulator<P> {
     /// folding the rows `sqrt(lambda) (e_i, -prior_i)` into a copy of `(R, z)` (Householder
     /// reflections, four rows at a time) and back-substituting. Unknowns whose diagonal stays
     /// exactly zero (only possible for `lambda = 0`) are set to 0.
-    pub fn ridge_solve(&self, prior: &[f64; P], lambda: f64) -> [f64; P] {
+    pub(crate) fn ridge_solve(&self, prior: &[f64; P], lambda: f64) -> [f64; P] {
         self.ridge_solve_damped(prior, lambda, 0.0)
     }
 
     /// [`ridge_solve`](Self::ridge_solve) with an extra damping `mu |u|^2` of the increment
     /// (`mu >= 0`; Levenberg-Marquardt step control).
-    pub fn ridge_solve_damped(&self, prior: &[f64; P], lambda: f64, mu: f64) -> [f64; P] {
+    pub(crate) fn ridge_solve_damped(&self, prior: &[f64; P], lambda: f64, mu: f64) -> [f64; P] {
         // The rows `sqrt(lambda) (e_i, -prior_i)` and `sqrt(mu) (e_i, 0)` together add
         // `(lambda + mu) I` to `R^T R` and `-lambda prior` to `R^T z`: so does the one row
         // `s (e_i, -lambda prior_i / s^2)` with `s^2 = lambda + mu` (the residual is not needed).
@@ -323,7 +323,7 @@ impl<const P: usize> QrAccumulator<P> {
     /// the rows `sqrt(shift) e_i` folded into a copy of `R`, then one forward and one back
     /// substitution. Unknowns whose diagonal stays exactly zero (only possible for `shift = 0`)
     /// are set to 0.
-    pub fn shifted_normal_solve(&self, g: &[f64; P], shift: f64) -> [f64; P] {
+    pub(crate) fn shifted_normal_solve(&self, g: &[f64; P], shift: f64) -> [f64; P] {
         let n = self.n;
         let (mut r, mut z) = (self.r, self.z);
         self.fold_shift(&mut r, &mut z, shift.max(0.0), 0.0, &[0.0; P]);

@@ -22,12 +22,12 @@ use crate::linalg::SymEigen;
 /// Rounding leaves exact null directions at about `1e-16 .. 1e-14 * w_max`; the weakest
 /// genuinely identifiable directions of the ZU18 experiment (second-order effects of the
 /// "redundant" parameters) sit near `1e-7 * w_max`. The threshold lies between.
-pub const NULL_TOL: f64 = 1e-12;
+pub(crate) const NULL_TOL: f64 = 1e-12;
 
 /// One eigen-decomposition of `G`, the projections of `b` and `xi`, and the null floor:
 /// solves the ridge problem for any `lambda` in `O(n^2)`.
 #[derive(Clone, Copy, Debug)]
-pub struct RidgeSolve<'a, const P: usize> {
+pub(crate) struct RidgeSolve<'a, const P: usize> {
     eig: &'a SymEigen<P>,
     beta: [f64; P],
     zeta: [f64; P],
@@ -38,7 +38,12 @@ impl<'a, const P: usize> RidgeSolve<'a, P> {
     /// Prepares the solve with right-hand side `b = J^T W e` and prior offset `xi` (leading
     /// `eig.n` entries). Eigenvalues `<= null_tol * w_max` are treated as null (pass
     /// [`NULL_TOL`]; pass 0 for a plain least-squares solve of a positive definite `G`).
-    pub fn new(eig: &'a SymEigen<P>, rhs: &[f64; P], prior: &[f64; P], null_tol: f64) -> Self {
+    pub(crate) fn new(
+        eig: &'a SymEigen<P>,
+        rhs: &[f64; P],
+        prior: &[f64; P],
+        null_tol: f64,
+    ) -> Self {
         let floor = null_tol * eig.max_value().max(0.0);
         RidgeSolve {
             eig,
@@ -55,7 +60,7 @@ impl<'a, const P: usize> RidgeSolve<'a, P> {
     }
 
     /// Eigen-coordinates `c` of the solution at `lambda`.
-    pub fn coefficients(&self, lambda: f64) -> [f64; P] {
+    pub(crate) fn coefficients(&self, lambda: f64) -> [f64; P] {
         let mut c = [0.0; P];
         for (i, ci) in c.iter_mut().enumerate().take(self.eig.n) {
             *ci = if self.informative(i) {
@@ -68,13 +73,13 @@ impl<'a, const P: usize> RidgeSolve<'a, P> {
     }
 
     /// The solution `u` at `lambda`.
-    pub fn solve(&self, lambda: f64) -> [f64; P] {
+    pub(crate) fn solve(&self, lambda: f64) -> [f64; P] {
         self.eig.combine(&self.coefficients(lambda))
     }
 
     /// `u^T G u` for the solution with eigen-coordinates `c`: the weighted squared change of
     /// the predicted positions that the step makes.
-    pub fn predicted_change_sq(&self, c: &[f64; P]) -> f64 {
+    pub(crate) fn predicted_change_sq(&self, c: &[f64; P]) -> f64 {
         (0..self.eig.n)
             .filter(|&i| self.informative(i))
             .map(|i| self.eig.values[i] * c[i] * c[i])
@@ -83,7 +88,7 @@ impl<'a, const P: usize> RidgeSolve<'a, P> {
 
     /// Effective number of fitted parameters `tr(G (G + lambda I)^-1) = sum w_i / (w_i + lambda)`
     /// over the informative directions.
-    pub fn effective_dof(&self, lambda: f64) -> f64 {
+    pub(crate) fn effective_dof(&self, lambda: f64) -> f64 {
         (0..self.eig.n)
             .filter(|&i| self.informative(i))
             .map(|i| self.eig.values[i] / (self.eig.values[i] + lambda))
@@ -94,7 +99,7 @@ impl<'a, const P: usize> RidgeSolve<'a, P> {
     /// directions: multiplied by the residual variance, the sampling variance of each unknown
     /// around its (biased, for `lambda > 0`) ridge estimate. For `lambda = 0` it is the
     /// diagonal of `G^-1`.
-    pub fn variance_diag(&self, lambda: f64) -> [f64; P] {
+    pub(crate) fn variance_diag(&self, lambda: f64) -> [f64; P] {
         let n = self.eig.n;
         let mut out = [0.0; P];
         for i in (0..n).filter(|&i| self.informative(i)) {
