@@ -2,7 +2,6 @@
 
 use core::fmt;
 
-use crate::identify::SampleField;
 use crate::params::{LayoutNames, ParamName};
 
 /// Everything that can go wrong in `calib`.
@@ -322,7 +321,7 @@ pub enum Error {
         /// Structural rank of the estimated parameters.
         identifiable: usize,
         /// The identifiable parameters these poses do not determine.
-        undetermined: crate::guard::ParamList,
+        undetermined: crate::params::ParamList,
     },
     /// Measurement planning ([`crate::plan`]): `select` poses asked of `candidates`.
     PlanTooManyPoses {
@@ -649,6 +648,42 @@ impl Error {
                 | Error::Underdetermined { .. }
                 | Error::DataRankDeficient { .. }
         )
+    }
+}
+
+/// A field of a [`Sample`](crate::Sample), as named by [`Error::InvalidSample`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SampleField {
+    /// Joint value `q_j` of joint `j` (1-based).
+    Joint(usize),
+    /// Coordinate of the measured position: 0 = x, 1 = y, 2 = z.
+    Position(usize),
+    /// The weight.
+    Weight,
+    /// Coordinate of the target point in the tool frame: 0 = x, 1 = y, 2 = z.
+    Target(usize),
+    /// An entry of the measured orientation's rotation matrix.
+    Orientation,
+    /// The orientation's weight, [`Orientation::mm_per_rad`](crate::Orientation::mm_per_rad).
+    RotationWeight,
+}
+
+impl fmt::Display for SampleField {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            SampleField::Joint(j) => write!(f, "joint {j}"),
+            SampleField::Position(a) => {
+                let axis = ["x", "y", "z"].get(a).copied().unwrap_or("?");
+                write!(f, "position {axis}")
+            }
+            SampleField::Weight => f.write_str("weight"),
+            SampleField::Target(a) => {
+                let axis = ["x", "y", "z"].get(a).copied().unwrap_or("?");
+                write!(f, "target {axis}")
+            }
+            SampleField::Orientation => f.write_str("orientation"),
+            SampleField::RotationWeight => f.write_str("rotation weight (mm per rad)"),
+        }
     }
 }
 

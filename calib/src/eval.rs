@@ -7,7 +7,7 @@
 
 use core::fmt;
 
-use crate::identify::Sample;
+use crate::measure::Sample;
 use crate::{Error, Kinematics};
 
 /// Position errors `measured - predicted` of one model over a set of poses (mm), and the

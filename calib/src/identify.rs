@@ -129,17 +129,17 @@
 
 use core::fmt;
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::Vector3;
 
 use crate::guard::{self, Determinacy, Guards};
 use crate::linalg::dot;
-use crate::measure::{self, Orientation};
+use crate::measure;
 use crate::robust::{self, Loss, Weighting};
 use crate::solve::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid,
     NormalEquations, QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
 };
-use crate::{Error, JointVector, Kinematics, ParamId, ParamVector, PoseJacobian};
+use crate::{Error, Kinematics, ParamId, ParamVector, PoseJacobian};
 
 /// The low end of the CV curve is re-validated from the triangular factors when the Gram-based
 /// choice is at most `1e-8 tr(G)`: the Gram-based errors there are distorted by the rounding of
@@ -191,141 +191,7 @@ pub const RANK_TOL: f64 = 1e-10;
 /// the largest column norm is treated as exactly zero there (rank loss for least squares).
 const ZERO_COLUMN_TOL: f64 = 1e-12;
 
-/// One measurement: joint values, the measured position of a point of the tool (and, for a
-/// full-pose measurement, the tool frame's orientation), and a weight. What it measures, and
-/// how several targets of one pose are given, is described in [`crate::measure`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample<const N: usize> {
-    /// Joint values (rad, or mm for prismatic joints).
-    pub q: JointVector<N>,
-    /// Measured position (mm, measurement frame) of the point [`target`](Self::target).
-    pub position: Vector3<f64>,
-    /// Weight of the sample's rows (finite, > 0; 1 for equally trusted poses; the inverse
-    /// of the measurement variance for a proper weighted fit).
-    pub weight: f64,
-    /// The measured point in the tool frame (mm): zero (the default) for the tool point itself,
-    /// else for example one reflector of several on a tool plate ([`crate::measure`]).
-    pub target: Vector3<f64>,
-    /// The measured orientation of the tool frame, for a full-pose measurement (`None`, the
-    /// default, for a position).
-    pub orientation: Option<Orientation>,
-}
-
-impl<const N: usize> Sample<N> {
-    /// A sample of the tool point's position, with weight 1.
-    pub fn new(q: JointVector<N>, position: Vector3<f64>) -> Self {
-        Sample {
-            q,
-            position,
-            weight: 1.0,
-            target: Vector3::zeros(),
-            orientation: None,
-        }
-    }
-
-    /// The same sample with another weight.
-    pub fn with_weight(mut self, weight: f64) -> Self {
-        self.weight = weight;
-        self
-    }
-
-    /// The same sample measuring the point `target` of the tool frame (mm).
-    pub fn with_target(mut self, target: Vector3<f64>) -> Self {
-        self.target = target;
-        self
-    }
-
-    /// The same sample with a measured orientation of the tool frame (see
-    /// [`Orientation::mm_per_rad`] for the weight).
-    pub fn with_orientation(mut self, rotation: Rotation3<f64>, mm_per_rad: f64) -> Self {
-        self.orientation = Some(Orientation {
-            rotation,
-            mm_per_rad,
-        });
-        self
-    }
-
-    fn is_valid(&self) -> bool {
-        self.invalid_field().is_none()
-    }
-
-    /// The first field that makes this sample invalid, and its value (`None` when valid).
-    pub fn invalid_field(&self) -> Option<(SampleField, f64)> {
-        if let Some((j, &v)) = self.q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Some((SampleField::Joint(j + 1), v));
-        }
-        if let Some((a, &v)) = self
-            .position
-            .iter()
-            .enumerate()
-            .find(|(_, v)| !v.is_finite())
-        {
-            return Some((SampleField::Position(a), v));
-        }
-        if let Some((a, &v)) = self.target.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Some((SampleField::Target(a), v));
-        }
-        if let Some(o) = &self.orientation {
-            if let Some(&v) = o.rotation.matrix().iter().find(|v| !v.is_finite()) {
-                return Some((SampleField::Orientation, v));
-            }
-            if !(o.mm_per_rad.is_finite() && o.mm_per_rad > 0.0) {
-                return Some((SampleField::RotationWeight, o.mm_per_rad));
-            }
-        }
-        (!(self.weight.is_finite() && self.weight > 0.0))
-            .then_some((SampleField::Weight, self.weight))
-    }
-
-    /// [`Error::InvalidSample`] for this invalid sample at `index` of the caller's slice,
-    /// naming its first invalid field.
-    pub(crate) fn invalid(&self, index: usize) -> Error {
-        let (field, value) = self
-            .invalid_field()
-            .unwrap_or((SampleField::Weight, self.weight));
-        Error::InvalidSample {
-            index,
-            field,
-            value,
-        }
-    }
-}
-
-/// A field of a [`Sample`], as named by [`Error::InvalidSample`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SampleField {
-    /// Joint value `q_j` of joint `j` (1-based).
-    Joint(usize),
-    /// Coordinate of the measured position: 0 = x, 1 = y, 2 = z.
-    Position(usize),
-    /// The weight.
-    Weight,
-    /// Coordinate of the target point in the tool frame: 0 = x, 1 = y, 2 = z.
-    Target(usize),
-    /// An entry of the measured orientation's rotation matrix.
-    Orientation,
-    /// The orientation's weight, [`Orientation::mm_per_rad`].
-    RotationWeight,
-}
-
-impl fmt::Display for SampleField {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            SampleField::Joint(j) => write!(f, "joint {j}"),
-            SampleField::Position(a) => {
-                let axis = ["x", "y", "z"].get(a).copied().unwrap_or("?");
-                write!(f, "position {axis}")
-            }
-            SampleField::Weight => f.write_str("weight"),
-            SampleField::Target(a) => {
-                let axis = ["x", "y", "z"].get(a).copied().unwrap_or("?");
-                write!(f, "target {axis}")
-            }
-            SampleField::Orientation => f.write_str("orientation"),
-            SampleField::RotationWeight => f.write_str("rotation weight (mm per rad)"),
-        }
-    }
-}
+pub use crate::measure::{Sample, SampleField};
 
 /// Which parameters to estimate; the others stay at their nominal values.
 #[non_exhaustive]
@@ -1988,6 +1854,7 @@ fn scaled_deviation<const P: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::JointVector;
     use nalgebra::{IsometryMatrix3, Translation3};
 
     use crate::chain::{PoseJacobian, PositionJacobian};

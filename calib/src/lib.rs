@@ -113,9 +113,9 @@ pub use error::Error;
 pub use guard::Guards;
 pub use identify::{
     adaptive_ridge, adaptive_ridge_in, least_squares, least_squares_in, Identification,
-    IdentifyWorkspace, IterOptions, Method, ParamSet, RidgeOptions, Sample,
+    IdentifyWorkspace, IterOptions, Method, ParamSet, RidgeOptions,
 };
-pub use measure::Orientation;
+pub use measure::{Orientation, Sample};
 pub use model::{
     layout_entries, BetaPlacement, JointKind, MassPoint, MdhJoint, MdhModel, MdhTable, Pose6,
     STANDARD_GRAVITY,

@@ -23,9 +23,110 @@
 
 use nalgebra::{Rotation3, Vector3};
 
-use crate::chain::{Kinematics, PoseJacobian};
-use crate::identify::Sample;
+use crate::chain::{JointVector, Kinematics, PoseJacobian};
+use crate::error::Error;
+pub use crate::error::SampleField;
 use crate::rotation::rotation_error;
+
+/// One measurement: joint values, the measured position of a point of the tool (and, for a
+/// full-pose measurement, the tool frame's orientation), and a weight. What it measures, and
+/// how several targets of one pose are given, is described in [`crate::measure`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const N: usize> {
+    /// Joint values (rad, or mm for prismatic joints).
+    pub q: JointVector<N>,
+    /// Measured position (mm, measurement frame) of the point [`target`](Self::target).
+    pub position: Vector3<f64>,
+    /// Weight of the sample's rows (finite, > 0; 1 for equally trusted poses; the inverse
+    /// of the measurement variance for a proper weighted fit).
+    pub weight: f64,
+    /// The measured point in the tool frame (mm): zero (the default) for the tool point itself,
+    /// else for example one reflector of several on a tool plate ([`crate::measure`]).
+    pub target: Vector3<f64>,
+    /// The measured orientation of the tool frame, for a full-pose measurement (`None`, the
+    /// default, for a position).
+    pub orientation: Option<Orientation>,
+}
+
+impl<const N: usize> Sample<N> {
+    /// A sample of the tool point's position, with weight 1.
+    pub fn new(q: JointVector<N>, position: Vector3<f64>) -> Self {
+        Sample {
+            q,
+            position,
+            weight: 1.0,
+            target: Vector3::zeros(),
+            orientation: None,
+        }
+    }
+
+    /// The same sample with another weight.
+    pub fn with_weight(mut self, weight: f64) -> Self {
+        self.weight = weight;
+        self
+    }
+
+    /// The same sample measuring the point `target` of the tool frame (mm).
+    pub fn with_target(mut self, target: Vector3<f64>) -> Self {
+        self.target = target;
+        self
+    }
+
+    /// The same sample with a measured orientation of the tool frame (see
+    /// [`Orientation::mm_per_rad`] for the weight).
+    pub fn with_orientation(mut self, rotation: Rotation3<f64>, mm_per_rad: f64) -> Self {
+        self.orientation = Some(Orientation {
+            rotation,
+            mm_per_rad,
+        });
+        self
+    }
+
+    pub(crate) fn is_valid(&self) -> bool {
+        self.invalid_field().is_none()
+    }
+
+    /// The first field that makes this sample invalid, and its value (`None` when valid).
+    pub fn invalid_field(&self) -> Option<(SampleField, f64)> {
+        if let Some((j, &v)) = self.q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Some((SampleField::Joint(j + 1), v));
+        }
+        if let Some((a, &v)) = self
+            .position
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !v.is_finite())
+        {
+            return Some((SampleField::Position(a), v));
+        }
+        if let Some((a, &v)) = self.target.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Some((SampleField::Target(a), v));
+        }
+        if let Some(o) = &self.orientation {
+            if let Some(&v) = o.rotation.matrix().iter().find(|v| !v.is_finite()) {
+                return Some((SampleField::Orientation, v));
+            }
+            if !(o.mm_per_rad.is_finite() && o.mm_per_rad > 0.0) {
+                return Some((SampleField::RotationWeight, o.mm_per_rad));
+            }
+        }
+        (!(self.weight.is_finite() && self.weight > 0.0))
+            .then_some((SampleField::Weight, self.weight))
+    }
+
+    /// [`Error::InvalidSample`] for this invalid sample at `index` of the caller's slice,
+    /// naming its first invalid field.
+    pub(crate) fn invalid(&self, index: usize) -> Error {
+        let (field, value) = self
+            .invalid_field()
+            .unwrap_or((SampleField::Weight, self.weight));
+        Error::InvalidSample {
+            index,
+            field,
+            value,
+        }
+    }
+}
 
 /// A measured orientation of the tool frame and its weight against positions.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -524,3 +524,59 @@ mod tests {
         assert_eq!(d.to_display_unit(3.5), 3.5);
     }
 }
+
+/// Up to [`ParamList::CAPACITY`] parameter names and the total count: the list an error
+/// carries without allocating.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParamList {
+    ids: [ParamId; ParamList::CAPACITY],
+    len: u8,
+    total: u16,
+}
+
+impl ParamList {
+    /// Names kept; the others are counted.
+    pub const CAPACITY: usize = 6;
+
+    pub(crate) fn of<const P: usize>(layout: &[ParamId; P], mask: &[bool; P]) -> Self {
+        let mut out = ParamList {
+            ids: [ParamId::global(ParamKind::ToolX); Self::CAPACITY],
+            len: 0,
+            total: 0,
+        };
+        for (id, _) in layout.iter().zip(mask).filter(|(_, m)| **m) {
+            if (out.len as usize) < Self::CAPACITY {
+                out.ids[out.len as usize] = *id;
+                out.len += 1;
+            }
+            out.total = out.total.saturating_add(1);
+        }
+        out
+    }
+
+    /// The names kept (the first [`CAPACITY`](Self::CAPACITY), layout order).
+    pub fn ids(&self) -> &[ParamId] {
+        &self.ids[..self.len as usize]
+    }
+
+    /// Number of parameters in the list, named or not.
+    pub fn total(&self) -> usize {
+        self.total as usize
+    }
+}
+
+impl fmt::Display for ParamList {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, id) in self.ids().iter().enumerate() {
+            if k > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{id}")?;
+        }
+        let more = self.total() - self.ids().len();
+        if more > 0 {
+            write!(f, " and {more} more")?;
+        }
+        Ok(())
+    }
+}

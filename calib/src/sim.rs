@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use crate::identify::Sample;
+use crate::measure::Sample;
 use crate::rng::Rng;
 use crate::{Error, JointVector, Kinematics, ParamVector};
 
