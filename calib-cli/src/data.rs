@@ -17,11 +17,33 @@
 //! position repeat an earlier row exactly is an error (an export or copy mistake: it would count
 //! twice and leak between cross-validation folds); repeated joint values with a different
 //! measurement are a warning (a repeat measurement, kept).
+//!
+//! What a row measures ([`Measurements`]; [`crate::analysis::samples_of`] turns rows into the
+//! library's samples, the one place that does):
+//!
+//! - **targets**: `--position X,Y,Z` once per measured point (a plate of reflectors): a row
+//!   with K targets is K consecutive samples with the same joint values, target 1 first. Their
+//!   nominal points in the tool frame are the model's `targets` (from one `--tool` per target
+//!   in `identify`, stored in the model file). A row is one pose: train / held-out splits and
+//!   cross-validation folds never separate its targets. A missing or empty target cell is an
+//!   error at its line and column, like any used cell;
+//! - **orientation** (full-pose data, `--orientation COLS --orientation-format FORMAT`): the
+//!   measured rotation of the tool frame, which belongs to target 1 (the tool frame's own
+//!   orientation; the other targets are points of that frame, their offsets in its axes, as
+//!   the identification holds them fixed in the frame whose orientation it fits). Formats in
+//!   [`OrientationFormat`]; a quaternion whose norm is off 1 by more than 1e-3 is an error at
+//!   the row's first orientation column. The weight of a row's rotation error is a number of
+//!   mm per rad: one for every row (`--rotation-weight`), or per row
+//!   `sigma_position_mm / sigma_rotation_rad` from standard deviation columns
+//!   (`--position-std` with `--orientation-std`, the latter in degrees for the `-deg` formats,
+//!   else in rad), which weighs position and orientation rows by their variances. A standard
+//!   deviation that is not above 0 is an error at its cell.
 
 use std::collections::HashMap;
 use std::path::Path;
 
 use calib::JointKind;
+use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
@@ -66,7 +88,9 @@ pub(crate) struct CsvOptions {
     #[arg(long, value_delimiter = ',', value_name = "COLS")]
     pub(crate) joints: Option<Vec<String>>,
     /// Measured position columns `X,Y,Z`. Default: `x,y,z`, else
-    /// `measurement_x,measurement_y,measurement_z`.
+    /// `measurement_x,measurement_y,measurement_z`. Repeat it once per target for several
+    /// measured points per pose (`--position x1,y1,z1 --position x2,y2,z2`, with one `--tool`
+    /// per target in `identify`): each row gives one sample per target.
     #[arg(long, value_delimiter = ',', value_name = "COLS")]
     pub(crate) position: Option<Vec<String>>,
     /// Unit of revolute joint values in the file.
@@ -75,6 +99,152 @@ pub(crate) struct CsvOptions {
     /// Unit of positions and prismatic joint values in the file.
     #[arg(long, value_enum, default_value_t = LengthUnit::Mm)]
     pub(crate) length_unit: LengthUnit,
+}
+
+/// `--orientation-format` values: how orientation columns give the tool frame's rotation `R`
+/// in the measurement frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum OrientationFormat {
+    /// Unit quaternion `w,x,y,z` (4 columns; a norm off 1 by more than 1e-3 is an error).
+    QuatWxyz,
+    /// Roll, pitch, yaw in degrees, URDF convention: `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    RpyDeg,
+    /// Intrinsic x-y-z Euler angles `a,b,c` in degrees: `R = Rx(a) Ry(b) Rz(c)` (the
+    /// `measurement_rx,_ry,_rz` of the IPA UR10 laser-tracker data).
+    EulerXyzIntrinsicDeg,
+    /// Rotation vector `x,y,z` (axis times angle, rad).
+    Rotvec,
+}
+
+impl OrientationFormat {
+    /// Number of columns.
+    pub(crate) fn columns(self) -> usize {
+        match self {
+            OrientationFormat::QuatWxyz => 4,
+            _ => 3,
+        }
+    }
+
+    /// Factor from the unit of this format's standard deviations to rad (deg for the degree
+    /// formats, rad for the others).
+    pub(crate) fn std_to_rad(self) -> f64 {
+        match self {
+            OrientationFormat::RpyDeg | OrientationFormat::EulerXyzIntrinsicDeg => {
+                1f64.to_radians()
+            }
+            _ => 1.0,
+        }
+    }
+
+    /// The `--orientation-format` name.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            OrientationFormat::QuatWxyz => "quat-wxyz",
+            OrientationFormat::RpyDeg => "rpy-deg",
+            OrientationFormat::EulerXyzIntrinsicDeg => "euler-xyz-intrinsic-deg",
+            OrientationFormat::Rotvec => "rotvec",
+        }
+    }
+
+    /// Default column names (what `simulate` writes).
+    pub(crate) fn default_columns(self) -> &'static [&'static str] {
+        match self {
+            OrientationFormat::QuatWxyz => &["qw", "qx", "qy", "qz"],
+            OrientationFormat::RpyDeg => &["roll", "pitch", "yaw"],
+            OrientationFormat::EulerXyzIntrinsicDeg => &["rx", "ry", "rz"],
+            OrientationFormat::Rotvec => &["rvx", "rvy", "rvz"],
+        }
+    }
+
+    /// The rotation of the values `v` (`columns()` of them), or what is wrong with them.
+    pub(crate) fn rotation(self, v: &[f64]) -> core::result::Result<Rotation3<f64>, String> {
+        let d = |k: usize| v[k].to_radians();
+        Ok(match self {
+            OrientationFormat::QuatWxyz => {
+                let q = Quaternion::new(v[0], v[1], v[2], v[3]);
+                let n = q.norm();
+                if n.is_nan() || (n - 1.0).abs() > 1e-3 {
+                    return Err(format!(
+                        "quaternion (w, x, y, z) has norm {n}, not 1 (tolerance 1e-3)"
+                    ));
+                }
+                UnitQuaternion::from_quaternion(q).to_rotation_matrix()
+            }
+            OrientationFormat::RpyDeg => Rotation3::from_euler_angles(d(0), d(1), d(2)),
+            OrientationFormat::EulerXyzIntrinsicDeg => {
+                Rotation3::from_axis_angle(&Vector3::x_axis(), d(0))
+                    * Rotation3::from_axis_angle(&Vector3::y_axis(), d(1))
+                    * Rotation3::from_axis_angle(&Vector3::z_axis(), d(2))
+            }
+            OrientationFormat::Rotvec => Rotation3::new(Vector3::new(v[0], v[1], v[2])),
+        })
+    }
+
+    /// The values of `r` in this format (inverse of [`rotation`](Self::rotation)).
+    pub(crate) fn values(self, r: &Rotation3<f64>) -> Vec<f64> {
+        match self {
+            OrientationFormat::QuatWxyz => {
+                let q = UnitQuaternion::from_rotation_matrix(r);
+                let q = if q.w < 0.0 {
+                    -q.into_inner()
+                } else {
+                    q.into_inner()
+                };
+                vec![q.w, q.i, q.j, q.k]
+            }
+            OrientationFormat::RpyDeg => {
+                let (a, b, c) = r.euler_angles();
+                vec![a.to_degrees(), b.to_degrees(), c.to_degrees()]
+            }
+            OrientationFormat::EulerXyzIntrinsicDeg => {
+                // R = Rx(a) Ry(b) Rz(c): R[0][2] = sin b, R[1][2] = -sin a cos b,
+                // R[2][2] = cos a cos b, R[0][1] = -cos b sin c, R[0][0] = cos b cos c.
+                let m = r.matrix();
+                let b = m[(0, 2)].clamp(-1.0, 1.0).asin();
+                let a = (-m[(1, 2)]).atan2(m[(2, 2)]);
+                let c = (-m[(0, 1)]).atan2(m[(0, 0)]);
+                vec![a.to_degrees(), b.to_degrees(), c.to_degrees()]
+            }
+            OrientationFormat::Rotvec => {
+                let v = r.scaled_axis();
+                vec![v.x, v.y, v.z]
+            }
+        }
+    }
+}
+
+/// Orientation columns of full-pose data (`--orientation`, `--orientation-format`), for the
+/// commands that read measurements.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub(crate) struct OrientationColumns {
+    /// Measured orientation columns of the tool frame (full-pose data, e.g. a 6-DoF probe):
+    /// 4 for quat-wxyz, else 3. The orientation belongs to the first target (the tool frame;
+    /// the other targets are points of the measured frame, their --tool offsets from the
+    /// first in its axes). `identify` registers the probe's mounting rotation (see --base)
+    /// and weighs rotation errors by --rotation-weight or --orientation-std.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "COLS",
+        requires = "orientation_format"
+    )]
+    pub(crate) orientation: Option<Vec<String>>,
+    /// How the --orientation columns give the rotation.
+    #[arg(long, value_enum, value_name = "FORMAT", requires = "orientation")]
+    pub(crate) orientation_format: Option<OrientationFormat>,
+}
+
+/// How to read and weigh orientation columns.
+#[derive(Clone, Debug)]
+pub(crate) struct OrientationSpec<'a> {
+    /// The columns.
+    pub(crate) columns: &'a [String],
+    /// Their format.
+    pub(crate) format: OrientationFormat,
+    /// Standard deviation columns (1 or 3, the format's angle unit), when given.
+    pub(crate) std: Option<&'a [String]>,
+    /// Millimetres per radian of every row without standard deviations.
+    pub(crate) mm_per_rad: f64,
 }
 
 /// A CSV file split into header and cells.
@@ -302,12 +472,80 @@ pub(crate) struct Measurements {
     /// Relative weight of each row's position (mean 1), from its standard deviations
     /// ([`read_weighted`]); empty when every row weighs the same.
     pub(crate) weights: Vec<f64>,
+    /// Measured positions of the targets after the first, per row (`more[r][k - 2]` is target
+    /// `k` of row `r`); empty with one target.
+    pub(crate) more: Vec<Vec<[f64; 3]>>,
+    /// Measured orientation of the tool frame per row (full-pose data); empty without.
+    pub(crate) rotations: Vec<Rotation3<f64>>,
+    /// Millimetres per radian of each row's orientation (empty without orientations).
+    pub(crate) mm_per_rad: Vec<f64>,
 }
 
 impl Measurements {
     /// Number of rows.
     pub(crate) fn len(&self) -> usize {
         self.q.len()
+    }
+
+    /// Targets per row (1 for the tool point alone).
+    pub(crate) fn targets(&self) -> usize {
+        1 + self.more.first().map_or(0, Vec::len)
+    }
+
+    /// Whether the rows have orientations.
+    pub(crate) fn has_orientation(&self) -> bool {
+        !self.rotations.is_empty()
+    }
+
+    /// The rows `rows`, in that order (lines and weights with them; weights not rescaled).
+    pub(crate) fn subset(&self, rows: &[usize]) -> Self {
+        let pick = |v: &[f64]| -> Vec<f64> {
+            if v.is_empty() {
+                Vec::new()
+            } else {
+                rows.iter().map(|&r| v[r]).collect()
+            }
+        };
+        Measurements {
+            path: self.path.clone(),
+            q: rows.iter().map(|&r| self.q[r].clone()).collect(),
+            p: rows.iter().map(|&r| self.p[r]).collect(),
+            joint_columns: self.joint_columns.clone(),
+            lines: if self.lines.is_empty() {
+                Vec::new()
+            } else {
+                rows.iter().map(|&r| self.lines[r]).collect()
+            },
+            weights: pick(&self.weights),
+            more: if self.more.is_empty() {
+                Vec::new()
+            } else {
+                rows.iter().map(|&r| self.more[r].clone()).collect()
+            },
+            rotations: if self.rotations.is_empty() {
+                Vec::new()
+            } else {
+                rows.iter().map(|&r| self.rotations[r]).collect()
+            },
+            mm_per_rad: pick(&self.mm_per_rad),
+        }
+    }
+
+    /// `(row, 1-based target)` of sample `i` of [`crate::analysis::samples_of`].
+    pub(crate) fn sample_row(&self, i: usize) -> (usize, usize) {
+        let k = self.targets();
+        (i / k, i % k + 1)
+    }
+
+    /// `line L` of sample `i`, with `, target T` when there are several targets.
+    pub(crate) fn sample_line(&self, i: usize) -> String {
+        let (r, t) = self.sample_row(i);
+        let line = self.lines.get(r).copied().unwrap_or(0);
+        if self.targets() > 1 {
+            format!("line {line}, target {t}")
+        } else {
+            format!("line {line}")
+        }
     }
 }
 
@@ -332,19 +570,9 @@ fn default_position_columns(table: &Table) -> Vec<String> {
     }
 }
 
-/// Reads the joint columns (and the position columns when `with_position`) of `path` for
-/// `model`, converting to mm and rad, with the checks of the module docs.
-pub(crate) fn read(
-    path: &Path,
-    model: &RobotModel,
-    opts: &CsvOptions,
-    with_position: bool,
-) -> Result<Measurements> {
-    let table = Table::read(path)?;
-    from_table(table, model, opts, with_position)
-}
-
-/// [`read`] on an already split table.
+/// The joint columns (and the position columns of every target when `with_position`) of an
+/// already split table, for `model`, converted to mm and rad, with the checks of the module
+/// docs.
 pub(crate) fn from_table(
     table: Table,
     model: &RobotModel,
@@ -368,10 +596,17 @@ pub(crate) fn from_table(
             .position
             .clone()
             .unwrap_or_else(|| default_position_columns(&table));
-        if pnames.len() != 3 {
+        if pnames.is_empty() || pnames.len() % 3 != 0 {
             return Err(CliError::new(format!(
                 "--position needs 3 columns (x, y, z), got {}",
                 pnames.len()
+            )));
+        }
+        let targets = pnames.len() / 3;
+        if targets > 1 && model.targets.len() != targets {
+            return Err(CliError::new(format!(
+                "--position gives {targets} targets, the model has {} (one --tool per target in `identify`; the model file's `targets` in `evaluate`)",
+                if model.targets.is_empty() { "only the tool point".to_owned() } else { count(model.targets.len(), "target", "targets") }
             )));
         }
         table.columns(&pnames, "--position")?
@@ -385,6 +620,7 @@ pub(crate) fn from_table(
     let len = opts.length_unit.to_mm();
     let mut q = Vec::with_capacity(table.rows.len());
     let mut p = Vec::with_capacity(table.rows.len());
+    let mut more = Vec::new();
     let mut lines = Vec::with_capacity(table.rows.len());
     let mut outside = (0usize, None::<String>);
     for r in 0..table.rows.len() {
@@ -413,11 +649,18 @@ pub(crate) fn from_table(
             qr.push(v);
         }
         if with_position {
-            let mut pr = [0.0; 3];
-            for (k, &c) in pcols.iter().enumerate() {
-                pr[k] = scaled(&table, r, c, len)?;
+            let mut points = Vec::with_capacity(pcols.len() / 3);
+            for cols in pcols.chunks(3) {
+                let mut pr = [0.0; 3];
+                for (k, &c) in cols.iter().enumerate() {
+                    pr[k] = scaled(&table, r, c, len)?;
+                }
+                points.push(pr);
             }
-            p.push(pr);
+            p.push(points[0]);
+            if points.len() > 1 {
+                more.push(points.split_off(1));
+            }
         }
         q.push(qr);
         lines.push(line);
@@ -447,51 +690,106 @@ pub(crate) fn from_table(
         joint_columns: jcols,
         lines,
         weights: Vec::new(),
+        more,
+        rotations: Vec::new(),
+        mm_per_rad: Vec::new(),
     })
 }
 
-/// [`read`] with positions, each row weighted by the inverse of its measurement variance
+/// The measurements of `path` (joints and positions, [`from_table`]), each row weighted by the inverse of its measurement variance
 /// when `std_columns` names one column (the standard deviation per axis) or three (one per
 /// axis: the row's variance is their mean square), in the file's length unit. The weights are
 /// scaled to mean 1, so that RMS values and the robust sigma stay in mm for a row of average
 /// weight. A standard deviation that is not a positive number is an error at its cell.
+///
+/// With `orientation`, each row also gets the measured rotation of the tool frame, and its
+/// weight in mm per rad: `orientation.mm_per_rad`, or with orientation standard deviations
+/// (which need position ones) `sigma_position_mm / sigma_rotation_rad` of the row, which
+/// weighs both kinds of rows by their variances.
 pub(crate) fn read_weighted(
     path: &Path,
     model: &RobotModel,
     opts: &CsvOptions,
     std_columns: Option<&[String]>,
+    orientation: Option<&OrientationSpec<'_>>,
 ) -> Result<Measurements> {
     let table = Table::read(path)?;
-    let Some(names) = std_columns else {
-        return from_table(table, model, opts, true);
-    };
-    if names.len() != 1 && names.len() != 3 {
-        return Err(CliError::new(format!(
-            "--position-std needs 1 column (the same for x, y, z) or 3 (x, y, z), got {}",
-            names.len()
-        )));
-    }
-    let cols = table.columns(names, "--position-std")?;
     let len = opts.length_unit.to_mm();
-    let mut inverse = Vec::with_capacity(table.rows.len());
-    for r in 0..table.rows.len() {
-        let mut var = 0.0;
-        for &c in &cols {
-            let v = scaled(&table, r, c, len)?;
-            if v.is_nan() || v <= 0.0 {
-                return Err(CliError::new(format!(
-                    "{}: line {}, column {} (`{}`): a standard deviation must be above 0 mm, got {v}",
+    let position_sigma = match std_columns {
+        Some(names) => Some(sums_of_squares(
+            &table,
+            names,
+            "--position-std",
+            len,
+            (1.0, "mm"),
+        )?),
+        None => None,
+    };
+    let mut rotations = Vec::new();
+    let mut mm_per_rad = Vec::new();
+    if let Some(o) = orientation {
+        let cols = table.columns(o.columns, "--orientation")?;
+        if cols.len() != o.format.columns() {
+            return Err(CliError::new(format!(
+                "--orientation: --orientation-format {} needs {} columns, got {}",
+                o.format.name(),
+                o.format.columns(),
+                cols.len()
+            )));
+        }
+        for r in 0..table.rows.len() {
+            let v = cols
+                .iter()
+                .map(|&c| table.number(r, c))
+                .collect::<Result<Vec<f64>>>()?;
+            let rot = o.format.rotation(&v).map_err(|e| {
+                CliError::new(format!(
+                    "{}: line {}, column {} (`{}`): {e}",
                     table.path,
                     table.rows[r].0,
-                    c + 1,
-                    table.header[c]
-                )));
-            }
-            var += v * v;
+                    cols[0] + 1,
+                    table.header[cols[0]]
+                ))
+            })?;
+            rotations.push(rot);
         }
-        inverse.push(cols.len() as f64 / var);
+        mm_per_rad = match (o.std, &position_sigma) {
+            (Some(names), Some(sp)) => {
+                let unit = if o.format.std_to_rad() == 1.0 {
+                    "rad"
+                } else {
+                    "deg"
+                };
+                let scale = o.format.std_to_rad();
+                let (sr, nr) =
+                    sums_of_squares(&table, names, "--orientation-std", scale, (1.0 / scale, unit))?;
+                let (sp, np) = sp;
+                sp.iter()
+                    .zip(&sr)
+                    .map(|(p, r)| (p / np).sqrt() / (r / nr).sqrt())
+                    .collect()
+            }
+            (Some(_), None) => {
+                return Err(CliError::new(
+                    "--orientation-std needs --position-std: the ratio of the two standard deviations weighs orientation rows against position rows",
+                ))
+            }
+            (None, _) => vec![o.mm_per_rad; table.rows.len()],
+        };
+        if let Some(k) = mm_per_rad.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(CliError::new(format!(
+                "{}: line {}: the orientation weight is {} mm per rad (standard deviations too far apart for double precision)",
+                table.path, table.rows[k].0, mm_per_rad[k]
+            )));
+        }
     }
     let mut meas = from_table(table, model, opts, true)?;
+    meas.rotations = rotations;
+    meas.mm_per_rad = mm_per_rad;
+    let Some((sums, n)) = position_sigma else {
+        return Ok(meas);
+    };
+    let inverse: Vec<f64> = sums.iter().map(|v| n / v).collect();
     let mean = inverse.iter().sum::<f64>() / inverse.len().max(1) as f64;
     meas.weights = inverse.iter().map(|w| w / mean).collect();
     if let Some(k) = meas
@@ -505,6 +803,45 @@ pub(crate) fn read_weighted(
         )));
     }
     Ok(meas)
+}
+
+/// The sum of squares of each row's standard deviations from 1 column (the same on every
+/// axis) or 3, times `scale` (to mm or rad), and the column count; a value that is not above
+/// 0 is an error at its cell, written as `shown` times the value in mm or rad, in `unit`.
+fn sums_of_squares(
+    table: &Table,
+    names: &[String],
+    option: &str,
+    scale: f64,
+    (shown, unit): (f64, &str),
+) -> Result<(Vec<f64>, f64)> {
+    if names.len() != 1 && names.len() != 3 {
+        return Err(CliError::new(format!(
+            "{option} needs 1 column (the same for x, y, z) or 3 (x, y, z), got {}",
+            names.len()
+        )));
+    }
+    let cols = table.columns(names, option)?;
+    let mut out = Vec::with_capacity(table.rows.len());
+    for r in 0..table.rows.len() {
+        let mut var = 0.0;
+        for &c in &cols {
+            let v = scaled(table, r, c, scale)?;
+            if v.is_nan() || v <= 0.0 {
+                return Err(CliError::new(format!(
+                    "{}: line {}, column {} (`{}`): a standard deviation must be above 0 {unit}, got {}",
+                    table.path,
+                    table.rows[r].0,
+                    c + 1,
+                    table.header[c],
+                    v * shown
+                )));
+            }
+            var += v * v;
+        }
+        out.push(var);
+    }
+    Ok((out, cols.len() as f64))
 }
 
 /// The first name equal to an earlier one: `(earlier index, its index)`.
@@ -599,6 +936,31 @@ mod tests {
         let t = Table::parse("t.csv", "q1;note\n1;M\u{fc}ller\n".as_bytes()).unwrap();
         assert!(!t.latin1 && !t.crlf);
         assert_eq!(t.encode("M\u{fc}ller\n"), "M\u{fc}ller\n".as_bytes());
+    }
+
+    #[test]
+    fn orientation_formats_read_back_what_they_write() {
+        let r = Rotation3::from_euler_angles(0.3, -1.1, 2.5);
+        for f in [
+            OrientationFormat::QuatWxyz,
+            OrientationFormat::RpyDeg,
+            OrientationFormat::EulerXyzIntrinsicDeg,
+            OrientationFormat::Rotvec,
+        ] {
+            let v = f.values(&r);
+            assert_eq!(v.len(), f.columns());
+            let back = f.rotation(&v).unwrap();
+            assert!((back.matrix() - r.matrix()).norm() < 1e-12, "{f:?}");
+        }
+        // R = Rx(a) Ry(b) Rz(c), in degrees.
+        let e = OrientationFormat::EulerXyzIntrinsicDeg
+            .rotation(&[90.0, 0.0, 90.0])
+            .unwrap();
+        assert!((e * Vector3::x() - Vector3::z()).norm() < 1e-12);
+        let e = OrientationFormat::QuatWxyz
+            .rotation(&[1.01, 0.0, 0.0, 0.0])
+            .unwrap_err();
+        assert!(e.contains("norm 1.01"), "{e}");
     }
 
     #[test]

@@ -32,6 +32,10 @@ pub(crate) struct RobotModel {
     pub(crate) tool_link: Option<String>,
     /// Flange to tool point.
     pub(crate) tool: Pose6,
+    /// The measured points of a multi-target set-up, in the tool frame (mm), target 1 first
+    /// (the tool point itself, zero); empty when the tool point is the only one (`targets` key
+    /// of the model file, set by a repeated `--tool`).
+    pub(crate) targets: Vec<[f64; 3]>,
     /// Measurement frame to robot base.
     pub(crate) base: Option<Pose6>,
     /// Where beta enters the link transform.
@@ -65,6 +69,7 @@ impl RobotModel {
             base_link: None,
             tool_link: None,
             tool: m.tool,
+            targets: Vec::new(),
             base: m.base,
             beta_placement: m.beta_placement,
             payload: m.payload,
@@ -301,11 +306,11 @@ fn tidy_toml(body: &str) -> String {
     out
 }
 
-/// The elements of a flat TOML array's inside, split at the commas outside strings (basic
-/// `"..."` ones with escapes, literal `'...'` ones without).
+/// The elements of a TOML array's inside, split at the commas outside strings (basic `"..."`
+/// ones with escapes, literal `'...'` ones without) and outside nested arrays.
 fn split_top_level(inner: &str) -> Vec<&str> {
     let (mut items, mut start) = (Vec::new(), 0);
-    let (mut quote, mut escaped) = (None::<char>, false);
+    let (mut quote, mut escaped, mut depth) = (None::<char>, false, 0usize);
     for (i, c) in inner.char_indices() {
         match (quote, c) {
             (Some(_), _) if escaped => escaped = false,
@@ -313,7 +318,9 @@ fn split_top_level(inner: &str) -> Vec<&str> {
             (Some(q), c) if c == q => quote = None,
             (Some(_), _) => {}
             (None, '"' | '\'') => quote = Some(c),
-            (None, ',') => {
+            (None, '[') => depth += 1,
+            (None, ']') => depth = depth.saturating_sub(1),
+            (None, ',') if depth == 0 => {
                 items.push(&inner[start..i]);
                 start = i + 1;
             }
@@ -385,6 +392,7 @@ const TOML_HEADER: &str = "\
 # Optional, for joint compliance: per joint `mass` (kg) and `com` (link frame i, length unit),
 # [payload] (kg, centre of mass in the tool frame), [compliance] (rad per N m: the joint turns
 # by c_j tau_j under its gravity torque tau_j; gravity in m/s^2 in the robot base frame).
+# Optional, for several measured points per pose: targets (tool frame, length unit, target 1 first).
 ";
 
 fn is_json(path: &Path) -> bool {
@@ -433,6 +441,10 @@ struct ModelFile {
     base_link: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     tool_link: Option<String>,
+    /// Measured points in the tool frame (file length unit), target 1 first; absent for the
+    /// tool point alone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    targets: Vec<[f64; 3]>,
     units: Units,
     #[serde(rename = "joint")]
     joints: Vec<JointRow>,
@@ -735,6 +747,7 @@ impl ModelFile {
             beta_placement: placement_name(m.beta_placement).into(),
             base_link: m.base_link.clone(),
             tool_link: m.tool_link.clone(),
+            targets: m.targets.clone(),
             units: Units::WRITTEN,
             joints: joint_rows(m),
             tool: pose_row(&m.tool),
@@ -787,6 +800,7 @@ impl ModelFile {
                     base_link: self.base_link.clone(),
                     tool_link: self.tool_link.clone(),
                     tool: convert_pose(&n.tool, units, "nominal.tool")?,
+                    targets: Vec::new(),
                     base: n
                         .base
                         .as_ref()
@@ -813,6 +827,14 @@ impl ModelFile {
             return Err("no [[joint]] rows".into());
         }
         let tool = convert_pose(&self.tool, units, "tool")?;
+        let mut targets = Vec::with_capacity(self.targets.len());
+        for (k, t) in self.targets.iter().enumerate() {
+            let mut v = [0.0; 3];
+            for (a, c) in v.iter_mut().enumerate() {
+                *c = check_finite(t[a], &format!("key `targets`[{k}][{a}]"))? * units.len();
+            }
+            targets.push(v);
+        }
         let payload = match &self.payload {
             Some(p) => {
                 let mass = check_finite(p.mass, "[payload] key `mass`")?;
@@ -861,6 +883,7 @@ impl ModelFile {
             }
             n.payload = payload;
             n.gravity = gravity;
+            n.targets = targets.clone();
             n
         });
         let model = RobotModel {
@@ -871,6 +894,7 @@ impl ModelFile {
             base_link: self.base_link,
             tool_link: self.tool_link,
             tool,
+            targets,
             base: self
                 .base
                 .as_ref()

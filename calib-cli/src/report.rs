@@ -322,12 +322,28 @@ pub(crate) fn render(r: &Report<'_>) -> Result<String> {
             esc(v)
         );
     }
-    s.push_str("</table>\n<h2>Accuracy (mm)</h2>\n<table>\n<tr><th class=\"l\">poses</th><th class=\"l\">model</th><th>n</th><th>RMS</th><th>mean</th><th>max</th></tr>\n");
+    // Full-pose data: the orientation error's RMS and maximum (deg) as two more columns.
+    let rotation = r.accuracy.iter().any(|a| a.after.rotation.is_some());
+    s.push_str("</table>\n<h2>Accuracy (mm)</h2>\n<table>\n<tr><th class=\"l\">poses</th><th class=\"l\">model</th><th>n</th><th>RMS</th><th>mean</th><th>max</th>");
+    s.push_str(if rotation {
+        "<th>orientation RMS [deg]</th><th>orientation max [deg]</th></tr>\n"
+    } else {
+        "</tr>\n"
+    });
     for a in &r.accuracy {
         let mut row = |label: &str, st: &ErrorStats| {
+            let angles = match (rotation, &st.rotation) {
+                (true, Some(t)) => format!(
+                    "<td>{}</td><td>{}</td>",
+                    num(t.rms.to_degrees()),
+                    num(t.max.to_degrees())
+                ),
+                (true, None) => "<td></td><td></td>".to_owned(),
+                (false, _) => String::new(),
+            };
             let _ = writeln!(
                 s,
-                "<tr><td class=\"l\">{}</td><td class=\"l\">{label}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                "<tr><td class=\"l\">{}</td><td class=\"l\">{label}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>{angles}</tr>",
                 esc(&a.set),
                 st.poses,
                 num(st.rms),

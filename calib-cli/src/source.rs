@@ -46,6 +46,8 @@ pub(crate) struct Overrides {
     pub(crate) beta: Option<Placement>,
     /// Tool point `X,Y,Z` (mm) in the frame of the model's tool (the URDF tip link, or the
     /// flange frame the model's tool transform ends in): appended to the tool transform.
+    /// `identify` takes it once per `--position` target: the k-th is the nominal point of the
+    /// k-th target, the first becomes the tool point.
     #[arg(
         long,
         value_delimiter = ',',
@@ -141,8 +143,60 @@ impl RobotSource {
 }
 
 impl Overrides {
-    /// Applies the overrides to `m`.
+    /// The number of `--tool` points given (0 without the option; 1 for a value count that is
+    /// not a multiple of 3, which [`apply`](Self::apply) refuses).
+    pub(crate) fn tool_count(&self) -> usize {
+        self.tool
+            .as_ref()
+            .map_or(0, |t| if t.len() % 3 == 0 { t.len() / 3 } else { 1 })
+    }
+
+    /// Applies the overrides to `m`, with one `--tool` at most.
     pub(crate) fn apply(&self, m: &mut RobotModel) -> Result<()> {
+        if self.tool_count() > 1 {
+            return Err(CliError::new(format!(
+                "--tool: given {} times; several target points are for `identify` (one --tool per --position target)",
+                self.tool_count()
+            )));
+        }
+        self.apply_targets(m)
+    }
+
+    /// Applies the overrides to `m`; with several `--tool` points, the first is appended to the
+    /// tool transform and `m.targets` gets every point relative to it, in the tool frame
+    /// (`tool_k - tool_1`: the appended tool frame has the model's tool rotation).
+    pub(crate) fn apply_targets(&self, m: &mut RobotModel) -> Result<()> {
+        if let Some(t) = self
+            .tool
+            .as_ref()
+            .filter(|t| t.len() > 3 && t.len() % 3 == 0)
+        {
+            if !t.iter().all(|v| v.is_finite()) {
+                return Err(CliError::new("--tool: values must be finite numbers"));
+            }
+            let points: Vec<[f64; 3]> = t.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+            for (k, a) in points.iter().enumerate() {
+                if let Some(j) = points[..k].iter().position(|b| b == a) {
+                    return Err(CliError::new(format!(
+                        "--tool: targets {} and {} are the same point {},{},{}",
+                        j + 1,
+                        k + 1,
+                        a[0],
+                        a[1],
+                        a[2]
+                    )));
+                }
+            }
+            let first = points[0];
+            let mut single = self.clone();
+            single.tool = Some(first.to_vec());
+            single.apply_targets(m)?;
+            m.targets = points
+                .iter()
+                .map(|p| [p[0] - first[0], p[1] - first[1], p[2] - first[2]])
+                .collect();
+            return Ok(());
+        }
         if let Some(p) = self.beta {
             m.beta_placement = match p {
                 Placement::Paper => BetaPlacement::Paper,

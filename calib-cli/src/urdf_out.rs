@@ -302,6 +302,7 @@ pub(crate) fn model_of_chain(c: &UrdfChain) -> RobotModel {
         tool_link: Some(c.tip_link.clone()),
         joints: c.joints.clone(),
         tool: c.tool,
+        targets: Vec::new(),
         base: c.base,
         beta_placement: c.beta_placement,
         payload: None,

@@ -3794,3 +3794,423 @@ fn report_renders_in_a_headless_browser() {
         }
     }
 }
+
+/// `simulate --json`'s `identify_args` (the `--position`, `--tool` and orientation options
+/// that read its file), as owned strings.
+fn simulated_identify_args(sim: &Value) -> Vec<String> {
+    sim["identify_args"]
+        .as_array()
+        .expect("identify_args")
+        .iter()
+        .map(|a| a.as_str().expect("string").to_owned())
+        .collect()
+}
+
+/// simulate -> identify -> evaluate with `extra` simulate options, noise-free, 40 training and
+/// 20 held-out poses of the JAKA Zu 18 with preset errors: the identify and evaluate JSON.
+fn round_trip(dir: &Path, name: &str, extra: &[&str]) -> (Value, Value) {
+    let data = p(dir, &format!("{name}.csv"));
+    let model = p(dir, &format!("{name}.toml"));
+    let sim = json(
+        &[
+            &[
+                "simulate",
+                "--robot",
+                "jaka-zu18",
+                "--poses",
+                "60",
+                "--out",
+                s(&data),
+                "--json",
+            ][..],
+            extra,
+        ]
+        .concat(),
+    );
+    let args = simulated_identify_args(&sim);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let id = json(
+        &[
+            &[
+                "identify",
+                "--robot",
+                "jaka-zu18",
+                "--data",
+                s(&data),
+                "--train",
+                "40",
+                "--out",
+                s(&model),
+                "--json",
+            ][..],
+            &args,
+        ]
+        .concat(),
+    );
+    // evaluate reads the targets from the model file: no --tool.
+    let eval_args: Vec<&str> = args
+        .chunks(2)
+        .filter(|c| c[0] != "--tool")
+        .flatten()
+        .copied()
+        .collect();
+    let ev = json(
+        &[
+            &[
+                "evaluate",
+                "--model",
+                s(&model),
+                "--data",
+                s(&data),
+                "--json",
+            ][..],
+            &eval_args,
+        ]
+        .concat(),
+    );
+    (id, ev)
+}
+
+/// Several targets per pose through the CLI: 3 points on a 200 mm plate, noise-free; every
+/// target's held-out RMS at the rounding level, in identify's validation and in evaluate.
+#[test]
+fn multi_target_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let (id, ev) = round_trip(dir.path(), "plate", &["--targets", "3", "--plate", "200"]);
+    assert_eq!(id["train_poses"], 40, "{id}");
+    assert_eq!(id["train_samples"], 120, "{id}");
+    for (what, v, n) in [("held-out", &id["validation"], 20), ("evaluate", &ev, 60)] {
+        let targets = v["targets"].as_array().expect("per-target statistics");
+        assert_eq!(targets.len(), 3, "{v}");
+        assert_eq!(v["n"], 3 * n, "{v}");
+        let rms: Vec<f64> = targets
+            .iter()
+            .map(|t| t["rms_mm"].as_f64().unwrap())
+            .collect();
+        let before: Vec<f64> = targets
+            .iter()
+            .map(|t| t["before"]["rms_mm"].as_f64().unwrap())
+            .collect();
+        println!("3 targets, {what}: RMS per target {rms:?} mm (nominal {before:?} mm)");
+        for (t, r) in targets.iter().zip(&rms) {
+            assert_eq!(t["n"], n, "{t}");
+            assert!(*r < 1e-9, "{what}: {t}");
+        }
+        assert!(before.iter().all(|b| *b > 0.1), "{before:?}");
+        assert!(v["rms_mm"].as_f64().unwrap() < 1e-9, "{v}");
+    }
+}
+
+/// Full-pose data through the CLI, noise-free, in each orientation format (rpy-deg with 3
+/// targets): positions and orientations at the rounding level after, not before.
+#[test]
+fn full_pose_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    for (format, targets) in [
+        ("quat-wxyz", "1"),
+        ("euler-xyz-intrinsic-deg", "1"),
+        ("rpy-deg", "3"),
+        ("rotvec", "1"),
+    ] {
+        let (id, ev) = round_trip(
+            dir.path(),
+            format,
+            &[
+                "--orientation",
+                "--orientation-format",
+                format,
+                "--targets",
+                targets,
+            ],
+        );
+        for (what, v) in [("held-out", &id["validation"]), ("evaluate", &ev)] {
+            let pos = v["rms_mm"].as_f64().unwrap();
+            let rot = v["rotation"]["rms_deg"].as_f64().unwrap();
+            let rot_before = v["before"]["rotation"]["rms_deg"].as_f64().unwrap();
+            println!(
+                "{format}, {targets} target(s), {what}: RMS {pos:.3e} mm, orientation RMS {rot:.3e} deg (nominal {rot_before:.4} deg)"
+            );
+            assert!(pos < 1e-9, "{format} {what}: {v}");
+            assert!(rot < 1e-9, "{format} {what}: {v}");
+            assert!(rot_before > 0.01, "{format} {what}: {v}");
+            assert_eq!(v["targets"].is_array(), targets == "3", "{v}");
+        }
+    }
+}
+
+/// Bad multi-target and orientation input: one clear error naming the option or the cell.
+#[test]
+fn targets_and_orientations_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(dir.path(), "m.toml");
+    let csv = p(dir.path(), "d.csv");
+    let q = "0.1,1.2,0.5,0.3,1.0,-0.4";
+    let write = |text: &str| std::fs::write(&csv, text).unwrap();
+    let identify = |extra: &[&str]| {
+        fails(
+            &[
+                &[
+                    "identify",
+                    "--robot",
+                    "jaka-zu18",
+                    "--data",
+                    s(&csv),
+                    "--out",
+                    s(&out),
+                ][..],
+                extra,
+            ]
+            .concat(),
+        )
+    };
+    let header = "q1,q2,q3,q4,q5,q6,x,y,z,x2,y2,z2,qw,qx,qy,qz,sp,sr";
+    write(&format!(
+        "{header}\n{q},1,2,3,4,5,6,1,0,0,0,0.01,0.002\n{q},1,2,3,4,,6,1,0,0,0,0.01,0.002\n"
+    ));
+    let two = ["--position", "x,y,z", "--position", "x2,y2,z2"];
+    // One --tool for two targets; counts that differ.
+    let e = identify(&[&two[..], &["--tool", "0,0,10"]].concat());
+    assert!(e.contains("one --tool for 2 --position targets"), "{e}");
+    let e = identify(
+        &[
+            &two[..],
+            &["--tool", "0,0,10", "--tool", "0,50,10", "--tool", "0,0,60"],
+        ]
+        .concat(),
+    );
+    assert!(
+        e.contains("--tool given 3 times, --position 2 times"),
+        "{e}"
+    );
+    // A missing target cell: file, line and column.
+    let e = identify(&[&two[..], &["--tool", "0,0,10", "--tool", "50,0,10"]].concat());
+    assert!(
+        e.contains("d.csv: line 3, column 11 (`y2`): empty cell"),
+        "{e}"
+    );
+    // A quaternion off norm 1.
+    write(&format!(
+        "{header}\n{q},1,2,3,4,5,6,1,0,0,0,0.01,0.002\n{q},1,2,4,4,5,6,1.01,0,0,0,0.01,0.002\n"
+    ));
+    let orient = [
+        "--orientation",
+        "qw,qx,qy,qz",
+        "--orientation-format",
+        "quat-wxyz",
+    ];
+    let e = identify(&orient);
+    assert!(
+        e.contains("d.csv: line 3, column 13 (`qw`)") && e.contains("norm 1.01"),
+        "{e}"
+    );
+    // A zero orientation standard deviation, and one without --position-std.
+    write(&format!(
+        "{header}\n{q},1,2,3,4,5,6,1,0,0,0,0.01,0.002\n{q},1,2,4,4,5,6,1,0,0,0,0.01,0\n"
+    ));
+    let e = identify(
+        &[
+            &orient[..],
+            &["--position-std", "sp", "--orientation-std", "sr"],
+        ]
+        .concat(),
+    );
+    assert!(
+        e.contains("d.csv: line 3, column 18 (`sr`): a standard deviation must be above 0 rad"),
+        "{e}"
+    );
+    let e = identify(&[&orient[..], &["--orientation-std", "sr"]].concat());
+    assert!(e.contains("--orientation-std needs --position-std"), "{e}");
+    // Three orientation columns for a quaternion; a format without columns.
+    let e = identify(&[
+        "--orientation",
+        "qx,qy,qz",
+        "--orientation-format",
+        "quat-wxyz",
+    ]);
+    assert!(e.contains("needs 4 columns, got 3"), "{e}");
+}
+
+/// Full-pose identification of the real UR10 (skipped without `../shared`): Series B with its
+/// T-Mac orientations (`measurement_rx/_ry/_rz`, intrinsic x-y-z Euler angles in degrees), the
+/// worked example's split, each row weighted by its standard deviation columns (position and
+/// orientation, so that `mm_per_rad = sigma_mm / sigma_rad` of the row); against the
+/// position-only fit on the 1195 held-out poses, and on Series A re-registered (base and tool
+/// rotation: `evaluate --refit-base --orientation ...`).
+#[test]
+fn ur10_full_pose_series_a_and_b() {
+    let Some(shared) = shared(&[
+        "datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv",
+        "datasets/ipa_ur10_laser_tracker/Series_A/measurements_grid.csv",
+        "urdf/ur10.urdf",
+    ]) else {
+        return;
+    };
+    let (b, a) = (
+        shared
+            .join("datasets/ipa_ur10_laser_tracker/Series_B/measurements_joint_configurations.csv"),
+        shared.join("datasets/ipa_ur10_laser_tracker/Series_A/measurements_grid.csv"),
+    );
+    let urdf = shared.join("urdf/ur10.urdf");
+    let tmp = tempfile::tempdir().unwrap();
+    let orient = [
+        "--orientation",
+        "measurement_rx,measurement_ry,measurement_rz",
+        "--orientation-format",
+        "euler-xyz-intrinsic-deg",
+    ];
+    let weights = [
+        "--position-std",
+        "measurement_std_x,measurement_std_y,measurement_std_z",
+        "--orientation-std",
+        "measurement_std_rx,measurement_std_ry,measurement_std_rz",
+    ];
+    let mut rows = Vec::new();
+    for (name, extra) in [
+        ("position only", Vec::new()),
+        ("full pose", [&orient[..], &weights[..]].concat()),
+    ] {
+        let model = p(tmp.path(), &format!("{}.toml", name.replace(' ', "-")));
+        let v = ur10_identify(&urdf, &b, &model, &extra);
+        let val = &v["validation"];
+        assert_eq!(val["n"], 1195);
+        let e = json(
+            &[
+                &[
+                    "evaluate",
+                    "--model",
+                    s(&model),
+                    "--data",
+                    s(&a),
+                    "--refit-base",
+                    "--json",
+                ][..],
+                &orient[..],
+            ]
+            .concat(),
+        );
+        let rot = |v: &Value| v["rotation"]["rms_deg"].as_f64().unwrap_or(f64::NAN);
+        let row = (
+            val["rms_mm"].as_f64().unwrap(),
+            rot(val),
+            rot(&val["before"]),
+            e["rms_mm"].as_f64().unwrap(),
+            rot(&e),
+            rot(&e["before"]),
+        );
+        println!(
+            "UR10 {name}: Series B held out {:.4} mm, orientation {:.4} deg (registered nominal {:.4} deg); Series A re-registered {:.4} mm, orientation {:.4} deg (registered nominal {:.4} deg)",
+            row.0, row.1, row.2, row.3, row.4, row.5
+        );
+        rows.push(row);
+    }
+    let (pos, full) = (rows[0], rows[1]);
+    assert!(full.0 <= 1.03 * pos.0, "{} vs {}", full.0, pos.0);
+    assert!(
+        full.1 < full.2,
+        "Series B orientation: {} vs {}",
+        full.1,
+        full.2
+    );
+    assert!(
+        full.4 < full.5,
+        "Series A orientation: {} vs {}",
+        full.4,
+        full.5
+    );
+    assert!(
+        full.4 < pos.4,
+        "Series A orientation: {} vs {}",
+        full.4,
+        pos.4
+    );
+}
+
+/// A probe mounted at -90 deg about z from the model's tool frame (as the UR10's T-Mac is):
+/// simulated with that tool rotation, identified from the model without it. `identify`
+/// registers the mounting from the orientations (the fit starts within its 3 deg guard) and
+/// recovers the truth; the targets are points of the measured frame (their offsets in its
+/// axes), the tool point in the model's tool frame.
+#[test]
+fn full_pose_registers_a_rotated_probe() {
+    let dir = tempfile::tempdir().unwrap();
+    let nominal = p(dir.path(), "zu18.toml");
+    ok(&["export", "--robot", "jaka-zu18", "--mdh", s(&nominal)]);
+    let text = std::fs::read_to_string(&nominal).unwrap();
+    let tool = text.find("[tool]").expect("[tool]");
+    let rpy = tool + text[tool..].find("rpy = ").expect("tool rpy");
+    let end = rpy + text[rpy..].find('\n').unwrap();
+    let rotated = p(dir.path(), "zu18-probe.toml");
+    let text = format!("{}rpy = [0.0, 0.0, -90.0]{}", &text[..rpy], &text[end..]);
+    std::fs::write(&rotated, text).unwrap();
+    let data = p(dir.path(), "probe.csv");
+    let sim = json(&[
+        "simulate",
+        "--mdh",
+        s(&rotated),
+        "--poses",
+        "60",
+        "--targets",
+        "3",
+        "--plate",
+        "150",
+        "--orientation",
+        "--orientation-format",
+        "rpy-deg",
+        "--out",
+        s(&data),
+        "--json",
+    ]);
+    // Target 1 in the model's tool frame (turned by -90 deg about z: (x, y) -> (y, -x)), the
+    // others at their offsets from it in the probe's axes.
+    let t: Vec<[f64; 3]> = serde_json::from_value(sim["targets_mm"].clone()).unwrap();
+    let first = [t[0][1], -t[0][0], t[0][2]];
+    let tools: Vec<String> = t
+        .iter()
+        .map(|p| {
+            (0..3)
+                .map(|a| format!("{:?}", first[a] + p[a] - t[0][a]))
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect();
+    let model = p(dir.path(), "probe-cal.toml");
+    let mut args = vec![
+        "identify",
+        "--robot",
+        "jaka-zu18",
+        "--data",
+        s(&data),
+        "--train",
+        "40",
+        "--orientation",
+        "roll,pitch,yaw",
+        "--orientation-format",
+        "rpy-deg",
+        "--out",
+        s(&model),
+        "--json",
+    ];
+    for (k, tool) in tools.iter().enumerate() {
+        let cols = ["x,y,z", "x2,y2,z2", "x3,y3,z3"][k];
+        args.extend(["--position", cols, "--tool", tool.as_str()]);
+    }
+    let v = json(&args);
+    let val = &v["validation"];
+    let (pos, rot) = (
+        val["rms_mm"].as_f64().unwrap(),
+        val["rotation"]["rms_deg"].as_f64().unwrap(),
+    );
+    println!("rotated probe, 3 targets: held-out RMS {pos:.3e} mm, orientation {rot:.3e} deg");
+    assert!(pos < 1e-9 && rot < 1e-9, "{val}");
+    let text = std::fs::read_to_string(&model).unwrap();
+    let tool = &text[text.find("[tool]").unwrap()..];
+    let line = tool.lines().find(|l| l.starts_with("rpy = ")).unwrap();
+    let z: f64 = line
+        .trim_end_matches(']')
+        .rsplit(", ")
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((z + 90.0).abs() < 0.5, "{line}");
+}

@@ -134,7 +134,7 @@ use nalgebra::Vector3;
 use crate::guard::{self, Determinacy, Guards};
 use crate::linalg::dot;
 use crate::measure;
-use crate::robust::{self, Loss, Weighting};
+use crate::robust::{self, Loss, Outlier, Weighting};
 use crate::solve::{
     cross_validate, cross_validate_precise, CvCurve, CvRule, FoldAssignment, LambdaGrid,
     NormalEquations, QrAccumulator, RidgeSolve, SymEigen, MAX_FOLDS, MAX_LAMBDAS, NULL_TOL,
@@ -501,7 +501,7 @@ pub struct Identification<const P: usize> {
     pub loss: Loss,
     /// The robust scale of the training residuals at the identified model
     /// ([`robust::robust_scale`], mm per axis for a pose of weight 1), whatever the loss: the
-    /// sigma of [`robust::outliers`].
+    /// sigma of [`outliers`](Self::outliers).
     pub scale: f64,
     /// Numerical rank: least squares, the checked rank at the nominal model (= estimated
     /// count); ridge, the informative directions of the final normal matrix.
@@ -553,6 +553,60 @@ impl<const P: usize> Identification<P> {
     /// All parameters of the robot in layout order.
     pub fn parameters(&self) -> impl Iterator<Item = IdentifiedParam> + '_ {
         (0..self.param_count.min(P)).filter_map(|k| self.parameter(k))
+    }
+
+    /// The poses of `samples` whose error under `calibrated` exceeds `threshold` robust sigmas, in
+    /// sample order, with the weight factor the fit's loss gives them; [`scale`](Self::scale) is
+    /// the sigma. Use the training samples of the fit and the model
+    /// [`calibrated`](Self::calibrated) returns.
+    /// Allocates nothing (an iterator over `samples`).
+    ///
+    /// ```
+    /// # use calib::sim::{preset_errors, ErrorSizes, Simulator};
+    /// # use calib::{adaptive_ridge, IterOptions, MdhChain, ParamSet, RidgeOptions, Sample};
+    /// # let r = |a, d, alpha, beta, lo, hi| calib::MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
+    /// # let model = calib::MdhModel::new(
+    /// #     [r(0.0, 142.65, 0.0, None, -360.0, 360.0), r(0.0, -181.65, 90.0, None, -85.0, 265.0),
+    /// #      r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0), r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
+    /// #      r(0.0, 115.0, 90.0, None, -360.0, 360.0), r(0.0, 103.5, -90.0, None, -360.0, 360.0)],
+    /// #     calib::Pose6::translation(0.0, 0.0, 15.0));
+    /// use calib::robust::Loss;
+    ///
+    /// let nominal = MdhChain::<6, 32>::new(model)?; // the ZU18 of the paper's Table 2
+    /// let truth = preset_errors(&nominal, &ErrorSizes::default(), 1);
+    /// let mut sim = Simulator::new(nominal.clone(), &truth, 2, 0.02)?; // 0.02 mm noise
+    /// let mut train = [Sample::new(calib::JointVector::zeros(), nalgebra::Vector3::zeros()); 60];
+    /// sim.fill(&mut train);
+    /// train[7].position.x += 5.0; // a wrong reflector
+    /// let opts = IterOptions { loss: Loss::HUBER, ..IterOptions::default() };
+    /// let id = adaptive_ridge(&nominal, &train, &ParamSet::All, &opts, &RidgeOptions::default())?;
+    /// let cal = id.calibrated(&nominal)?;
+    /// let found: Vec<_> = id.outliers(&cal, &train, 5.0).collect();
+    /// assert_eq!(found.len(), 1);
+    /// assert_eq!(found[0].index, 7);
+    /// assert!(found[0].weight < 0.05);
+    /// # Ok::<(), calib::Error>(())
+    /// ```
+    pub fn outliers<'a, K, const N: usize>(
+        &self,
+        calibrated: &'a K,
+        samples: &'a [Sample<N>],
+        threshold: f64,
+    ) -> impl Iterator<Item = Outlier> + 'a
+    where
+        K: Kinematics<N, P>,
+    {
+        let (loss, sigma) = (self.loss, self.scale);
+        samples.iter().enumerate().filter_map(move |(index, s)| {
+            let e2 = s.error(calibrated).norm_squared();
+            let u = robust::sigmas(s.weight, e2, sigma);
+            (u > threshold).then(|| Outlier {
+                index,
+                residual_mm: crate::float::sqrt(e2),
+                sigmas: u,
+                weight: loss.weight(u),
+            })
+        })
     }
 
     /// A copy of `robot` moved to the identified parameters.

@@ -93,12 +93,8 @@ pub fn fit_rigid(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<RigidFit> {
             return None;
         }
     }
-    let svd = h.svd(true, true);
-    let (u, v_t) = (svd.u?, svd.v_t?);
-    let v = v_t.transpose();
-    let d = (v * u.transpose()).determinant().signum();
-    let r = v * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose();
-    let rotation = Rotation3::from_matrix_unchecked(r);
+    // `h = U S V^T`: the rotation is `V D U^T`, the transpose of the rotation nearest `h`.
+    let rotation = nearest_rotation(&h)?.inverse();
     let translation = cb - rotation * ca;
     let mut ss = 0.0;
     for (pa, pb) in a.iter().zip(b) {
@@ -109,6 +105,24 @@ pub fn fit_rigid(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<RigidFit> {
         translation,
         rms: crate::float::sqrt(ss / nf),
     })
+}
+
+/// The rotation nearest `m` in the Frobenius norm, the one that maximises `tr(R^T m)`:
+/// `U D V^T` for the singular value decomposition `m = U S V^T`, with `D = diag(1, 1, d)` and
+/// `d = det(U V^T)` (no reflection). `None` when the decomposition fails (a non-finite entry).
+///
+/// The chordal mean of rotations `R_i` is the rotation nearest their sum; the constant
+/// rotation `X` that best maps rotations `A_i` onto `B_i` (`A_i X ~ B_i`) is the rotation
+/// nearest `sum A_i^T B_i`.
+pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Rotation3<f64>> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let svd = m.svd(true, true);
+    let (u, v_t) = (svd.u?, svd.v_t?);
+    let d = (u * v_t).determinant().signum();
+    let r = u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * v_t;
+    Some(Rotation3::from_matrix_unchecked(r))
 }
 
 #[cfg(test)]

@@ -34,7 +34,7 @@
 // `!(x > 0.0)` rejects NaN as well, on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::{Error, Identification, Kinematics, Sample};
+use crate::{Error, Kinematics, Sample};
 
 /// How strongly a pose's error is penalised: the `rho` of an M-estimator, applied to the pose's
 /// error `u` in robust sigmas (see the [module docs](self)).
@@ -175,7 +175,7 @@ where
     (MAD_TO_SIGMA * *median).max(SCALE_FLOOR)
 }
 
-/// A pose that a fit treats as an outlier ([`outliers`]).
+/// A pose that a fit treats as an outlier ([`Identification::outliers`](crate::Identification::outliers)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outlier {
     /// Index in the caller's slice of samples.
@@ -186,59 +186,6 @@ pub struct Outlier {
     pub sigmas: f64,
     /// The loss's weight factor at the fit ([`Loss::weight`]`(u)`; 1 without a loss).
     pub weight: f64,
-}
-
-/// The poses of `samples` whose error under `calibrated` exceeds `threshold` robust sigmas, in
-/// sample order, with the weight factor `id`'s loss gives them; `id.scale` is the sigma. Use
-/// the training samples of the fit and the model [`Identification::calibrated`] returns.
-/// Allocates nothing (an iterator over `samples`).
-///
-/// ```
-/// # use calib::sim::{preset_errors, ErrorSizes, Simulator};
-/// # use calib::{adaptive_ridge, IterOptions, MdhChain, ParamSet, RidgeOptions, Sample};
-/// # let r = |a, d, alpha, beta, lo, hi| calib::MdhJoint::revolute_deg(a, d, alpha, 0.0, beta, [lo, hi]);
-/// # let model = calib::MdhModel::new(
-/// #     [r(0.0, 142.65, 0.0, None, -360.0, 360.0), r(0.0, -181.65, 90.0, None, -85.0, 265.0),
-/// #      r(510.0, 0.0, 0.0, Some(0.0), -175.0, 175.0), r(400.0, 27.65, 0.0, Some(0.0), -85.0, 265.0),
-/// #      r(0.0, 115.0, 90.0, None, -360.0, 360.0), r(0.0, 103.5, -90.0, None, -360.0, 360.0)],
-/// #     calib::Pose6::translation(0.0, 0.0, 15.0));
-/// use calib::robust::{outliers, Loss};
-///
-/// let nominal = MdhChain::<6, 32>::new(model)?; // the ZU18 of the paper's Table 2
-/// let truth = preset_errors(&nominal, &ErrorSizes::default(), 1);
-/// let mut sim = Simulator::new(nominal.clone(), &truth, 2, 0.02)?; // 0.02 mm noise
-/// let mut train = [Sample::new(calib::JointVector::zeros(), nalgebra::Vector3::zeros()); 60];
-/// sim.fill(&mut train);
-/// train[7].position.x += 5.0; // a wrong reflector
-/// let opts = IterOptions { loss: Loss::HUBER, ..IterOptions::default() };
-/// let id = adaptive_ridge(&nominal, &train, &ParamSet::All, &opts, &RidgeOptions::default())?;
-/// let cal = id.calibrated(&nominal)?;
-/// let found: Vec<_> = outliers(&id, &cal, &train, 5.0).collect();
-/// assert_eq!(found.len(), 1);
-/// assert_eq!(found[0].index, 7);
-/// assert!(found[0].weight < 0.05);
-/// # Ok::<(), calib::Error>(())
-/// ```
-pub fn outliers<'a, K, const N: usize, const P: usize>(
-    id: &Identification<P>,
-    calibrated: &'a K,
-    samples: &'a [Sample<N>],
-    threshold: f64,
-) -> impl Iterator<Item = Outlier> + 'a
-where
-    K: Kinematics<N, P>,
-{
-    let (loss, sigma) = (id.loss, id.scale);
-    samples.iter().enumerate().filter_map(move |(index, s)| {
-        let e2 = s.error(calibrated).norm_squared();
-        let u = sigmas(s.weight, e2, sigma);
-        (u > threshold).then(|| Outlier {
-            index,
-            residual_mm: crate::float::sqrt(e2),
-            sigmas: u,
-            weight: loss.weight(u),
-        })
-    })
 }
 
 /// The weighting of one Gauss-Newton iteration: the loss and the scale it was estimated with.
@@ -300,7 +247,7 @@ impl Weighting {
 
 /// A pose's error `u` in robust sigmas: weight `w`, squared residual norm `e2` (mm^2).
 #[inline]
-fn sigmas(w: f64, e2: f64, sigma: f64) -> f64 {
+pub(crate) fn sigmas(w: f64, e2: f64, sigma: f64) -> f64 {
     crate::float::sqrt(w * e2) / sigma
 }
 

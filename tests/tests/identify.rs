@@ -5,7 +5,6 @@ use crate::alloc_free::allocations_in;
 use crate::common::with_prismatic;
 use crate::zu18_paper::{experiment, reduced, validate};
 use calib::identify::SampleField;
-use calib::robust;
 use calib::sim::{preset_errors, ErrorSizes, Simulator};
 use calib::solve::LambdaGrid;
 use calib::{
@@ -168,7 +167,7 @@ fn solvers_allocate_nothing() {
         let id = r.unwrap();
         assert_eq!(n, 0, "{loss:?} ridge allocated {n} times");
         let cal = id.calibrated(&x.nominal).unwrap();
-        let (n, count) = allocations_in(|| robust::outliers(&id, &cal, &x.train, 2.0).count());
+        let (n, count) = allocations_in(|| id.outliers(&cal, &x.train, 2.0).count());
         assert!(count > 0);
         assert_eq!(n, 0, "the outlier list allocated {n} times");
     }
@@ -250,16 +249,14 @@ fn robust_losses_resist_gross_errors() {
         for loss in [Loss::HUBER, Loss::CAUCHY] {
             let (id, rms) = with(loss, &x);
             let cal = id.calibrated(&x.nominal).unwrap();
-            let found: Vec<usize> = robust::outliers(&id, &cal, &bad, 5.0)
-                .map(|o| o.index)
-                .collect();
+            let found: Vec<usize> = id.outliers(&cal, &bad, 5.0).map(|o| o.index).collect();
             println!(
                 "  {}: held out {rms:.3e} mm, robust sigma {:.3e} mm, outliers {found:?}",
                 loss.name(),
                 id.scale
             );
             assert_eq!(found, corrupted, "{loss:?}");
-            for o in robust::outliers(&id, &cal, &bad, 5.0) {
+            for o in id.outliers(&cal, &bad, 5.0) {
                 // Huber's weight is c sigma / |e| (about 0.014 at 5 mm), Cauchy's its square.
                 assert!(o.weight < 0.02, "{loss:?}: {o:?}");
                 assert!(o.residual_mm > 4.0, "{o:?}");

@@ -319,7 +319,7 @@ fn targets_and_full_poses_allocate_nothing() {
             let e = calib::eval::Evaluation::new(&nominal, &cal, &train).unwrap();
             sum + e.after.rms
                 + e.after.rotation.unwrap().rms
-                + calib::robust::outliers(&id, &cal, &train, 2.0).count() as f64
+                + id.outliers(&cal, &train, 2.0).count() as f64
         });
         assert!(sum.is_finite());
         assert_eq!(n, 0, "errors and evaluation allocated {n} times");

@@ -1,11 +1,14 @@
-//! `calib evaluate`: position errors of a model on measurements, before and after.
+//! `calib evaluate`: position errors of a model on measurements, before and after (per target
+//! with several targets, and orientation errors for full-pose data).
 
 use std::path::PathBuf;
 
 use serde_json::{json, Value};
 
-use crate::analysis::{print_table, register, stats, stats_json};
-use crate::data::{self, CsvOptions, Measurements};
+use crate::analysis::{
+    evaluation_json, print_extra, print_table, register, register_tool_rotation, sample_stats,
+};
+use crate::data::{self, CsvOptions, Measurements, OrientationColumns, OrientationSpec};
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
 use crate::output::{count, outln, print_json, write_all_atomic};
@@ -28,11 +31,15 @@ pub(crate) struct Args {
     #[arg(long = "mdh", value_name = "FILE")]
     pub(crate) nominal_mdh: Option<PathBuf>,
     /// Re-register the measurement frame first: replace the model's base by a rigid fit of its
-    /// positions onto these measurements (for data taken from another tracker position).
+    /// positions onto these measurements (for data taken from another tracker position); with
+    /// --orientation, then also the tool rotation (a probe mounted again), as `identify`
+    /// registers it.
     #[arg(long)]
     pub(crate) refit_base: bool,
     #[command(flatten)]
     pub(crate) csv: CsvOptions,
+    #[command(flatten)]
+    pub(crate) orientation: OrientationColumns,
     /// Also write an HTML report into this folder (`report.html`: summary, figures, parameter
     /// table, worst poses, warnings).
     #[arg(long, value_name = "DIR")]
@@ -62,6 +69,9 @@ fn nominal(args: &Args, model: &RobotModel) -> Result<Option<RobotModel>> {
         if n.base.is_none() {
             n.base = model.base;
         }
+        if n.targets.is_empty() {
+            n.targets = model.targets.clone();
+        }
         return Ok(Some(n));
     }
     Ok(model.nominal.as_deref().cloned())
@@ -71,24 +81,39 @@ fn nominal(args: &Args, model: &RobotModel) -> Result<Option<RobotModel>> {
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut model = RobotModel::load(&args.model)?;
     let nominal = nominal(args, &model)?;
-    let meas: Measurements = data::read(&args.data, &model, &args.csv, true)?;
+    let spec = match (
+        &args.orientation.orientation,
+        args.orientation.orientation_format,
+    ) {
+        (Some(columns), Some(format)) => Some(OrientationSpec {
+            columns,
+            format,
+            std: None,
+            mm_per_rad: 1.0,
+        }),
+        _ => None,
+    };
+    let meas: Measurements =
+        data::read_weighted(&args.data, &model, &args.csv, None, spec.as_ref())?;
     if args.refit_base {
         model = register(&model, &meas)?;
     }
-    let after = stats(&model, &meas.q, &meas.p)?;
+    let after_all = sample_stats(&model, &meas)?;
+    let after = after_all.0;
     // Measurements in another frame than the robot's (the model has a base): the nominal model
     // is registered onto them by a rigid fit, so that 'before' is its accuracy, not the frame
     // offset.
     let registered = model.base.is_some();
     let before_model = match &nominal {
         Some(n) if registered => Some(register(n, &meas)?),
-        Some(n) => Some(n.clone()),
+        Some(n) => Some(register_tool_rotation(n, &meas)?),
         None => None,
     };
-    let before = match &before_model {
-        Some(n) => Some(stats(n, &meas.q, &meas.p)?),
+    let before_all = match &before_model {
+        Some(n) => Some(sample_stats(n, &meas)?),
         None => None,
     };
+    let before = before_all.as_ref().map(|b| b.0);
     let page = match &args.report {
         Some(dir) => {
             let mut summary = vec![
@@ -136,12 +161,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         write_all_atomic(&[(path.as_path(), page.as_bytes())])?;
     }
     if args.json {
-        let mut v = stats_json(&after);
-        v["before"] = before.map_or(Value::Null, |b| {
-            let mut b = stats_json(&b);
-            b["registered"] = Value::Bool(registered);
-            b
-        });
+        let mut v = evaluation_json(&after_all, before_all.as_ref(), Some(registered));
         v["report"] = page
             .as_ref()
             .map_or(Value::Null, |(p, _)| json!(p.display().to_string()));
@@ -152,6 +172,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         outln!("before: nominal model registered onto the measurements by a rigid fit");
     }
     print_table(before, after)?;
+    print_extra(before_all.as_ref(), &after_all)?;
     if let Some((p, _)) = &page {
         outln!("wrote {}", p.display());
     }

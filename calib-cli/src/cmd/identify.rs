@@ -5,15 +5,18 @@ use std::path::PathBuf;
 
 use calib::redundancy::RedundancyOptions;
 use calib::rng::Rng;
-use calib::robust::{self, Outlier};
+use calib::robust::Outlier;
 use calib::{
     adaptive_ridge, least_squares, Guards, Identification, IterOptions, Kinematics, Loss, MdhChain,
     Method, ParamSet, RidgeOptions,
 };
 use serde_json::{json, Value};
 
-use crate::analysis::{redundancy_report, register, samples, stats, stats_json};
-use crate::data::{self, CsvOptions, JointUnit, Measurements};
+use crate::analysis::{
+    evaluation_json, print_extra, redundancy_report, register, register_tool_rotation,
+    sample_stats, samples_of, stats_of,
+};
+use crate::data::{self, CsvOptions, JointUnit, Measurements, OrientationColumns, OrientationSpec};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
@@ -78,6 +81,25 @@ pub(crate) struct Args {
     /// file's length unit. Weights are scaled to mean 1.
     #[arg(long, value_delimiter = ',', value_name = "COLS")]
     pub(crate) position_std: Option<Vec<String>>,
+    #[command(flatten)]
+    pub(crate) orientation: OrientationColumns,
+    /// Weight of each row's orientation by its standard deviation: 1 column (the same on each
+    /// axis) or 3, in degrees for the `-deg` formats, else in rad. Needs --position-std: the
+    /// row's orientation counts `sigma_position_mm / sigma_rotation_rad` mm per rad, which
+    /// weighs position and orientation rows by their variances.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "COLS",
+        requires = "orientation",
+        conflicts_with = "rotation_weight"
+    )]
+    pub(crate) orientation_std: Option<Vec<String>>,
+    /// Weight of orientation errors against position errors (mm per rad, > 0) when no
+    /// --orientation-std is given: 1000 counts 1 mrad like 1 mm, the position error a
+    /// rotation causes at 1 m.
+    #[arg(long, value_name = "MM_PER_RAD", requires = "orientation")]
+    pub(crate) rotation_weight: Option<f64>,
     /// Identification method.
     #[arg(long, value_enum, default_value_t = MethodArg::RidgeCv)]
     pub(crate) method: MethodArg,
@@ -103,7 +125,10 @@ pub(crate) struct Args {
     /// Cross-validation folds (ridge-cv).
     #[arg(long, default_value_t = 5)]
     pub(crate) folds: usize,
-    /// Measurement-frame-to-base transform.
+    /// Measurement-frame-to-base transform. With --orientation, the tool's rotation is
+    /// registered too (with `identify` after the base fit, with `none` on its own): the
+    /// constant rotation that best maps the model's tool rotations onto the measured ones
+    /// (the mounting of a 6-DoF probe) becomes the starting model's tool rotation.
     #[arg(long, value_enum, default_value_t = BaseArg::None)]
     pub(crate) base: BaseArg,
     /// Train on a seeded random subset of N poses; the others are held out and reported.
@@ -186,10 +211,8 @@ struct Job<'a> {
     guards: Guards,
     loss: Loss,
     outlier_sigma: f64,
-    /// Weight of each pose (empty: all 1).
-    w: &'a [f64],
-    q: &'a [Vec<f64>],
-    p: &'a [[f64; 3]],
+    /// The training rows.
+    train: &'a Measurements,
 }
 
 /// `set` with `--only` and `--fix` applied: an unknown name, a name `--only` asks for outside
@@ -246,10 +269,7 @@ fn masked<const N: usize, const P: usize>(
 
 fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> {
     let chain = MdhChain::<N, P>::new(job.model.fixed::<N>()?)?;
-    let mut train = samples::<N>(job.q, job.p);
-    for (s, &w) in train.iter_mut().zip(job.w) {
-        s.weight = w;
-    }
+    let train = samples_of::<N>(job.model, job.train);
     let mut set = match &job.reduced {
         None => ParamSet::All,
         Some(kept) => {
@@ -276,8 +296,9 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
     };
     let cal = id.calibrated(&chain)?;
     // One pass over the training poses for both lists.
-    let beyond: Vec<Outlier> =
-        robust::outliers(&id, &cal, &train, job.outlier_sigma.min(SUSPECT_SIGMAS)).collect();
+    let beyond: Vec<Outlier> = id
+        .outliers(&cal, &train, job.outlier_sigma.min(SUSPECT_SIGMAS))
+        .collect();
     let outliers: Vec<Outlier> = beyond
         .iter()
         .filter(|o| o.sigmas > job.outlier_sigma)
@@ -342,6 +363,7 @@ fn identify_n<const N: usize, const P: usize>(job: &Job<'_>) -> Result<Outcome> 
         "lambda": id.lambda,
         "rank": id.rank,
         "train_poses": id.poses,
+        "train_samples": id.samples,
         "stalled": id.stalled,
         "loss": id.loss.name(),
         "robust_sigma_mm": id.scale,
@@ -381,11 +403,20 @@ fn split(n: usize, train: usize, seed: u64) -> (Vec<usize>, Vec<usize>) {
     (idx, rest)
 }
 
-fn pick(meas: &Measurements, rows: &[usize]) -> (Vec<Vec<f64>>, Vec<[f64; 3]>) {
-    (
-        rows.iter().map(|&r| meas.q[r].clone()).collect(),
-        rows.iter().map(|&r| meas.p[r]).collect(),
-    )
+/// `--tool` once per `--position` target: the counts are checked before the model is built.
+fn check_targets(args: &Args) -> Result<()> {
+    let targets = args.csv.position.as_ref().map_or(1, |p| p.len() / 3).max(1);
+    let tools = args.overrides.tool_count();
+    match (targets, tools) {
+        (k, 1) if k > 1 => Err(CliError::new(format!(
+            "one --tool for {k} --position targets: give --tool once per target (the k-th --tool is the nominal point of the k-th --position target, in the model's tool frame)"
+        ))),
+        (k, t) if t > 1 && t != k => Err(CliError::new(format!(
+            "--tool given {t} times, --position {}: give --tool once per target",
+            if k == 1 { "once".to_owned() } else { format!("{k} times") }
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// Training poses beyond this many robust sigmas get a warning when no loss is used. (Normal
@@ -485,13 +516,33 @@ fn report_summary(
 
 /// Runs `calib identify`.
 pub(crate) fn run(args: &Args) -> Result<()> {
+    check_targets(args)?;
     let mut nominal = args.source.load()?;
-    args.overrides.apply(&mut nominal)?;
+    args.overrides.apply_targets(&mut nominal)?;
+    let weight = args.rotation_weight.unwrap_or(1000.0);
+    if !(weight > 0.0 && weight.is_finite()) {
+        return Err(CliError::new(format!(
+            "--rotation-weight: expected a finite number of mm per rad > 0, got {weight}"
+        )));
+    }
+    let spec = match (
+        &args.orientation.orientation,
+        args.orientation.orientation_format,
+    ) {
+        (Some(columns), Some(format)) => Some(OrientationSpec {
+            columns,
+            format,
+            std: args.orientation_std.as_deref(),
+            mm_per_rad: weight,
+        }),
+        _ => None,
+    };
     let meas = data::read_weighted(
         &args.data,
         &nominal,
         &args.csv,
         args.position_std.as_deref(),
+        spec.as_ref(),
     )?;
     let (train_rows, rest_rows) = match args.train {
         Some(n) if n > meas.len() => {
@@ -504,12 +555,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         Some(n) => split(meas.len(), n, args.seed),
         None => ((0..meas.len()).collect(), Vec::new()),
     };
-    let (tq, tp) = pick(&meas, &train_rows);
-    let tw: Vec<f64> = if meas.weights.is_empty() {
-        Vec::new()
-    } else {
-        train_rows.iter().map(|&r| meas.weights[r]).collect()
-    };
+    let train_meas = meas.subset(&train_rows);
+    let tq = &train_meas.q;
     // Compliance terms whose joint carries too small a range of torques are dropped.
     let mut dropped = Vec::new();
     if !nominal.compliant_joints().is_empty() {
@@ -519,7 +566,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 args.min_torque_range
             )));
         }
-        let ranges = with_robot!(&nominal, torque_ranges_n(&nominal, &tq))?;
+        let ranges = with_robot!(&nominal, torque_ranges_n(&nominal, tq))?;
         for j in nominal.compliant_joints() {
             if ranges[j - 1] < args.min_torque_range {
                 nominal.joints[j - 1].compliance = None;
@@ -532,19 +579,19 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             }
         }
     }
-    let train_meas = Measurements {
-        path: meas.path.clone(),
-        q: tq.clone(),
-        p: tp.clone(),
-        joint_columns: Vec::new(),
-        lines: Vec::new(),
-        weights: Vec::new(),
-    };
-    // The starting model: the nominal one, registered onto the measurements when asked.
+    // The starting model: the nominal one, registered onto the measurements when asked (and
+    // its tool rotation onto the measured orientations, when there are any).
     let start = match args.base {
         BaseArg::Identify => register(&nominal, &train_meas)?,
-        BaseArg::None => nominal.clone(),
+        BaseArg::None => register_tool_rotation(&nominal, &train_meas)?,
     };
+    // The turn the orientations registered into the tool (deg), for the output.
+    let registered_turn = meas.has_orientation().then(|| {
+        let r = |m: &RobotModel| {
+            nalgebra::Rotation3::from_euler_angles(m.tool.rpy[0], m.tool.rpy[1], m.tool.rpy[2])
+        };
+        r(&nominal).rotation_to(&r(&start)).angle().to_degrees()
+    });
     let params = args.params.unwrap_or(match args.method {
         MethodArg::RidgeCv => ParamsArg::All,
         MethodArg::Ls => ParamsArg::Reduced,
@@ -575,9 +622,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         guards,
         loss: args.robust.loss(),
         outlier_sigma: args.outlier_sigma,
-        w: &tw,
-        q: &tq,
-        p: &tp,
+        train: &train_meas,
     };
     let length_hint = crate::hints::length_unit(&nominal, &train_meas.p);
     if let Some(h) = &length_hint {
@@ -588,7 +633,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         let mut msg = format!("{}: identification failed: {e}", meas.path);
         if e.is_guard() {
             let joint = (args.csv.joint_unit == JointUnit::Rad)
-                .then(|| crate::hints::joint_unit(&nominal, &tq, "--joint-unit deg"))
+                .then(|| crate::hints::joint_unit(&nominal, tq, "--joint-unit deg"))
                 .flatten();
             for h in [joint, length_hint.clone()].into_iter().flatten() {
                 msg.push_str("; ");
@@ -619,7 +664,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     nominal_saved.identification = None;
     nominal_saved.nominal = None;
     calibrated.nominal = Some(Box::new(nominal_saved));
-    let line = |o: &Outlier| meas.lines.get(train_rows[o.index]).copied().unwrap_or(0);
+    let line = |o: &Outlier| {
+        let (r, _) = train_meas.sample_row(o.index);
+        meas.lines.get(train_rows[r]).copied().unwrap_or(0)
+    };
+    let at = |o: &Outlier| train_meas.sample_line(o.index);
     // Without a loss, gross errors are only named: the fit has absorbed them.
     if args.robust == RobustArg::None {
         for (k, o) in out.suspects.iter().enumerate() {
@@ -632,9 +681,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 break;
             }
             warn(&format!(
-                "{}: line {}: residual {:.3} mm after identification, {:.1} robust sigmas: an outlier? (a wrong reflector, a broken beam, a robot that had not settled; --robust huber down-weights such poses)",
+                "{}: {}: residual {:.3} mm after identification, {:.1} robust sigmas: an outlier? (a wrong reflector, a broken beam, a robot that had not settled; --robust huber down-weights such poses)",
                 meas.path,
-                line(o),
+                at(o),
                 o.residual_mm,
                 o.sigmas
             ));
@@ -644,25 +693,18 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let held_out = if rest_rows.is_empty() {
         None
     } else {
-        let (vq, vp) = pick(&meas, &rest_rows);
-        let rest_meas = Measurements {
-            path: meas.path.clone(),
-            q: vq.clone(),
-            p: vp.clone(),
-            joint_columns: Vec::new(),
-            lines: Vec::new(),
-            weights: Vec::new(),
-        };
+        let rest_meas = meas.subset(&rest_rows);
         let before_model = match args.base {
             BaseArg::Identify => register(&nominal, &rest_meas)?,
-            BaseArg::None => nominal.clone(),
+            BaseArg::None => register_tool_rotation(&nominal, &rest_meas)?,
         };
-        Some((before_model, vq, vp))
+        Some((before_model, rest_meas))
     };
     let validation = match &held_out {
-        Some((before_model, vq, vp)) => {
-            Some((stats(before_model, vq, vp)?, stats(&calibrated, vq, vp)?))
-        }
+        Some((before_model, rest)) => Some((
+            sample_stats(before_model, rest)?,
+            sample_stats(&calibrated, rest)?,
+        )),
         None => None,
     };
     let model_text = calibrated.encode(&args.out)?;
@@ -673,19 +715,22 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 .map(|&r| meas.lines.get(r).copied().unwrap_or(0))
                 .collect()
         };
-        let train_stats = (stats(&start, &tq, &tp)?, stats(&calibrated, &tq, &tp)?);
+        let train_stats = (
+            stats_of(&start, &train_meas)?,
+            stats_of(&calibrated, &train_meas)?,
+        );
         let mut accuracy = vec![Accuracy {
             set: "training".into(),
             before: Some(train_stats.0),
             after: train_stats.1,
         }];
         let poses = match &held_out {
-            Some((before_model, vq, vp)) => {
-                if let Some((b, a)) = validation {
+            Some((before_model, rest)) => {
+                if let Some((b, a)) = &validation {
                     accuracy.push(Accuracy {
                         set: "held-out".into(),
-                        before: Some(b),
-                        after: a,
+                        before: Some(b.0),
+                        after: a.0,
                     });
                 }
                 PoseErrors::new(
@@ -693,8 +738,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                     lines_of(&rest_rows),
                     Some(before_model),
                     &calibrated,
-                    vq,
-                    vp,
+                    &rest.q,
+                    &rest.p,
                 )?
             }
             None => PoseErrors::new(
@@ -702,8 +747,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 lines_of(&train_rows),
                 Some(&start),
                 &calibrated,
-                &tq,
-                &tp,
+                tq,
+                &train_meas.p,
             )?,
         };
         let outlier_lines: Vec<usize> = out.outliers.iter().map(line).collect();
@@ -737,38 +782,54 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             .get(1)
             .map_or(Value::Null, |(p, _)| json!(p.display().to_string()));
         v["compliance_dropped"] = json!(dropped);
+        v["tool_registration_deg"] = json!(registered_turn);
         v["outliers"] = json!(out
             .outliers
             .iter()
-            .map(|o| json!({
-                "line": line(o),
-                "residual_mm": o.residual_mm,
-                "robust_sigmas": o.sigmas,
-                "weight": o.weight,
-            }))
-            .collect::<Vec<_>>());
-        v["validation"] = match validation {
-            Some((b, a)) => {
-                let mut j = stats_json(&a);
-                j["before"] = stats_json(&b);
+            .map(|o| {
+                let mut j = json!({
+                    "line": line(o),
+                    "residual_mm": o.residual_mm,
+                    "robust_sigmas": o.sigmas,
+                    "weight": o.weight,
+                });
+                if train_meas.targets() > 1 {
+                    j["target"] = json!(train_meas.sample_row(o.index).1);
+                }
                 j
-            }
+            })
+            .collect::<Vec<_>>());
+        v["validation"] = match &validation {
+            Some((b, a)) => evaluation_json(a, Some(b), None),
             None => Value::Null,
         };
         return print_json(&v);
+    }
+    if let Some(turn) = registered_turn {
+        outln!(
+            "tool rotation registered onto the measured orientations: turned by {turn:.4} deg from the nominal tool frame"
+        );
     }
     outln!("{}", out.text);
     // With a loss, the down-weighted poses are part of the result.
     if args.robust != RobustArg::None && !out.outliers.is_empty() {
         outln!(
             "outliers: {} beyond {} robust sigmas ({:.4} mm): CSV line, residual, loss weight",
-            count(out.outliers.len(), "training pose", "training poses"),
+            if train_meas.targets() > 1 {
+                count(out.outliers.len(), "training sample", "training samples")
+            } else {
+                count(out.outliers.len(), "training pose", "training poses")
+            },
             args.outlier_sigma,
             out.json["robust_sigma_mm"].as_f64().unwrap_or(f64::NAN)
         );
         for o in out.outliers.iter().take(SUSPECTS_SHOWN) {
+            let target = match train_meas.targets() {
+                1 => String::new(),
+                _ => format!(" (target {})", train_meas.sample_row(o.index).1),
+            };
             outln!(
-                "  line {:>6}: {:9.4} mm  weight {:.3}",
+                "  line {:>6}: {:9.4} mm  weight {:.3}{target}",
                 line(o),
                 o.residual_mm,
                 o.weight
@@ -781,7 +842,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             );
         }
     }
-    if let Some((b, a)) = validation {
+    if let Some((b, a)) = &validation {
         outln!(
             "held-out poses: {} (not used for training){}",
             rest_rows.len(),
@@ -791,7 +852,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 ""
             }
         );
-        crate::analysis::print_table(Some(b), a)?;
+        crate::analysis::print_table(Some(b.0), a.0)?;
+        print_extra(Some(b), a)?;
     }
     outln!("wrote {}", args.out.display());
     if let Some((p, _)) = files.get(1) {
