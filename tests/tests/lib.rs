@@ -12,6 +12,7 @@ mod identify;
 mod ik;
 mod jacobian;
 mod kinematics;
+mod layout;
 mod macro_robot;
 mod measure;
 mod plan;
