@@ -435,8 +435,7 @@ struct ModelFile {
     version: u32,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     robot: Option<String>,
-    /// `paper` or `hayati`.
-    beta_placement: String,
+    beta_placement: Placement,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     base_link: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -532,9 +531,8 @@ struct JointRow {
     name: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     link: Option<String>,
-    /// `revolute` or `prismatic`.
     #[serde(rename = "type")]
-    kind: String,
+    kind: JointType,
     a: f64,
     d: f64,
     alpha: f64,
@@ -612,7 +610,7 @@ where
 #[derive(Serialize, Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 struct NominalSection {
-    beta_placement: String,
+    beta_placement: Placement,
     #[serde(rename = "joint")]
     joints: Vec<JointRow>,
     tool: PoseRow,
@@ -691,19 +689,37 @@ pub(crate) struct CvSection {
     pub(crate) cv_rms_mm: Vec<f64>,
 }
 
-fn placement_name(p: BetaPlacement) -> &'static str {
-    match p {
-        BetaPlacement::Paper => "paper",
-        BetaPlacement::Hayati => "hayati",
+/// A joint row's `type`: `revolute` or `prismatic`.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+enum JointType {
+    Revolute,
+    Prismatic,
+}
+
+/// `beta_placement`: `paper` or `hayati` ([`BetaPlacement`]).
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+enum Placement {
+    Paper,
+    Hayati,
+}
+
+impl From<BetaPlacement> for Placement {
+    fn from(p: BetaPlacement) -> Self {
+        match p {
+            BetaPlacement::Paper => Placement::Paper,
+            BetaPlacement::Hayati => Placement::Hayati,
+        }
     }
 }
 
-/// Parses `paper` / `hayati`.
-pub(crate) fn parse_placement(s: &str) -> Option<BetaPlacement> {
-    match s {
-        "paper" => Some(BetaPlacement::Paper),
-        "hayati" => Some(BetaPlacement::Hayati),
-        _ => None,
+impl From<Placement> for BetaPlacement {
+    fn from(p: Placement) -> Self {
+        match p {
+            Placement::Paper => BetaPlacement::Paper,
+            Placement::Hayati => BetaPlacement::Hayati,
+        }
     }
 }
 
@@ -724,7 +740,11 @@ fn joint_rows(m: &RobotModel) -> Vec<JointRow> {
             JointRow {
                 name: m.joint_names.get(i).cloned().flatten(),
                 link: m.link_names.get(i).cloned().flatten(),
-                kind: if prismatic { "prismatic" } else { "revolute" }.into(),
+                kind: if prismatic {
+                    JointType::Prismatic
+                } else {
+                    JointType::Revolute
+                },
                 a: j.a,
                 d: j.d,
                 alpha: j.alpha.to_degrees(),
@@ -744,7 +764,7 @@ impl ModelFile {
             format: FORMAT.into(),
             version: 1,
             robot: m.robot.clone(),
-            beta_placement: placement_name(m.beta_placement).into(),
+            beta_placement: m.beta_placement.into(),
             base_link: m.base_link.clone(),
             tool_link: m.tool_link.clone(),
             targets: m.targets.clone(),
@@ -767,7 +787,7 @@ impl ModelFile {
             }),
             identification: m.identification.clone(),
             nominal: m.nominal.as_ref().map(|n| NominalSection {
-                beta_placement: placement_name(n.beta_placement).into(),
+                beta_placement: n.beta_placement.into(),
                 joints: joint_rows(n),
                 tool: pose_row(&n.tool),
                 base: n.base.as_ref().map(pose_row),
@@ -806,7 +826,7 @@ impl ModelFile {
                         .as_ref()
                         .map(|b| convert_pose(b, units, "nominal.base"))
                         .transpose()?,
-                    beta_placement: convert_placement(&n.beta_placement, "nominal.beta_placement")?,
+                    beta_placement: n.beta_placement.into(),
                     payload: None,
                     gravity: [0.0, 0.0, -calib::STANDARD_GRAVITY],
                     mass_source: None,
@@ -900,7 +920,7 @@ impl ModelFile {
                 .as_ref()
                 .map(|b| convert_pose(b, units, "base"))
                 .transpose()?,
-            beta_placement: convert_placement(&self.beta_placement, "beta_placement")?,
+            beta_placement: self.beta_placement.into(),
             payload,
             gravity,
             mass_source,
@@ -918,11 +938,6 @@ impl ModelFile {
         }
         Ok(model)
     }
-}
-
-fn convert_placement(s: &str, key: &str) -> core::result::Result<BetaPlacement, String> {
-    parse_placement(s)
-        .ok_or_else(|| format!("key `{key}`: expected \"paper\" or \"hayati\", found \"{s}\""))
 }
 
 fn check_finite(v: f64, at: &str) -> core::result::Result<f64, String> {
@@ -949,15 +964,9 @@ fn convert_joints(
             Some(n) => format!("[[{table}]] row {row} (`{n}`), key `{key}`"),
             None => format!("[[{table}]] row {row}, key `{key}`"),
         };
-        let kind = match r.kind.as_str() {
-            "revolute" => JointKind::Revolute,
-            "prismatic" => JointKind::Prismatic,
-            other => {
-                return Err(format!(
-                    "{}: expected \"revolute\" or \"prismatic\", found \"{other}\"",
-                    at("type")
-                ))
-            }
+        let kind = match r.kind {
+            JointType::Revolute => JointKind::Revolute,
+            JointType::Prismatic => JointKind::Prismatic,
         };
         let (l, g) = (units.len(), units.ang());
         let a = check_finite(r.a, &at("a"))? * l;

@@ -330,7 +330,7 @@ fn model_file_errors_name_file_and_key() {
         (
             "type.toml",
             text.replacen("type = \"revolute\"", "type = \"rotary\"", 1),
-            "row 1 (`joint_1`), key `type`",
+            "type.toml:22:8: unknown variant `rotary`, expected `revolute` or `prismatic`",
         ),
         ("unknown.toml", text.replacen("d = 0.0", "dd = 0.0", 1), ":"),
         (
@@ -346,7 +346,7 @@ fn model_file_errors_name_file_and_key() {
         (
             "placement.toml",
             text.replacen("beta_placement = \"paper\"", "beta_placement = \"dh\"", 1),
-            "key `beta_placement`",
+            "unknown variant `dh`, expected `paper` or `hayati`",
         ),
         (
             "syntax.toml",
@@ -963,6 +963,16 @@ fn ur10_series_b_worked_example() {
     assert!(page.contains("1195") && page.contains("held-out poses"));
     let val = &v["validation"];
     assert_eq!(val["n"], 1195);
+    // The fit's rank and the structural one are reported apart, and the model file's
+    // redundancy section holds the structural one.
+    let (rank, structural) = (
+        v["rank"].as_u64().unwrap(),
+        v["structural_rank"].as_u64().unwrap(),
+    );
+    println!("UR10 Series B: rank {rank}, structural rank {structural}");
+    assert!(structural <= rank && structural > 20, "{v}");
+    let saved = std::fs::read_to_string(&model).unwrap();
+    assert!(saved.contains(&format!("rank = {structural}")), "{saved}");
     let after = val["rms_mm"].as_f64().unwrap();
     let before = val["before"]["rms_mm"].as_f64().unwrap();
     println!("UR10 Series B held-out RMS: before {before:.3} mm, after {after:.3} mm");

@@ -504,7 +504,10 @@ pub struct Identification<const P: usize> {
     /// sigma of [`outliers`](Self::outliers).
     pub scale: f64,
     /// Numerical rank: least squares, the checked rank at the nominal model (= estimated
-    /// count); ridge, the informative directions of the final normal matrix.
+    /// count); ridge, the informative directions of the final normal matrix. Not the
+    /// structural rank of the redundancy analysis ([`crate::redundancy`], [`crate::guard`]):
+    /// directions that only second-order effects determine count here (on the real UR10, 27
+    /// against a structural 25).
     pub rank: usize,
     /// Number of training poses (the targets of one pose count once, see
     /// [`crate::measure::pose_count`]).

@@ -459,7 +459,14 @@ fn report_summary(
             "parameters".into(),
             format!("{} estimated of {}", v("estimated"), v("parameters")),
         ),
-        ("rank".into(), v("rank")),
+        (
+            "rank".into(),
+            format!(
+                "{} (the fit's normal matrix); structural {} (the redundancy analysis)",
+                v("rank"),
+                v("structural_rank")
+            ),
+        ),
         (
             "lambda".into(),
             format!("{:.3e}", j["lambda"].as_f64().unwrap_or(f64::NAN)),
@@ -658,6 +665,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     out.section.data = meas.path.clone();
     out.section.seed = args.train.map(|_| args.seed);
     out.section.redundancy = Some(red.section.clone());
+    // Two ranks: the fit's (`rank`) and the structural one of the redundancy analysis.
+    out.json["structural_rank"] = json!(red.section.rank);
     let mut calibrated = out.calibrated;
     calibrated.identification = Some(out.section);
     let mut nominal_saved = start.clone();
