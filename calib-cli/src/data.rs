@@ -7,8 +7,14 @@
 //! - with a `;` or tab delimiter a decimal comma is accepted (`0,365` is 0.365);
 //! - CRLF line ends, a UTF-8 byte-order mark, NUL bytes anywhere (dropped), bytes that are not
 //!   UTF-8 in columns that are not used (such a file is read as Latin-1, one character per
-//!   byte, so that a writer of the same file gives them back), blank lines, and double-quoted
-//!   cells;
+//!   byte, so that a writer of the same file gives them back) and blank lines (only white
+//!   space);
+//! - double-quoted cells, split by the `csv` crate: a quote opens a cell only as its first
+//!   character, `""` inside is one quote, and the delimiter and line breaks inside are part of
+//!   the cell. A row's line in messages is the line where its record starts; a quote that is
+//!   not closed by the end of the file is an error at its line and column. Records end at
+//!   `\n` (with a `\r` before it taken off);
+//! - a row with more or fewer cells than the header is an error naming its line;
 //! - numbers in Rust/C syntax (`-2,78E-05` with a decimal comma); NaN, infinities, empty and
 //!   non-numeric cells in a used column are errors naming file, line and column.
 //!
@@ -290,16 +296,9 @@ impl Table {
             }
         };
         let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-        let crlf = text
-            .split('\n')
-            .find(|l| !l.trim().is_empty())
-            .is_some_and(|l| l.ends_with('\r'));
-        let mut lines = text
-            .split('\n')
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
-            .filter(|(_, l)| !l.trim().is_empty());
-        let Some((hline, hdr)) = lines.next() else {
+        let first = text.split('\n').find(|l| !l.trim().is_empty());
+        let crlf = first.is_some_and(|l| l.ends_with('\r'));
+        let Some(hdr) = first else {
             return Err(CliError::new(format!("{name}: empty file (no header row)")));
         };
         let delimiter = if hdr.contains(';') {
@@ -309,10 +308,11 @@ impl Table {
         } else {
             ','
         };
-        let header: Vec<String> = split(hdr, delimiter)
-            .into_iter()
-            .map(|s| s.trim().to_owned())
-            .collect();
+        let mut records = Records::new(name, text, delimiter);
+        let Some((hline, cells)) = records.next_record(None)? else {
+            return Err(CliError::new(format!("{name}: empty file (no header row)")));
+        };
+        let header: Vec<String> = cells.into_iter().map(|s| s.trim().to_owned()).collect();
         if let Some((j, k)) = first_repeat(&header) {
             return Err(CliError::new(format!(
                 "{name}: line {hline}: columns {} and {} have the same name `{}`",
@@ -322,8 +322,7 @@ impl Table {
             )));
         }
         let mut rows = Vec::new();
-        for (line, l) in lines {
-            let cells = split(l, delimiter);
+        while let Some((line, cells)) = records.next_record(Some(&header))? {
             if cells.len() != header.len() {
                 return Err(CliError::new(format!(
                     "{name}: line {line}: {}, the header has {}",
@@ -435,25 +434,133 @@ impl Table {
     }
 }
 
-/// Splits one line at `delim`, honouring double quotes (`""` inside quotes is one quote).
-fn split(line: &str, delim: char) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            c if c == delim && !quoted => out.push(core::mem::take(&mut cur)),
-            c => cur.push(c),
+/// The records of a CSV text ([`csv::Reader`] with the delimiter found): quoted cells may hold
+/// the delimiter, `""` for a quote and line breaks. Records are split at `\n` only (a `\r`
+/// before it is taken off the last cell, a `\r` elsewhere is kept), as lines were before.
+struct Records<'a> {
+    /// The file, for messages.
+    name: &'a str,
+    /// The text (after the byte-order mark).
+    text: &'a str,
+    /// The delimiter, as a byte.
+    delimiter: u8,
+    reader: csv::Reader<&'a [u8]>,
+    record: csv::ByteRecord,
+}
+
+impl<'a> Records<'a> {
+    fn new(name: &'a str, text: &'a str, delimiter: char) -> Self {
+        // `;`, tab or `,`: one byte.
+        let delimiter = u8::try_from(delimiter).unwrap_or(b',');
+        let reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .delimiter(delimiter)
+            .quoting(true)
+            .quote(b'"')
+            .double_quote(true)
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_reader(text.as_bytes());
+        Records {
+            name,
+            text,
+            delimiter,
+            reader,
+            record: csv::ByteRecord::new(),
         }
     }
-    out.push(cur);
-    out
+
+    /// The next record that is not blank (only white space): `(1-based line where it starts,
+    /// cells)`, or `None` at the end. A quote that is not closed is an error at its line and
+    /// column (`header`, when known, names the column).
+    fn next_record(&mut self, header: Option<&[String]>) -> Result<Option<(usize, Vec<String>)>> {
+        loop {
+            let start = self.reader.position().clone();
+            let more = self
+                .reader
+                .read_byte_record(&mut self.record)
+                .map_err(|e| CliError::new(format!("{}: {e}", self.name)))?;
+            if !more {
+                return Ok(None);
+            }
+            let end = self.reader.position().byte();
+            // The reader stops after ASCII bytes (`\n`) or at the end: these are char
+            // boundaries.
+            let span = self
+                .text
+                .get(start.byte() as usize..end as usize)
+                .unwrap_or_default();
+            let line0 = start.line() as usize;
+            if let Some((dl, c)) = open_quote(span.as_bytes(), self.delimiter) {
+                let column = match header.and_then(|h| h.get(c - 1)) {
+                    Some(h) => format!("column {c} (`{h}`)"),
+                    None => format!("column {c}"),
+                };
+                return Err(CliError::new(format!(
+                    "{}: line {}, {column}: the quote that opens this cell is not closed",
+                    self.name,
+                    line0 + dl
+                )));
+            }
+            if span.trim().is_empty() {
+                continue;
+            }
+            // The reader's position is where the previous record ended: the empty lines it
+            // skipped before this one count.
+            let line = line0 + (span.len() - span.trim_start_matches('\n').len());
+            let mut cells: Vec<String> = self
+                .record
+                .iter()
+                .map(|c| String::from_utf8_lossy(c).into_owned())
+                .collect();
+            let body = span.strip_suffix('\n').unwrap_or(span);
+            if body.ends_with('\r') {
+                if let Some(last) = cells.last_mut() {
+                    if last.ends_with('\r') {
+                        last.pop();
+                    }
+                }
+            }
+            return Ok(Some((line, cells)));
+        }
+    }
+}
+
+/// Where `record` (the text of one record) opens a quote that it does not close: `(lines
+/// after the record's start, 1-based column)`. Quotes are read as [`csv::Reader`] does: a
+/// quote opens a cell only as its first character, `""` inside is one quote.
+fn open_quote(record: &[u8], delimiter: u8) -> Option<(usize, usize)> {
+    let (mut line, mut column) = (0, 1);
+    let (mut cell_start, mut quoted, mut opened) = (true, false, (0, 1));
+    let mut i = 0;
+    while i < record.len() {
+        let b = record[i];
+        if quoted {
+            if b == b'"' {
+                if record.get(i + 1) == Some(&b'"') {
+                    i += 1;
+                } else {
+                    quoted = false;
+                }
+            }
+        } else if cell_start && b == b'"' {
+            quoted = true;
+            opened = (line, column);
+        }
+        if b == b'\n' {
+            line += 1;
+        }
+        if !quoted {
+            cell_start = b == delimiter || b == b'\n';
+            if b == delimiter {
+                column += 1;
+            } else if b == b'\n' {
+                column = 1;
+            }
+        }
+        i += 1;
+    }
+    quoted.then_some(opened)
 }
 
 /// Joint values and measured positions, in mm and rad.
