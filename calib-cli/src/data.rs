@@ -1077,4 +1077,68 @@ mod tests {
         let e = Table::parse("t.csv", b"a,b\n1,2,3\n").unwrap_err();
         assert!(e.to_string().contains("line 2"), "{e}");
     }
+
+    #[test]
+    fn quoted_cells_hold_line_breaks_delimiters_and_quotes() {
+        // Each row's line is where its record starts, after a cell over two lines too.
+        let t = Table::parse(
+            "t.csv",
+            b"a,b,c\n1,\"x\ny\",2\n3,\"p,q\",4\n\n5,\"say \"\"hi\"\"\",7\n",
+        )
+        .unwrap();
+        assert_eq!(t.delimiter, ',');
+        let lines: Vec<usize> = t.rows.iter().map(|(l, _)| *l).collect();
+        assert_eq!(lines, [2, 4, 6]);
+        assert_eq!(t.rows[0].1, ["1", "x\ny", "2"]);
+        assert_eq!(t.rows[1].1, ["3", "p,q", "4"]);
+        assert_eq!(t.rows[2].1, ["5", "say \"hi\"", "7"]);
+        assert_eq!(t.number(2, 2).unwrap(), 7.0);
+        // CRLF, `;` and a decimal comma: the line break inside the quotes is kept, the line
+        // ends are not.
+        let t = Table::parse("t.csv", b"a;b\r\n\"x\r\ny\";1,5\r\n\"2;0\";\"3,5\"\r\n").unwrap();
+        assert!(t.crlf);
+        assert_eq!(t.rows[0], (2, vec!["x\r\ny".to_owned(), "1,5".to_owned()]));
+        assert_eq!(t.rows[1], (4, vec!["2;0".to_owned(), "3,5".to_owned()]));
+        assert_eq!(t.number(0, 1).unwrap(), 1.5);
+        assert_eq!(t.number(1, 1).unwrap(), 3.5);
+        // A ragged row after a record over two lines: its own first line.
+        let e = Table::parse("t.csv", b"a,b\n\"1\n\",2\n3\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.csv: line 4: 1 cell, the header has 2 columns"
+        );
+    }
+
+    #[test]
+    fn reads_quoted_header_names() {
+        let t = Table::parse("t.csv", b"\n\"q 1\";\"x;y\";\" z \"\n1;2;3\n").unwrap();
+        assert_eq!(t.delimiter, ';');
+        assert_eq!(t.header_line, 2);
+        assert_eq!(t.header, ["q 1", "x;y", "z"]);
+        assert_eq!(t.column("x;y"), Some(1));
+        assert_eq!(
+            t.rows[0],
+            (3, vec!["1".to_owned(), "2".to_owned(), "3".to_owned()])
+        );
+    }
+
+    #[test]
+    fn an_unclosed_quote_is_an_error_at_its_line() {
+        let e = Table::parse("t.csv", b"a,b\n1,2\n\n3,\"x\n4,5\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.csv: line 4, column 2 (`b`): the quote that opens this cell is not closed"
+        );
+        // On a later line of a record, and in the header.
+        let e = Table::parse("t.csv", b"a,b\n\"1\n\",\"2\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.csv: line 3, column 2 (`b`): the quote that opens this cell is not closed"
+        );
+        let e = Table::parse("t.csv", b"a,\"b\n1,2\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.csv: line 1, column 2: the quote that opens this cell is not closed"
+        );
+    }
 }
