@@ -4224,3 +4224,31 @@ fn full_pose_registers_a_rotated_probe() {
         .unwrap();
     assert!((z + 90.0).abs() < 0.5, "{line}");
 }
+
+/// `plan` copies the chosen rows of a candidates file byte for byte, a record whose quoted cell
+/// holds a line break whole.
+#[test]
+fn plan_copies_multi_line_records_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let sampled = p(dir.path(), "sampled.csv");
+    let base = ["plan", "--robot", "jaka-zu18-paper", "--select", "30"];
+    let mut args = base.to_vec();
+    args.extend_from_slice(&["--sample", "40", "--out", s(&sampled)]);
+    ok(&args);
+    let text = std::fs::read_to_string(&sampled).unwrap();
+    let mut lines = text.lines();
+    let mut cands = format!("{},note\n", lines.next().unwrap());
+    for (k, row) in lines.enumerate() {
+        let note = if k == 3 { "\"two\nlines\"" } else { "plain" };
+        cands.push_str(&format!("{row},{note}\n"));
+    }
+    let input = p(dir.path(), "cands.csv");
+    std::fs::write(&input, &cands).unwrap();
+    let out = p(dir.path(), "out.csv");
+    let mut args = base.to_vec();
+    args.extend_from_slice(&["--candidates", s(&input), "--out", s(&out)]);
+    ok(&args);
+    let got = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(got.lines().count(), 32, "{got}");
+    assert!(got.contains(",\"two\nlines\"\n"), "{got}");
+}

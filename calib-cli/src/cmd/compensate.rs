@@ -294,7 +294,7 @@ fn number_cell(s: String, table: &Table, decimal_comma: bool) -> String {
 }
 
 fn quote(c: &str, delim: char) -> String {
-    if c.contains(delim) || c.contains('"') {
+    if c.contains(delim) || c.contains(['"', '\n', '\r']) {
         format!("\"{}\"", c.replace('"', "\"\""))
     } else {
         c.to_owned()

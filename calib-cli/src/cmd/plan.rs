@@ -213,8 +213,15 @@ fn plan_csv(source: &Source, q: &[Vec<f64>], chosen: &[usize], args: &Args) -> R
         let bytes = std::fs::read(path)
             .map_err(|e| CliError::new(format!("{}: cannot read: {e}", path.display())))?;
         let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+        // A record spans one line more than the line breaks inside its quoted cells.
+        let span =
+            |cells: &[String]| 1 + cells.iter().map(|c| c.matches('\n').count()).sum::<usize>();
         let mut out = Vec::new();
-        let wanted = (1..=table.header_line).chain(chosen.iter().map(|&k| table.rows[k].0));
+        let header_end = table.header_line - 1 + span(&table.header);
+        let wanted = (1..=header_end).chain(chosen.iter().flat_map(|&k| {
+            let (start, cells) = &table.rows[k];
+            *start..*start + span(cells)
+        }));
         for line in wanted {
             out.extend_from_slice(lines[line - 1]);
             out.push(b'\n');
