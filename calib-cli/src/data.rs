@@ -240,6 +240,26 @@ pub(crate) struct OrientationColumns {
     pub(crate) orientation_format: Option<OrientationFormat>,
 }
 
+impl OrientationColumns {
+    /// How to read these columns, with `std` columns and `mm_per_rad` for the rows without
+    /// them; `None` without `--orientation`.
+    pub(crate) fn spec<'a>(
+        &'a self,
+        std: Option<&'a [String]>,
+        mm_per_rad: f64,
+    ) -> Option<OrientationSpec<'a>> {
+        match (&self.orientation, self.orientation_format) {
+            (Some(columns), Some(format)) => Some(OrientationSpec {
+                columns,
+                format,
+                std,
+                mm_per_rad,
+            }),
+            _ => None,
+        }
+    }
+}
+
 /// How to read and weigh orientation columns.
 #[derive(Clone, Debug)]
 pub(crate) struct OrientationSpec<'a> {

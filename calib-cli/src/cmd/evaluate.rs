@@ -8,7 +8,7 @@ use serde_json::{json, Value};
 use crate::analysis::{
     evaluation_json, print_extra, print_table, register, register_tool_rotation, sample_stats,
 };
-use crate::data::{self, CsvOptions, Measurements, OrientationColumns, OrientationSpec};
+use crate::data::{self, CsvOptions, Measurements, OrientationColumns};
 use crate::error::{CliError, Result};
 use crate::model::RobotModel;
 use crate::output::{count, outln, print_json, write_all_atomic};
@@ -81,18 +81,7 @@ fn nominal(args: &Args, model: &RobotModel) -> Result<Option<RobotModel>> {
 pub(crate) fn run(args: &Args) -> Result<()> {
     let mut model = RobotModel::load(&args.model)?;
     let nominal = nominal(args, &model)?;
-    let spec = match (
-        &args.orientation.orientation,
-        args.orientation.orientation_format,
-    ) {
-        (Some(columns), Some(format)) => Some(OrientationSpec {
-            columns,
-            format,
-            std: None,
-            mm_per_rad: 1.0,
-        }),
-        _ => None,
-    };
+    let spec = args.orientation.spec(None, 1.0);
     let meas: Measurements =
         data::read_weighted(&args.data, &model, &args.csv, None, spec.as_ref())?;
     if args.refit_base {

@@ -16,7 +16,7 @@ use crate::analysis::{
     evaluation_json, print_extra, redundancy_report, register, register_tool_rotation,
     sample_stats, samples_of, stats_of,
 };
-use crate::data::{self, CsvOptions, JointUnit, Measurements, OrientationColumns, OrientationSpec};
+use crate::data::{self, CsvOptions, JointUnit, Measurements, OrientationColumns};
 use crate::dispatch::with_robot;
 use crate::error::{CliError, Result};
 use crate::model::{CvSection, IdentificationSection, RobotModel};
@@ -532,18 +532,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "--rotation-weight: expected a finite number of mm per rad > 0, got {weight}"
         )));
     }
-    let spec = match (
-        &args.orientation.orientation,
-        args.orientation.orientation_format,
-    ) {
-        (Some(columns), Some(format)) => Some(OrientationSpec {
-            columns,
-            format,
-            std: args.orientation_std.as_deref(),
-            mm_per_rad: weight,
-        }),
-        _ => None,
-    };
+    let spec = args
+        .orientation
+        .spec(args.orientation_std.as_deref(), weight);
     let meas = data::read_weighted(
         &args.data,
         &nominal,
